@@ -1,0 +1,57 @@
+cmake_minimum_required(VERSION 3.25)
+project(sdfdisplace VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(SDF_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(SDF_BUILD_PYTHON "Build the sdfdisplace Python module" ON)
+option(SDF_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+
+add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+if(SDF_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(embree 3.13 REQUIRED)
+find_package(TBB REQUIRED)
+find_package(TinyGLTF REQUIRED)
+find_package(OpenImageIO REQUIRED)
+# Debian's OpenImageIO target names a non-existent /usr/include/opencv4 (see platform notes).
+set_target_properties(OpenImageIO::OpenImageIO PROPERTIES
+  INTERFACE_INCLUDE_DIRECTORIES "/usr/include" INTERFACE_SYSTEM_INCLUDE_DIRECTORIES "")
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+
+# Device-agnostic kernel core: plain headers only.
+add_library(sdf_core INTERFACE)
+target_include_directories(sdf_core INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/kernel)
+
+# Host library: scene loading, image output, CPU backend (Embree + TBB).
+file(GLOB SDF_KERNEL_SOURCES CONFIGURE_DEPENDS
+  kernel/scene/*.cpp kernel/io/*.cpp kernel/device/cpu/*.cpp)
+add_library(sdf_kernel STATIC ${SDF_KERNEL_SOURCES})
+target_link_libraries(sdf_kernel PUBLIC sdf_core embree TBB::tbb TinyGLTF::TinyGLTF
+  OpenImageIO::OpenImageIO nlohmann_json::nlohmann_json)
+
+# Command-line program.
+file(GLOB SDF_APP_SOURCES CONFIGURE_DEPENDS kernel/app/*.cpp bench/*.cpp)
+add_executable(sdfdisplace_cli ${SDF_APP_SOURCES})
+set_target_properties(sdfdisplace_cli PROPERTIES OUTPUT_NAME sdfdisplace)
+target_link_libraries(sdfdisplace_cli PRIVATE sdf_kernel CLI11::CLI11)
+
+if(SDF_BUILD_PYTHON)
+  add_subdirectory(bindings)
+endif()
+
+if(SDF_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,26 @@
+// Packing a host Scene into the flat arrays the backends read.
+#pragma once
+#include <vector>
+
+#include "core/primitive.h"
+#include "scene/scene.h"
+
+namespace sdf {
+
+struct PackOptions {
+  float max_edge = 0.0f;       // > 0: split triangles with longer edges first
+  bool smooth_shading = true;  // store vertex normals where the mesh has them
+};
+
+struct PackedScene {
+  std::vector<PackedPrimitive> prims;
+  std::vector<uint32_t> emissive_prims;  // indices of prims with non-zero emission
+  Bounds bounds;
+  size_t dropped_degenerate = 0;  // zero-area or non-finite triangles left out
+};
+
+// Fetches base colour, roughness, metallic and emission from the material
+// textures at each triangle's centroid UV (bilinear), in parallel.
+PackedScene pack_scene(const Scene& scene, const PackOptions& options);
+
+}  // namespace sdf

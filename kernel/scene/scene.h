@@ -1,0 +1,108 @@
+// Host-side scene description: meshes in world space, materials, textures,
+// lights, camera and environment. Filled by the glTF loader, the built-in
+// default scene, the Python bindings or the Blender add-on; packed into
+// PackedPrimitive arrays for the backends by packing.h.
+#pragma once
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/math.h"
+
+namespace sdf {
+
+// A texture as linear floats, top row first (glTF / OIIO convention).
+struct Texture {
+  std::string name;
+  int width = 0, height = 0, channels = 0;
+  std::vector<float> pixels;  // width * height * channels, linear
+};
+
+struct Material {
+  std::string name;
+  float3 base_color = make_f3(0.8f);  // linear
+  float roughness = 0.5f;
+  float metallic = 0.0f;
+  float3 emission = make_f3(0.0f);  // linear radiance multiplier (glTF emissiveFactor * strength)
+  int base_color_texture = -1;          // index into Scene::textures; RGB(A) multiplied into base_color
+  int metallic_roughness_texture = -1;  // glTF convention: G = roughness, B = metallic
+  int emissive_texture = -1;
+};
+
+// A triangle mesh already transformed to world space.
+struct Mesh {
+  std::string name;
+  std::vector<float3> positions;
+  std::vector<float3> normals;  // empty, or one unit normal per position
+  std::vector<float2> uvs;      // empty, or one per position; v = 0 is the top of the image (glTF)
+  std::vector<uint32_t> indices;      // 3 per triangle
+  std::vector<int32_t> material_ids;  // empty (material 0 / default), or one per triangle
+  bool displaced = true;              // false: rendered as plain triangles in sdf mode
+  size_t triangle_count() const { return indices.size() / 3; }
+};
+
+enum class LightType { Point, Spot, Sun, Area };
+
+// Units follow glTF KHR_lights_punctual: point/spot intensity in W/sr-like
+// radiometric units (radiance scale), sun irradiance, area radiance.
+struct Light {
+  LightType type = LightType::Point;
+  float3 position = make_f3(0.0f);
+  float3 direction = make_f3(0.0f, -1.0f, 0.0f);  // the way the light travels (spot, sun, area normal)
+  float3 color = make_f3(1.0f);
+  float intensity = 1.0f;          // point/spot: radiant intensity; sun: irradiance; area: radiance
+  float inner_cone = 0.0f;         // spot, radians
+  float outer_cone = 0.7853982f;   // spot, radians
+  float radius = 0.0f;             // point/spot soft radius; sun: angular radius in radians
+  float3 u_axis = make_f3(1.0f, 0.0f, 0.0f);  // area: half-extent vectors of the rectangle
+  float3 v_axis = make_f3(0.0f, 0.0f, 1.0f);
+};
+
+struct Camera {
+  float3 position = make_f3(0.0f, 0.0f, 5.0f);
+  float3 look_at = make_f3(0.0f);
+  float3 up = make_f3(0.0f, 1.0f, 0.0f);
+  float fov_y_deg = 40.0f;
+  float shift_x = 0.0f, shift_y = 0.0f;  // lens shift in units of the image height
+  float clip_near = 1e-4f, clip_far = SDF_FLT_MAX;
+};
+
+struct Environment {
+  float3 color = make_f3(0.0f);
+  float strength = 1.0f;
+  int texture = -1;  // equirectangular map, index into Scene::textures
+};
+
+struct Bounds {
+  float3 lo = make_f3(SDF_FLT_MAX);
+  float3 hi = make_f3(-SDF_FLT_MAX);
+  bool empty() const { return lo.x > hi.x; }
+  void grow(float3 p) {
+    lo = min(lo, p);
+    hi = max(hi, p);
+  }
+  float3 center() const { return (lo + hi) * 0.5f; }
+  float diagonal() const { return empty() ? 0.0f : length(hi - lo); }
+};
+
+struct Scene {
+  std::vector<Mesh> meshes;
+  std::vector<Material> materials;  // material_ids index here; empty means one default material
+  std::vector<Texture> textures;
+  std::vector<Light> lights;
+  std::optional<Camera> camera;
+  Environment environment;
+  bool has_environment = false;     // false: the default sky is used if there are no lights
+  std::vector<std::string> warnings;  // collected while loading, printed by the callers
+
+  Bounds bounds() const;
+  size_t triangle_count() const;
+};
+
+// Camera that frames the scene's bounding box (used when a scene has none).
+Camera auto_camera(const Bounds& bounds, float aspect);
+// Sun and sky added when a scene has no lights and no environment.
+void add_default_lighting(Scene& scene);
+
+}  // namespace sdf

@@ -1,0 +1,29 @@
+#!/usr/bin/env bash
+# Installs the Debian 12 packages SDF Displace needs, only those missing.
+# Usage: scripts/install-deps.sh [--with-blender] [--with-fuzz]
+set -euo pipefail
+
+packages=(cmake ninja-build g++ pkg-config
+  libembree-dev libopenimageio-dev openimageio-tools libtinygltf-dev nlohmann-json3-dev
+  libtbb-dev libcli11-dev libgtest-dev
+  pybind11-dev python3-dev python3-numpy python3-pytest)
+for arg in "$@"; do
+  case "$arg" in
+    --with-blender) packages+=(blender) ;;
+    --with-fuzz) packages+=(clang libclang-rt-14-dev) ;;
+    *) echo "install-deps.sh: unknown option '$arg'" >&2; exit 2 ;;
+  esac
+done
+
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+[ ${#missing[@]} -eq 0 ] && exit 0
+
+echo "Installing: ${missing[*]}"
+sudo_cmd=()
+[ "$(id -u)" -ne 0 ] && sudo_cmd=(sudo)
+export DEBIAN_FRONTEND=noninteractive
+"${sudo_cmd[@]}" apt-get update -qq
+"${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}"
