@@ -1,0 +1,51 @@
+// Options shared by the `render` and `bench` subcommands of the CLI.
+#pragma once
+#include <CLI/CLI.hpp>
+
+#include <string>
+#include <vector>
+
+#include "core/displacement.h"
+#include "device/cpu/render.h"
+
+namespace sdf {
+
+struct DisplacementOptions {
+  std::string op = "sinxyz";
+  float scale = 0.01f;
+  float freq = 40.0f;
+  float offset = -1.0f;  // -1: r = H
+  int octaves = 4;
+  float lacunarity = 2.0f;
+  float gain = 0.5f;
+  uint32_t seed = 0;
+};
+
+// Adds --displace/--scale/--freq/--offset/--octaves/--lacunarity/--gain.
+void add_displacement_options(CLI::App& app, DisplacementOptions& o);
+// Throws std::invalid_argument naming the bad option.
+DisplacementParams make_displacement_params(const DisplacementOptions& o);
+
+int parse_de_name(const std::string& name);  // throws std::invalid_argument
+RenderMode parse_mode(const std::string& name);
+Strategy parse_strategy(const std::string& name);
+
+// "1920x1080" -> width, height; throws std::invalid_argument.
+void parse_size(const std::string& text, int& width, int& height);
+
+// A one-line progress bar on stderr when it is a terminal.
+class ProgressBar {
+ public:
+  explicit ProgressBar(std::string label);
+  bool update(float fraction);
+  void finish();
+
+ private:
+  std::string label_;
+  bool tty_;
+  int last_percent_ = -1;
+};
+
+std::string format_bytes(size_t bytes);
+
+}  // namespace sdf

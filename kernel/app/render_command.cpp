@@ -1,0 +1,98 @@
+// `sdfdisplace render`: a scene file (or the built-in scene) to an image.
+#include <cstdio>
+#include <iostream>
+#include <stdexcept>
+
+#include "app/cli_options.h"
+#include "app/commands.h"
+#include "io/image_output.h"
+#include "scene/default_scene.h"
+#include "scene/gltf_loader.h"
+#include "scene/mesh_ops.h"
+
+namespace sdf {
+namespace {
+
+struct RenderOptions {
+  std::string scene_path;
+  std::string out = "render.png";
+  std::string size = "640x480";
+  std::string mode = "sdf";
+  std::string de = "triangle";
+  std::string strategy = "fast";
+  RenderSettings settings;
+  DisplacementOptions displacement;
+  std::vector<float> camera_pos, look_at;
+  float fov = 0.0f;
+  int subdivide = 0;
+  bool flat_shading = false;
+};
+
+float3 to_f3(const std::vector<float>& v) { return make_f3(v[0], v[1], v[2]); }
+
+int run_render(const RenderOptions& o) {
+  RenderSettings s = o.settings;
+  parse_size(o.size, s.width, s.height);
+  s.mode = parse_mode(o.mode);
+  s.de = parse_de_name(o.de);
+  s.strategy = parse_strategy(o.strategy);
+  s.smooth_shading = !o.flat_shading;
+  DisplacementParams d = make_displacement_params(o.displacement);
+
+  Scene scene = o.scene_path.empty() ? make_default_scene() : load_gltf(o.scene_path);
+  for (const std::string& w : scene.warnings) std::cerr << "warning: " << w << "\n";
+  if (o.subdivide > 0)
+    for (Mesh& m : scene.meshes) m = subdivide_flat(m, o.subdivide);
+  if (!o.camera_pos.empty() || !o.look_at.empty() || o.fov > 0.0f) {
+    Camera cam = scene.camera ? *scene.camera : auto_camera(scene.bounds(), float(s.width) / float(s.height));
+    if (!o.camera_pos.empty()) cam.position = to_f3(o.camera_pos);
+    if (!o.look_at.empty()) cam.look_at = to_f3(o.look_at);
+    if (o.fov > 0.0f) cam.fov_y_deg = o.fov;
+    scene.camera = cam;
+  }
+
+  ProgressBar bar("rendering");
+  Image img = render(scene, s, d, [&](float f) { return bar.update(f); });
+  bar.finish();
+  write_image(img, o.out);
+  const RenderStats& st = img.stats;
+  std::printf("%s: %dx%d, %d spp, %.3f s, %.2f Mrays/s, primitives %s, BVH %s%s\n", o.out.c_str(), s.width,
+              s.height, st.samples_done, st.seconds, st.rays_per_second * 1e-6,
+              format_bytes(st.primitive_bytes).c_str(), format_bytes(st.bvh_bytes).c_str(),
+              st.time_limited ? " (stopped by --time-limit)" : "");
+  return 0;
+}
+
+}  // namespace
+
+void register_render_command(CLI::App& app, std::function<int()>& action) {
+  auto o = std::make_shared<RenderOptions>();
+  CLI::App* cmd = app.add_subcommand("render", "Render a glTF scene (or the built-in scene) to an image");
+  cmd->add_option("scene", o->scene_path, "Scene file (.gltf or .glb); none: the built-in default scene");
+  cmd->add_option("--out,-o", o->out, "Output image: .png (sRGB) or .exr (linear, all layers)")
+      ->capture_default_str();
+  cmd->add_option("--size", o->size, "Image size WIDTHxHEIGHT")->capture_default_str();
+  cmd->add_option("--spp", o->settings.spp, "Samples per pixel")->capture_default_str();
+  cmd->add_option("--bounces", o->settings.bounces, "Maximum path bounces")->capture_default_str();
+  cmd->add_option("--mode", o->mode, "sdf (marched, displaced) or triangles (native Embree triangles)")
+      ->capture_default_str();
+  cmd->add_option("--de", o->de, "Primitive distance estimator: triangle, sphere, box")->capture_default_str();
+  cmd->add_option("--strategy", o->strategy, "Marching strategy: fast or reference (the seed technique)")
+      ->capture_default_str();
+  add_displacement_options(*cmd, o->displacement);
+  cmd->add_option("--threads", o->settings.threads, "Worker threads (0: all cores)")->capture_default_str();
+  cmd->add_option("--seed", o->settings.seed, "Sampler seed")->capture_default_str();
+  cmd->add_option("--max-edge", o->settings.max_edge, "Split triangles with longer edges first (0: off)")
+      ->capture_default_str();
+  cmd->add_option("--subdivide", o->subdivide, "Flat-subdivide every mesh N times (each level x4 triangles)")
+      ->capture_default_str();
+  cmd->add_option("--time-limit", o->settings.time_limit, "Stop after this many seconds (0: no limit)")
+      ->capture_default_str();
+  cmd->add_option("--camera-pos", o->camera_pos, "Camera position X Y Z")->expected(3);
+  cmd->add_option("--look-at", o->look_at, "Camera target X Y Z")->expected(3);
+  cmd->add_option("--fov", o->fov, "Vertical field of view in degrees");
+  cmd->add_flag("--flat", o->flat_shading, "Flat shading: ignore vertex normals");
+  cmd->callback([o, &action] { action = [o] { return run_render(*o); }; });
+}
+
+}  // namespace sdf

@@ -1,0 +1,241 @@
+#include "device/cpu/embree_accel.h"
+
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+namespace sdf {
+namespace {
+
+// Intersection context extended with what the callbacks need per ray
+// (Embree passes the context pointer through unchanged).
+struct TraceContext {
+  RTCIntersectContext embree;
+  float cone_width, cone_spread;
+  TraceCounters* counters;
+};
+
+Ray ray_from_embree(const RTCRay& r, const TraceContext* tc) {
+  Ray ray = make_ray(make_f3(r.org_x, r.org_y, r.org_z), make_f3(r.dir_x, r.dir_y, r.dir_z), r.tnear, r.tfar);
+  ray.cone_width = tc->cone_width;
+  ray.cone_spread = tc->cone_spread;
+  return ray;
+}
+
+void bounds_callback(const RTCBoundsFunctionArguments* args) {
+  auto* g = static_cast<const EmbreeAccel::GeometryData*>(args->geometryUserPtr);
+  const PackedPrimitive& prim = g->prims[g->prim_index[args->primID]];
+  float3 lo, hi;
+  primitive_bounds(g->params->de_kind, prim, g->params->disp, lo, hi);
+  RTCBounds* b = args->bounds_o;
+  b->lower_x = lo.x;
+  b->lower_y = lo.y;
+  b->lower_z = lo.z;
+  b->upper_x = hi.x;
+  b->upper_y = hi.y;
+  b->upper_z = hi.z;
+}
+
+void intersect_callback(const RTCIntersectFunctionNArguments* args) {
+  if (args->N != 1 || !args->valid[0]) return;  // only rtcIntersect1 is used
+  auto* g = static_cast<const EmbreeAccel::GeometryData*>(args->geometryUserPtr);
+  auto* tc = reinterpret_cast<TraceContext*>(args->context);
+  RTCRayHit* rh = reinterpret_cast<RTCRayHit*>(args->rayhit);
+  const PackedPrimitive& prim = g->prims[g->prim_index[args->primID]];
+  Ray ray = ray_from_embree(rh->ray, tc);
+  MarchResult r = intersect_displaced_primitive(*g->params, prim, ray);
+  tc->counters->intersect_calls++;
+  tc->counters->march_steps += uint64_t(r.steps);
+  if (!r.hit) return;
+  float3 n = displaced_hit_normal(*g->params, prim, ray_at(ray, r.t));
+  rh->ray.tfar = r.t;
+  rh->hit.Ng_x = n.x;
+  rh->hit.Ng_y = n.y;
+  rh->hit.Ng_z = n.z;
+  rh->hit.u = 0.0f;
+  rh->hit.v = 0.0f;
+  rh->hit.primID = args->primID;
+  rh->hit.geomID = args->geomID;
+  rh->hit.instID[0] = args->context->instID[0];
+}
+
+void occluded_callback(const RTCOccludedFunctionNArguments* args) {
+  if (args->N != 1 || !args->valid[0]) return;
+  auto* g = static_cast<const EmbreeAccel::GeometryData*>(args->geometryUserPtr);
+  auto* tc = reinterpret_cast<TraceContext*>(args->context);
+  RTCRay* rr = reinterpret_cast<RTCRay*>(args->ray);
+  const PackedPrimitive& prim = g->prims[g->prim_index[args->primID]];
+  Ray ray = ray_from_embree(*rr, tc);
+  MarchResult r = intersect_displaced_primitive(*g->params, prim, ray);
+  tc->counters->intersect_calls++;
+  tc->counters->march_steps += uint64_t(r.steps);
+  if (r.hit) rr->tfar = -std::numeric_limits<float>::infinity();
+}
+
+bool memory_monitor(void* user, ssize_t bytes, bool /*post*/) {
+  static_cast<std::atomic<int64_t>*>(user)->fetch_add(int64_t(bytes));
+  return true;
+}
+
+void init_context(TraceContext& tc, const Ray& ray, TraceCounters* counters) {
+  rtcInitIntersectContext(&tc.embree);
+  tc.cone_width = ray.cone_width;
+  tc.cone_spread = ray.cone_spread;
+  tc.counters = counters;
+}
+
+void init_embree_ray(RTCRay& r, const Ray& ray) {
+  r.org_x = ray.origin.x;
+  r.org_y = ray.origin.y;
+  r.org_z = ray.origin.z;
+  r.dir_x = ray.dir.x;
+  r.dir_y = ray.dir.y;
+  r.dir_z = ray.dir.z;
+  r.tnear = ray.tmin;
+  r.tfar = ray.tmax;
+  r.time = 0.0f;
+  r.mask = 0xffffffffu;
+  r.id = 0;
+  r.flags = 0;
+}
+
+}  // namespace
+
+MarchSettings default_march_settings(const Bounds& bounds, const DisplacementParams& d, int strategy) {
+  MarchSettings ms;
+  ms.lipschitz = 1.0f + d.lipschitz;
+  float magnitude = std::max(max_component(abs(bounds.lo)), max_component(abs(bounds.hi)));
+  // Below this the float positions themselves are uncertain.
+  ms.abs_eps = 1e-6f * bounds.diagonal() + 4e-7f * magnitude;
+  ms.cone_fraction = 0.5f;  // half a pixel footprint
+  ms.relax = strategy == SDF_STRATEGY_FAST ? 1.6f : 1.0f;
+  ms.max_steps = 1024;
+  return ms;
+}
+
+EmbreeAccel::EmbreeAccel(const PackedScene& packed, RenderMode mode, const IntersectParams& params)
+    : packed_(packed), mode_(mode), params_(params) {
+  device_ = rtcNewDevice(nullptr);
+  if (!device_) throw std::runtime_error("Embree: cannot create a device (error " +
+                                         std::to_string(int(rtcGetDeviceError(nullptr))) + ")");
+  rtcSetDeviceMemoryMonitorFunction(device_, memory_monitor, &device_bytes_);
+  scene_ = rtcNewScene(device_);
+  rtcSetSceneBuildQuality(scene_, RTC_BUILD_QUALITY_HIGH);
+
+  std::vector<uint32_t> displaced, plain;
+  for (uint32_t i = 0; i < packed.prims.size(); ++i) {
+    bool march = mode == RenderMode::Sdf && prim_displaced(packed.prims[i]);
+    (march ? displaced : plain).push_back(i);
+  }
+  geometries_.reserve(2);
+  if (!displaced.empty()) add_user_geometry(displaced);
+  if (!plain.empty()) add_triangle_geometry(plain);
+  int64_t before_commit = device_bytes_.load();
+  rtcCommitScene(scene_);
+  RTCError err = rtcGetDeviceError(device_);
+  if (err != RTC_ERROR_NONE) throw std::runtime_error("Embree: scene build failed (error " +
+                                                      std::to_string(int(err)) + ")");
+  bvh_bytes_ = size_t(std::max<int64_t>(0, device_bytes_.load() - before_commit));
+}
+
+EmbreeAccel::~EmbreeAccel() {
+  if (scene_) rtcReleaseScene(scene_);
+  if (device_) rtcReleaseDevice(device_);
+}
+
+void EmbreeAccel::add_user_geometry(const std::vector<uint32_t>& prim_ids) {
+  RTCGeometry geom = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_USER);
+  geometries_.push_back(GeometryData{packed_.prims.data(), prim_ids, &params_});
+  geometry_displaced_.push_back(true);
+  rtcSetGeometryUserPrimitiveCount(geom, unsigned(prim_ids.size()));
+  rtcSetGeometryUserData(geom, &geometries_.back());
+  rtcSetGeometryBoundsFunction(geom, bounds_callback, nullptr);
+  rtcSetGeometryIntersectFunction(geom, intersect_callback);
+  rtcSetGeometryOccludedFunction(geom, occluded_callback);
+  rtcCommitGeometry(geom);
+  rtcAttachGeometryByID(scene_, geom, unsigned(geometries_.size() - 1));
+  rtcReleaseGeometry(geom);
+}
+
+void EmbreeAccel::add_triangle_geometry(const std::vector<uint32_t>& prim_ids) {
+  RTCGeometry geom = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_TRIANGLE);
+  geometries_.push_back(GeometryData{packed_.prims.data(), prim_ids, &params_});
+  geometry_displaced_.push_back(false);
+  // One extra float so Embree's 16-byte loads of the last vertex stay in bounds.
+  triangle_vertices_.assign(prim_ids.size() * 9 + 1, 0.0f);
+  triangle_indices_.resize(prim_ids.size() * 3);
+  for (size_t i = 0; i < prim_ids.size(); ++i) {
+    const PackedPrimitive& p = packed_.prims[prim_ids[i]];
+    for (int k = 0; k < 3; ++k) {
+      triangle_vertices_[i * 9 + 0 + k] = p.v0[k];
+      triangle_vertices_[i * 9 + 3 + k] = p.v1[k];
+      triangle_vertices_[i * 9 + 6 + k] = p.v2[k];
+    }
+    for (int k = 0; k < 3; ++k) triangle_indices_[i * 3 + k] = uint32_t(i * 3 + k);
+  }
+  rtcSetSharedGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, triangle_vertices_.data(), 0,
+                             3 * sizeof(float), prim_ids.size() * 3);
+  rtcSetSharedGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, triangle_indices_.data(), 0,
+                             3 * sizeof(uint32_t), prim_ids.size());
+  rtcCommitGeometry(geom);
+  rtcAttachGeometryByID(scene_, geom, unsigned(geometries_.size() - 1));
+  rtcReleaseGeometry(geom);
+}
+
+size_t EmbreeAccel::primitive_bytes() const {
+  return packed_.prims.size() * sizeof(PackedPrimitive) + triangle_vertices_.size() * sizeof(float) +
+         triangle_indices_.size() * sizeof(uint32_t);
+}
+
+float EmbreeAccel::hit_epsilon(float3 p, float t, Ray ray, bool displaced) const {
+  float eps = 16.0f * params_.march.abs_eps + 4e-7f * max_component(abs(p));
+  if (displaced) eps += 2.0f * march_tolerance(ray, params_.march, t);
+  return eps;
+}
+
+bool EmbreeAccel::intersect(Ray ray, SurfaceHit& hit, TraceCounters* counters) const {
+  TraceContext tc;
+  init_context(tc, ray, counters);
+  RTCRayHit rh;
+  init_embree_ray(rh.ray, ray);
+  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+  rh.hit.primID = RTC_INVALID_GEOMETRY_ID;
+  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  rtcIntersect1(scene_, &tc.embree, &rh);
+  counters->rays++;
+  if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return false;
+  const GeometryData& g = geometries_[rh.hit.geomID];
+  hit.t = rh.ray.tfar;
+  hit.prim = g.prim_index[rh.hit.primID];
+  hit.ng = normalize(make_f3(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z));
+  bool displaced = geometry_displaced_[rh.hit.geomID];
+  hit.eps = hit_epsilon(ray_at(ray, hit.t), hit.t, ray, displaced);
+  return true;
+}
+
+bool EmbreeAccel::occluded(Ray ray, TraceCounters* counters) const {
+  TraceContext tc;
+  init_context(tc, ray, counters);
+  RTCRay r;
+  init_embree_ray(r, ray);
+  rtcOccluded1(scene_, &tc.embree, &r);
+  counters->rays++;
+  return r.tfar < 0.0f;
+}
+
+float3 EmbreeAccel::shading_normal(const SurfaceHit& hit, float3 p) const {
+  const PackedPrimitive& prim = packed_.prims[hit.prim];
+  bool displaced = mode_ == RenderMode::Sdf && prim_displaced(prim);
+  if (displaced) return field_shading_normal(params_.de_kind, prim, params_.disp, p, hit.ng);
+  if (!prim_has_normals(prim)) return hit.ng;
+  // Plain triangle: interpolate the vertex normals at the hit's barycentrics.
+  TriangleClosest c = triangle_closest_point(p, prim_v0(prim), prim_v1(prim), prim_v2(prim));
+  float3 n = decode_octahedral(prim.n0) * c.wa + decode_octahedral(prim.n1) * c.wb +
+             decode_octahedral(prim.n2) * c.wc;
+  if (!(dot(n, n) > 1e-12f)) return hit.ng;
+  n = normalize(n);
+  return dot(n, hit.ng) >= 0.0f ? n : -n;
+}
+
+}  // namespace sdf
