@@ -46,6 +46,9 @@ file(GLOB SDF_APP_SOURCES CONFIGURE_DEPENDS kernel/app/*.cpp bench/*.cpp)
 add_executable(sdfdisplace_cli ${SDF_APP_SOURCES})
 set_target_properties(sdfdisplace_cli PROPERTIES OUTPUT_NAME sdfdisplace)
 target_link_libraries(sdfdisplace_cli PRIVATE sdf_kernel CLI11::CLI11)
+target_include_directories(sdfdisplace_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(sdfdisplace_cli PRIVATE
+  SDF_DEFAULT_MODELS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../shared/data/models")
 
 if(SDF_BUILD_PYTHON)
   add_subdirectory(bindings)

@@ -34,7 +34,7 @@ DisplacementParams make_displacement_params(const DisplacementOptions& o) {
 }
 
 int parse_de_name(const std::string& name) {
-  int de = de_kind_from_name(name);
+  int de = distance_kind_from_name(name);
   if (de < 0) throw std::invalid_argument("--de: unknown distance estimator '" + name +
                                           "' (use triangle, sphere or box)");
   return de;

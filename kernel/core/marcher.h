@@ -49,6 +49,51 @@ SDF_DEVICE void march_refine(int de_kind, const SDF_GLOBAL PackedPrimitive& prim
   result.hit = true;
 }
 
+// Golden-section search for the minimum of s * F on [ta, tb]. A negative
+// minimum brackets a root (refined); one within abs_eps of zero is a touch
+// of a zero-thickness sheet, reported as a hit there.
+SDF_DEVICE bool march_find_dip(int de_kind, const SDF_GLOBAL PackedPrimitive& prim, const DisplacementParams& d,
+                               Ray ray, float s, float ta, float tb, const MarchSettings& ms,
+                               SDF_PRIVATE MarchResult& result) {
+  const float g = 0.381966f;
+  float fa = field_eval(de_kind, prim, d, ray_at(ray, ta));
+  float x1 = ta + g * (tb - ta), x2 = tb - g * (tb - ta);
+  float f1 = s * field_eval(de_kind, prim, d, ray_at(ray, x1));
+  float f2 = s * field_eval(de_kind, prim, d, ray_at(ray, x2));
+  result.steps += 3;
+  for (int i = 0; i < 24 && tb - ta > ms.abs_eps; ++i) {
+    float fmin = fminf(f1, f2);
+    if (fmin < 0.0f) {
+      float tm = f1 < f2 ? x1 : x2;
+      march_refine(de_kind, prim, d, ray, s, ta, fa, tm, s * fmin, ms.abs_eps, result);
+      return true;
+    }
+    if (f1 < f2) {
+      tb = x2;
+      x2 = x1;
+      f2 = f1;
+      x1 = ta + g * (tb - ta);
+      f1 = s * field_eval(de_kind, prim, d, ray_at(ray, x1));
+    } else {
+      fa = s * f1;
+      ta = x1;
+      x1 = x2;
+      f1 = f2;
+      x2 = tb - g * (tb - ta);
+      f2 = s * field_eval(de_kind, prim, d, ray_at(ray, x2));
+    }
+    result.steps++;
+  }
+  float fmin = fminf(f1, f2);
+  if (fmin < 0.0f || fmin <= ms.abs_eps) {
+    result.t = f1 < f2 ? x1 : x2;
+    result.t_err = tb - ta;
+    result.hit = true;
+    return true;
+  }
+  return false;
+}
+
 // First zero of F_i in [t0, t1]. The caller clips [t0, t1] to the region
 // that holds the primitive's zero set and to the ray's current closest hit.
 SDF_DEVICE MarchResult march_primitive(int de_kind, const SDF_GLOBAL PackedPrimitive& prim,
@@ -71,6 +116,7 @@ SDF_DEVICE MarchResult march_primitive(int de_kind, const SDF_GLOBAL PackedPrimi
   float inv_l = 1.0f / ms.lipschitz;
   float omega = ms.relax;
   float t_prev = t, f_prev = f, radius_prev = s * f * inv_l;
+  float t_prev2 = t, f_prev2 = f;
   while (result.steps < ms.max_steps) {
     float radius = s * f * inv_l;  // no zero closer than this (Lipschitz bound)
     // Over-relaxation is kept only while consecutive safe spheres overlap;
@@ -82,7 +128,11 @@ SDF_DEVICE MarchResult march_primitive(int de_kind, const SDF_GLOBAL PackedPrimi
       omega = 1.0f;
     }
     if (t >= t1) return result;
-    float step = fmaxf(radius * omega, march_tolerance(ray, ms, t));
+    float tol = march_tolerance(ray, ms, t);
+    bool min_step = radius * omega < tol;
+    float step = min_step ? tol : radius * omega;
+    t_prev2 = t_prev;
+    f_prev2 = f_prev;
     t_prev = t;
     f_prev = f;
     radius_prev = radius;
@@ -99,6 +149,12 @@ SDF_DEVICE MarchResult march_primitive(int de_kind, const SDF_GLOBAL PackedPrimi
       }
       march_refine(de_kind, prim, d, ray, s, t_prev, f_prev, t, f, ms.abs_eps, result);
       return result;
+    }
+    // A minimum step can pass over a sliver of the solid thinner than the
+    // step (where the shell pinches to zero thickness): when F turned from
+    // falling to rising, look for the minimum in between.
+    if (min_step && s * f > s * f_prev && s * f_prev < s * f_prev2 && t_prev > t_prev2) {
+      if (march_find_dip(de_kind, prim, d, ray, s, t_prev2, t, ms, result)) return result;
     }
   }
   return result;  // step cap: no hit reported

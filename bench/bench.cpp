@@ -1,0 +1,170 @@
+// `sdfdisplace bench`: triangles mode against sdf mode on real models, in
+// one process, as ratios within the same run (medians of several runs).
+#include <sys/resource.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "app/cli_options.h"
+#include "app/commands.h"
+#include "scene/displacement_names.h"
+#include "scene/gltf_loader.h"
+#include "scene/mesh_ops.h"
+
+namespace sdf {
+namespace {
+
+struct BenchOptions {
+  std::string models_dir = SDF_DEFAULT_MODELS_DIR;
+  std::vector<std::string> models = {"suzanne", "stanford-bunny", "fandisk"};
+  int runs = 3;
+  std::string size = "640x480";
+  int spp = 4;
+  int bounces = 3;
+  int threads = 0;
+  std::string strategy = "fast";
+  std::string json_path;
+  int suzanne_target = 15000;  // triangles after flat subdivision
+};
+
+struct BenchCase {
+  std::string name;
+  RenderMode mode;
+  std::string op;
+  float amplitude;  // fraction of the bounding-box diagonal
+};
+
+// Wavelength 5% of the diagonal; amplitudes 0.3% ("small") and 1.2% ("large").
+const std::vector<BenchCase> kCases = {
+    {"triangles", RenderMode::Triangles, "none", 0.0f}, {"sdf scale 0", RenderMode::Sdf, "none", 0.0f},
+    {"sinxyz small", RenderMode::Sdf, "sinxyz", 0.003f}, {"sinxyz large", RenderMode::Sdf, "sinxyz", 0.012f},
+    {"fbm small", RenderMode::Sdf, "fbm", 0.003f},       {"fbm large", RenderMode::Sdf, "fbm", 0.012f},
+};
+constexpr float kWavelengthFraction = 0.05f;
+
+// Peak resident memory since the last reset, in bytes (Linux).
+size_t peak_rss_bytes() {
+  std::ifstream status("/proc/self/status");
+  std::string line;
+  while (std::getline(status, line))
+    if (line.rfind("VmHWM:", 0) == 0) return size_t(std::stoull(line.substr(6))) * 1024;
+  return 0;
+}
+void reset_peak_rss() { std::ofstream("/proc/self/clear_refs") << "5"; }
+
+// freq is radians per unit for sinxyz (period 2 pi / freq) and noise cells
+// per unit for the noise operators (feature size 1 / freq).
+float freq_for_wavelength(int op, float wavelength) {
+  return op == SDF_OP_SINXYZ ? 2.0f * SDF_PI / wavelength : 1.0f / wavelength;
+}
+
+DisplacementParams case_displacement(const BenchCase& c, float diagonal) {
+  if (c.op == "none") return make_displacement(SDF_OP_NONE, 0.0f, 1.0f, 1, 2.0f, 0.5f, -1.0f, 0);
+  float wavelength = kWavelengthFraction * diagonal;
+  int op = displacement_op_from_name(c.op);
+  return make_displacement(op, c.amplitude * diagonal, freq_for_wavelength(op, wavelength), 4,
+                           2.0f, 0.5f, -1.0f, 0);
+}
+
+Scene load_bench_scene(const BenchOptions& o, const std::string& model) {
+  Scene scene = load_gltf(o.models_dir + "/" + model + ".glb");
+  if (model == "suzanne") {
+    for (Mesh& m : scene.meshes) {
+      int levels = 0;
+      while (m.triangle_count() * (size_t(1) << (2 * (levels + 1))) <= size_t(o.suzanne_target) * 5 / 4) ++levels;
+      m = subdivide_flat(m, levels);
+    }
+  }
+  return scene;
+}
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+int run_bench(const BenchOptions& o) {
+  RenderSettings s;
+  parse_size(o.size, s.width, s.height);
+  s.spp = o.spp;
+  s.bounces = o.bounces;
+  s.threads = o.threads;
+  s.strategy = parse_strategy(o.strategy);
+  nlohmann::json report = nlohmann::json::array();
+  std::printf("%-15s %-13s %7s %9s %8s %9s %9s %10s %10s %10s %7s\n", "model", "case", "tris", "seconds",
+              "Mrays/s", "steps/ray", "calls/ray", "prim", "bvh", "peak RSS", "ratio");
+  for (const std::string& model : o.models) {
+    Scene scene = load_bench_scene(o, model);
+    float diagonal = scene.bounds().diagonal();
+    double triangles_seconds = 0.0;
+    for (const BenchCase& c : kCases) {
+      RenderSettings cs = s;
+      cs.mode = c.mode;
+      DisplacementParams d = case_displacement(c, diagonal);
+      std::vector<double> seconds;
+      Image img;
+      reset_peak_rss();
+      for (int r = 0; r < o.runs; ++r) {
+        img = render(scene, cs, d);
+        seconds.push_back(img.stats.seconds);
+      }
+      double med = median(seconds);
+      if (c.mode == RenderMode::Triangles) triangles_seconds = med;
+      const RenderStats& st = img.stats;
+      double rays = double(std::max<uint64_t>(st.rays, 1));
+      double ratio = triangles_seconds > 0.0 ? med / triangles_seconds : 0.0;
+      size_t rss = peak_rss_bytes();
+      std::printf("%-15s %-13s %7zu %9.3f %8.2f %9.2f %9.2f %10s %10s %10s %6.2fx\n", model.c_str(),
+                  c.name.c_str(), scene.triangle_count(), med, rays / med * 1e-6, double(st.march_steps) / rays,
+                  double(st.intersect_calls) / rays, format_bytes(st.primitive_bytes).c_str(),
+                  format_bytes(st.bvh_bytes).c_str(), format_bytes(rss).c_str(), ratio);
+      std::fflush(stdout);
+      report.push_back({{"model", model},
+                        {"case", c.name},
+                        {"triangles", scene.triangle_count()},
+                        {"scale", d.scale},
+                        {"freq", d.freq},
+                        {"seconds_median", med},
+                        {"seconds_runs", seconds},
+                        {"rays", st.rays},
+                        {"rays_per_second", rays / med},
+                        {"march_steps_per_ray", double(st.march_steps) / rays},
+                        {"intersect_calls_per_ray", double(st.intersect_calls) / rays},
+                        {"primitive_bytes", st.primitive_bytes},
+                        {"bvh_bytes", st.bvh_bytes},
+                        {"peak_rss_bytes", rss},
+                        {"ratio_to_triangles", ratio}});
+    }
+  }
+  if (!o.json_path.empty()) {
+    std::ofstream out(o.json_path);
+    if (!out) throw std::runtime_error("cannot write " + o.json_path);
+    out << report.dump(2) << "\n";
+  }
+  return 0;
+}
+
+}  // namespace
+
+void register_bench_command(CLI::App& app, std::function<int()>& action) {
+  auto o = std::make_shared<BenchOptions>();
+  CLI::App* cmd = app.add_subcommand("bench", "Benchmark sdf mode against native triangles on real models");
+  cmd->add_option("--models-dir", o->models_dir, "Folder with the .glb models")->capture_default_str();
+  cmd->add_option("--models", o->models, "Model names (files MODEL.glb)")->capture_default_str();
+  cmd->add_option("--runs", o->runs, "Runs per case (the median is reported)")->capture_default_str()
+      ->check(CLI::Range(1, 100));
+  cmd->add_option("--size", o->size, "Image size WIDTHxHEIGHT")->capture_default_str();
+  cmd->add_option("--spp", o->spp, "Samples per pixel")->capture_default_str();
+  cmd->add_option("--bounces", o->bounces, "Maximum path bounces")->capture_default_str();
+  cmd->add_option("--threads", o->threads, "Worker threads (0: all cores)")->capture_default_str();
+  cmd->add_option("--strategy", o->strategy, "fast or reference")->capture_default_str();
+  cmd->add_option("--json", o->json_path, "Also write the results as JSON to this file");
+  cmd->callback([o, &action] { action = [o] { return run_bench(*o); }; });
+}
+
+}  // namespace sdf
