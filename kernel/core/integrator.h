@@ -1,0 +1,222 @@
+// Unidirectional path tracing with next-event estimation (NEE) and multiple
+// importance sampling (MIS, power heuristic), shared by every backend.
+//
+// One call computes one sample of one pixel. The loop is iterative (no
+// recursion, as GPUs need) and the backend supplies the tracer, duck-typed:
+//
+//   bool   intersect(Ray ray, SDF_PRIVATE SurfaceHit& hit) const;  // closest hit in (tmin, tmax)
+//   bool   occluded(Ray ray) const;                               // any hit in (tmin, tmax)
+//   float3 shading_normal(SurfaceHit hit, float3 p) const;        // unit, any orientation
+//
+// Path structure. Segment 0 is the camera ray; at the vertex where segment s
+// ends the path adds the vertex's emission (MIS-weighted against NEE for
+// s > 0), and if s < bounces it adds NEE (one light, one shadow ray) and
+// samples the BSDF for segment s + 1. So `bounces` counts segments after the
+// primary hit, NEE and BSDF hits end at the same path length, and bounces = 0
+// renders emission and background only. Russian roulette starts after three
+// bounces (s >= 3), with survival max(throughput) capped at 0.95.
+//
+// MIS pairs. Area lights, emissive prims and the environment map can be
+// reached by both strategies and are weighted by the power heuristic on
+// solid-angle pdfs (the light's pdf times its selection probability against
+// the BSDF's mixture pdf). Point, spot and sun lights are NEE only (weight
+// 1); a constant environment is BSDF only (a uniform-sphere NEE would only
+// add variance to what cosine sampling already does well).
+//
+// Surfaces. ng is turned to the side the ray came from; the shading normal
+// is turned to ng's side and replaced by ng where wo is below it. NEE skips
+// lights below the geometric surface, and a BSDF sample that the shading
+// normal sends below ng ends the path: both would leak light through the
+// surface (the energy of the rejected samples is lost, a small darkening at
+// grazing angles on coarse smooth-shaded meshes, never black pixels). There
+// is no transmission, so every ray leaves on the ng side.
+//
+// Epsilons. Secondary and shadow rays start at p + ng * eps with tmin = 0,
+// where eps is the tracer's tolerance at the hit (floored at 1e-7 of the
+// scene size, the float resolution of positions there); shadow rays stop at
+// dist * (1 - 1e-4) - eps, so they neither hit the surface they leave nor the
+// emitter they aim at. Rays carry the pixel cone: width + spread * t at each
+// hit, the spread unchanged (no curvature term).
+//
+// Emission is two-sided for prims (prim_emission is radiance on both faces,
+// glTF materials being usually double-sided for lights) and one-sided for area
+// lights. Output radiance is forced finite: a NaN or Inf sample becomes 0.
+#pragma once
+#include "bsdf.h"
+#include "camera.h"
+#include "kernel_data.h"
+#include "lights.h"
+#include "math.h"
+#include "primitive.h"
+#include "sampling.h"
+#include "surface_hit.h"
+
+#define SDF_RR_START_BOUNCE 3
+#define SDF_RR_MAX_SURVIVAL 0.95f
+// Random dimensions: 2 for the pixel jitter, then a fixed block per vertex.
+#define SDF_RNG_DIM_PIXEL 0u
+#define SDF_RNG_DIM_VERTEX 2u
+#define SDF_RNG_DIMS_PER_VERTEX 8u
+
+struct PathSample {
+  float3 radiance;  // this sample's estimate of the pixel's radiance
+  float alpha;      // 1 where the camera ray hit a surface, 0 where it saw the background
+  float depth;      // ray distance of the primary hit, +inf for none
+  float3 normal;    // geometric normal of the primary hit, facing the camera; 0 for none
+  float3 albedo;    // base colour of the primary hit; 0 for none
+  int32_t prim;     // primitive index of the primary hit, -1 for none
+};
+
+SDF_DEVICE bool is_finite3(float3 v) {
+  // fabsf(NaN) <= x is false, so this catches NaN and both infinities.
+  return fabsf(v.x) <= SDF_FLT_MAX && fabsf(v.y) <= SDF_FLT_MAX && fabsf(v.z) <= SDF_FLT_MAX;
+}
+
+// Emission of the area lights whose front faces the ray crosses before
+// t_end, MIS-weighted against NEE unless this is a camera ray (bsdf_pdf <= 0).
+SDF_DEVICE float3 area_lights_along(const SDF_GLOBAL KernelData& kd, Ray ray, float t_end, float bsdf_pdf,
+                                    float p_select) {
+  float3 sum = make_f3(0.0f);
+  for (uint32_t i = 0u; i < kd.light_count; ++i) {
+    const SDF_GLOBAL KernelLight& l = kd.lights[i];
+    float t, cos_l;
+    if (!area_light_intersect(l, ray, t_end, t, cos_l)) continue;
+    float w = bsdf_pdf > 0.0f ? power_heuristic(bsdf_pdf, p_select * area_light_pdf(l, t, cos_l)) : 1.0f;
+    sum += light_emission(l) * w;
+  }
+  return sum;
+}
+
+// NEE from p: picks one source uniformly (kernel_data.h), samples it, traces
+// the shadow ray and returns its MIS-weighted contribution (not yet times the
+// path throughput).
+template <class Tracer>
+SDF_DEVICE float3 sample_direct(const SDF_GLOBAL KernelData& kd, const Tracer& tracer,
+                                const SDF_PRIVATE BsdfParams& bp, float3 p, float3 ng, float3 ns, float3 wo,
+                                float eps, Ray cone, SDF_PRIVATE RngState& rng) {
+  float u_select = rng_next_float(rng);
+  float u_emitter = rng_next_float(rng);
+  float2 u = rng_next_float2(rng);
+  uint32_t n = nee_source_count(kd);
+  if (n == 0u) return make_f3(0.0f);
+  uint32_t k = uint32_t(u_select * float(n));
+  k = k < n - 1u ? k : n - 1u;
+  bool has_emitters = kd.emitters.count > 0u && kd.emitters.total_weight > 0.0f;
+  LightSample ls;
+  bool ok;
+  if (k < kd.light_count) {
+    ok = light_sample(kd.lights[k], p, u, ls);
+  } else if (has_emitters && k == kd.light_count) {
+    ok = emitter_sample(kd.emitters, kd.prims, p, u_emitter, u, ls);
+  } else {
+    ok = env_sample(kd.env, u, ls);
+  }
+  if (!ok || !(dot(ls.wi, ng) > 0.0f)) return make_f3(0.0f);
+  float3 f = bsdf_eval(bp, ns, wo, ls.wi);
+  if (!(max_component(f) > 0.0f)) return make_f3(0.0f);
+  float tmax = ls.dist < SDF_FLT_MAX ? ls.dist * (1.0f - 1e-4f) - eps : SDF_FLT_MAX;
+  if (!(tmax > 0.0f)) return make_f3(0.0f);
+  Ray shadow = make_ray(p + ng * eps, ls.wi, 0.0f, tmax);
+  shadow.cone_width = cone.cone_width;
+  shadow.cone_spread = cone.cone_spread;
+  if (tracer.occluded(shadow)) return make_f3(0.0f);
+  float p_select = 1.0f / float(n);
+  float w = ls.nee_only ? 1.0f : power_heuristic(p_select * ls.pdf, bsdf_pdf(bp, ns, wo, ls.wi));
+  return f * ls.weight * (w / p_select);
+}
+
+template <class Tracer>
+SDF_DEVICE PathSample integrate_sample(const SDF_GLOBAL KernelData& kd, const Tracer& tracer, int px, int py,
+                                       int sample_index) {
+  PathSample out;
+  out.radiance = make_f3(0.0f);
+  out.alpha = 0.0f;
+  out.depth = SDF_INF;
+  out.normal = make_f3(0.0f);
+  out.albedo = make_f3(0.0f);
+  out.prim = -1;
+
+  RngState rng = rng_init(uint32_t(py) * uint32_t(kd.width) + uint32_t(px), uint32_t(sample_index), kd.seed);
+  rng_seek(rng, SDF_RNG_DIM_PIXEL);
+  float2 jitter = rng_next_float2(rng);
+  Ray ray = camera_generate_ray(kd.camera, px, py, kd.width, kd.height, jitter);
+
+  float3 radiance = make_f3(0.0f);
+  float3 beta = make_f3(1.0f);  // path throughput
+  float prev_pdf = 0.0f;        // solid-angle pdf of the BSDF sample that made `ray`; 0 for the camera ray
+  float p_select = nee_select_probability(kd);
+  float eps_floor = 1e-7f * kd.scene_scale;
+
+  for (int32_t s = 0;; ++s) {
+    SurfaceHit hit;
+    hit.t = 0.0f;
+    hit.prim = 0u;
+    hit.ng = make_f3(0.0f, 0.0f, 1.0f);
+    hit.eps = 0.0f;
+    bool found = tracer.intersect(ray, hit);
+    if (found && (!(hit.t >= 0.0f && hit.t <= SDF_FLT_MAX) || hit.prim >= kd.prim_count))
+      break;  // a broken hit (NaN distance, bad index): end the path rather than read garbage
+    float t_end = found ? hit.t : ray.tmax;
+    if (kd.light_count > 0u) radiance += beta * area_lights_along(kd, ray, t_end, prev_pdf, p_select);
+
+    if (!found) {
+      float w = prev_pdf > 0.0f ? power_heuristic(prev_pdf, p_select * env_pdf(kd.env, ray.dir)) : 1.0f;
+      radiance += beta * env_eval(kd.env, ray.dir) * w;
+      break;
+    }
+
+    const SDF_GLOBAL PackedPrimitive& prim = kd.prims[hit.prim];
+    float3 p = ray_at(ray, hit.t);
+    float3 wo = -ray.dir;
+    float3 ng = dot(hit.ng, wo) < 0.0f ? -hit.ng : hit.ng;
+    float3 ns = tracer.shading_normal(hit, p);
+    if (dot(ns, ng) < 0.0f) ns = -ns;
+    if (!(dot(ns, wo) > 0.0f) || !(fabsf(dot(ns, ns) - 1.0f) < 1e-2f)) ns = ng;
+    BsdfParams bp = make_bsdf_params(prim_base_color(prim), prim_roughness(prim), prim_metallic(prim));
+
+    if (s == 0) {
+      out.alpha = 1.0f;
+      out.depth = hit.t;
+      out.normal = ng;
+      out.albedo = bp.base_color;
+      out.prim = int32_t(hit.prim);
+    }
+
+    float3 le = prim_emission(prim);
+    if (max_component(le) > 0.0f) {
+      float w = prev_pdf > 0.0f
+                    ? power_heuristic(prev_pdf, p_select * emitter_pdf(kd.emitters, prim, hit.t, ray.dir))
+                    : 1.0f;
+      radiance += beta * le * w;
+    }
+    if (s >= kd.bounces) break;
+
+    rng_seek(rng, SDF_RNG_DIM_VERTEX + uint32_t(s) * SDF_RNG_DIMS_PER_VERTEX);
+    float eps = fmaxf(hit.eps, eps_floor);
+    Ray cone = ray;  // the cone as it leaves this vertex
+    cone.cone_width = ray.cone_width + ray.cone_spread * hit.t;
+
+    radiance += beta * sample_direct(kd, tracer, bp, p, ng, ns, wo, eps, cone, rng);
+
+    float2 u = rng_next_float2(rng);
+    float u_lobe = rng_next_float(rng);
+    float u_rr = rng_next_float(rng);
+    float3 wi;
+    float pdf;
+    float3 w = bsdf_sample(bp, ns, wo, u, u_lobe, wi, pdf);
+    if (!(max_component(w) > 0.0f) || !(pdf > 0.0f) || !(dot(wi, ng) > 0.0f)) break;
+    beta *= w;
+    if (s >= SDF_RR_START_BOUNCE) {
+      float q = fminf(max_component(beta), SDF_RR_MAX_SURVIVAL);
+      if (!(u_rr < q)) break;
+      beta = beta / q;
+    }
+    prev_pdf = pdf;
+    ray = make_ray(p + ng * eps, wi, 0.0f, SDF_FLT_MAX);
+    ray.cone_width = cone.cone_width;
+    ray.cone_spread = cone.cone_spread;
+  }
+
+  out.radiance = is_finite3(radiance) ? radiance : make_f3(0.0f);
+  return out;
+}

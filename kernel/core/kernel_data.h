@@ -1,0 +1,51 @@
+// Everything the integrator reads about a scene, as plain pointers and
+// counts. One layout for every backend: the host fills it (on the CPU,
+// kernel_data_builder.cpp points it into a KernelDataStorage); a GPU backend
+// copies the arrays to device memory and rewrites the pointers.
+//
+// Nothing here owns memory, so a KernelData is cheap to copy and pass to
+// kernels by value or by reference; it must not outlive the arrays.
+#pragma once
+#include "camera.h"
+#include "lights.h"
+#include "primitive.h"
+
+struct KernelData {
+  // Geometry: the packed primitives the tracer's hits index (SurfaceHit::prim).
+  const SDF_GLOBAL PackedPrimitive* prims;
+  uint32_t prim_count;
+
+  // Analytic lights: point, spot, sun, area (lights.h).
+  const SDF_GLOBAL KernelLight* lights;
+  uint32_t light_count;
+
+  // Emissive prims that NEE samples, with their power CDF.
+  KernelEmitters emitters;
+
+  // Background radiance for rays that escape, and its importance sampling.
+  KernelEnvironment env;
+
+  KernelCamera camera;
+
+  int32_t bounces;        // max path segments after the primary hit (0: emission and background only)
+  int32_t width, height;  // image size in pixels (the camera's aspect follows it)
+  uint32_t seed;          // decorrelates renders: the RNG hashes it with pixel and sample
+  float scene_scale;      // bounding-box diagonal of the scene (world units), > 0: the scale for epsilons
+};
+
+// Light selection for next-event estimation: one choice, uniform over the
+// analytic lights, then "the emissive prims" as one light if there are any,
+// then the environment map if it is sampled. Uniform is crude (a dim fill
+// light gets as many shadow rays as the sun) but needs no power estimate for
+// lights whose power depends on the scene's extent (sun, environment); the
+// emissive prims among themselves are chosen by power.
+SDF_DEVICE uint32_t nee_source_count(const SDF_GLOBAL KernelData& kd) {
+  return kd.light_count + (kd.emitters.count > 0u && kd.emitters.total_weight > 0.0f ? 1u : 0u) +
+         (kd.env.sampled != 0 ? 1u : 0u);
+}
+
+// Probability that NEE picks any one given source (the same for all).
+SDF_DEVICE float nee_select_probability(const SDF_GLOBAL KernelData& kd) {
+  uint32_t n = nee_source_count(kd);
+  return n > 0u ? 1.0f / float(n) : 0.0f;
+}
