@@ -31,13 +31,27 @@ PackedPrimitive make_prim(float3 a, float3 b, float3 c) {
 }
 
 // The brute force: F sampled every `step` over [t_begin, t_end], the first
-// sign change bisected to full float precision. Knows nothing of prisms,
-// Lipschitz bounds or the marcher's tolerances.
+// sign change bisected to full float precision. Knows nothing of prisms, the
+// marcher's Lipschitz constants or tolerances; it only skips stretches where
+// the triangle distance alone (exact, 1-Lipschitz) exceeds r + H, where
+// F > 0 whatever h is (|h| <= H is tested on its own in test_displacement).
 double brute_first_root(const PackedPrimitive& prim, const DisplacementParams& d, Ray ray, double t_begin,
                         double t_end, double step) {
   auto f = [&](double t) { return double(field_eval(SDF_DE_TRIANGLE, prim, d, ray_at(ray, float(t)))); };
+  auto gap = [&](double t) {
+    return double(ud_triangle(ray_at(ray, float(t)), prim_v0(prim), prim_v1(prim), prim_v2(prim))) -
+           double(d.offset + d.bound);
+  };
   double ta = t_begin, fa = f(t_begin);
-  for (double tb = step; ta < t_end; tb += step) {
+  for (double tb = t_begin + step; ta < t_end;) {
+    double g = gap(tb);
+    if (g > step) {
+      tb += g;
+      ta = tb;
+      fa = f(ta);
+      tb += step;
+      continue;
+    }
     double fb = f(tb);
     if ((fa > 0.0) != (fb > 0.0)) {
       for (int i = 0; i < 60; ++i) {
@@ -54,6 +68,7 @@ double brute_first_root(const PackedPrimitive& prim, const DisplacementParams& d
     }
     ta = tb;
     fa = fb;
+    tb += step;
   }
   return -1.0;
 }
@@ -65,7 +80,7 @@ bool sign_change_near(const PackedPrimitive& prim, const DisplacementParams& d, 
 }
 
 struct Tally {
-  std::atomic<int> misses{0}, false_hits{0}, brute_missed{0}, bad_dt{0};
+  std::atomic<int> misses{0}, false_hits{0}, brute_missed{0}, touches{0}, bad_dt{0};
   double worst_dt = 0.0;
 };
 
@@ -89,6 +104,7 @@ void compare(const PackedPrimitive& prim, const DisplacementParams& d, Ray ray, 
     // An earlier root than the sampling found: real (a sliver thinner than
     // the sampling step) or false.
     if (sign_change_near(prim, d, ray, m.t, 1e-5f)) tally.brute_missed++;
+    else if (std::fabs(field_eval(SDF_DE_TRIANGLE, prim, d, ray_at(ray, m.t))) <= 1e-5f) tally.touches++;
     else tally.false_hits++;
     return;
   }
@@ -161,8 +177,11 @@ void check_operator(const Case& c, int rays, uint32_t seed) {
     EXPECT_EQ(tally[s].false_hits.load(), 0) << c.name << " " << strategy;
     EXPECT_EQ(tally[s].bad_dt.load(), 0) << c.name << " " << strategy << " worst |dt| " << tally[s].worst_dt;
     EXPECT_LE(tally[s].brute_missed.load(), total / 1000) << c.name << " " << strategy;
-    std::printf("  %-7s %-9s: %d rays, %d hit, worst |dt| %.2e, sampling stepped over %d thin roots\n", c.name,
-                strategy, total, hits.load(), tally[s].worst_dt, tally[s].brute_missed.load());
+    // Grazing rays that touch the surface within the root precision.
+    EXPECT_LE(tally[s].touches.load(), total / 1000) << c.name << " " << strategy;
+    std::printf("  %-7s %-9s: %d rays, %d hit, worst |dt| %.2e, sampling stepped over %d thin roots, %d touches\n",
+                c.name, strategy, total, hits.load(), tally[s].worst_dt, tally[s].brute_missed.load(),
+                tally[s].touches.load());
   }
 }
 

@@ -82,7 +82,7 @@ TEST(Render, CancelFromProgress) {
 TEST(Render, TimeLimitKeepsFinishedSamples) {
   sdf::Scene scene = suzanne();
   sdf::RenderSettings s = small_settings();
-  s.spp = 100000;
+  s.spp = 60000;
   s.time_limit = 0.5;
   DisplacementParams d = make_displacement(SDF_OP_NONE, 0.0f, 1.0f, 1, 2.0f, 0.5f, -1.0f, 0);
   sdf::Image img = sdf::render(scene, s, d);

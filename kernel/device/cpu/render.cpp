@@ -139,8 +139,11 @@ Image render(const Scene& scene, const RenderSettings& settings, const Displacem
     lighting = &default_lighting;
   }
   KernelDataStorage storage;
+  // Displaced emitters are not their flat triangles: light sampling would be
+  // biased there, so only BSDF rays find them.
+  uint32_t no_light_sampling = settings.mode == RenderMode::Triangles ? 0u : uint32_t(SDF_PRIM_DISPLACED);
   build_kernel_data(*lighting, packed, camera, settings.width, settings.height, settings.bounces, settings.seed,
-                    storage);
+                    storage, no_light_sampling);
 
   Image img;
   img.width = settings.width;
