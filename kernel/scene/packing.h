@@ -1,5 +1,6 @@
 // Packing a host Scene into the flat arrays the backends read.
 #pragma once
+#include <string>
 #include <vector>
 
 #include "core/primitive.h"
@@ -17,6 +18,7 @@ struct PackedScene {
   std::vector<uint32_t> emissive_prims;  // indices of prims with non-zero emission
   Bounds bounds;
   size_t dropped_degenerate = 0;  // zero-area or non-finite triangles left out
+  std::vector<std::string> warnings;  // e.g. material ids out of range (each kind once)
 };
 
 // Fetches base colour, roughness, metallic and emission from the material

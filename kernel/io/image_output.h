@@ -1,0 +1,21 @@
+// Writing rendered images: EXR with every layer (linear) or 8-bit sRGB PNG.
+#pragma once
+#include <string>
+
+#include "device/cpu/render.h"
+
+namespace sdf {
+
+// Writes `image` to `path`, the format chosen by the extension (case-insensitive):
+//   .exr  one part, 32-bit float, zip: R,G,B,A (linear colour), Z (depth, +inf
+//         where nothing was hit), N.X,N.Y,N.Z (normal), albedo.R,albedo.G,albedo.B
+//         and prim_id as a 32-bit UINT channel holding the int32 bit pattern, so
+//         "no hit" (-1) reads as 4294967295 (and as 4.29e9 when read as float).
+//         A layer that is empty in `image` is left out.
+//   .png  8-bit RGBA: colour through the sRGB transfer and clamped to [0, 1];
+//         alpha clamped and stored straight (no transfer, no division).
+// Throws std::runtime_error naming the path for another extension, layers of
+// the wrong size or a failed write.
+void write_image(const Image& image, const std::string& path);
+
+}  // namespace sdf

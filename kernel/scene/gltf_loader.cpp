@@ -1,0 +1,514 @@
+// glTF 2.0 loader. tinygltf parses the file and decodes the images; this file
+// walks the node hierarchy, validates every accessor against its buffer before
+// reading (files are untrusted input) and flattens meshes to world space.
+// tinygltf comes from Debian's shared library: TINYGLTF_IMPLEMENTATION must not
+// be defined here (see the platform notes).
+#include "scene/gltf_loader.h"
+
+#include <tiny_gltf.h>
+
+#include <array>
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <set>
+
+#include "scene/texture.h"
+
+namespace sdf {
+
+namespace {
+
+// Column-major 4x4, the glTF convention (m[column * 4 + row]); double so deep
+// hierarchies do not accumulate float error.
+using Mat4 = std::array<double, 16>;
+
+Mat4 identity() { return {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1}; }
+
+Mat4 mul(const Mat4& a, const Mat4& b) {
+  Mat4 r{};
+  for (int c = 0; c < 4; ++c)
+    for (int i = 0; i < 4; ++i)
+      for (int k = 0; k < 4; ++k) r[c * 4 + i] += a[k * 4 + i] * b[c * 4 + k];
+  return r;
+}
+
+// Local transform: the matrix if given, else T * R * S.
+Mat4 local_transform(const tinygltf::Node& node) {
+  if (node.matrix.size() == 16) {
+    Mat4 m;
+    std::copy(node.matrix.begin(), node.matrix.end(), m.begin());
+    return m;
+  }
+  Mat4 m = identity();
+  if (node.rotation.size() == 4) {
+    double x = node.rotation[0], y = node.rotation[1], z = node.rotation[2], w = node.rotation[3];
+    const double n = std::sqrt(x * x + y * y + z * z + w * w);
+    if (n > 0) x /= n, y /= n, z /= n, w /= n;
+    // clang-format off
+    m = {1 - 2 * (y * y + z * z), 2 * (x * y + z * w),     2 * (x * z - y * w),     0,   // column 0
+         2 * (x * y - z * w),     1 - 2 * (x * x + z * z), 2 * (y * z + x * w),     0,   // column 1
+         2 * (x * z + y * w),     2 * (y * z - x * w),     1 - 2 * (x * x + y * y), 0,   // column 2
+         0,                       0,                       0,                       1};  // column 3
+    // clang-format on
+  }
+  if (node.scale.size() == 3)
+    for (int c = 0; c < 3; ++c)
+      for (int r = 0; r < 3; ++r) m[c * 4 + r] *= node.scale[size_t(c)];
+  if (node.translation.size() == 3)
+    for (int r = 0; r < 3; ++r) m[12 + r] = node.translation[size_t(r)];
+  return m;
+}
+
+float3 xform_point(const Mat4& m, float3 p) {
+  return make_f3(float(m[0] * p.x + m[4] * p.y + m[8] * p.z + m[12]),
+                 float(m[1] * p.x + m[5] * p.y + m[9] * p.z + m[13]),
+                 float(m[2] * p.x + m[6] * p.y + m[10] * p.z + m[14]));
+}
+float3 xform_dir(const Mat4& m, float3 d) {
+  return make_f3(float(m[0] * d.x + m[4] * d.y + m[8] * d.z), float(m[1] * d.x + m[5] * d.y + m[9] * d.z),
+                 float(m[2] * d.x + m[6] * d.y + m[10] * d.z));
+}
+double det3(const Mat4& m) {
+  return m[0] * (m[5] * m[10] - m[9] * m[6]) - m[4] * (m[1] * m[10] - m[9] * m[2]) +
+         m[8] * (m[1] * m[6] - m[5] * m[2]);
+}
+// Inverse transpose of the upper 3x3, up to a positive factor: the cofactor
+// matrix times sign(det). Normals are renormalised after, so the factor does not
+// matter, and a near-singular scale does not blow up.
+Mat4 normal_matrix(const Mat4& m) {
+  auto a = [&](int r, int c) { return m[c * 4 + r]; };
+  Mat4 n{};
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) {
+      const int r1 = (r + 1) % 3, r2 = (r + 2) % 3, c1 = (c + 1) % 3, c2 = (c + 2) % 3;
+      n[c * 4 + r] = a(r1, c1) * a(r2, c2) - a(r1, c2) * a(r2, c1);  // cofactor (r, c)
+    }
+  if (det3(m) < 0)
+    for (double& v : n) v = -v;
+  return n;
+}
+
+// tinygltf's messages can span lines and quote raw bytes of a garbage file;
+// ours are one printable line.
+std::string one_line(const std::string& s) {
+  std::string out;
+  for (char c : s) {
+    if (c == '\n' || c == '\r')
+      out += "; ";
+    else
+      out += (c >= 0x20 && c < 0x7f) ? c : '?';
+  }
+  while (out.size() >= 2 && out.compare(out.size() - 2, 2, "; ") == 0) out.resize(out.size() - 2);
+  return out.size() > 400 ? out.substr(0, 400) + "..." : out;
+}
+
+template <typename T>
+double load(const uint8_t* p) {
+  T v;
+  std::memcpy(&v, p, sizeof v);  // buffers carry no alignment guarantee
+  return double(v);
+}
+
+// Component c of an accessor element, as stored.
+double component(const uint8_t* e, int type, int c) {
+  switch (type) {
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE:
+      return e[c];
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT:
+      return load<uint16_t>(e + 2 * c);
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT:
+      return load<uint32_t>(e + 4 * c);
+    case TINYGLTF_COMPONENT_TYPE_FLOAT:
+      return load<float>(e + 4 * c);
+    default:
+      return 0.0;
+  }
+}
+
+// A mesh primitive read into world space, before primitives are merged.
+struct Part {
+  std::vector<float3> positions, normals;
+  std::vector<float2> uvs;
+  std::vector<uint32_t> indices;
+  int32_t material = 0;
+};
+
+struct Loader {
+  Loader(const std::string& p, const tinygltf::Model& m, Scene& s) : path(p), model(m), scene(s) {}
+  const std::string& path;
+  const tinygltf::Model& model;
+  Scene& scene;
+  std::map<std::pair<int, bool>, int> texture_cache;  // (glTF texture, sRGB) -> scene texture
+  int default_material = -1;
+  bool camera_found = false, warned_ortho = false;
+  std::set<int> warned_sparse;
+
+  void warn(const std::string& m) { scene.warnings.push_back(path + ": " + m); }
+  [[noreturn]] void fail(const std::string& m) { throw SceneError(path + ": " + m); }
+
+  // Validated view of an accessor's elements: every element lies inside its
+  // bufferView, and the bufferView inside its buffer.
+  struct View {
+    const uint8_t* base = nullptr;
+    size_t stride = 0, count = 0;
+    int component_type = 0, components = 0;
+    bool normalized = false;
+  };
+  View view(int index, const char* what) {
+    const std::string name = std::string(what) + " accessor " + std::to_string(index);
+    if (index < 0 || size_t(index) >= model.accessors.size()) fail(name + " does not exist");
+    const tinygltf::Accessor& acc = model.accessors[size_t(index)];
+    if (acc.sparse.isSparse && warned_sparse.insert(index).second)
+      warn(name + " is sparse: the sparse substitutions are not applied");
+    if (acc.bufferView < 0 || size_t(acc.bufferView) >= model.bufferViews.size())
+      fail(name + " has no valid bufferView");
+    const tinygltf::BufferView& bv = model.bufferViews[size_t(acc.bufferView)];
+    if (bv.buffer < 0 || size_t(bv.buffer) >= model.buffers.size())
+      fail(name + ": bufferView has no valid buffer");
+    const std::vector<unsigned char>& data = model.buffers[size_t(bv.buffer)].data;
+    if (bv.byteOffset > data.size() || bv.byteLength > data.size() - bv.byteOffset)
+      fail(name + ": bufferView " + std::to_string(acc.bufferView) + " lies outside its buffer");
+    View v;
+    v.component_type = acc.componentType;
+    v.components = tinygltf::GetNumComponentsInType(uint32_t(acc.type));
+    const int component_size = tinygltf::GetComponentSizeInBytes(uint32_t(acc.componentType));
+    if (v.components <= 0 || component_size <= 0) fail(name + " has an invalid type or component type");
+    const size_t element = size_t(v.components) * size_t(component_size);
+    v.stride = bv.byteStride ? bv.byteStride : element;
+    if (v.stride < element) fail(name + ": byteStride smaller than an element");
+    v.count = acc.count;
+    v.normalized = acc.normalized;
+    if (v.count > 0) {
+      const size_t span = bv.byteLength;
+      if (acc.byteOffset > span || element > span - acc.byteOffset ||
+          (v.count - 1) > (span - acc.byteOffset - element) / v.stride)
+        fail(name + ": " + std::to_string(v.count) + " elements run past the end of bufferView " +
+             std::to_string(acc.bufferView));
+      v.base = data.data() + bv.byteOffset + acc.byteOffset;
+    }
+    return v;
+  }
+
+  // Float attributes with `components` components: FLOAT, or (allow_normalized)
+  // normalized UNSIGNED_BYTE / UNSIGNED_SHORT as TEXCOORD_0 permits.
+  std::vector<float> read_floats(int index, int components, bool allow_normalized, const char* what) {
+    const View v = view(index, what);
+    if (v.components != components)
+      fail(std::string(what) + " accessor " + std::to_string(index) + " has " + std::to_string(v.components) +
+           " components, expected " + std::to_string(components));
+    const bool is_float = v.component_type == TINYGLTF_COMPONENT_TYPE_FLOAT;
+    const bool is_unorm = allow_normalized && v.normalized &&
+                          (v.component_type == TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE ||
+                           v.component_type == TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT);
+    if (!is_float && !is_unorm)
+      fail(std::string(what) + " accessor " + std::to_string(index) + " has unsupported component type " +
+           std::to_string(v.component_type));
+    const float scale = is_float                                                    ? 1.0f
+                        : v.component_type == TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE ? 1.0f / 255.0f
+                                                                                    : 1.0f / 65535.0f;
+    std::vector<float> out(v.count * size_t(components));
+    for (size_t i = 0; i < v.count; ++i)
+      for (int c = 0; c < components; ++c)
+        out[i * size_t(components) + size_t(c)] =
+            float(component(v.base + i * v.stride, v.component_type, c)) * scale;
+    return out;
+  }
+
+  std::vector<uint32_t> read_indices(int index) {
+    const View v = view(index, "index");
+    if (v.components != 1 || (v.component_type != TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE &&
+                              v.component_type != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT &&
+                              v.component_type != TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT))
+      fail("index accessor " + std::to_string(index) + " is not SCALAR unsigned byte/short/int");
+    std::vector<uint32_t> out(v.count);
+    for (size_t i = 0; i < v.count; ++i)
+      out[i] = uint32_t(component(v.base + i * v.stride, v.component_type, 0));
+    return out;
+  }
+
+  // Scene texture for a glTF texture in a colour space, decoded once per pair.
+  int texture(const tinygltf::TextureInfo& info, bool srgb, const std::string& material) {
+    if (info.index < 0) return -1;
+    if (info.texCoord != 0) {
+      warn("material " + material + ": texture uses TEXCOORD_" + std::to_string(info.texCoord) +
+           ", only TEXCOORD_0 is supported; texture ignored");
+      return -1;
+    }
+    auto key = std::make_pair(info.index, srgb);
+    if (auto it = texture_cache.find(key); it != texture_cache.end()) return it->second;
+    int result = -1;
+    if (size_t(info.index) >= model.textures.size() || model.textures[size_t(info.index)].source < 0 ||
+        size_t(model.textures[size_t(info.index)].source) >= model.images.size()) {
+      warn("material " + material + ": texture " + std::to_string(info.index) +
+           " has no valid image; ignored");
+    } else {
+      const tinygltf::Image& img = model.images[size_t(model.textures[size_t(info.index)].source)];
+      const std::string name = img.name.empty() ? img.uri : img.name;
+      try {
+        scene.textures.push_back(texture_from_pixels(name, img.width, img.height, img.component, img.bits,
+                                                     img.image.data(), img.image.size(), srgb));
+        result = int(scene.textures.size()) - 1;
+      } catch (const SceneError& e) {
+        warn(std::string(e.what()) + "; texture ignored");
+      }
+    }
+    texture_cache[key] = result;
+    return result;
+  }
+
+  void load_materials() {
+    for (size_t i = 0; i < model.materials.size(); ++i) {
+      const tinygltf::Material& gm = model.materials[i];
+      const tinygltf::PbrMetallicRoughness& pbr = gm.pbrMetallicRoughness;
+      const std::string label = gm.name.empty() ? std::to_string(i) : gm.name;
+      Material m;
+      m.name = gm.name;
+      if (pbr.baseColorFactor.size() >= 3)
+        m.base_color = make_f3(float(pbr.baseColorFactor[0]), float(pbr.baseColorFactor[1]),
+                               float(pbr.baseColorFactor[2]));
+      m.roughness = clamp(float(pbr.roughnessFactor), 0.0f, 1.0f);
+      m.metallic = clamp(float(pbr.metallicFactor), 0.0f, 1.0f);
+      float strength = 1.0f;
+      if (auto it = gm.extensions.find("KHR_materials_emissive_strength"); it != gm.extensions.end())
+        if (it->second.Has("emissiveStrength") && it->second.Get("emissiveStrength").IsNumber())
+          strength = float(it->second.Get("emissiveStrength").GetNumberAsDouble());
+      if (gm.emissiveFactor.size() >= 3)
+        m.emission =
+            make_f3(float(gm.emissiveFactor[0]), float(gm.emissiveFactor[1]), float(gm.emissiveFactor[2])) *
+            strength;
+      m.base_color_texture = texture(pbr.baseColorTexture, true, label);
+      m.metallic_roughness_texture = texture(pbr.metallicRoughnessTexture, false, label);
+      m.emissive_texture = texture(gm.emissiveTexture, true, label);
+      scene.materials.push_back(m);
+    }
+  }
+
+  int32_t material_id(int gltf_material, const std::string& mesh) {
+    if (gltf_material >= 0 && size_t(gltf_material) < model.materials.size()) return gltf_material;
+    if (gltf_material >= 0)
+      warn("mesh " + mesh + ": material " + std::to_string(gltf_material) + " does not exist");
+    // The renderer's default (grey dielectric), not glTF's default (a rough metal).
+    if (default_material < 0) {
+      scene.materials.push_back(Material{});
+      scene.materials.back().name = "default";
+      default_material = int(scene.materials.size()) - 1;
+    }
+    return default_material;
+  }
+
+  bool read_part(const tinygltf::Primitive& p, const Mat4& world, const Mat4& nmat, bool flip,
+                 const std::string& label, Part& part) {
+    if (p.mode != TINYGLTF_MODE_TRIANGLES && p.mode != -1) {  // -1: tinygltf's "absent" = TRIANGLES
+      warn(label + ": primitive mode " + std::to_string(p.mode) + " is not TRIANGLES; skipped");
+      return false;
+    }
+    auto pos = p.attributes.find("POSITION");
+    if (pos == p.attributes.end()) {
+      warn(label + ": primitive without POSITION; skipped");
+      return false;
+    }
+    const std::vector<float> P = read_floats(pos->second, 3, false, "POSITION");
+    const size_t n = P.size() / 3;
+    for (size_t i = 0; i < n; ++i)
+      part.positions.push_back(xform_point(world, make_f3(P[3 * i], P[3 * i + 1], P[3 * i + 2])));
+    if (auto it = p.attributes.find("NORMAL"); it != p.attributes.end()) {
+      const std::vector<float> N = read_floats(it->second, 3, false, "NORMAL");
+      if (N.size() == P.size()) {
+        for (size_t i = 0; i < n; ++i)
+          part.normals.push_back(normalize(xform_dir(nmat, make_f3(N[3 * i], N[3 * i + 1], N[3 * i + 2]))));
+      } else {
+        warn(label + ": NORMAL count differs from POSITION count; normals ignored");
+      }
+    }
+    if (auto it = p.attributes.find("TEXCOORD_0"); it != p.attributes.end()) {
+      const std::vector<float> T = read_floats(it->second, 2, true, "TEXCOORD_0");
+      if (T.size() / 2 == n) {
+        for (size_t i = 0; i < n; ++i) part.uvs.push_back(make_f2(T[2 * i], T[2 * i + 1]));
+      } else {
+        warn(label + ": TEXCOORD_0 count differs from POSITION count; UVs ignored");
+      }
+    }
+    if (p.indices >= 0) {
+      part.indices = read_indices(p.indices);
+    } else {
+      part.indices.resize(n);
+      for (size_t i = 0; i < n; ++i) part.indices[i] = uint32_t(i);
+    }
+    if (part.indices.size() % 3 != 0) {
+      warn(label + ": index count is not a multiple of 3; the last partial triangle is dropped");
+      part.indices.resize(part.indices.size() / 3 * 3);
+    }
+    for (uint32_t idx : part.indices)
+      if (idx >= n)
+        fail(label + ": index " + std::to_string(idx) + " out of range (" + std::to_string(n) + " vertices)");
+    // A mirroring transform reverses the winding (glTF spec, "Transformations").
+    if (flip)
+      for (size_t t = 0; t + 2 < part.indices.size(); t += 3)
+        std::swap(part.indices[t + 1], part.indices[t + 2]);
+    return true;
+  }
+
+  void add_mesh(const tinygltf::Node& node, const Mat4& world) {
+    const tinygltf::Mesh& gm = model.meshes[size_t(node.mesh)];
+    Mesh mesh;
+    mesh.name = node.name.empty() ? gm.name : node.name;
+    const std::string label = "mesh " + (gm.name.empty() ? std::to_string(node.mesh) : gm.name);
+    const Mat4 nmat = normal_matrix(world);
+    const bool flip = det3(world) < 0;
+    std::vector<Part> parts;
+    for (const tinygltf::Primitive& p : gm.primitives) {
+      Part part;
+      if (!read_part(p, world, nmat, flip, label, part)) continue;
+      part.material = material_id(p.material, label);
+      parts.push_back(std::move(part));
+    }
+    bool all_normals = !parts.empty(), any_normals = false, any_uvs = false;
+    for (const Part& p : parts) {
+      all_normals = all_normals && !p.normals.empty();
+      any_normals = any_normals || !p.normals.empty();
+      any_uvs = any_uvs || !p.uvs.empty();
+    }
+    // One sdf::Mesh has normals everywhere or nowhere; glTF says a primitive
+    // without normals is flat, so a mixed mesh becomes flat as a whole.
+    if (any_normals && !all_normals) warn(label + ": some primitives lack NORMAL; the mesh is shaded flat");
+    for (const Part& p : parts) {
+      const uint32_t base = uint32_t(mesh.positions.size());
+      mesh.positions.insert(mesh.positions.end(), p.positions.begin(), p.positions.end());
+      if (all_normals) mesh.normals.insert(mesh.normals.end(), p.normals.begin(), p.normals.end());
+      if (any_uvs) {
+        if (p.uvs.empty())
+          mesh.uvs.resize(mesh.positions.size(), make_f2(0.0f, 0.0f));
+        else
+          mesh.uvs.insert(mesh.uvs.end(), p.uvs.begin(), p.uvs.end());
+      }
+      for (uint32_t idx : p.indices) mesh.indices.push_back(base + idx);
+      mesh.material_ids.insert(mesh.material_ids.end(), p.indices.size() / 3, p.material);
+    }
+    if (!mesh.indices.empty()) scene.meshes.push_back(std::move(mesh));
+  }
+
+  void add_light(const tinygltf::Node& node, const Mat4& world) {
+    auto ext = node.extensions.find("KHR_lights_punctual");
+    if (ext == node.extensions.end() || !ext->second.Has("light")) return;
+    const int index = ext->second.Get("light").GetNumberAsInt();
+    if (index < 0 || size_t(index) >= model.lights.size()) {
+      warn("node " + node.name + ": light " + std::to_string(index) + " does not exist");
+      return;
+    }
+    const tinygltf::Light& gl = model.lights[size_t(index)];
+    Light l;
+    static const std::map<std::string, LightType> types = {
+        {"point", LightType::Point}, {"spot", LightType::Spot}, {"directional", LightType::Sun}};
+    const auto type = types.find(gl.type);
+    if (type == types.end()) {
+      warn("light " + gl.name + ": unknown type '" + gl.type + "'; skipped");
+      return;
+    }
+    l.type = type->second;
+    l.position = xform_point(world, make_f3(0.0f));
+    l.direction = normalize(xform_dir(world, make_f3(0.0f, 0.0f, -1.0f)));  // lights shine down local -Z
+    if (gl.color.size() >= 3) l.color = make_f3(float(gl.color[0]), float(gl.color[1]), float(gl.color[2]));
+    l.intensity = float(gl.intensity);  // glTF cd / lux, used as the renderer's radiometric scale
+    l.inner_cone = float(gl.spot.innerConeAngle);
+    l.outer_cone = float(gl.spot.outerConeAngle);
+    scene.lights.push_back(l);
+  }
+
+  void add_camera(const tinygltf::Node& node, const Mat4& world) {
+    const tinygltf::Camera& gc = model.cameras[size_t(node.camera)];
+    if (gc.type != "perspective") {
+      if (!warned_ortho) warn("camera " + gc.name + ": only perspective cameras are supported; skipped");
+      warned_ortho = true;
+      return;
+    }
+    Camera cam;
+    cam.position = xform_point(world, make_f3(0.0f));
+    cam.look_at = cam.position + normalize(xform_dir(world, make_f3(0.0f, 0.0f, -1.0f)));
+    cam.up = normalize(xform_dir(world, make_f3(0.0f, 1.0f, 0.0f)));
+    if (gc.perspective.yfov > 0) cam.fov_y_deg = float(gc.perspective.yfov * 180.0 / 3.14159265358979323846);
+    if (gc.perspective.znear > 0) cam.clip_near = float(gc.perspective.znear);
+    if (gc.perspective.zfar > 0) cam.clip_far = float(gc.perspective.zfar);
+    scene.camera = cam;
+    camera_found = true;
+  }
+
+  void visit(int index, const Mat4& parent, std::vector<char>& on_path) {
+    if (index < 0 || size_t(index) >= model.nodes.size())
+      fail("node " + std::to_string(index) + " does not exist");
+    if (on_path[size_t(index)]) fail("node " + std::to_string(index) + " is its own ancestor");
+    on_path[size_t(index)] = 1;
+    const tinygltf::Node& node = model.nodes[size_t(index)];
+    const Mat4 world = mul(parent, local_transform(node));
+    if (node.mesh >= 0) {
+      if (size_t(node.mesh) >= model.meshes.size())
+        fail("node " + std::to_string(index) + ": mesh does not exist");
+      add_mesh(node, world);
+    }
+    add_light(node, world);
+    if (node.camera >= 0 && size_t(node.camera) < model.cameras.size() && !camera_found)
+      add_camera(node, world);
+    for (int child : node.children) visit(child, world, on_path);
+    on_path[size_t(index)] = 0;
+  }
+
+  void run() {
+    load_materials();
+    std::vector<int> roots;
+    if (!model.scenes.empty()) {
+      const int s = model.defaultScene >= 0 && size_t(model.defaultScene) < model.scenes.size()
+                        ? model.defaultScene
+                        : 0;
+      roots = model.scenes[size_t(s)].nodes;
+    } else {
+      std::vector<char> is_child(model.nodes.size(), 0);
+      for (const tinygltf::Node& n : model.nodes)
+        for (int c : n.children)
+          if (c >= 0 && size_t(c) < is_child.size()) is_child[size_t(c)] = 1;
+      for (size_t i = 0; i < model.nodes.size(); ++i)
+        if (!is_child[i]) roots.push_back(int(i));
+    }
+    std::vector<char> on_path(model.nodes.size(), 0);
+    for (int r : roots) visit(r, identity(), on_path);
+  }
+};
+
+}  // namespace
+
+Scene load_gltf(const std::string& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) throw SceneError("cannot open " + path + ": is a directory");
+  std::ifstream file(path, std::ios::binary);
+  if (!file) {
+    const int err = errno;
+    throw SceneError("cannot open " + path + ": " + std::strerror(err), err == ENOENT);
+  }
+  char magic[4] = {0, 0, 0, 0};
+  file.read(magic, 4);
+  file.close();
+  const bool binary = std::memcmp(magic, "glTF", 4) == 0;  // sniffed: the extension may lie
+
+  tinygltf::TinyGLTF context;
+  tinygltf::Model model;
+  std::string err, warn;
+  const bool ok = binary ? context.LoadBinaryFromFile(&model, &err, &warn, path)
+                         : context.LoadASCIIFromFile(&model, &err, &warn, path);
+  if (!ok)
+    throw SceneError(path + ": not a valid glTF " + (binary ? "binary" : "file") +
+                     (err.empty() ? std::string() : ": " + one_line(err)));
+  for (const std::string& ext : model.extensionsRequired)
+    if (ext != "KHR_lights_punctual" && ext != "KHR_materials_emissive_strength")
+      throw SceneError(path + ": requires the unsupported extension " + ext);
+
+  Scene scene;
+  if (!warn.empty()) scene.warnings.push_back(path + ": " + one_line(warn));
+  Loader loader(path, model, scene);
+  loader.run();
+  if (scene.triangle_count() == 0) throw SceneError(path + ": the scene has no triangle meshes");
+  return scene;
+}
+
+}  // namespace sdf

@@ -1,0 +1,36 @@
+// glTF 2.0 loading (.gltf and .glb) into a host Scene, through Debian's
+// shared tinygltf library.
+#pragma once
+#include <stdexcept>
+#include <string>
+
+#include "scene/scene.h"
+
+namespace sdf {
+
+// Any failure to read a scene or one of its files: the message is one line that
+// names the file and what is wrong. not_found is true when the file does not
+// exist (callers map it to FileNotFoundError / ENOENT); such messages start
+// with "cannot open".
+class SceneError : public std::runtime_error {
+ public:
+  explicit SceneError(const std::string& message, bool not_found = false)
+      : std::runtime_error(message), not_found(not_found) {}
+  bool not_found;
+};
+
+// Loads every triangle mesh instanced by the default scene (or scene 0, or all
+// root nodes when the file has no scenes), flattened to world space: one
+// sdf::Mesh per node that references a mesh, its primitives merged with
+// per-triangle material ids. Also reads pbrMetallicRoughness materials and
+// their textures (base colour and emissive converted from sRGB to linear at
+// load), KHR_materials_emissive_strength, KHR_lights_punctual and the first
+// perspective camera. Unsupported content (non-triangle modes, orthographic
+// cameras, texCoord != 0, sparse accessors) is skipped with a line in
+// scene.warnings. Not read: sampler wrap modes (lookups always REPEAT, glTF's
+// default), alpha, normal/occlusion maps, KHR_texture_transform, light range.
+// Primitives without a material get the renderer's default Material (grey
+// dielectric), not glTF's default (a rough white metal). Throws SceneError.
+Scene load_gltf(const std::string& path);
+
+}  // namespace sdf

@@ -1,0 +1,177 @@
+// Packing: host meshes and materials into one PackedPrimitive per triangle.
+// Material textures are read here, once per triangle at its centroid UV, so
+// the backends never touch a texture (the design's "fetched at load time").
+#include "scene/packing.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <atomic>
+#include <cmath>
+
+#include "scene/mesh_ops.h"
+#include "scene/texture.h"
+
+namespace sdf {
+
+namespace {
+
+// A material with its texture indices resolved to pointers (null: none).
+struct ResolvedMaterial {
+  Material m;
+  const Texture* base_color = nullptr;
+  const Texture* metallic_roughness = nullptr;
+  const Texture* emissive = nullptr;
+};
+
+// One mesh ready to pack: refined if requested, with the list of triangles
+// that survive validation and where its primitives start.
+struct MeshJob {
+  const Mesh* mesh = nullptr;
+  Mesh refined;  // used when max_edge > 0
+  std::vector<uint32_t> triangles;
+  size_t first_prim = 0;
+  uint32_t object = 0;
+};
+
+bool finite3(float3 v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
+
+// Vertex normal, or the face normal where the stored one is unusable.
+float3 usable_normal(float3 n, float3 face) { return finite3(n) && dot(n, n) > 1e-12f ? normalize(n) : face; }
+
+void store(float* dst, float3 p) {
+  dst[0] = p.x;
+  dst[1] = p.y;
+  dst[2] = p.z;
+}
+
+float3 rgb(float4 c) { return make_f3(c.x, c.y, c.z); }
+
+}  // namespace
+
+PackedScene pack_scene(const Scene& scene, const PackOptions& options) {
+  PackedScene out;
+  std::atomic<bool> bad_texture{false}, bad_material{false};
+
+  auto resolve_texture = [&](int index) -> const Texture* {
+    if (index < 0) return nullptr;
+    if (size_t(index) >= scene.textures.size()) {
+      bad_texture = true;
+      return nullptr;
+    }
+    return &scene.textures[size_t(index)];
+  };
+  std::vector<ResolvedMaterial> materials;
+  for (const Material& m : scene.materials) {
+    ResolvedMaterial r;
+    r.m = m;
+    r.base_color = resolve_texture(m.base_color_texture);
+    r.metallic_roughness = resolve_texture(m.metallic_roughness_texture);
+    r.emissive = resolve_texture(m.emissive_texture);
+    materials.push_back(r);
+  }
+  const ResolvedMaterial fallback;  // the default Material, untextured
+
+  // Serial set-up: refinement, validation and prim offsets per mesh.
+  std::vector<MeshJob> jobs(scene.meshes.size());
+  size_t total = 0;
+  for (size_t i = 0; i < scene.meshes.size(); ++i) {
+    MeshJob& job = jobs[i];
+    job.mesh = &scene.meshes[i];
+    if (options.max_edge > 0.0f) {
+      job.refined = split_long_edges(scene.meshes[i], options.max_edge);
+      job.mesh = &job.refined;
+    }
+    const size_t n = job.mesh->triangle_count();
+    job.triangles.reserve(n);
+    for (size_t t = 0; t < n; ++t)
+      if (triangle_is_valid(*job.mesh, t)) job.triangles.push_back(uint32_t(t));
+    out.dropped_degenerate += n - job.triangles.size();
+    job.first_prim = total;
+    job.object = uint32_t(i) & 0xffffffu;  // 24 bits above the flag byte
+    total += job.triangles.size();
+  }
+  if (scene.meshes.size() > 0x1000000u)
+    out.warnings.push_back("more than 2^24 meshes: object indices wrap around");
+  out.prims.resize(total);
+
+  for (const MeshJob& job : jobs) {
+    const Mesh& mesh = *job.mesh;
+    const bool has_normals = options.smooth_shading && mesh.normals.size() == mesh.positions.size();
+    const bool has_uvs = mesh.uvs.size() == mesh.positions.size();
+    const bool has_ids = !mesh.material_ids.empty();
+    if (has_ids && mesh.material_ids.size() != mesh.triangle_count()) bad_material = true;
+    const uint32_t base_flags = (job.object << 8) | (mesh.displaced ? SDF_PRIM_DISPLACED : 0u) |
+                                (has_normals ? SDF_PRIM_HAS_NORMALS : 0u);
+
+    tbb::parallel_for(
+        tbb::blocked_range<size_t>(0, job.triangles.size(), 1024),
+        [&](const tbb::blocked_range<size_t>& range) {
+          for (size_t k = range.begin(); k != range.end(); ++k) {
+            const size_t t = job.triangles[k];
+            const uint32_t i0 = mesh.indices[3 * t], i1 = mesh.indices[3 * t + 1],
+                           i2 = mesh.indices[3 * t + 2];
+            const float3 p0 = mesh.positions[i0], p1 = mesh.positions[i1], p2 = mesh.positions[i2];
+            PackedPrimitive& prim = out.prims[job.first_prim + k];
+            store(prim.v0, p0);
+            store(prim.v1, p1);
+            store(prim.v2, p2);
+            // The face normal is stored even without vertex normals: a backend can
+            // then read n0 without checking the flag.
+            const float3 face = normalize(cross(p1 - p0, p2 - p0));
+            if (has_normals) {
+              prim.n0 = encode_octahedral(usable_normal(mesh.normals[i0], face));
+              prim.n1 = encode_octahedral(usable_normal(mesh.normals[i1], face));
+              prim.n2 = encode_octahedral(usable_normal(mesh.normals[i2], face));
+            } else {
+              prim.n0 = prim.n1 = prim.n2 = encode_octahedral(face);
+            }
+
+            // Material: an empty material list means one default material.
+            const ResolvedMaterial* mat = &fallback;
+            const long id = has_ids ? (t < mesh.material_ids.size() ? long(mesh.material_ids[t]) : -1L) : 0L;
+            if (id >= 0 && size_t(id) < materials.size())
+              mat = &materials[size_t(id)];
+            else if (!(materials.empty() && id == 0))
+              bad_material = true;
+
+            float3 base = mat->m.base_color, emission = mat->m.emission;
+            float roughness = mat->m.roughness, metallic = mat->m.metallic;
+            if (has_uvs) {
+              // Textures without UVs are ignored: there is nothing to look up.
+              const float2 a = mesh.uvs[i0], b = mesh.uvs[i1], c = mesh.uvs[i2];
+              const float u = (a.x + b.x + c.x) * (1.0f / 3.0f), v = (a.y + b.y + c.y) * (1.0f / 3.0f);
+              if (mat->base_color) base = base * rgb(texture_sample_bilinear(*mat->base_color, u, v));
+              if (mat->metallic_roughness) {
+                const float4 mr = texture_sample_bilinear(*mat->metallic_roughness, u, v);
+                roughness *= mr.y;  // glTF: G = roughness, B = metallic
+                metallic *= mr.z;
+              }
+              if (mat->emissive) emission = emission * rgb(texture_sample_bilinear(*mat->emissive, u, v));
+            }
+            prim.base_color = encode_color_srgb8(base);
+            prim.rough_metal = float_to_unorm16(roughness) | (float_to_unorm16(metallic) << 16);
+            prim.emission = encode_rgb9e5(emission);
+            prim.flags = base_flags;
+          }
+        });
+  }
+
+  for (size_t i = 0; i < out.prims.size(); ++i) {
+    const PackedPrimitive& p = out.prims[i];
+    if (p.emission != 0u) out.emissive_prims.push_back(uint32_t(i));
+    out.bounds.grow(prim_v0(p));
+    out.bounds.grow(prim_v1(p));
+    out.bounds.grow(prim_v2(p));
+  }
+  if (bad_material)
+    out.warnings.push_back("some triangles have material ids out of range: they use the default material");
+  if (bad_texture)
+    out.warnings.push_back("some materials name textures that do not exist: those are ignored");
+  if (out.dropped_degenerate > 0)
+    out.warnings.push_back(std::to_string(out.dropped_degenerate) +
+                           " degenerate or non-finite triangles dropped");
+  return out;
+}
+
+}  // namespace sdf

@@ -1,0 +1,80 @@
+// Scene-wide queries and the defaults a scene gets when its file has no camera
+// or lighting of its own.
+#include "scene/scene.h"
+
+#include <cmath>
+
+namespace sdf {
+
+Bounds Scene::bounds() const {
+  Bounds b;
+  // Only referenced, finite vertices: a stray unused or NaN vertex would
+  // otherwise wreck the automatic camera.
+  for (const Mesh& m : meshes)
+    for (uint32_t i : m.indices) {
+      if (i >= m.positions.size()) continue;
+      const float3 p = m.positions[i];
+      if (std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z)) b.grow(p);
+    }
+  return b;
+}
+
+size_t Scene::triangle_count() const {
+  size_t n = 0;
+  for (const Mesh& m : meshes) n += m.triangle_count();
+  return n;
+}
+
+// Framing: the box's bounding sphere (centre c, radius r) must fit inside the
+// narrower of the two view cones, so the camera sits at d = r / sin(half fov)
+// from c. That is looser than fitting the box itself, but it holds from any
+// direction, so the view angle can be chosen for looks alone.
+Camera auto_camera(const Bounds& bounds, float aspect) {
+  if (!(aspect > 0.0f) || !std::isfinite(aspect)) aspect = 1.0f;
+  float3 center = make_f3(0.0f);
+  float radius = 1.0f;
+  if (!bounds.empty()) {
+    center = bounds.center();
+    radius = 0.5f * bounds.diagonal();
+    if (!(radius > 0.0f) || !std::isfinite(radius)) radius = 1.0f;  // a single point: a unit view
+  }
+  Camera cam;
+  cam.fov_y_deg = 40.0f;
+  const float half_y = 0.5f * cam.fov_y_deg * SDF_PI / 180.0f;
+  const float half_x = std::atan(aspect * std::tan(half_y));
+  const float half = std::fmin(half_y, half_x);
+  const float distance = radius / std::sin(half);
+  // A three-quarter view: 30 degrees round from the front (+Z) towards +X and
+  // 20 degrees above the horizon, as a photographer would place the camera.
+  const float azimuth = 30.0f * SDF_PI / 180.0f, elevation = 20.0f * SDF_PI / 180.0f;
+  const float3 dir = make_f3(std::sin(azimuth) * std::cos(elevation), std::sin(elevation),
+                             std::cos(azimuth) * std::cos(elevation));
+  cam.position = center + dir * distance;
+  cam.look_at = center;
+  cam.up = make_f3(0.0f, 1.0f, 0.0f);
+  // Near plane well in front of the sphere, scaled with the scene so that a
+  // tiny model (the bunny is 0.16 units) is not clipped and a big one keeps
+  // depth precision.
+  cam.clip_near = 1e-3f * distance;
+  cam.clip_far = SDF_FLT_MAX;
+  return cam;
+}
+
+void add_default_lighting(Scene& scene) {
+  if (!scene.lights.empty() || scene.has_environment) return;  // the scene has its own light
+  Light sun;
+  sun.type = LightType::Sun;
+  // From upper front left: the direction the light travels is the opposite.
+  sun.direction = normalize(make_f3(0.45f, -0.75f, -0.5f));
+  sun.color = make_f3(1.0f, 0.95f, 0.86f);  // warm white
+  sun.intensity = 3.0f;                     // irradiance
+  sun.radius = 0.02f;                       // angular radius (rad): slightly soft shadows
+  scene.lights.push_back(sun);
+  // Soft blue-white sky so the shadow side is not black.
+  scene.environment.color = make_f3(0.36f, 0.40f, 0.46f);
+  scene.environment.strength = 1.0f;
+  scene.environment.texture = -1;
+  scene.has_environment = true;
+}
+
+}  // namespace sdf
