@@ -1,0 +1,309 @@
+// Displacement operators h(p), evaluated at the world-space point during the
+// march, with their proven amplitude bound H = sup|h| and Lipschitz constant
+// Lip(h). The surface of primitive i is the zero set of DE_i(p) - r + h(p): it
+// lies r - h(p) from the base shape, so a NEGATIVE h raises the surface.
+//
+// Frequencies: `freq` is in radians per world unit for sinxyz (iq's operator,
+// period 2 pi / freq) and in noise cells per world unit for the noise-based
+// operators (feature size about 1 / freq).
+//
+// Every operator is normalised so that |h| <= |scale| = H; displacement_eval
+// also clamps to [-H, H] so the bound survives float rounding.
+#pragma once
+#include "noise.h"
+
+enum DisplacementOp {
+  SDF_OP_NONE = 0,
+  SDF_OP_SINXYZ = 1,  // scale sin(f x) sin(f y) sin(f z)
+  SDF_OP_FBM = 2,     // fractal sum of gradient noise octaves
+  SDF_OP_CELLS = 3,   // cellular (Worley F1): dimples at the features, creases between cells
+  SDF_OP_RIDGED = 4,  // fractal sum of 2|n| - 1: sharp raised ridges along the noise zero sets
+  SDF_OP_COUNT = 5
+};
+
+#define SDF_MAX_OCTAVES 16
+
+struct DisplacementParams {
+  int op;            // DisplacementOp
+  float scale;       // amplitude: |h| <= |scale|
+  float freq;        // radians (sinxyz) or noise cells (the rest) per world unit
+  int octaves;       // fbm, ridged: 1..16
+  float lacunarity;  // fbm, ridged: frequency ratio between octaves (default 2)
+  float gain;        // fbm, ridged: amplitude ratio between octaves (default 0.5)
+  float offset;      // shell offset r (make_displacement resolves r < 0 to H)
+  float bound;       // H, filled by make_displacement
+  float lipschitz;   // Lip(h), filled by make_displacement
+  uint32_t seed;     // noise lattice seed
+};
+
+// --- shared octave bookkeeping -----------------------------------------------------
+
+SDF_DEVICE int displacement_octaves(const SDF_PRIVATE DisplacementParams& d) {
+  return d.octaves < 1 ? 1 : (d.octaves > SDF_MAX_OCTAVES ? SDF_MAX_OCTAVES : d.octaves);
+}
+
+// Octave k: amplitude w_k = gain^k, frequency f_k = freq lacunarity^k, its own
+// seed and a hashed lattice shift, so the octaves' zeros (every noise lattice
+// point is a zero) do not line up at the origin. Shifts and seeds do not change
+// any bound.
+SDF_DEVICE uint32_t octave_seed(uint32_t seed, int k) { return seed + uint32_t(k) * 0x632be5abu; }
+SDF_DEVICE float3 octave_shift(uint32_t seed, int k) {
+  uint32_t h = noise_hash_u32(octave_seed(seed, k) ^ 0xa511e9b3u);
+  return cell_jitter(h) * 64.0f;
+}
+
+// W = sum_k |w_k| and Q = sum_k |w_k| f_k / freq = sum_k |gain|^k lacunarity^k.
+SDF_DEVICE void octave_sums(const SDF_PRIVATE DisplacementParams& d, SDF_PRIVATE float& w_sum,
+                            SDF_PRIVATE float& wf_sum) {
+  int n = displacement_octaves(d);
+  float w = 1.0f, l = 1.0f, g = fabsf(d.gain), lac = fabsf(d.lacunarity);
+  w_sum = 0.0f;
+  wf_sum = 0.0f;
+  for (int k = 0; k < n; ++k) {
+    w_sum += w;
+    wf_sum += w * l;
+    w *= g;
+    l *= lac;
+  }
+}
+
+// --- bounds ------------------------------------------------------------------------
+//
+// NONE:   h = 0: H = 0, Lip = 0.
+// SINXYZ: h = s sx sy sz with sx = sin(f x) etc. |h| <= |s|, attained. grad h =
+//   s f (cx sy sz, sx cy sz, sx sy cz), so |grad h|^2 = (s f)^2 q with
+//   q = (1-a) b c + a (1-b) c + a b (1-c) = ab + bc + ca - 3abc, a = sx^2 etc.
+//   q is affine in each of a, b, c on [0,1]^3, so its max is at a vertex:
+//   values 0, 0, 1, 0 for 0..3 ones: q <= 1, Lip = |s| f, attained.
+// FBM:    h = s sum_k w_k n_k(f_k p) / W, |n_k| <= 1 (noise.h): |h| <= |s|.
+//   |grad h| <= |s| sum_k |w_k| f_k Ln / W = |s| f Ln Q / W, Ln = 3.1001.
+// RIDGED: h = s sum_k w_k (2|n_k| - 1) / W: each term in [-1, 1], |h| <= |s|;
+//   2|n| - 1 is 2-Lipschitz in n, so Lip = 2 |s| f Ln Q / W.
+// CELLS:  h = s (1 - 2 G / Gmax), G in [0, Gmax] (noise.h): |h| <= |s|, attained
+//   at every feature point (G = 0). Lip(G) = 1 in cells: Lip = 2 |s| f / Gmax,
+//   attained almost everywhere (|grad G| = 1).
+
+SDF_DEVICE float displacement_bound_of(const SDF_PRIVATE DisplacementParams& d) {
+  if (d.op <= SDF_OP_NONE || d.op >= SDF_OP_COUNT) return 0.0f;
+  return fabsf(d.scale);
+}
+
+// The factor 1 + 1e-6 (about 8 ulps) covers the float rounding of these
+// products and of the evaluated gradients, so sinxyz and cells, whose bounds
+// are attained, never exceed the constant by an ulp.
+SDF_DEVICE float displacement_lipschitz_of(const SDF_PRIVATE DisplacementParams& d) {
+  float sf = fabsf(d.scale) * fabsf(d.freq) * 1.000001f;
+  float w_sum, wf_sum;
+  switch (d.op) {
+    case SDF_OP_SINXYZ:
+      return sf;
+    case SDF_OP_FBM:
+      octave_sums(d, w_sum, wf_sum);
+      return sf * SDF_NOISE_LIPSCHITZ * (wf_sum / w_sum);
+    case SDF_OP_RIDGED:
+      octave_sums(d, w_sum, wf_sum);
+      return 2.0f * sf * SDF_NOISE_LIPSCHITZ * (wf_sum / w_sum);
+    case SDF_OP_CELLS:
+      return 2.0f * sf / SDF_CELL_MAX;
+    default:
+      return 0.0f;
+  }
+}
+
+// offset < 0 selects r = H, the smallest offset that leaves no holes with the
+// unsigned triangle distance (F = DE - r + h needs r - h >= 0 everywhere).
+SDF_DEVICE DisplacementParams make_displacement(int op, float scale, float freq, int octaves,
+                                                float lacunarity, float gain, float offset, uint32_t seed) {
+  DisplacementParams d;
+  d.op = op;
+  d.scale = scale;
+  d.freq = freq;
+  d.octaves = octaves;
+  d.lacunarity = lacunarity;
+  d.gain = gain;
+  d.seed = seed;
+  d.bound = displacement_bound_of(d);
+  d.lipschitz = displacement_lipschitz_of(d);
+  d.offset = offset < 0.0f ? d.bound : offset;
+  return d;
+}
+
+SDF_DEVICE DisplacementParams make_displacement_none() {
+  return make_displacement(SDF_OP_NONE, 0.0f, 1.0f, 1, 2.0f, 0.5f, 0.0f, 0u);
+}
+
+// --- evaluation --------------------------------------------------------------------
+
+SDF_DEVICE float sinxyz_grad(float s, float f, float3 p, SDF_PRIVATE float3& grad) {
+  float sx = sinf(f * p.x), sy = sinf(f * p.y), sz = sinf(f * p.z);
+  float cx = cosf(f * p.x), cy = cosf(f * p.y), cz = cosf(f * p.z);
+  float sfs = s * f;
+  grad = make_f3(sfs * cx * sy * sz, sfs * sx * cy * sz, sfs * sx * sy * cz);
+  return s * sx * sy * sz;
+}
+
+// Octave sum for fbm (ridged = false) and ridged (ridged = true): one loop so
+// both share the bookkeeping and the bound proofs above.
+SDF_DEVICE float octave_sum_grad(const SDF_PRIVATE DisplacementParams& d, float3 p, bool ridged,
+                                 SDF_PRIVATE float3& grad) {
+  int n = displacement_octaves(d);
+  float w = 1.0f, f = d.freq, w_sum = 0.0f, h = 0.0f;
+  float3 g = make_f3(0.0f);
+  for (int k = 0; k < n; ++k) {
+    float3 gk;
+    float nk = gradient_noise_grad(p * f + octave_shift(d.seed, k), octave_seed(d.seed, k), gk);
+    if (ridged) {
+      float sgn = nk > 0.0f ? 1.0f : (nk < 0.0f ? -1.0f : 0.0f);
+      h += w * (2.0f * fabsf(nk) - 1.0f);
+      g += gk * (2.0f * sgn * w * f);
+    } else {
+      h += w * nk;
+      g += gk * (w * f);
+    }
+    w_sum += fabsf(w);
+    w *= d.gain;
+    f *= d.lacunarity;
+  }
+  float k = d.scale / w_sum;
+  grad = g * k;
+  return h * k;
+}
+
+SDF_DEVICE float displacement_eval_grad(const SDF_PRIVATE DisplacementParams& d, float3 p,
+                                        SDF_PRIVATE float3& grad) {
+  float h = 0.0f, H = fabsf(d.scale);
+  float3 g = make_f3(0.0f);
+  switch (d.op) {
+    case SDF_OP_SINXYZ:
+      h = sinxyz_grad(d.scale, d.freq, p, g);
+      break;
+    case SDF_OP_FBM:
+      h = octave_sum_grad(d, p, false, g);
+      break;
+    case SDF_OP_RIDGED:
+      h = octave_sum_grad(d, p, true, g);
+      break;
+    case SDF_OP_CELLS: {
+      float G = cellular_f1_grad(p * d.freq, d.seed, g);
+      float k = -2.0f * d.scale / SDF_CELL_MAX;
+      h = d.scale + k * G;
+      g = g * (k * d.freq);
+      break;
+    }
+    default:
+      break;
+  }
+  grad = g;
+  return clamp(h, -H, H);
+}
+
+SDF_DEVICE float displacement_eval(const SDF_PRIVATE DisplacementParams& d, float3 p) {
+  float3 g;
+  return displacement_eval_grad(d, p, g);
+}
+
+// --- range over a box --------------------------------------------------------------
+
+// Range of sin over [a, b]: the endpoint values, widened to +-1 where the
+// interval (grown by a little for the float rounding of the test) holds a
+// crest or a trough. Falls back to [-1, 1] where float can't resolve a period.
+SDF_DEVICE void sin_range(float a, float b, SDF_PRIVATE float& lo, SDF_PRIVATE float& hi) {
+  const float two_pi = 2.0f * SDF_PI;
+  if (!(b - a < two_pi) || fmaxf(fabsf(a), fabsf(b)) > 1.0e5f) {
+    lo = -1.0f;
+    hi = 1.0f;
+    return;
+  }
+  float sa = sinf(a), sb = sinf(b);
+  float slack = 1.0e-6f * (1.0f + fmaxf(fabsf(a), fabsf(b)));
+  lo = fmaxf(fminf(sa, sb) - 1.0e-6f, -1.0f);
+  hi = fminf(fmaxf(sa, sb) + 1.0e-6f, 1.0f);
+  float a0 = a - slack, b0 = b + slack;
+  float crest = 0.5f * SDF_PI + two_pi * ceilf((a0 - 0.5f * SDF_PI) / two_pi);
+  if (crest - slack <= b0) hi = 1.0f;
+  float trough = -0.5f * SDF_PI + two_pi * ceilf((a0 + 0.5f * SDF_PI) / two_pi);
+  if (trough - slack <= b0) lo = -1.0f;
+}
+
+SDF_DEVICE void interval_mul(float alo, float ahi, float blo, float bhi, SDF_PRIVATE float& lo,
+                             SDF_PRIVATE float& hi) {
+  float p0 = alo * blo, p1 = alo * bhi, p2 = ahi * blo, p3 = ahi * bhi;
+  lo = fminf(fminf(p0, p1), fminf(p2, p3));
+  hi = fmaxf(fmaxf(p0, p1), fmaxf(p2, p3));
+}
+
+// Distance (lattice units) by which the float noise argument p * f + shift can
+// sit from its exact value, for arguments up to `mag` per axis: half an ulp
+// for the product and for the sum, for p and for the centre, in 3 axes
+// (2 * sqrt(3) * 1.2e-7 < 5e-7). The noise is Lipschitz in the argument it is
+// actually given, so this is added to the distance from the centre.
+SDF_DEVICE float range_arg_error(float mag) { return 5.0e-7f * mag; }
+
+// Conservative [hmin, hmax] of h over the box [lo, hi], inside [-H, H].
+// sinxyz: interval arithmetic on each sine (the float arguments f * x of any
+// point of the box lie between f * lo.x and f * hi.x: rounding is monotone).
+// fbm / ridged: per octave, n_k(c_k) +- Ln f_k R (c the box centre, R its half
+// diagonal), each clamped to [-1, 1] before the sum, so the high octaves that
+// vary across the box cost at most their own amplitude. cells: G(c) +- f R
+// clamped to [0, Gmax]. For the noise, the rounding of the argument is added
+// (range_arg_error), and a relative slack covers the float evaluation error.
+SDF_DEVICE void displacement_range(const SDF_PRIVATE DisplacementParams& d, float3 lo, float3 hi,
+                                   SDF_PRIVATE float& hmin, SDF_PRIVATE float& hmax) {
+  float H = displacement_bound_of(d);
+  float3 c = (lo + hi) * 0.5f;
+  float R = length(hi - lo) * 0.5f, cmag = max_component(abs(c));
+  float a = 0.0f, b = 0.0f;  // range of the normalised operator before scaling
+  switch (d.op) {
+    case SDF_OP_SINXYZ: {
+      float f = d.freq;
+      float xl, xh, yl, yh, zl, zh, tl, th;
+      sin_range(fminf(f * lo.x, f * hi.x), fmaxf(f * lo.x, f * hi.x), xl, xh);
+      sin_range(fminf(f * lo.y, f * hi.y), fmaxf(f * lo.y, f * hi.y), yl, yh);
+      sin_range(fminf(f * lo.z, f * hi.z), fmaxf(f * lo.z, f * hi.z), zl, zh);
+      interval_mul(xl, xh, yl, yh, tl, th);
+      interval_mul(tl, th, zl, zh, a, b);
+      break;
+    }
+    case SDF_OP_FBM:
+    case SDF_OP_RIDGED: {
+      bool ridged = d.op == SDF_OP_RIDGED;
+      int n = displacement_octaves(d);
+      float w = 1.0f, f = d.freq, w_sum = 0.0f;
+      for (int k = 0; k < n; ++k) {
+        float nk = gradient_noise(c * f + octave_shift(d.seed, k), octave_seed(d.seed, k));
+        float e = SDF_NOISE_LIPSCHITZ * (fabsf(f) * R + range_arg_error(fabsf(f) * (cmag + R) + 64.0f));
+        float nl = fmaxf(nk - e, -1.0f), nh = fminf(nk + e, 1.0f);
+        float tl = nl, th = nh;
+        if (ridged) {  // 2|n| - 1 over [nl, nh]
+          float al = (nl <= 0.0f && nh >= 0.0f) ? 0.0f : fminf(fabsf(nl), fabsf(nh));
+          float ah = fmaxf(fabsf(nl), fabsf(nh));
+          tl = 2.0f * al - 1.0f;
+          th = 2.0f * ah - 1.0f;
+        }
+        a += w >= 0.0f ? w * tl : w * th;
+        b += w >= 0.0f ? w * th : w * tl;
+        w_sum += fabsf(w);
+        w *= d.gain;
+        f *= d.lacunarity;
+      }
+      a /= w_sum;
+      b /= w_sum;
+      break;
+    }
+    case SDF_OP_CELLS: {
+      float G = cellular_f1(c * d.freq, d.seed);
+      float e = fabsf(d.freq) * R + range_arg_error(fabsf(d.freq) * (cmag + R));
+      float gl = fmaxf(G - e, 0.0f), gh = fminf(G + e, SDF_CELL_MAX);
+      a = 1.0f - 2.0f * gh / SDF_CELL_MAX;
+      b = 1.0f - 2.0f * gl / SDF_CELL_MAX;
+      break;
+    }
+    default:
+      break;
+  }
+  float s = d.scale;
+  float l = s >= 0.0f ? s * a : s * b, u = s >= 0.0f ? s * b : s * a;
+  float slack = 4.0e-6f * H;
+  hmin = fmaxf(l - slack, -H);
+  hmax = fminf(u + slack, H);
+}

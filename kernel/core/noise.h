@@ -1,0 +1,221 @@
+// Procedural noise for the displacement operators: integer hashing, 3D
+// gradient noise and 3D cellular (Worley F1) noise, each with its analytic
+// gradient and a proven value range and Lipschitz constant, because the
+// marcher's step F / (1 + Lip(h)) is only safe when these are true bounds.
+//
+// All noise here works in lattice units (one cell per unit); the operators in
+// displacement.h scale the input by the frequency and the gradient by the
+// chain rule. Value-only calls go through the *_grad functions: they are
+// inline, so the unused gradient arithmetic is removed by the compiler.
+#pragma once
+#include "math.h"
+
+// Inputs are clamped to +-2^23 before the float -> int cell conversion, which
+// would be undefined beyond the int range. Clamping is 1-Lipschitz, so every
+// bound below still holds; at that magnitude a float has no fractional bits
+// and the noise is meaningless anyway.
+#define SDF_NOISE_MAX_COORD 8388608.0f
+
+// sup |n| of the raw gradient noise below is exactly 3/2; we return (2/3) n.
+#define SDF_NOISE_VALUE_SCALE 0.66666667f
+// Lipschitz constant of the normalised gradient noise (proof below):
+// (2/3) * 4.65 = 3.1, rounded up; 0.54% above the true supremum 37/12 = 3.0833.
+#define SDF_NOISE_LIPSCHITZ 3.1001f
+// Raw (unnormalised) certified gradient bound, checked by the test suite.
+#define SDF_NOISE_RAW_GRAD_BOUND 4.65f
+// sup of the capped cellular distance G (see cellular_f1_grad): 3 - sqrt(3).
+#define SDF_CELL_MAX 1.26794919f
+
+// --- hashing -------------------------------------------------------------------
+
+// lowbias32 (C. Wellons): a bijective 32-bit integer mix with good avalanche.
+// Integer hashing, not permutation tables: no constant memory on any backend.
+SDF_DEVICE uint32_t noise_hash_u32(uint32_t x) {
+  x ^= x >> 16;
+  x *= 0x7feb352du;
+  x ^= x >> 15;
+  x *= 0x846ca68bu;
+  x ^= x >> 16;
+  return x;
+}
+
+// Seed scrambled once so that seeds 0, 1, 2... give unrelated lattices.
+SDF_DEVICE uint32_t noise_seed_hash(uint32_t seed) { return noise_hash_u32(seed ^ 0x9e3779b9u); }
+
+// Chained per axis, h(z + h(y + h(x + h(seed)))), so the 8 corners of a cell
+// share the x and xy prefixes: 14 mixes per cell instead of 24.
+SDF_DEVICE uint32_t noise_hash_step(uint32_t h, int i) { return noise_hash_u32(h + uint32_t(i)); }
+
+SDF_DEVICE int noise_cell(float x, SDF_PRIVATE float& frac) {
+  x = clamp(x, -SDF_NOISE_MAX_COORD, SDF_NOISE_MAX_COORD);
+  float fl = floorf(x);
+  frac = x - fl;  // exact in floating point, in [0, 1)
+  return int(fl);
+}
+
+// --- gradient noise ----------------------------------------------------------------
+//
+// Perlin-style: n(u) = sum_c w_c(u) g_c . (u - c) over the 8 cell corners c,
+// w_c = product of the quintic fade s(t) = 6t^5 - 15t^4 + 10t^3 (or 1 - s) per
+// axis, u in [0,1)^3 the position in the cell. Gradients g_c in {-1,+1}^3
+// (three hash bits). The cube diagonals give the tightest ratio of gradient
+// bound to value bound of the sets we measured (the 12 Perlin edge vectors give
+// 3.62 against 3.08 here), and make the range bound exact.
+//
+// Value bound, |n| <= 3/2 (attained at the cell centre when every g_c points
+// away from its corner):
+//   |g_c . d| <= |d|_1 for g_c in {-1,1}^3, and the weights factor per axis, so
+//   |n| <= sum_c w_c |u - c|_1 = sum_i psi(u_i),  psi(t) = (1 - s(t)) t + s(t)(1 - t).
+//   With t = 1/2 + x: s(1/2 + x) = 1/2 + sigma(x), sigma odd and of the sign of x
+//   (s' >= 0), so psi = 1/2 - 2 x sigma(x) <= 1/2. Hence |n| <= 3/2; we return
+//   (2/3) n, clamped to [-1, 1] against float rounding (clamp is 1-Lipschitz).
+//
+// Lipschitz bound, |grad n| <= 4.65 (raw), i.e. 3.1001 normalised:
+//   n is C^2 across cells (s' = s'' = 0 at 0 and 1), so Lip = sup |grad n|.
+//   For a fixed u, sup over all gradient assignments of |grad n(u)| is the
+//   largest norm of the zonotope sum_{c,k} [-1,1] m_ck with generators
+//   m_ck = grad(w_c) (u - c)_k + w_c e_k (grad n = sum_ck g_ck m_ck), which is
+//   computed exactly from its vertices (pairs of generators). A branch and
+//   bound over u in [0,1/2]^3 (the bound is symmetric under u_i -> 1 - u_i and
+//   axis permutations) bounds each box by its centre's exact value plus the
+//   interval-arithmetic deviation of every generator over the box, and
+//   certifies <= 4.65 in 75k boxes (test NoiseCertificate.GradientBound
+//   re-runs it; 4.63 also certifies, in 700k boxes, too slow for a test).
+//   Double rounding in the certificate (~1e-15) is far below the 0.025 slack.
+//   The supremum itself, 37/8 = 4.625, is reached at the cell centre along an
+//   axis: there d n / d u_x = sum_c g_c . (w_c e_x + d_c dw_c/du_x) with
+//   w_c = 1/8, |d_c| = 1/2 per axis, |dw_c/du_x| = s'(1/2)/4 = 15/32, and the
+//   best signs give |1/8 - 15/64| per x term plus 2 * 15/64 for y, z, times 8:
+//   7/8 + 15/4 = 37/8.
+
+SDF_DEVICE float noise_fade(float t) { return t * t * t * (t * (t * 6.0f - 15.0f) + 10.0f); }
+SDF_DEVICE float noise_fade_d(float t) { return 30.0f * t * t * (t - 1.0f) * (t - 1.0f); }
+
+SDF_DEVICE float3 noise_corner_gradient(uint32_t h) {
+  return make_f3((h & 1u) ? 1.0f : -1.0f, (h & 2u) ? 1.0f : -1.0f, (h & 4u) ? 1.0f : -1.0f);
+}
+
+// Normalised gradient noise in [-1, 1] with its gradient (lattice units).
+SDF_DEVICE float gradient_noise_grad(float3 p, uint32_t seed, SDF_PRIVATE float3& grad) {
+  float ux, uy, uz;
+  int ix = noise_cell(p.x, ux), iy = noise_cell(p.y, uy), iz = noise_cell(p.z, uz);
+  uint32_t hs = noise_seed_hash(seed);
+  uint32_t hx0 = noise_hash_step(hs, ix), hx1 = noise_hash_step(hs, ix + 1);
+  uint32_t h00 = noise_hash_step(hx0, iy), h10 = noise_hash_step(hx1, iy);
+  uint32_t h01 = noise_hash_step(hx0, iy + 1), h11 = noise_hash_step(hx1, iy + 1);
+  // Corners named a..h as (x,y,z) = 000, 100, 010, 110, 001, 101, 011, 111.
+  float3 ga = noise_corner_gradient(noise_hash_step(h00, iz));
+  float3 gb = noise_corner_gradient(noise_hash_step(h10, iz));
+  float3 gc = noise_corner_gradient(noise_hash_step(h01, iz));
+  float3 gd = noise_corner_gradient(noise_hash_step(h11, iz));
+  float3 ge = noise_corner_gradient(noise_hash_step(h00, iz + 1));
+  float3 gf = noise_corner_gradient(noise_hash_step(h10, iz + 1));
+  float3 gg = noise_corner_gradient(noise_hash_step(h01, iz + 1));
+  float3 gh = noise_corner_gradient(noise_hash_step(h11, iz + 1));
+  float3 u = make_f3(ux, uy, uz);
+  float va = dot(ga, u);
+  float vb = dot(gb, u - make_f3(1.0f, 0.0f, 0.0f));
+  float vc = dot(gc, u - make_f3(0.0f, 1.0f, 0.0f));
+  float vd = dot(gd, u - make_f3(1.0f, 1.0f, 0.0f));
+  float ve = dot(ge, u - make_f3(0.0f, 0.0f, 1.0f));
+  float vf = dot(gf, u - make_f3(1.0f, 0.0f, 1.0f));
+  float vg = dot(gg, u - make_f3(0.0f, 1.0f, 1.0f));
+  float vh = dot(gh, u - make_f3(1.0f, 1.0f, 1.0f));
+  float sx = noise_fade(ux), sy = noise_fade(uy), sz = noise_fade(uz);
+  float dsx = noise_fade_d(ux), dsy = noise_fade_d(uy), dsz = noise_fade_d(uz);
+  // Trilinear interpolation in the faded coordinates, expanded (iq's form) so
+  // the derivative with respect to each faded coordinate is explicit.
+  float k1 = vb - va, k2 = vc - va, k3 = ve - va;
+  float k4 = va - vb - vc + vd, k5 = va - vc - ve + vg, k6 = va - vb - ve + vf;
+  float k7 = -va + vb + vc - vd + ve - vf - vg + vh;
+  float n = va + k1 * sx + k2 * sy + k3 * sz + k4 * sx * sy + k5 * sy * sz + k6 * sz * sx + k7 * sx * sy * sz;
+  // grad = sum_c w_c g_c (same interpolation of the corner gradients) + the
+  // fade derivative times d n / d s.
+  float3 gw = ga + (gb - ga) * sx + (gc - ga) * sy + (ge - ga) * sz + (ga - gb - gc + gd) * (sx * sy) +
+              (ga - gc - ge + gg) * (sy * sz) + (ga - gb - ge + gf) * (sz * sx) +
+              (gb + gc - gd + ge - gf - gg + gh - ga) * (sx * sy * sz);
+  float3 gs =
+      make_f3(dsx * (k1 + k4 * sy + k6 * sz + k7 * sy * sz), dsy * (k2 + k4 * sx + k5 * sz + k7 * sz * sx),
+              dsz * (k3 + k6 * sx + k5 * sy + k7 * sx * sy));
+  grad = (gw + gs) * SDF_NOISE_VALUE_SCALE;
+  return clamp(n * SDF_NOISE_VALUE_SCALE, -1.0f, 1.0f);
+}
+
+SDF_DEVICE float gradient_noise(float3 p, uint32_t seed) {
+  float3 g;
+  return gradient_noise_grad(p, seed, g);
+}
+
+// --- cellular noise --------------------------------------------------------------
+//
+// One feature point per cell k at k + j_k, j_k in [0,1)^3 from 30 hash bits.
+// F1 = distance to the nearest feature point, searched in the 27 cells around
+// p's cell. That search alone is not the true F1 where the nearest point lies
+// two cells away, and it jumps at cell faces; a jump has no Lipschitz bound.
+// So we return G = min(F1_27, D) with D(p) = min_i min(1 + u_i, 2 - u_i):
+//   * every feature outside the 27 cells is at least D away (in the axis where
+//     its cell index differs by 2 or more), so G = min(F1_true, D) exactly;
+//   * F1_true is a distance to a point set, hence 1-Lipschitz; D is a min of
+//     tents that match at cell faces (both sides give 1), hence 1-Lipschitz;
+//     the min of 1-Lipschitz functions is 1-Lipschitz: Lip(G) = 1, and
+//     |grad G| = 1 wherever it exists, so the bound is tight;
+//   * G = F1_true wherever F1_true <= 1 (D >= 1), i.e. almost everywhere.
+// Range: 0 <= G <= 3 - sqrt(3). With t_i = min(u_i, 1 - u_i), m = min_i t_i,
+// the own cell's feature is within sqrt(sum (1 - t_i)^2) <= sqrt(3)(1 - m), and
+// D = 1 + m; the min of a decreasing and an increasing line in m peaks where
+// they cross, m = 2 - sqrt(3), at G = 3 - sqrt(3) = 1.2679. G = 0 at features.
+
+SDF_DEVICE float3 cell_jitter(uint32_t h) {
+  const float k = 1.0f / 1024.0f;
+  return make_f3(float(h & 1023u) * k, float((h >> 10) & 1023u) * k, float((h >> 20) & 1023u) * k);
+}
+
+// G as above with its gradient (lattice units); G in [0, SDF_CELL_MAX].
+SDF_DEVICE float cellular_f1_grad(float3 p, uint32_t seed, SDF_PRIVATE float3& grad) {
+  float ux, uy, uz;
+  int ix = noise_cell(p.x, ux), iy = noise_cell(p.y, uy), iz = noise_cell(p.z, uz);
+  float3 u = make_f3(ux, uy, uz);
+  uint32_t hs = noise_seed_hash(seed);
+  float best = SDF_FLT_MAX;
+  float3 best_r = make_f3(0.0f);
+  for (int dx = -1; dx <= 1; ++dx) {
+    uint32_t hx = noise_hash_step(hs, ix + dx);
+    for (int dy = -1; dy <= 1; ++dy) {
+      uint32_t hxy = noise_hash_step(hx, iy + dy);
+      for (int dz = -1; dz <= 1; ++dz) {
+        float3 f = make_f3(float(dx), float(dy), float(dz)) + cell_jitter(noise_hash_step(hxy, iz + dz));
+        float3 r = u - f;
+        float d2 = dot(r, r);
+        if (d2 < best) {
+          best = d2;
+          best_r = r;
+        }
+      }
+    }
+  }
+  float f1 = sqrtf(best);
+  // D and the axis that realises it.
+  float dmin = SDF_FLT_MAX;
+  float3 dgrad = make_f3(0.0f);
+  float uc[3] = {ux, uy, uz};
+  for (int i = 0; i < 3; ++i) {
+    float lo = 1.0f + uc[i], hi = 2.0f - uc[i];
+    float di = fminf(lo, hi);
+    if (di < dmin) {
+      dmin = di;
+      float s = lo <= hi ? 1.0f : -1.0f;
+      dgrad = make_f3(i == 0 ? s : 0.0f, i == 1 ? s : 0.0f, i == 2 ? s : 0.0f);
+    }
+  }
+  if (f1 <= dmin) {
+    grad = f1 > 0.0f ? best_r / f1 : make_f3(0.0f);
+    return f1;
+  }
+  grad = dgrad;
+  return dmin;
+}
+
+SDF_DEVICE float cellular_f1(float3 p, uint32_t seed) {
+  float3 g;
+  return cellular_f1_grad(p, seed, g);
+}
