@@ -7,3 +7,4 @@ target_compile_definitions(sdf_tests PRIVATE
   SDF_TEST_TMP="${CMAKE_BINARY_DIR}/test_tmp")
 include(GoogleTest)
 gtest_discover_tests(sdf_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS cpp)
+add_subdirectory(blender)

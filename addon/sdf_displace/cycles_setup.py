@@ -1,0 +1,188 @@
+"""The Cycles side of the comparison, built on a temporary copy of the scene (never
+the user's file): true displacement of the same operator and the same render
+settings. Runs in the child Blender of cycles_worker.py.
+"""
+import bpy
+
+from .helpers import nodespec
+
+_NODE_TYPES = {"GEOMETRY": "ShaderNodeNewGeometry", "SEPXYZ": "ShaderNodeSeparateXYZ", "MATH": "ShaderNodeMath",
+               "VECTOR_MATH": "ShaderNodeVectorMath", "NOISE": "ShaderNodeTexNoise",
+               "VORONOI": "ShaderNodeTexVoronoi"}
+
+
+def _active_output(tree):
+    outs = [n for n in tree.nodes if n.type == "OUTPUT_MATERIAL" and n.target in ("ALL", "CYCLES")]
+    active = [n for n in outs if n.is_active_output]
+    if active or outs:
+        return (active or outs)[0]
+    return tree.nodes.new("ShaderNodeOutputMaterial")
+
+
+def build_graph(tree, graph, x0=-1600.0, y0=-600.0):
+    """Instantiates a helpers/nodespec graph in `tree`; returns the socket of its output."""
+    nodes = {}
+    for i, spec in enumerate(graph["nodes"]):
+        node = tree.nodes.new(_NODE_TYPES[spec["type"]])
+        node.name = node.label = "SDF " + spec["name"]
+        node.location = (x0 + 160.0 * (i % 10), y0 - 180.0 * (i // 10))
+        if "op" in spec:
+            node.operation = spec["op"]
+        if spec["type"] == "MATH":
+            node.use_clamp = False
+        for prop, value in spec.get("props", {}).items():
+            setattr(node, prop, value)
+        nodes[spec["name"]] = node
+    for spec in graph["nodes"]:
+        node = nodes[spec["name"]]
+        for socket, value in spec["inputs"].items():
+            target = node.inputs[socket]
+            if isinstance(value, tuple) and len(value) == 2 and isinstance(value[0], str):
+                tree.links.new(nodes[value[0]].outputs[value[1]], target)
+            elif target.type == "VECTOR":
+                target.default_value = tuple(float(v) for v in value)
+            else:
+                target.default_value = float(value)
+    name, socket = graph["output"]
+    return nodes[name].outputs[socket]
+
+
+def add_true_displacement(material, graph):
+    """Material output Displacement <- Displacement(height = graph, midlevel 0, scale 1, World)."""
+    material.use_nodes = True
+    tree = material.node_tree
+    out = _active_output(tree)
+    disp = tree.nodes.new("ShaderNodeDisplacement")
+    disp.name = disp.label = "SDF Displacement"
+    disp.space = "WORLD"
+    disp.location = (out.location[0] - 200.0, out.location[1] - 300.0)
+    disp.inputs["Midlevel"].default_value = 0.0
+    disp.inputs["Scale"].default_value = 1.0
+    tree.links.new(build_graph(tree, graph), disp.inputs["Height"])
+    target = out.inputs["Displacement"]
+    for link in list(target.links):
+        tree.links.remove(link)
+    tree.links.new(disp.outputs["Displacement"], target)
+    material.cycles.displacement_method = "DISPLACEMENT"
+
+
+TRUE_NORMAL_AOV = "SDFTrueNormal"
+
+
+def add_true_normal_aov(material):
+    """An AOV output of the Geometry node's True Normal: Cycles' Normal pass is the shading
+    normal, the SDF side's Normal pass the geometric one."""
+    material.use_nodes = True
+    tree = material.node_tree
+    if any(n.type == "OUTPUT_AOV" and n.name == TRUE_NORMAL_AOV for n in tree.nodes):
+        return
+    geo = tree.nodes.new("ShaderNodeNewGeometry")
+    aov = tree.nodes.new("ShaderNodeOutputAOV")
+    aov.name = TRUE_NORMAL_AOV
+    tree.links.new(geo.outputs["True Normal"], aov.inputs["Color"])
+
+
+def default_material(name="SDF Default"):
+    """The renderer's default material (base 0.8, roughness 0.5, metallic 0) as a Principled BSDF."""
+    mat = bpy.data.materials.new(name)
+    mat.use_nodes = True
+    bsdf = next(n for n in mat.node_tree.nodes if n.type == "BSDF_PRINCIPLED")
+    bsdf.inputs["Base Color"].default_value = (0.8, 0.8, 0.8, 1.0)
+    bsdf.inputs["Roughness"].default_value = 0.5
+    bsdf.inputs["Metallic"].default_value = 0.0
+    return mat
+
+
+def configure_render(scene, cfg):
+    """Cycles on the CPU with the SDF side's samples, seed and path length; no denoiser (not
+    built into Debian's Blender), no clamping or glossy filter (the path tracer has neither),
+    a box pixel filter, a transparent film (the alpha is the pixel coverage) and the Standard
+    view transform."""
+    scene.render.engine = "CYCLES"
+    c = scene.cycles
+    c.device = "CPU"
+    c.samples = int(cfg["samples"])
+    c.use_adaptive_sampling = False
+    c.use_denoising = False
+    c.seed = int(cfg["seed"])
+    c.use_animated_seed = False
+    bounces = int(cfg["bounces"])
+    c.max_bounces = bounces
+    c.diffuse_bounces = c.glossy_bounces = c.transmission_bounces = bounces
+    c.sample_clamp_direct = 0.0
+    c.sample_clamp_indirect = 0.0
+    c.blur_glossy = 0.0
+    c.pixel_filter_type = "BOX"
+    c.filter_width = 1.0
+    scene.render.film_transparent = True
+    scene.render.use_motion_blur = False
+    scene.view_settings.view_transform = "Standard"
+    scene.view_settings.look = "None"
+    scene.view_settings.exposure = 0.0
+    scene.view_settings.gamma = 1.0
+    for layer in scene.view_layers:
+        layer.use_pass_z = True
+        layer.use_pass_normal = True
+        if TRUE_NORMAL_AOV not in layer.aovs:
+            aov = layer.aovs.add()
+            aov.name = TRUE_NORMAL_AOV
+            aov.type = "COLOR"
+    if scene.camera is not None:
+        scene.camera.data.dof.use_dof = False
+
+
+def displace_objects(scene, names, cfg):
+    """True displacement on the named objects: unique material copies with the operator's
+    graph, then triangulation as SDF Displace sees the mesh and subdivision (a Subdivision
+    Surface modifier at cfg levels, last in the stack, or Cycles' adaptive subdivision)."""
+    graph = nodespec.displacement_graph(**cfg["displacement"])
+    adaptive = bool(cfg.get("adaptive"))
+    if adaptive:
+        scene.cycles.feature_set = "EXPERIMENTAL"
+        scene.cycles.dicing_rate = float(cfg.get("dicing_rate", 1.0))
+    # Objects without materials get the renderer's default, displaced or not.
+    for ob in scene.objects:
+        if ob.type in {"MESH", "CURVE", "SURFACE", "FONT", "META"} and not any(s.material for s in ob.material_slots):
+            if not ob.material_slots:
+                ob.data.materials.append(None)
+            for slot in ob.material_slots:
+                slot.link = "OBJECT"
+                slot.material = default_material()
+    done = {}
+    for name in names:
+        ob = bpy.data.objects.get(name)
+        if ob is None:
+            continue
+        for slot in ob.material_slots:
+            original = slot.material
+            if original is None:
+                continue
+            if original.name not in done:
+                copy = original.copy()
+                copy.name = original.name + " (SDF displaced)"
+                add_true_displacement(copy, graph)
+                done[original.name] = copy
+            slot.link = "OBJECT"
+            slot.material = done[original.name]
+        if ob.type != "MESH":
+            continue
+        if cfg.get("triangulate", True):
+            # The triangles SDF Displace marches (loop triangles split quads on their first
+            # and third vertices): a non-planar quad's bilinear subdivision would tilt the
+            # base surface (about 2 degrees of normal on Suzanne).
+            tri = ob.modifiers.new("SDF Triangulate", "TRIANGULATE")
+            tri.quad_method = "FIXED"
+            tri.ngon_method = "BEAUTY"
+            tri.min_vertices = 4
+            tri.keep_custom_normals = True
+        mod = ob.modifiers.new("SDF Subdivision", "SUBSURF")
+        mod.subdivision_type = cfg.get("subdivision_type", "SIMPLE")
+        mod.levels = 0
+        mod.render_levels = int(cfg.get("subdivision", 5))
+        mod.quality = 3
+        if adaptive:
+            ob.cycles.use_adaptive_subdivision = True
+    for ob in scene.objects:
+        for slot in getattr(ob, "material_slots", ()):
+            if slot.material is not None:
+                add_true_normal_aov(slot.material)

@@ -1,0 +1,279 @@
+"""The render depsgraph as plain data (numpy arrays and dicts), without the native module.
+
+export_scene(depsgraph) returns a SceneDescription dict that engine.py turns into an
+sdfdisplace.Scene:
+
+    meshes:      [{name, object, positions (N,3) f32 world, indices (M,3) i32,
+                   normals (N,3) | None, uvs (N,2) glTF convention | None,
+                   material_ids (M,) i32, materials [material key], displaced, matrix (4,4)}]
+    materials:   {key: {base_color, roughness, metallic, emission, texture | None}}
+                 texture: {name, pixels (H,W,C) top row first: uint8 sRGB-encoded or float32 linear}
+    lights:      [{type POINT|SPOT|SUN|AREA, ... in the renderer's units (helpers/units.py)}]
+    environment: {color, strength} (black when the scene has no World)
+    camera:      {matrix (4,4) no scale, fov_y_deg, tan_half_fov_y, shift_x, shift_y,
+                  clip_near, clip_far}
+    width, height, warnings [str]
+
+Blender's frame is kept: Z up, metres, watts; UVs flipped to v = 0 at the top.
+"""
+import math
+
+import bpy
+import numpy as np
+
+from .helpers import meshdata, units
+
+GEOMETRY_TYPES = {"MESH", "CURVE", "SURFACE", "FONT", "META"}
+DEFAULT_MATERIAL = {"base_color": (0.8, 0.8, 0.8), "roughness": 0.5, "metallic": 0.0,
+                    "emission": (0.0, 0.0, 0.0), "texture": None}
+
+
+class ExportError(Exception):
+    """A scene the engine cannot render (no camera, an orthographic camera, ...)."""
+
+
+# --- node trees ------------------------------------------------------------------------
+
+def _active_output(tree, node_type):
+    outs = [n for n in tree.nodes if n.type == node_type and getattr(n, "target", "ALL") in ("ALL", "CYCLES")]
+    active = [n for n in outs if n.is_active_output]
+    return (active or outs or [None])[0]
+
+
+def _linked_node(socket):
+    """The node feeding `socket`, through reroutes (None if unlinked)."""
+    while socket is not None and socket.is_linked:
+        link = socket.links[0]
+        if not link.is_valid or link.is_muted:
+            return None
+        node = link.from_node
+        if node.type != "REROUTE":
+            return node
+        socket = node.inputs[0]
+    return None
+
+
+def _color(socket):
+    return tuple(float(c) for c in socket.default_value[:3])
+
+
+def _image_texture(socket):
+    """(image, factor rgb) of an Image Texture feeding `socket`, directly or through a
+    Multiply mix with a constant colour (as Blender's glTF importer builds it); else None."""
+    node = _linked_node(socket)
+    if node is None:
+        return None
+    if node.type == "TEX_IMAGE" and node.image is not None:
+        return node.image, (1.0, 1.0, 1.0)
+    if node.type in ("MIX_RGB", "MIX") and getattr(node, "blend_type", "") == "MULTIPLY":
+        colors = [s for s in node.inputs if s.type == "RGBA" and s.enabled]
+        fac = node.inputs[0]
+        if len(colors) == 2 and not fac.is_linked and abs(fac.default_value - 1.0) < 1e-6:
+            for a, b in ((colors[0], colors[1]), (colors[1], colors[0])):
+                inner = _linked_node(a)
+                if inner is not None and inner.type == "TEX_IMAGE" and inner.image is not None and not b.is_linked:
+                    return inner.image, _color(b)
+    return None
+
+
+def texture_pixels(image):
+    """(H, W, C) pixels, top row first: uint8 sRGB-encoded for 8-bit sRGB images (the module
+    decodes them), float32 linear otherwise."""
+    w, h = image.size
+    c = image.channels
+    if w == 0 or h == 0:
+        raise ExportError("image '%s' has no pixels (missing file?)" % image.name)
+    px = np.empty(w * h * c, dtype=np.float32)
+    image.pixels.foreach_get(px)
+    px = px.reshape(h, w, c)[::-1]
+    if not image.is_float and image.colorspace_settings.name == "sRGB":
+        return np.ascontiguousarray(np.round(px * 255.0).astype(np.uint8))
+    return np.ascontiguousarray(px)
+
+
+def material_values(mat, textures, warnings):
+    """A material dict (see the module doc) from the Principled BSDF of `mat`."""
+    out = dict(DEFAULT_MATERIAL)
+    if mat is None:
+        return out
+    out["base_color"] = tuple(float(c) for c in mat.diffuse_color[:3])
+    out["roughness"] = float(mat.roughness)
+    out["metallic"] = float(mat.metallic)
+    if not mat.use_nodes or mat.node_tree is None:
+        return out
+    output = _active_output(mat.node_tree, "OUTPUT_MATERIAL")
+    node = _linked_node(output.inputs["Surface"]) if output else None
+    if node is None:
+        return out
+    if node.type == "BSDF_PRINCIPLED":
+        ins = node.inputs
+        out["base_color"] = _color(ins["Base Color"])
+        out["roughness"] = float(ins["Roughness"].default_value)
+        out["metallic"] = float(ins["Metallic"].default_value)
+        strength = float(ins["Emission Strength"].default_value)
+        out["emission"] = tuple(strength * c for c in _color(ins["Emission"]))
+        tex = _image_texture(ins["Base Color"])
+        if tex is not None:
+            image, factor = tex
+            if image.name not in textures:
+                textures[image.name] = {"name": image.name, "pixels": texture_pixels(image)}
+            out["texture"] = textures[image.name]
+            out["base_color"] = factor
+        elif ins["Base Color"].is_linked:
+            warnings.append("material '%s': Base Color is driven by nodes other than an Image Texture; "
+                            "its default value is used" % mat.name)
+    elif node.type == "BSDF_DIFFUSE":
+        out.update(base_color=_color(node.inputs["Color"]), roughness=1.0, metallic=0.0)
+    elif node.type == "EMISSION":
+        s = float(node.inputs["Strength"].default_value)
+        out.update(base_color=(0.0, 0.0, 0.0), emission=tuple(s * c for c in _color(node.inputs["Color"])))
+    else:
+        warnings.append("material '%s': surface shader %s is not a Principled BSDF; its viewport colour "
+                        "is used" % (mat.name, node.bl_idname))
+    return out
+
+
+def world_environment(world):
+    """{color, strength} of the World's Background (black without a World)."""
+    if world is None:
+        return {"color": (0.0, 0.0, 0.0), "strength": 0.0}
+    if world.use_nodes and world.node_tree is not None:
+        output = _active_output(world.node_tree, "OUTPUT_WORLD")
+        node = _linked_node(output.inputs["Surface"]) if output else None
+        if node is None:
+            return {"color": (0.0, 0.0, 0.0), "strength": 0.0}
+        if node.type == "BACKGROUND":
+            return {"color": _color(node.inputs["Color"]), "strength": float(node.inputs["Strength"].default_value)}
+        return {"color": tuple(float(c) for c in world.color[:3]), "strength": 1.0}
+    return {"color": tuple(float(c) for c in world.color[:3]), "strength": 1.0}
+
+
+# --- objects ---------------------------------------------------------------------------
+
+def _mesh_arrays(ob, need_uvs, need_normals):
+    """Indexed arrays of an evaluated object's render mesh, in object space (None if empty)."""
+    me = ob.to_mesh()
+    try:
+        if me is None:
+            return None
+        me.calc_loop_triangles()
+        nt = len(me.loop_triangles)
+        if nt == 0:
+            return None
+        nv, nl = len(me.vertices), len(me.loops)
+        co = np.empty(nv * 3, dtype=np.float32)
+        me.vertices.foreach_get("co", co)
+        loop_vertex = np.empty(nl, dtype=np.int32)
+        me.loops.foreach_get("vertex_index", loop_vertex)
+        tri_loops = np.empty(nt * 3, dtype=np.int32)
+        me.loop_triangles.foreach_get("loops", tri_loops)
+        material_index = np.empty(nt, dtype=np.int32)
+        me.loop_triangles.foreach_get("material_index", material_index)
+        loop_uv = loop_normal = None
+        if need_uvs and len(me.uv_layers):
+            layer = next((l for l in me.uv_layers if l.active_render), me.uv_layers.active)
+            loop_uv = np.empty(nl * 2, dtype=np.float32)
+            layer.data.foreach_get("uv", loop_uv)
+            loop_uv = loop_uv.reshape(-1, 2)
+        if need_normals:
+            me.calc_normals_split()
+            loop_normal = np.empty(nl * 3, dtype=np.float32)
+            me.loops.foreach_get("normal", loop_normal)
+            loop_normal = loop_normal.reshape(-1, 3)
+        arrays = meshdata.build_vertices(co, loop_vertex, tri_loops, loop_uv, loop_normal)
+        arrays["material_index"] = material_index
+        return arrays
+    finally:
+        ob.to_mesh_clear()
+
+
+def light_values(light, m):
+    """A light dict in the renderer's units from Blender light data and its world matrix."""
+    pos = tuple(float(v) for v in m[:3, 3])
+    z = m[:3, 2]
+    direction = tuple(float(v) for v in -z / max(np.linalg.norm(z), 1e-30))
+    color = tuple(float(c) for c in light.color[:3])
+    if light.type == "POINT":
+        return {"type": "POINT", "position": pos, "color": color,
+                "intensity": units.point_intensity(light.energy), "radius": float(light.shadow_soft_size)}
+    if light.type == "SPOT":
+        inner, outer = units.spot_cones(light.spot_size, light.spot_blend)
+        return {"type": "SPOT", "position": pos, "direction": direction, "color": color,
+                "intensity": units.point_intensity(light.energy), "inner_cone": inner, "outer_cone": outer,
+                "radius": float(light.shadow_soft_size)}
+    if light.type == "SUN":
+        return {"type": "SUN", "direction": direction, "color": color,
+                "intensity": units.sun_irradiance(light.energy), "angle": float(min(light.angle, 0.5 * math.pi))}
+    if light.type == "AREA":
+        hu, hv = units.area_half_extents(light.shape, light.size, light.size_y)
+        u = m[:3, 0] * hu
+        v = -m[:3, 1] * hv  # cross(u, v) is then local -Z, the side Blender's area lights emit to
+        area = 4.0 * float(np.linalg.norm(np.cross(u, v)))
+        return {"type": "AREA", "position": pos, "u_axis": tuple(map(float, u)), "v_axis": tuple(map(float, v)),
+                "color": color, "intensity": units.area_radiance(light.energy, area), "area": area}
+    raise ExportError("light '%s': unsupported type %s" % (light.name, light.type))
+
+
+def camera_values(cam_ob, width, height):
+    cam = cam_ob.data
+    if cam.type != "PERSP":
+        raise ExportError("camera '%s' is %s: SDF Displace renders perspective cameras only"
+                          % (cam_ob.name, cam.type.lower()))
+    loc, rot, _scale = cam_ob.matrix_world.decompose()
+    m = np.array(rot.to_matrix().to_4x4(), dtype=np.float64)
+    m[:3, 3] = tuple(loc)
+    tan_y = units.camera_tan_half_fov_y(cam.lens, cam.sensor_width, cam.sensor_height, cam.sensor_fit, width, height)
+    sx, sy = units.camera_shift(cam.shift_x, cam.shift_y, cam.sensor_fit, width, height)
+    return {"name": cam_ob.name, "matrix": m, "tan_half_fov_y": tan_y,
+            "fov_y_deg": math.degrees(2.0 * math.atan(tan_y)), "shift_x": sx, "shift_y": sy,
+            "clip_near": float(cam.clip_start), "clip_far": float(cam.clip_end)}
+
+
+def export_scene(depsgraph, smooth_shading=True):
+    """The SceneDescription of an evaluated depsgraph (see the module doc)."""
+    scene = depsgraph.scene
+    width, height = units.render_size(scene.render.resolution_x, scene.render.resolution_y,
+                                      scene.render.resolution_percentage)
+    if scene.camera is None:
+        raise ExportError("the scene has no camera")
+    desc = {"meshes": [], "materials": {}, "lights": [], "width": width, "height": height, "warnings": [],
+            "camera": camera_values(scene.camera.evaluated_get(depsgraph), width, height),
+            "environment": world_environment(scene.world)}
+    textures, cache = {}, {}
+    for inst in depsgraph.object_instances:
+        ob = inst.object
+        if ob.type == "LIGHT":
+            desc["lights"].append(light_values(ob.data, np.array(inst.matrix_world, dtype=np.float64)))
+            continue
+        if ob.type not in GEOMETRY_TYPES or not inst.show_self:
+            continue
+        mats = [slot.material for slot in ob.material_slots]
+        keys = []
+        for mat in mats or [None]:
+            key = mat.name_full if mat is not None else ""
+            if key not in desc["materials"]:
+                desc["materials"][key] = material_values(mat, textures, desc["warnings"])
+            keys.append(key)
+        displaced = bool(ob.original.sdf_displace.displace)
+        need_uvs = any(desc["materials"][k]["texture"] is not None for k in keys)
+        data_key = (ob.type, ob.data.as_pointer() if ob.data else ob.as_pointer(), tuple(keys), need_uvs)
+        if data_key not in cache:
+            cache[data_key] = _mesh_arrays(ob, need_uvs, smooth_shading)
+        arrays = cache[data_key]
+        if arrays is None:
+            continue
+        m = np.array(inst.matrix_world, dtype=np.float64)
+        normals = arrays["normals"]
+        desc["meshes"].append({
+            "name": ob.name, "object": ob.original.name, "is_instance": bool(inst.is_instance), "matrix": m,
+            "positions": meshdata.transform_points(m, arrays["positions"]),
+            "normals": meshdata.transform_normals(m, normals) if normals is not None else None,
+            "uvs": arrays["uvs"], "indices": arrays["indices"],
+            "material_ids": np.clip(arrays["material_index"], 0, len(keys) - 1).astype(np.int32),
+            "materials": keys, "displaced": displaced,
+        })
+    return desc
+
+
+def triangle_count(desc):
+    return sum(len(m["indices"]) for m in desc["meshes"])

@@ -1,0 +1,107 @@
+"""Settings of the SDF Displace engine: scene.sdf_displace and object.sdf_displace."""
+import bpy
+from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, PointerProperty, StringProperty
+
+OPERATORS = [
+    ("none", "None", "No displacement: the plain triangles, marched"),
+    ("sinxyz", "Sine XYZ", "scale * sin(f x) sin(f y) sin(f z), f in radians per unit"),
+    ("fbm", "fBm Noise", "Fractal sum of gradient noise octaves"),
+    ("cells", "Cells", "Cellular (Worley F1) noise: dimples with creases between cells"),
+    ("ridged", "Ridged Noise", "Fractal sum of 2|n| - 1: sharp raised ridges"),
+]
+ESTIMATORS = [
+    ("triangle", "Triangle", "Exact distance to each triangle (iq's udTriangle)"),
+    ("sphere", "Sphere", "Each triangle drawn as a sphere around it"),
+    ("box", "Box", "Each triangle drawn as a box around it"),
+]
+
+
+class SDFDisplaceSceneSettings(bpy.types.PropertyGroup):
+    # Displacement. The defaults give a visible, even relief on a Suzanne-sized (2.7 unit) model.
+    op: EnumProperty(name="Operator", items=OPERATORS, default="sinxyz",
+                     description="Displacement operator h(p), evaluated at the world-space point")
+    scale: FloatProperty(name="Scale", default=0.03, min=0.0, soft_max=0.5, precision=4, step=0.1,
+                         unit="LENGTH", description="Amplitude H = sup |h| in world units")
+    freq: FloatProperty(name="Frequency", default=15.0, min=1e-4, soft_max=200.0,
+                        description="Radians per unit for Sine XYZ (period 2 pi / f), noise cells per unit "
+                                    "for the noise operators")
+    use_auto_offset: BoolProperty(name="Automatic Offset", default=True,
+                                  description="Shell offset r = H, the smallest that leaves no holes")
+    offset: FloatProperty(name="Offset", default=0.03, min=0.0, soft_max=0.5, precision=4, step=0.1,
+                          unit="LENGTH", description="Shell offset r: the surface lies r - h(p) from the mesh")
+    octaves: IntProperty(name="Octaves", default=4, min=1, max=16, description="fBm and ridged octaves")
+    lacunarity: FloatProperty(name="Lacunarity", default=2.0, min=1.0, max=4.0,
+                              description="Frequency ratio between octaves")
+    gain: FloatProperty(name="Gain", default=0.5, min=0.001, max=0.999,
+                      description="Amplitude ratio between octaves")
+    noise_seed: IntProperty(name="Noise Seed", default=0, min=0, description="Noise lattice seed")
+    de: EnumProperty(name="Distance Estimator", items=ESTIMATORS, default="triangle",
+                     description="Distance estimator of each primitive")
+    mode: EnumProperty(name="Geometry", default="sdf", description="How triangles are traced",
+                       items=[("sdf", "Displaced", "March each triangle's displaced field"),
+                              ("triangles", "Plain Triangles", "Native triangles, no displacement (reference)")])
+    smooth_shading: BoolProperty(name="Smooth Shading", default=True,
+                                 description="Interpolate the mesh's vertex normals, tilted by the displacement")
+    # Sampling.
+    samples: IntProperty(name="Samples", default=16, min=1, soft_max=1024, max=1 << 20,
+                         description="Samples per pixel")
+    bounces: IntProperty(name="Bounces", default=4, min=0, max=64, description="Maximum path length")
+    seed: IntProperty(name="Seed", default=0, min=0, description="Random seed of the sampler")
+    time_limit: FloatProperty(name="Time Limit", default=0.0, min=0.0, unit="TIME_ABSOLUTE", subtype="TIME_ABSOLUTE",
+                              description="Stop after this many seconds with the samples finished (0: none)")
+    # Performance (threads come from Blender's own Render > Performance > Threads setting).
+    strategy: EnumProperty(name="Strategy", default="fast", description="Marching strategy",
+                           items=[("fast", "Fast", "Clipped, ordered marching"),
+                                  ("reference", "Reference", "March the whole box (the seed technique, slow)")])
+    # Comparison with Cycles.
+    cycles_subdivision: IntProperty(name="Subdivision Levels", default=5, min=0, max=8, soft_max=7,
+                                    description="Render levels of the Subdivision Surface modifier that Cycles "
+                                                "displaces (memory grows 4x per level)")
+    cycles_subdivision_type: EnumProperty(
+        name="Subdivision Type", default="SIMPLE",
+        items=[("SIMPLE", "Simple", "Keep the base shape (what SDF Displace displaces)"),
+               ("CATMULL_CLARK", "Catmull-Clark", "Smooth the base shape first")])
+    cycles_adaptive: BoolProperty(name="Adaptive Subdivision", default=False,
+                                  description="Cycles' experimental adaptive subdivision instead of fixed levels")
+    cycles_dicing_rate: FloatProperty(name="Dicing Rate", default=1.0, min=0.1, max=1000.0,
+                                      description="Adaptive subdivision: micropolygon size in pixels")
+    cycles_samples: IntProperty(name="Cycles Samples", default=0, min=0,
+                                description="Samples for Cycles (0: the same as SDF Displace)")
+    compare_dir: StringProperty(name="Output", default="//sdf_compare/", subtype="DIR_PATH",
+                                description="Folder for the side-by-side PNG, the images and report.json")
+
+
+class SDFDisplaceObjectSettings(bpy.types.PropertyGroup):
+    displace: BoolProperty(name="Displace", default=True,
+                           description="Displace this object; off renders it as plain triangles (a floor, say)")
+
+
+classes = (SDFDisplaceSceneSettings, SDFDisplaceObjectSettings)
+
+
+def register():
+    for c in classes:
+        bpy.utils.register_class(c)
+    bpy.types.Scene.sdf_displace = PointerProperty(type=SDFDisplaceSceneSettings)
+    bpy.types.Object.sdf_displace = PointerProperty(type=SDFDisplaceObjectSettings)
+
+
+def unregister():
+    del bpy.types.Object.sdf_displace
+    del bpy.types.Scene.sdf_displace
+    for c in reversed(classes):
+        bpy.utils.unregister_class(c)
+
+
+def displacement_kwargs(settings):
+    """The sdfdisplace.Displacement arguments of scene.sdf_displace (plain values)."""
+    return {
+        "op": settings.op,
+        "scale": float(settings.scale),
+        "freq": float(settings.freq),
+        "offset": None if settings.use_auto_offset else float(settings.offset),
+        "octaves": int(settings.octaves),
+        "lacunarity": float(settings.lacunarity),
+        "gain": float(settings.gain),
+        "seed": int(settings.noise_seed),
+    }

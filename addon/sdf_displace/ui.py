@@ -1,0 +1,141 @@
+"""Render and Object Properties panels, shown only while SDF Displace is the engine."""
+import bpy
+
+ENGINE = "SDF_DISPLACE"
+NOISE_OPS = {"fbm", "ridged", "cells"}
+OCTAVE_OPS = {"fbm", "ridged"}
+
+
+class _EnginePanel:
+    bl_space_type = "PROPERTIES"
+    bl_region_type = "WINDOW"
+    bl_context = "render"
+    COMPAT_ENGINES = {ENGINE}
+
+    @classmethod
+    def poll(cls, context):
+        return context.engine in cls.COMPAT_ENGINES
+
+
+class SDF_DISPLACE_PT_displacement(_EnginePanel, bpy.types.Panel):
+    bl_label = "Displacement"
+
+    def draw(self, context):
+        s = context.scene.sdf_displace
+        layout = self.layout
+        layout.use_property_split = True
+        layout.use_property_decorate = False
+        layout.prop(s, "op")
+        col = layout.column()
+        col.active = s.op != "none"
+        col.prop(s, "scale")
+        col.prop(s, "freq")
+        row = col.row(heading="Offset")
+        row.prop(s, "use_auto_offset", text="Automatic")
+        sub = col.column()
+        sub.active = not s.use_auto_offset
+        sub.prop(s, "offset")
+        if s.op in OCTAVE_OPS:
+            col.prop(s, "octaves")
+            col.prop(s, "lacunarity")
+            col.prop(s, "gain")
+        if s.op in NOISE_OPS:
+            col.prop(s, "noise_seed")
+
+
+class SDF_DISPLACE_PT_primitives(_EnginePanel, bpy.types.Panel):
+    bl_label = "Primitives"
+    bl_parent_id = "SDF_DISPLACE_PT_displacement"
+
+    def draw(self, context):
+        s = context.scene.sdf_displace
+        layout = self.layout
+        layout.use_property_split = True
+        layout.use_property_decorate = False
+        layout.prop(s, "mode")
+        col = layout.column()
+        col.active = s.mode == "sdf"
+        col.prop(s, "de")
+        layout.prop(s, "smooth_shading")
+
+
+class SDF_DISPLACE_PT_sampling(_EnginePanel, bpy.types.Panel):
+    bl_label = "Sampling"
+
+    def draw(self, context):
+        s = context.scene.sdf_displace
+        layout = self.layout
+        layout.use_property_split = True
+        layout.use_property_decorate = False
+        col = layout.column(align=True)
+        col.prop(s, "samples")
+        col.prop(s, "bounces")
+        layout.prop(s, "seed")
+        layout.prop(s, "time_limit")
+
+
+class SDF_DISPLACE_PT_performance(_EnginePanel, bpy.types.Panel):
+    bl_label = "Performance"
+    bl_options = {"DEFAULT_CLOSED"}
+
+    def draw(self, context):
+        rd = context.scene.render
+        layout = self.layout
+        layout.use_property_split = True
+        layout.use_property_decorate = False
+        layout.prop(rd, "threads_mode")
+        sub = layout.column()
+        sub.enabled = rd.threads_mode == "FIXED"
+        sub.prop(rd, "threads")
+        layout.prop(context.scene.sdf_displace, "strategy")
+
+
+class SDF_DISPLACE_PT_compare(_EnginePanel, bpy.types.Panel):
+    bl_label = "Compare with Cycles"
+    bl_options = {"DEFAULT_CLOSED"}
+
+    def draw(self, context):
+        s = context.scene.sdf_displace
+        layout = self.layout
+        layout.use_property_split = True
+        layout.use_property_decorate = False
+        layout.prop(s, "cycles_adaptive")
+        col = layout.column()
+        if s.cycles_adaptive:
+            col.prop(s, "cycles_dicing_rate")
+        else:
+            col.prop(s, "cycles_subdivision")
+        col.prop(s, "cycles_subdivision_type")
+        layout.prop(s, "cycles_samples")
+        layout.prop(s, "compare_dir")
+        layout.operator("sdf_displace.compare_cycles", icon="IMAGE_REFERENCE")
+
+
+class SDF_DISPLACE_PT_object(_EnginePanel, bpy.types.Panel):
+    bl_label = "SDF Displace"
+    bl_context = "object"
+
+    @classmethod
+    def poll(cls, context):
+        ob = context.object
+        return super().poll(context) and ob is not None and ob.type in {"MESH", "CURVE", "SURFACE", "FONT", "META"}
+
+    def draw(self, context):
+        layout = self.layout
+        layout.use_property_split = True
+        layout.use_property_decorate = False
+        layout.prop(context.object.sdf_displace, "displace")
+
+
+classes = (SDF_DISPLACE_PT_displacement, SDF_DISPLACE_PT_primitives, SDF_DISPLACE_PT_sampling,
+           SDF_DISPLACE_PT_performance, SDF_DISPLACE_PT_compare, SDF_DISPLACE_PT_object)
+
+
+def register():
+    for c in classes:
+        bpy.utils.register_class(c)
+
+
+def unregister():
+    for c in reversed(classes):
+        bpy.utils.unregister_class(c)

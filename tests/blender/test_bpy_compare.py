@@ -1,0 +1,68 @@
+"""Compare with Cycles: the operator on Suzanne, and the headless script on a .glb."""
+import json
+import os
+import subprocess
+import sys
+import tempfile
+
+import bpy
+import pytest
+from conftest import CLONE, MODELS, add_suzanne
+
+from sdf_displace import comparison
+from sdf_displace.helpers import imageio
+
+
+def test_operator_on_suzanne_small_displacement(scene):
+    add_suzanne(scene)
+    added = comparison.add_automatic_camera_and_light(scene)
+    assert added == ["camera", "sun", "sky"]
+    s = scene.sdf_displace
+    s.op, s.scale, s.freq = "sinxyz", 0.01, 10.0
+    s.samples, s.cycles_subdivision = 8, 4
+    s.compare_dir = tempfile.mkdtemp(prefix="sdf_cmp_test_")
+    materials_before = {m.name for m in bpy.data.materials}
+    assert bpy.ops.sdf_displace.compare_cycles() == {"FINISHED"}
+    with open(os.path.join(s.compare_dir, "report.json")) as f:
+        report = json.load(f)
+    m = report["metrics"]
+    print("COMPARE suzanne:", json.dumps({k: m[k] for k in ("silhouette_iou", "median_relative_depth_difference",
+                                                             "mean_normal_angle_deg", "median_normal_angle_deg",
+                                                             "psnr_linear_rgb_db")}),
+          "times", report["sdf_displace"]["total_seconds"], report["cycles"]["render_seconds"],
+          "memory MB", report["sdf_displace"]["peak_memory_mb"], report["cycles"]["peak_memory_mb"])
+    assert m["silhouette_iou"] >= 0.95
+    assert m["median_relative_depth_difference"] < 0.005
+    assert m["median_normal_angle_deg"] < 3.0
+    assert m["psnr_linear_rgb_db"] > 20.0
+    for side in ("sdf_displace", "cycles"):
+        assert report[side]["render_seconds"] > 0.0 and report[side]["peak_memory_mb"] is not None
+    assert report["cycles"]["cycles_reported_peak_mb"] > 0.0
+    # The outputs: the side-by-side (three panels) and the images loaded in Blender.
+    w, h = imageio.read_png_size(report["images"]["side_by_side_png"])
+    assert (w, h) == (3 * 160 + 8, 120)
+    for name in comparison.IMAGE_NAMES:
+        assert name in bpy.data.images and bpy.data.images[name].size[0] > 0
+    # The user's scene is untouched: no new materials, no modifiers, Cycles not selected.
+    assert {m.name for m in bpy.data.materials} == materials_before
+    assert not scene.objects["Suzanne"].modifiers and scene.render.engine == "SDF_DISPLACE"
+
+
+def test_headless_script_on_glb(tmp_path):
+    glb = os.path.join(MODELS, "suzanne.glb")
+    if not os.path.isfile(glb):
+        pytest.skip("no %s" % glb)
+    cmd = [bpy.app.binary_path, "-b", "--factory-startup", "--python",
+           os.path.join(CLONE, "examples", "blender", "compare.py"), "--", glb, "--out", str(tmp_path),
+           "--scale", "0.02", "--freq", "8", "--subdivision", "3", "--size", "120x90", "--samples", "4"]
+    env = dict(os.environ)
+    env.pop("BLENDER_USER_SCRIPTS", None)  # the script finds the add-on in the clone by itself
+    proc = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=240)
+    sys.stdout.write(proc.stdout[-3000:])
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    with open(tmp_path / "report.json") as f:
+        report = json.load(f)
+    assert report["resolution"] == [120, 90]
+    assert report["metrics"]["silhouette_iou"] >= 0.9
+    for name in ("side_by_side.png", "sdf.png", "cycles.png", "difference.png", "sdf.exr", "cycles.exr"):
+        assert (tmp_path / name).is_file()

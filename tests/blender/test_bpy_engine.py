@@ -1,0 +1,193 @@
+"""The SDF Displace render engine inside headless Blender: render, passes, cancel, errors."""
+import os
+import tempfile
+import time
+
+import bpy
+import numpy as np
+import pytest
+from conftest import add_camera, add_light, add_suzanne, add_world
+
+import sdf_displace.engine as engine
+from sdf_displace.helpers import imageio
+
+
+def _suzanne_scene(scene):
+    add_suzanne(scene)
+    add_camera(scene, (0.0, -6.0, 0.3), (0.0, 0.0, 0.0), lens=50.0)
+    add_light(scene, "SUN", (0, 0, 5), energy=3.0, target=(0.3, 0.6, -1.0))
+    add_world(scene, (0.2, 0.22, 0.25))
+    return scene
+
+
+def _render(scene):
+    engine.LAST_RENDER = None
+    bpy.ops.render.render()
+    assert engine.LAST_RENDER is not None
+    return engine.LAST_RENDER
+
+
+def _saved_passes(scene):
+    """The Render Result as Blender writes it (File > Save / save_render), read back."""
+    path = os.path.join(tempfile.mkdtemp(), "result.exr")
+    settings = scene.render.image_settings
+    settings.file_format = "OPEN_EXR_MULTILAYER"
+    settings.color_depth = "32"
+    bpy.data.images["Render Result"].save_render(path, scene=scene)
+    return imageio.read_exr(path)
+
+
+def _channel(exr, suffix):
+    names = [n for n in exr if n.endswith(suffix)]
+    assert names, "no channel *%s in %s" % (suffix, sorted(exr))
+    return exr[names[0]]
+
+
+def test_engine_is_registered_with_its_panels(scene):
+    assert "SDF_DISPLACE" in {e.bl_idname for e in bpy.types.RenderEngine.__subclasses__()}
+    assert scene.render.engine == "SDF_DISPLACE"
+    assert "SDF_DISPLACE" in bpy.types.RENDER_PT_format.COMPAT_ENGINES  # Output > Format stays visible
+    assert "SDF_DISPLACE" in bpy.types.DATA_PT_light.COMPAT_ENGINES
+    from sdf_displace import ui
+
+    class Ctx:
+        engine = "SDF_DISPLACE"
+
+    assert ui.SDF_DISPLACE_PT_displacement.poll(Ctx)
+    Ctx.engine = "CYCLES"
+    assert not ui.SDF_DISPLACE_PT_displacement.poll(Ctx)
+    s = scene.sdf_displace
+    assert (s.op, s.scale, s.freq, s.use_auto_offset) == ("sinxyz", pytest.approx(0.03), pytest.approx(15.0), True)
+
+
+def test_render_displaced_suzanne(scene):
+    _suzanne_scene(scene)
+    scene.sdf_displace.op, scene.sdf_displace.scale, scene.sdf_displace.freq = "sinxyz", 0.06, 12.0
+    displaced = _render(scene)
+    exr = _saved_passes(scene)
+    scene.sdf_displace.op = "none"
+    plain = _render(scene)
+    w, h = 160, 120
+    assert displaced["color"].shape == (h, w, 4)
+    cover = displaced["color"][..., 3]
+    hit = cover > 0.5
+    # Not empty, not everything.
+    assert 0.05 * w * h < np.count_nonzero(hit) < 0.6 * w * h
+    # Lit: the model is brighter than black and shaded (not one flat value).
+    lum = displaced["color"][..., :3].mean(axis=-1)
+    assert lum[hit].mean() > 0.05 and lum[hit].std() > 0.02
+    assert np.all(np.isfinite(displaced["color"]))
+    # The displaced silhouette differs from the undisplaced one.
+    xor = np.count_nonzero(hit ^ (plain["color"][..., 3] > 0.5))
+    assert xor > 0.01 * np.count_nonzero(hit), xor
+    # The render result holds Combined, Depth and Normal in Blender's row order: the file
+    # written from it (top row first) equals the renderer's top-row-first arrays.
+    assert np.allclose(_channel(exr, "Combined.A"), np.ones((h, w)))  # opaque film
+    assert np.allclose(_channel(exr, "Combined.R"), displaced["color"][..., 0], atol=1e-6)
+    assert np.array_equal(_channel(exr, "Depth.Z"), displaced["depth"])
+    assert np.allclose(_channel(exr, "Normal.Z"), displaced["normal"][..., 2])
+    # Depth is consistent with the camera: Suzanne (about 1.7 deep, its nose towards the
+    # camera) lies between 6 - 1 and 6 + 1 along the viewing axis; the background is 1e10.
+    z = displaced["depth"]
+    solid = cover == 1.0
+    assert 4.9 < z[solid].min() < 5.5 and z[solid].max() < 7.0
+    assert np.all(z[cover == 0.0] == 1e10)
+
+
+def test_row_order_and_depth_of_a_plane(scene):
+    # A plane facing the camera at distance 5, filling only the TOP half of the image.
+    bpy.ops.mesh.primitive_plane_add(size=20.0, location=(0.0, 0.0, 10.0), rotation=(np.pi / 2, 0.0, 0.0))
+    scene.objects["Plane"].sdf_displace.displace = False
+    add_camera(scene, (0.0, -5.0, 0.0), (0.0, 0.0, 0.0), lens=35.0)
+    add_world(scene, (0.5, 0.5, 0.5))
+    scene.render.resolution_x = scene.render.resolution_y = 64
+    r = _render(scene)
+    cover = r["color"][..., 3]
+    assert cover[:28].min() == 1.0 and cover[36:].max() == 0.0  # row 0 is the top
+    exr = _saved_passes(scene)
+    a = _channel(exr, "Combined.R")
+    assert a[:28].mean() != pytest.approx(a[36:].mean())  # the file is upright too
+    z = _channel(exr, "Depth.Z")
+    # Planar depth, not ray length (which reaches 5 / cos(27 deg) = 5.6 in the corners). The
+    # depth AOV comes from each pixel's first sample, at a random point of the pixel, and is
+    # converted with the pixel centre's angle: 0.5 % at most.
+    assert np.allclose(z[:28], 5.0, rtol=5e-3) and abs(z[:28].mean() - 5.0) < 1e-3
+    n = np.stack([_channel(exr, "Normal." + c) for c in "XYZ"], axis=-1)
+    assert np.allclose(n[:28], (0.0, -1.0, 0.0), atol=1e-4)
+
+
+def test_cancel_within_a_second(scene):
+    _suzanne_scene(scene)
+    scene.render.resolution_x, scene.render.resolution_y = 320, 240
+    scene.sdf_displace.samples = 4096  # minutes if not cancelled
+    start = time.perf_counter()
+    pressed = []
+
+    def esc():
+        if time.perf_counter() - start > 0.5:
+            pressed.append(pressed[0] if pressed else time.perf_counter())
+            return True
+        return False
+
+    engine.test_break_hook = esc
+    engine.LAST_RENDER = "untouched"
+    bpy.ops.render.render()  # a cancelled render is not an error
+    ended = time.perf_counter()
+    assert pressed, "the progress callback never ran"
+    assert ended - pressed[0] < 1.0, "cancel took %.2f s" % (ended - pressed[0])
+    assert engine.LAST_RENDER is None
+    # Blender survives and renders again.
+    engine.test_break_hook = None
+    scene.render.resolution_x, scene.render.resolution_y = 40, 30
+    scene.sdf_displace.samples = 1
+    assert _render(scene)["color"].shape == (30, 40, 4)
+
+
+def test_errors_are_reported_and_blender_survives(scene):
+    # No mesh at all.
+    add_camera(scene, (0.0, -5.0, 0.0), (0.0, 0.0, 0.0))
+    with pytest.raises(RuntimeError, match="nothing to render"):
+        bpy.ops.render.render()
+    # A parameter the native module rejects: its ValueError reaches the caller.
+    add_suzanne(scene)
+    scene.sdf_displace.freq = 5.0e6
+    with pytest.raises(RuntimeError, match="freq"):
+        bpy.ops.render.render()
+    scene.sdf_displace.freq = 10.0
+    # A camera type the renderer does not have.
+    scene.camera.data.type = "ORTHO"
+    with pytest.raises(RuntimeError, match="perspective"):
+        bpy.ops.render.render()
+    scene.camera.data.type = "PERSP"
+    assert _render(scene)["color"].shape == (120, 160, 4)
+
+
+def test_transparent_film_and_threads(scene):
+    _suzanne_scene(scene)
+    scene.render.film_transparent = True
+    scene.render.threads_mode, scene.render.threads = "FIXED", 1
+    scene.sdf_displace.samples = 2
+    r = _render(scene)
+    exr = _saved_passes(scene)
+    a = _channel(exr, "Combined.A")
+    assert a.min() == 0.0 and a.max() == 1.0
+    g = _channel(exr, "Combined.G")
+    assert np.all(g[a == 0.0] == 0.0)  # no background where nothing was hit
+    assert r["stats"]["samples_done"] == 2
+
+
+def test_animation_frames(scene):
+    _suzanne_scene(scene)
+    scene.sdf_displace.samples = 1
+    scene.render.resolution_x, scene.render.resolution_y = 32, 24
+    ob = scene.objects["Suzanne"]
+    ob.location = (0.0, 0.0, 0.0)
+    ob.keyframe_insert("location", frame=1)
+    ob.location = (1.0, 0.0, 0.0)
+    ob.keyframe_insert("location", frame=2)
+    scene.frame_start, scene.frame_end = 1, 2
+    out = tempfile.mkdtemp()
+    scene.render.filepath = os.path.join(out, "frame_")
+    scene.render.image_settings.file_format = "PNG"
+    bpy.ops.render.render(animation=True)
+    assert sorted(os.listdir(out)) == ["frame_0001.png", "frame_0002.png"]
