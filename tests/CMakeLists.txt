@@ -8,3 +8,13 @@ target_compile_definitions(sdf_tests PRIVATE
 include(GoogleTest)
 gtest_discover_tests(sdf_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS cpp)
 add_subdirectory(blender)
+
+# The kernel core must compile unchanged as CUDA (compile only: no GPU needed).
+find_program(SDF_NVCC nvcc PATHS /usr/local/cuda/bin)
+if(SDF_NVCC)
+  add_test(NAME core_compiles_as_cuda
+    COMMAND ${SDF_NVCC} -x cu -std=c++17 -I ${CMAKE_SOURCE_DIR}/kernel -Werror all-warnings
+      -Xcompiler -Wall,-Wextra -c ${CMAKE_CURRENT_SOURCE_DIR}/portability/core_cuda_check.cu
+      -o ${CMAKE_CURRENT_BINARY_DIR}/core_cuda_check.o)
+  set_tests_properties(core_compiles_as_cuda PROPERTIES LABELS portability)
+endif()

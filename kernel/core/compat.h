@@ -15,7 +15,10 @@ typedef int int32_t;
 #elif defined(__CUDACC__)
 #  define SDF_DEVICE __host__ __device__ inline
 #  define SDF_GLOBAL
-#  define SDF_CONSTANT
+#  define SDF_CONSTANT __constant__
+// Core tables are const and statically initialised, so the host shadow copy
+// nvcc keeps holds the same values: reading it from host code is correct.
+#  pragma nv_diag_suppress 20091
 #  define SDF_PRIVATE
 #  define SDF_KERNEL_GPU 1
 #  define SDF_KERNEL_CUDA 1

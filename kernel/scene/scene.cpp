@@ -67,11 +67,11 @@ void add_default_lighting(Scene& scene) {
   // From upper front left: the direction the light travels is the opposite.
   sun.direction = normalize(make_f3(0.45f, -0.75f, -0.5f));
   sun.color = make_f3(1.0f, 0.95f, 0.86f);  // warm white
-  sun.intensity = 3.0f;                     // irradiance
+  sun.intensity = 2.0f;                     // irradiance
   sun.radius = 0.02f;                       // angular radius (rad): slightly soft shadows
   scene.lights.push_back(sun);
   // Soft blue-white sky so the shadow side is not black.
-  scene.environment.color = make_f3(0.36f, 0.40f, 0.46f);
+  scene.environment.color = make_f3(0.30f, 0.34f, 0.40f);
   scene.environment.strength = 1.0f;
   scene.environment.texture = -1;
   scene.has_environment = true;

@@ -6,8 +6,10 @@
 //   /usr/local/cuda/bin/nvcc -x cu -std=c++17 -I kernel -c tests/portability/core_cuda_check.cu -o
 //   /tmp/core_cuda_check.o
 //
-// Not wired into CMake yet (the build has no CUDA language enabled).
+// Run by ctest as `core_compiles_as_cuda` where nvcc is installed.
 #include "core/bounds.h"
+#include "core/integrator.h"
+#include "core/primitive_intersect.h"
 #include "core/displacement.h"
 #include "core/distance.h"
 #include "core/noise.h"
@@ -37,4 +39,43 @@ float core_cuda_check_host() {
   DisplacementParams d = make_displacement(SDF_OP_RIDGED, 0.1f, 2.0f, 4, 2.0f, 0.5f, -1.0f, 7u);
   float3 g;
   return displacement_eval_grad(d, make_f3(0.5f), g) + displacement_lipschitz_of(d);
+}
+
+// The marcher and the path tracer, as a CUDA backend would call them: a
+// tracer that marches every primitive of the array (a GPU backend swaps this
+// loop for its BVH traversal).
+struct ArrayTracer {
+  const PackedPrimitive* prims;
+  int count;
+  IntersectParams ip;
+  __device__ bool intersect(Ray ray, SurfaceHit& hit) const {
+    bool found = false;
+    for (int i = 0; i < count; ++i) {
+      MarchResult m = intersect_displaced_primitive(ip, prims[i], ray);
+      if (m.hit) {
+        ray.tmax = m.t;
+        hit.t = m.t;
+        hit.prim = uint32_t(i);
+        hit.ng = displaced_hit_normal(ip, prims[i], ray_at(ray, m.t));
+        hit.eps = 16.0f * ip.march.abs_eps;
+        found = true;
+      }
+    }
+    return found;
+  }
+  __device__ bool occluded(Ray ray) const {
+    SurfaceHit h;
+    return intersect(ray, h);
+  }
+  __device__ float3 shading_normal(SurfaceHit hit, float3 p) const {
+    return field_shading_normal(ip.de_kind, prims[hit.prim], ip.disp, p, hit.ng);
+  }
+};
+
+__global__ void core_cuda_path_check(const KernelData* kd, IntersectParams ip, float4* out) {
+  int x = blockIdx.x * blockDim.x + threadIdx.x, y = blockIdx.y;
+  if (x >= kd->width) return;
+  ArrayTracer tracer{kd->prims, int(kd->prim_count), ip};
+  PathSample s = integrate_sample(*kd, tracer, x, y, 0);
+  out[y * kd->width + x] = make_f4(s.radiance.x, s.radiance.y, s.radiance.z, s.alpha);
 }

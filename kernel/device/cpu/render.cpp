@@ -92,13 +92,14 @@ void run_passes(RenderJob& job, Accumulator& acc, int tiles) {
   }
 }
 
-void resolve(const Accumulator& acc, Image& img) {
+void resolve(const Accumulator& acc, bool transparent_background, Image& img) {
   int min_samples = acc.samples.empty() ? 0 : acc.samples[0];
   for (size_t i = 0; i < acc.samples.size(); ++i) {
     int n = acc.samples[i];
     min_samples = std::min(min_samples, n);
     float inv = n > 0 ? 1.0f / float(n) : 0.0f;
     for (int c = 0; c < 4; ++c) img.color[i * 4 + c] = acc.sum[i * 4 + c] * inv;
+    if (!transparent_background) img.color[i * 4 + 3] = 1.0f;
   }
   img.stats.samples_done = min_samples;
 }
@@ -186,7 +187,7 @@ Image render(const Scene& scene, const RenderSettings& settings, const Displacem
   if (job.cancel) throw Cancelled();
   if (progress) progress(1.0f);
 
-  resolve(acc, img);
+  resolve(acc, settings.transparent_background, img);
   double render_seconds = std::chrono::duration<double>(Clock::now() - render_start).count();
   TraceCounters total;
   for (const TraceCounters& c : job.counters) total.add(c);

@@ -29,6 +29,7 @@ struct RenderSettings {
   bool smooth_shading = true;  // interpolated vertex normals where the mesh has them
   float max_edge = 0.0f;       // > 0: split longer triangle edges before packing
   double time_limit = 0.0;     // seconds, 0: none; stops with the samples finished so far
+  bool transparent_background = false;  // alpha 0 where the camera sees the environment
 };
 
 struct RenderStats {
