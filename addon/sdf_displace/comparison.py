@@ -153,6 +153,17 @@ def add_automatic_camera_and_light(scene):
     return added
 
 
+def displaced_objects(scene):
+    """Names of the objects SDF Displace displaces, instanced ones included."""
+    dg = bpy.context.evaluated_depsgraph_get()
+    names = set()
+    for inst in dg.object_instances:
+        ob = inst.object.original
+        if inst.object.type in GEOMETRY_TYPES and ob.sdf_displace.displace:
+            names.add(ob.name)
+    return sorted(names)
+
+
 class Comparison:
     def __init__(self, scene, out_dir=None):
         self.scene = scene
@@ -165,7 +176,7 @@ class Comparison:
         s = scene.sdf_displace
         self.cfg = {
             "scene": scene.name,
-            "objects": [ob.name for ob in scene.objects if ob.type in GEOMETRY_TYPES and ob.sdf_displace.displace],
+            "objects": displaced_objects(scene),
             "displacement": properties.displacement_kwargs(s) if s.mode == "sdf" else {"op": "none", "scale": 0.0},
             "samples": s.cycles_samples or s.samples, "seed": s.seed, "bounces": s.bounces,
             "subdivision": s.cycles_subdivision, "subdivision_type": s.cycles_subdivision_type,

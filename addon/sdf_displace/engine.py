@@ -131,10 +131,10 @@ class SDFDisplaceRenderEngine(bpy.types.RenderEngine):
     def _render(self, depsgraph, result, width, height):
         scene = depsgraph.scene
         settings = scene.sdf_displace
-        t0 = time.perf_counter()
-        peak = memory.PeakTracker()
         self.update_stats("", "SDF Displace | Loading module")
         sd = native()
+        t0 = time.perf_counter()
+        peak = memory.PeakTracker()  # after the import: the module's own size is not the render's
         self.update_stats("", "SDF Displace | Exporting scene")
         desc = export.export_scene(depsgraph, smooth_shading=settings.smooth_shading)
         for w in desc["warnings"][:5]:
@@ -200,7 +200,7 @@ class SDFDisplaceRenderEngine(bpy.types.RenderEngine):
 # material and world surface panels, which show the node inputs the engine reads.
 _EXTRA_PANELS = {"EEVEE_MATERIAL_PT_context_material", "EEVEE_MATERIAL_PT_surface", "EEVEE_WORLD_PT_surface",
                  "DATA_PT_EEVEE_light"}
-_EXCLUDE_PANELS = {"VIEWLAYER_PT_filter", "VIEWLAYER_PT_layer_passes"}
+_EXCLUDE_PANELS = {"VIEWLAYER_PT_filter", "VIEWLAYER_PT_layer_passes", "RENDER_PT_freestyle"}
 
 
 def _compatible_panels():

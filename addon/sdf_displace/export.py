@@ -263,6 +263,8 @@ def export_scene(depsgraph, smooth_shading=True):
         if arrays is None:
             continue
         m = np.array(inst.matrix_world, dtype=np.float64)
+        if not abs(np.linalg.det(m[:3, :3])) > 1e-30:  # scaled to nothing: invisible
+            continue
         normals = arrays["normals"]
         desc["meshes"].append({
             "name": ob.name, "object": ob.original.name, "is_instance": bool(inst.is_instance), "matrix": m,

@@ -35,7 +35,7 @@ class SDFDisplaceSceneSettings(bpy.types.PropertyGroup):
     gain: FloatProperty(name="Gain", default=0.5, min=0.001, max=0.999,
                       description="Amplitude ratio between octaves")
     noise_seed: IntProperty(name="Noise Seed", default=0, min=0, description="Noise lattice seed")
-    de: EnumProperty(name="Distance Estimator", items=ESTIMATORS, default="triangle",
+    de: EnumProperty(name="Estimator", items=ESTIMATORS, default="triangle",
                      description="Distance estimator of each primitive")
     mode: EnumProperty(name="Geometry", default="sdf", description="How triangles are traced",
                        items=[("sdf", "Displaced", "March each triangle's displaced field"),
