@@ -84,11 +84,15 @@ def build_scene(sd, desc):
 
 
 def render_settings(sd, scene, width, height):
+    """(sdfdisplace.RenderSettings, whether its alpha is the pixel coverage)."""
     s = scene.sdf_displace
     threads = scene.render.threads if scene.render.threads_mode == "FIXED" else 0
-    return sd.RenderSettings(width=width, height=height, spp=s.samples, bounces=s.bounces, mode=s.mode, de=s.de,
-                             seed=s.seed, threads=threads, strategy=s.strategy, smooth_shading=s.smooth_shading,
-                             time_limit=s.time_limit)
+    kw = dict(width=width, height=height, spp=s.samples, bounces=s.bounces, mode=s.mode, de=s.de, seed=s.seed,
+              threads=threads, strategy=s.strategy, smooth_shading=s.smooth_shading, time_limit=s.time_limit)
+    try:  # alpha = coverage; the engine composites the film itself (Film > Transparent)
+        return sd.RenderSettings(transparent_background=True, **kw), True
+    except TypeError:  # a module without the option: alpha is the coverage only in older builds
+        return sd.RenderSettings(**kw), False
 
 
 def _format_time(seconds):
@@ -143,7 +147,7 @@ class SDFDisplaceRenderEngine(bpy.types.RenderEngine):
             raise export.ExportError("nothing to render: the scene has no visible mesh objects")
         sd_scene = build_scene(sd, desc)
         displacement = sd.Displacement(**properties.displacement_kwargs(settings))
-        rs = render_settings(sd, scene, width, height)
+        rs, coverage_alpha = render_settings(sd, scene, width, height)
         t_export = time.perf_counter() - t0
         spp = settings.samples
         tris = export.triangle_count(desc)
@@ -165,6 +169,9 @@ class SDFDisplaceRenderEngine(bpy.types.RenderEngine):
         img = sd.render(sd_scene, rs, displacement, progress=progress)
         t_render = time.perf_counter() - t1
         color = np.asarray(img.color, dtype=np.float32)
+        if not coverage_alpha and np.all(color[..., 3] == 1.0):  # each pixel's first sample instead
+            color = color.copy()
+            color[..., 3] = np.isfinite(np.asarray(img.depth))
         cos = units.pixel_cosines(width, height, desc["camera"]["tan_half_fov_y"], desc["camera"]["shift_x"],
                                   desc["camera"]["shift_y"])
         depth = units.planar_depth(img.depth, cos)

@@ -94,12 +94,4 @@ class SDF_DISPLACE_OT_compare_cycles(bpy.types.Operator):
 
 classes = (SDF_DISPLACE_OT_compare_cycles,)
 
-
-def register():
-    for c in classes:
-        bpy.utils.register_class(c)
-
-
-def unregister():
-    for c in reversed(classes):
-        bpy.utils.unregister_class(c)
+register, unregister = bpy.utils.register_classes_factory(classes)

@@ -77,11 +77,11 @@ class SDFDisplaceObjectSettings(bpy.types.PropertyGroup):
 
 
 classes = (SDFDisplaceSceneSettings, SDFDisplaceObjectSettings)
+_register_classes, _unregister_classes = bpy.utils.register_classes_factory(classes)
 
 
 def register():
-    for c in classes:
-        bpy.utils.register_class(c)
+    _register_classes()
     bpy.types.Scene.sdf_displace = PointerProperty(type=SDFDisplaceSceneSettings)
     bpy.types.Object.sdf_displace = PointerProperty(type=SDFDisplaceObjectSettings)
 
@@ -89,8 +89,7 @@ def register():
 def unregister():
     del bpy.types.Object.sdf_displace
     del bpy.types.Scene.sdf_displace
-    for c in reversed(classes):
-        bpy.utils.unregister_class(c)
+    _unregister_classes()
 
 
 def displacement_kwargs(settings):

@@ -16,15 +16,20 @@ class _EnginePanel:
     def poll(cls, context):
         return context.engine in cls.COMPAT_ENGINES
 
+    def split_layout(self):
+        """The layout with labels left of the values, as Blender's own render panels."""
+        layout = self.layout
+        layout.use_property_split = True
+        layout.use_property_decorate = False
+        return layout
+
 
 class SDF_DISPLACE_PT_displacement(_EnginePanel, bpy.types.Panel):
     bl_label = "Displacement"
 
     def draw(self, context):
         s = context.scene.sdf_displace
-        layout = self.layout
-        layout.use_property_split = True
-        layout.use_property_decorate = False
+        layout = self.split_layout()
         layout.prop(s, "op")
         col = layout.column()
         col.active = s.op != "none"
@@ -49,9 +54,7 @@ class SDF_DISPLACE_PT_primitives(_EnginePanel, bpy.types.Panel):
 
     def draw(self, context):
         s = context.scene.sdf_displace
-        layout = self.layout
-        layout.use_property_split = True
-        layout.use_property_decorate = False
+        layout = self.split_layout()
         layout.prop(s, "mode")
         col = layout.column()
         col.active = s.mode == "sdf"
@@ -64,9 +67,7 @@ class SDF_DISPLACE_PT_sampling(_EnginePanel, bpy.types.Panel):
 
     def draw(self, context):
         s = context.scene.sdf_displace
-        layout = self.layout
-        layout.use_property_split = True
-        layout.use_property_decorate = False
+        layout = self.split_layout()
         col = layout.column(align=True)
         col.prop(s, "samples")
         col.prop(s, "bounces")
@@ -80,9 +81,7 @@ class SDF_DISPLACE_PT_performance(_EnginePanel, bpy.types.Panel):
 
     def draw(self, context):
         rd = context.scene.render
-        layout = self.layout
-        layout.use_property_split = True
-        layout.use_property_decorate = False
+        layout = self.split_layout()
         layout.prop(rd, "threads_mode")
         sub = layout.column()
         sub.enabled = rd.threads_mode == "FIXED"
@@ -96,9 +95,7 @@ class SDF_DISPLACE_PT_compare(_EnginePanel, bpy.types.Panel):
 
     def draw(self, context):
         s = context.scene.sdf_displace
-        layout = self.layout
-        layout.use_property_split = True
-        layout.use_property_decorate = False
+        layout = self.split_layout()
         layout.prop(s, "cycles_adaptive")
         col = layout.column()
         if s.cycles_adaptive:
@@ -121,21 +118,11 @@ class SDF_DISPLACE_PT_object(_EnginePanel, bpy.types.Panel):
         return super().poll(context) and ob is not None and ob.type in {"MESH", "CURVE", "SURFACE", "FONT", "META"}
 
     def draw(self, context):
-        layout = self.layout
-        layout.use_property_split = True
-        layout.use_property_decorate = False
+        layout = self.split_layout()
         layout.prop(context.object.sdf_displace, "displace")
 
 
 classes = (SDF_DISPLACE_PT_displacement, SDF_DISPLACE_PT_primitives, SDF_DISPLACE_PT_sampling,
            SDF_DISPLACE_PT_performance, SDF_DISPLACE_PT_compare, SDF_DISPLACE_PT_object)
 
-
-def register():
-    for c in classes:
-        bpy.utils.register_class(c)
-
-
-def unregister():
-    for c in reversed(classes):
-        bpy.utils.unregister_class(c)
+register, unregister = bpy.utils.register_classes_factory(classes)

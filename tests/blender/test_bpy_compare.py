@@ -9,8 +9,47 @@ import bpy
 import pytest
 from conftest import CLONE, MODELS, add_suzanne
 
-from sdf_displace import comparison
-from sdf_displace.helpers import imageio
+import numpy as np
+
+from sdf_displace import comparison, engine
+from sdf_displace.helpers import imageio, units
+
+
+def _blender_to_gltf(v):
+    x, y, z = v
+    return (x, z, -y)
+
+
+def test_automatic_camera_and_light_match_the_module():
+    """helpers/units.py restates kernel/scene/scene.cpp's automatic camera and default sun and
+    sky in Blender's frame: renders with them given explicitly equal the module's own."""
+    sd = engine.native()
+    rng = np.random.default_rng(3)
+    pos = (rng.uniform(-1.0, 1.0, (60, 3)) * (1.5, 0.7, 1.0) + (0.3, -0.2, 0.5)).astype(np.float32)  # glTF frame
+    idx = rng.integers(0, 60, (40, 3)).astype(np.int32)
+    idx = idx[(idx[:, 0] != idx[:, 1]) & (idx[:, 1] != idx[:, 2]) & (idx[:, 0] != idx[:, 2])]
+    settings = sd.RenderSettings(width=48, height=36, spp=2, bounces=1)
+    none = sd.Displacement("none", 0.0)
+    auto = sd.Scene()
+    auto.add_mesh(pos, idx)
+    explicit = sd.Scene()
+    explicit.add_mesh(pos, idx)
+    used = pos[np.unique(idx)]
+    lo_b = np.min([units.gltf_to_blender(p) for p in used], axis=0)
+    hi_b = np.max([units.gltf_to_blender(p) for p in used], axis=0)
+    cam = units.auto_camera(lo_b, hi_b, 48 / 36)
+    explicit.set_camera(sd.Camera(_blender_to_gltf(cam["position"]), _blender_to_gltf(cam["look_at"]),
+                                  up=(0.0, 1.0, 0.0), fov_y_deg=cam["fov_y_deg"], clip_near=cam["clip_near"]))
+    sun = units.DEFAULT_SUN_DIRECTION_GLTF
+    explicit.add_light(sd.SunLight(sun, units.DEFAULT_SUN_COLOR, units.DEFAULT_SUN_IRRADIANCE,
+                                   2.0 * units.DEFAULT_SUN_ANGULAR_RADIUS))
+    explicit.set_environment(color=units.DEFAULT_SKY_COLOR)
+    a = sd.render(auto, settings, none)
+    b = sd.render(explicit, settings, none)
+    assert np.allclose(np.asarray(a.depth)[np.isfinite(a.depth)], np.asarray(b.depth)[np.isfinite(a.depth)],
+                       rtol=1e-4)
+    assert np.array_equal(np.isfinite(a.depth), np.isfinite(b.depth))
+    assert np.allclose(np.asarray(a.color), np.asarray(b.color), atol=1e-4)
 
 
 def test_operator_on_suzanne_small_displacement(scene):

@@ -143,16 +143,17 @@ def linear_to_srgb(c):
 #
 # kernel/scene/scene.cpp (auto_camera, add_default_lighting) places them in glTF's Y-up frame;
 # Blender's glTF importer maps glTF (x, y, z) to Blender (x, -z, y), so these are the same
-# camera and light for a model imported from a .glb.
+# camera and light for a model imported from a .glb. tests/blender/test_bpy_compare.py checks
+# these numbers against the module's own automatic camera and light.
 
 AUTO_FOV_Y_DEG = 40.0
 AUTO_AZIMUTH_DEG = 30.0
 AUTO_ELEVATION_DEG = 20.0
 DEFAULT_SUN_DIRECTION_GLTF = (0.45, -0.75, -0.5)  # the way the light travels
 DEFAULT_SUN_COLOR = (1.0, 0.95, 0.86)
-DEFAULT_SUN_IRRADIANCE = 3.0
+DEFAULT_SUN_IRRADIANCE = 2.0
 DEFAULT_SUN_ANGULAR_RADIUS = 0.02
-DEFAULT_SKY_COLOR = (0.36, 0.40, 0.46)
+DEFAULT_SKY_COLOR = (0.30, 0.34, 0.40)
 
 
 def gltf_to_blender(v):
