@@ -95,6 +95,19 @@ def render_settings(sd, scene, width, height):
         return sd.RenderSettings(**kw), False
 
 
+def film_pixels(color, environment, transparent):
+    """The Combined pass from the renderer's RGBA (environment included, alpha = coverage):
+    opaque, or with the directly seen background taken out (Film > Transparent; exact for the
+    constant environments the add-on exports)."""
+    out = color.copy()
+    if transparent:
+        bg = np.asarray(environment["color"], dtype=np.float32) * np.float32(environment["strength"])
+        out[..., :3] = np.maximum(color[..., :3] - (1.0 - color[..., 3:4]) * bg, 0.0)
+    else:
+        out[..., 3] = 1.0
+    return out
+
+
 def _format_time(seconds):
     m, s = divmod(seconds, 60.0)
     return "%02d:%05.2f" % (int(m), s)
@@ -176,30 +189,19 @@ class SDFDisplaceRenderEngine(bpy.types.RenderEngine):
                                   desc["camera"]["shift_y"])
         depth = units.planar_depth(img.depth, cos)
         normal = np.asarray(img.normal, dtype=np.float32)
-        out = color
-        if scene.render.film_transparent:  # the background seen directly leaves the picture
-            env = desc["environment"]
-            bg = np.asarray(env["color"], dtype=np.float32) * np.float32(env["strength"])
-            out = color.copy()
-            out[..., :3] = np.maximum(color[..., :3] - (1.0 - color[..., 3:4]) * bg, 0.0)
-        else:
-            out = color.copy()
-            out[..., 3] = 1.0
+        film = film_pixels(color, desc["environment"], scene.render.film_transparent)
         layer = result.layers[0]
-        layer.passes["Combined"].rect.foreach_set(np.ascontiguousarray(out[::-1]).reshape(-1, 4))
-        if "Depth" in layer.passes:
-            layer.passes["Depth"].rect.foreach_set(np.ascontiguousarray(depth[::-1]).reshape(-1, 1))
-        if "Normal" in layer.passes:
-            layer.passes["Normal"].rect.foreach_set(np.ascontiguousarray(normal[::-1]).reshape(-1, 3))
+        for name, pixels in (("Combined", film), ("Depth", depth[..., None]), ("Normal", normal)):
+            if name in layer.passes:  # rect rows go bottom to top
+                layer.passes[name].rect.foreach_set(np.ascontiguousarray(pixels[::-1]).reshape(-1, pixels.shape[-1]))
         stats = dict(img.stats)
         total = time.perf_counter() - t0
         self.update_stats("", "SDF Displace | %s triangles | %d samples | Time %s | %.2f Mrays/s"
                           % (f"{tris:,}", stats.get("samples_done", spp), _format_time(total),
                              stats.get("rays_per_second", 0.0) / 1e6))
-        return {"color": color, "depth": depth, "ray_depth": np.asarray(img.depth), "normal": normal,
-                "width": width, "height": height, "stats": stats, "export_seconds": t_export,
-                "render_seconds": t_render, "total_seconds": total, "peak_memory_bytes": peak.peak_increase(),
-                "triangles": tris, "camera": desc["camera"], "environment": desc["environment"]}
+        return {"color": color, "depth": depth, "normal": normal, "width": width, "height": height, "stats": stats,
+                "export_seconds": t_export, "render_seconds": t_render, "total_seconds": total,
+                "peak_memory_bytes": peak.peak_increase(), "triangles": tris, "environment": desc["environment"]}
 
 
 # Blender's panels that stay visible with this engine: those made for every engine
