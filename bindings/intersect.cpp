@@ -1,0 +1,201 @@
+// Batch ray queries against the displaced surface: Tracer (a built
+// acceleration structure, reusable) and intersect() (one-shot). Rays run in
+// parallel with the GIL released, in chunks, checking Ctrl-C between them.
+#include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+
+#include <atomic>
+#include <cmath>
+#include <limits>
+
+#include "bindings.h"
+#include "device/cpu/embree_accel.h"
+#include "scene/packing.h"
+
+namespace sdf::python {
+namespace {
+
+struct PyTracer {
+  std::unique_ptr<PackedScene> packed;
+  std::unique_ptr<EmbreeAccel> accel;  // reads *packed
+  RenderMode mode = RenderMode::Sdf;
+};
+
+PyTracer make_tracer(PyScene& scene, const PyDisplacement& disp, const std::string& mode, const std::string& de,
+                     const StrategyArg& strategy) {
+  PyTracer t;
+  t.mode = parse_mode(mode);
+  IntersectParams ip;
+  ip.de_kind = parse_de(de);
+  ip.strategy = parse_strategy(strategy.obj) == Strategy::Reference ? SDF_STRATEGY_REFERENCE : SDF_STRATEGY_FAST;
+  ip.disp = disp.params;
+  BusyScope busy(scene);
+  py::gil_scoped_release release;
+  t.packed = std::make_unique<PackedScene>(pack_scene(scene.scene, PackOptions{}));
+  if (t.packed->prims.empty()) throw std::invalid_argument("scene: has no triangles to trace");
+  ip.march = default_march_settings(t.packed->bounds, disp.params, ip.strategy);
+  t.accel = std::make_unique<EmbreeAccel>(*t.packed, t.mode, ip);
+  return t;
+}
+
+py::dict trace(const PyTracer& tr, const ArrayArg& origins, const ArrayArg& directions, float tmin,
+               const TmaxArg& tmax_arg) {
+  const py::object& tmax = tmax_arg.obj;
+  auto o = float_rows(origins.obj, "origins", 3);
+  auto d = float_rows(directions.obj, "directions", 3);
+  const py::ssize_t n = o.shape(0);
+  if (d.shape(0) != n)
+    throw py::value_error("directions: expected " + std::to_string(n) + " rows (one per origin), got " +
+                          std::to_string(d.shape(0)));
+  check_range("tmin", tmin, 0.0, std::numeric_limits<double>::infinity());
+  // tmax: one number for every ray, or one per ray.
+  py::array_t<float, py::array::c_style> tmax_rows;  // used when tmax is an array
+  const bool per_ray = !(py::isinstance<py::float_>(tmax) || py::isinstance<py::int_>(tmax));
+  float tmax_all = std::numeric_limits<float>::infinity();
+  if (!per_ray) {
+    tmax_all = tmax.cast<float>();
+    check_range("tmax", tmax_all, tmin, std::numeric_limits<double>::infinity());
+  } else {
+    tmax_rows = float_rows(tmax, "tmax", 0);
+    if (tmax_rows.shape(0) != n)
+      throw py::value_error("tmax: expected " + std::to_string(n) + " values (one per ray), got " +
+                            std::to_string(tmax_rows.shape(0)));
+  }
+  py::array_t<float> t_out(n);
+  py::array_t<int32_t> prim_out(n);
+  py::array_t<float> n_out({n, py::ssize_t(3)});
+  const float* op = o.data();
+  const float* dp = d.data();
+  const float* tp = per_ray ? tmax_rows.data() : nullptr;
+  float* t_w = t_out.mutable_data();
+  int32_t* p_w = prim_out.mutable_data();
+  float* n_w = n_out.mutable_data();
+  std::atomic<int64_t> bad_row{std::numeric_limits<int64_t>::max()};
+  tbb::enumerable_thread_specific<TraceCounters> counters;
+
+  auto one_ray = [&](py::ssize_t i) {
+    float3 org = make_f3(op[3 * i], op[3 * i + 1], op[3 * i + 2]);
+    float3 dir = make_f3(dp[3 * i], dp[3 * i + 1], dp[3 * i + 2]);
+    float len = length(dir);
+    float hi = tp ? tp[i] : tmax_all;
+    t_w[i] = std::numeric_limits<float>::infinity();
+    p_w[i] = -1;
+    n_w[3 * i] = n_w[3 * i + 1] = n_w[3 * i + 2] = 0.0f;
+    bool ok = len > 0.0f && std::isfinite(len) && std::isfinite(org.x) && std::isfinite(org.y) &&
+              std::isfinite(org.z) && hi >= tmin;
+    if (!ok) {
+      int64_t cur = bad_row.load();
+      while (int64_t(i) < cur && !bad_row.compare_exchange_weak(cur, int64_t(i))) {
+      }
+      return;
+    }
+    // Unit direction for the kernel; t reported in units of the given direction.
+    Ray ray = make_ray(org, dir * (1.0f / len), tmin * len, std::fmin(hi * len, SDF_FLT_MAX));
+    SurfaceHit hit;
+    if (!tr.accel->intersect(ray, hit, &counters.local())) return;
+    float3 ng = dot(hit.ng, ray.dir) > 0.0f ? -hit.ng : hit.ng;  // facing the ray
+    t_w[i] = hit.t / len;
+    p_w[i] = int32_t(hit.prim);
+    n_w[3 * i] = ng.x;
+    n_w[3 * i + 1] = ng.y;
+    n_w[3 * i + 2] = ng.z;
+  };
+
+  const py::ssize_t chunk = 1 << 15;
+  for (py::ssize_t begin = 0; begin < n; begin += chunk) {
+    py::ssize_t end = std::min(n, begin + chunk);
+    {
+      py::gil_scoped_release release;
+      tbb::parallel_for(tbb::blocked_range<py::ssize_t>(begin, end, 64), [&](const auto& r) {
+        for (py::ssize_t i = r.begin(); i != r.end(); ++i) one_ray(i);
+      });
+    }
+    if (PyErr_CheckSignals() != 0) throw py::error_already_set();
+  }
+  if (bad_row.load() != std::numeric_limits<int64_t>::max())
+    throw py::value_error("row " + std::to_string(bad_row.load()) +
+                          ": origins and directions must be finite, directions non-zero, and tmax >= tmin");
+  py::dict out;
+  out["t"] = t_out;
+  out["prim"] = prim_out;
+  out["normal"] = n_out;
+  return out;
+}
+
+const char* kTraceDoc =
+    "origins, directions: (N, 3) float32 arrays (read in place when float32 and C-contiguous;\n"
+    "    other dtypes are converted). Directions need not be unit length: t is measured in units of\n"
+    "    the given direction, so origins + t * directions is the hit point.\n"
+    "tmin: hits closer than this are ignored (>= 0).\n"
+    "tmax: a number or an (N,) array: hits farther than this are ignored.\n\n"
+    "Returns a dict of numpy arrays: 't' (N,) float32, inf for a miss; 'prim' (N,) int32, the hit\n"
+    "packed primitive (the scene's triangles in mesh order, less any degenerate ones; see\n"
+    "Tracer.triangles()), -1 for a miss; 'normal' (N, 3) float32, the unit geometric normal (the\n"
+    "field gradient for displaced triangles) turned to face the ray, 0 for a miss.\n"
+    "Rays run in parallel with the GIL released; Ctrl-C interrupts between chunks of 32768 rays.";
+
+}  // namespace
+
+void init_intersect(py::module_& m) {
+  const double inf = std::numeric_limits<double>::infinity();
+  py::class_<PyTracer>(m, "Tracer",
+                       "A scene packed and built into an acceleration structure for ray queries with one\n"
+                       "displacement: build it once and call intersect() many times. It holds its own copy of\n"
+                       "the scene's triangles, so the Scene may change (or go) afterwards.")
+      .def(py::init([](PyScene& scene, const PyDisplacement& displacement, const std::string& mode,
+                       const std::string& de, const StrategyArg& strategy) {
+             return make_tracer(scene, displacement, mode, de, strategy);
+           }),
+           py::arg("scene"), py::arg("displacement"), py::arg("mode") = "sdf", py::arg("de") = "triangle",
+           py::arg("strategy") = py::none(),
+           "Tracer(scene, displacement, mode='sdf', de='triangle', strategy=None)\n\n"
+           "scene: the Scene to trace (packed now; later changes to it are not seen).\n"
+           "displacement: the Displacement added to every displaced mesh.\n"
+           "mode, de, strategy: as for RenderSettings. ValueError for an empty scene.")
+      .def("intersect", &trace, py::arg("origins"), py::arg("directions"), py::arg("tmin") = 0.0f,
+           py::arg("tmax") = inf,
+           (std::string("intersect(origins, directions, tmin=0.0, tmax=inf) -> dict\n\nFirst hit of each ray.\n\n") +
+            kTraceDoc)
+               .c_str())
+      .def("triangles",
+           [](const PyTracer& t) {
+             const auto& prims = t.packed->prims;
+             py::array_t<float> a({py::ssize_t(prims.size()), py::ssize_t(3), py::ssize_t(3)});
+             float* w = a.mutable_data();
+             for (size_t i = 0; i < prims.size(); ++i)
+               for (int k = 0; k < 3; ++k) {
+                 w[9 * i + k] = prims[i].v0[k];
+                 w[9 * i + 3 + k] = prims[i].v1[k];
+                 w[9 * i + 6 + k] = prims[i].v2[k];
+               }
+             return a;
+           },
+           "triangles() -> (P, 3, 3) float32: the packed primitives' vertices; 'prim' indexes its rows.")
+      .def_property_readonly("prim_count", [](const PyTracer& t) { return t.packed->prims.size(); }, "Number of packed primitives (triangles less degenerate ones).")
+      .def_property_readonly("bvh_bytes", [](const PyTracer& t) { return t.accel->bvh_bytes(); }, "Memory of the Embree BVH in bytes.")
+      .def_property_readonly("primitive_bytes", [](const PyTracer& t) { return t.accel->primitive_bytes(); }, "Memory of the packed primitives in bytes.")
+      .def_property_readonly("warnings", [](const PyTracer& t) { return t.packed->warnings; },
+                             "Messages from packing (dropped degenerate triangles, bad material ids).");
+
+  m.def("intersect",
+        [](PyScene& scene, const PyDisplacement& displacement, const ArrayArg& origins, const ArrayArg& directions,
+           const TmaxArg& tmax, const std::string& mode, const std::string& de, const StrategyArg& strategy,
+           float tmin) {
+          PyTracer t = make_tracer(scene, displacement, mode, de, strategy);
+          return trace(t, origins, directions, tmin, tmax);
+        },
+        py::arg("scene"), py::arg("displacement"), py::arg("origins"), py::arg("directions"),
+        py::arg("tmax") = inf, py::arg("mode") = "sdf", py::arg("de") = "triangle", py::arg("strategy") = py::none(),
+        py::arg("tmin") = 0.0f,
+        (std::string("intersect(scene, displacement, origins, directions, tmax=inf, mode='sdf', de='triangle',\n"
+                     "          strategy=None, tmin=0.0) -> dict\n\n"
+                     "First hit of each ray on the displaced scene (builds a Tracer for this one call; use\n"
+                     "Tracer for repeated queries).\n\n"
+                     "scene, displacement: what to trace, as for Tracer().\n"
+                     "mode, de, strategy: as for RenderSettings.\n") +
+         kTraceDoc)
+            .c_str());
+}
+
+}  // namespace sdf::python

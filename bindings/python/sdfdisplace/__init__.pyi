@@ -1,0 +1,307 @@
+# Type stub of the sdfdisplace package (the native module sdfdisplace._native).
+# Kept in step with bindings/*.cpp by tests/python/test_stub.py.
+import os
+from typing import Callable, Sequence
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+
+_Vec3 = tuple[float, float, float] | Sequence[float] | npt.ArrayLike
+_Path = str | os.PathLike[str]
+
+class Cancelled(RuntimeError): ...
+
+class Material:
+    def __init__(
+        self,
+        base_color: _Vec3 = (0.8, 0.8, 0.8),
+        roughness: float = 0.5,
+        metallic: float = 0.0,
+        emission: _Vec3 = (0.0, 0.0, 0.0),
+        base_color_texture: _Path | npt.ArrayLike | None = None,
+        name: str = "",
+    ) -> None: ...
+    @property
+    def name(self) -> str: ...
+    @property
+    def base_color(self) -> tuple[float, float, float]: ...
+    @property
+    def roughness(self) -> float: ...
+    @property
+    def metallic(self) -> float: ...
+    @property
+    def emission(self) -> tuple[float, float, float]: ...
+    @property
+    def base_color_texture(self) -> str | npt.NDArray[np.float32] | None: ...
+
+class Light:
+    @property
+    def color(self) -> tuple[float, float, float]: ...
+    @property
+    def intensity(self) -> float: ...
+
+class PointLight(Light):
+    def __init__(
+        self, position: _Vec3, color: _Vec3 = (1.0, 1.0, 1.0), intensity: float = 1.0, radius: float = 0.0
+    ) -> None: ...
+    @property
+    def position(self) -> tuple[float, float, float]: ...
+    @property
+    def radius(self) -> float: ...
+
+class SpotLight(Light):
+    def __init__(
+        self,
+        position: _Vec3,
+        direction: _Vec3,
+        color: _Vec3 = (1.0, 1.0, 1.0),
+        intensity: float = 1.0,
+        inner_cone: float = 0.0,
+        outer_cone: float = 0.7853982,
+        radius: float = 0.0,
+    ) -> None: ...
+    @property
+    def position(self) -> tuple[float, float, float]: ...
+    @property
+    def direction(self) -> tuple[float, float, float]: ...
+    @property
+    def inner_cone(self) -> float: ...
+    @property
+    def outer_cone(self) -> float: ...
+    @property
+    def radius(self) -> float: ...
+
+class SunLight(Light):
+    def __init__(
+        self, direction: _Vec3, color: _Vec3 = (1.0, 1.0, 1.0), intensity: float = 1.0, angle: float = 0.0
+    ) -> None: ...
+    @property
+    def direction(self) -> tuple[float, float, float]: ...
+    @property
+    def angle(self) -> float: ...
+
+class AreaLight(Light):
+    def __init__(
+        self,
+        position: _Vec3,
+        u_axis: _Vec3,
+        v_axis: _Vec3,
+        color: _Vec3 = (1.0, 1.0, 1.0),
+        intensity: float = 1.0,
+    ) -> None: ...
+    @property
+    def position(self) -> tuple[float, float, float]: ...
+    @property
+    def direction(self) -> tuple[float, float, float]: ...
+    @property
+    def u_axis(self) -> tuple[float, float, float]: ...
+    @property
+    def v_axis(self) -> tuple[float, float, float]: ...
+
+class Camera:
+    def __init__(
+        self,
+        position: _Vec3,
+        look_at: _Vec3,
+        up: _Vec3 = (0.0, 1.0, 0.0),
+        fov_y_deg: float = 40.0,
+        shift_x: float = 0.0,
+        shift_y: float = 0.0,
+        clip_near: float = 1e-4,
+        clip_far: float = ...,
+    ) -> None: ...
+    @staticmethod
+    def from_matrix(
+        matrix: npt.ArrayLike,
+        fov_y_deg: float = 40.0,
+        shift_x: float = 0.0,
+        shift_y: float = 0.0,
+        clip_near: float = 1e-4,
+        clip_far: float = ...,
+    ) -> Camera: ...
+    def matrix(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def position(self) -> tuple[float, float, float]: ...
+    @property
+    def look_at(self) -> tuple[float, float, float]: ...
+    @property
+    def up(self) -> tuple[float, float, float]: ...
+    @property
+    def fov_y_deg(self) -> float: ...
+    @property
+    def shift_x(self) -> float: ...
+    @property
+    def shift_y(self) -> float: ...
+    @property
+    def clip_near(self) -> float: ...
+    @property
+    def clip_far(self) -> float: ...
+
+class Scene:
+    def __init__(self) -> None: ...
+    @staticmethod
+    def load(path: _Path) -> Scene: ...
+    @staticmethod
+    def default() -> Scene: ...
+    def add_mesh(
+        self,
+        positions: npt.ArrayLike,
+        indices: npt.ArrayLike,
+        uvs: npt.ArrayLike | None = None,
+        normals: npt.ArrayLike | None = None,
+        transform: npt.ArrayLike | None = None,
+        material: Material | None = None,
+        material_ids: npt.ArrayLike | None = None,
+        materials: Sequence[Material] | None = None,
+        name: str = "",
+        displaced: bool = True,
+    ) -> int: ...
+    def add_light(self, light: Light) -> int: ...
+    def clear_lights(self) -> None: ...
+    @property
+    def lights(self) -> list[Light]: ...
+    def set_environment(
+        self, color: _Vec3 | None = None, path: _Path | None = None, strength: float = 1.0
+    ) -> None: ...
+    def set_camera(self, camera: Camera | None) -> None: ...
+    @property
+    def camera(self) -> Camera | None: ...
+    def bounds(self) -> tuple[tuple[float, float, float], tuple[float, float, float]] | None: ...
+    @property
+    def triangle_count(self) -> int: ...
+    @property
+    def mesh_count(self) -> int: ...
+    @property
+    def material_count(self) -> int: ...
+    @property
+    def mesh_names(self) -> list[str]: ...
+    @property
+    def warnings(self) -> list[str]: ...
+
+class Displacement:
+    ops: tuple[str, ...]
+    def __init__(
+        self,
+        op: str = "sinxyz",
+        scale: float = 0.01,
+        freq: float = 40.0,
+        offset: float | None = None,
+        octaves: int = 4,
+        lacunarity: float = 2.0,
+        gain: float = 0.5,
+        seed: int = 0,
+    ) -> None: ...
+    @property
+    def op(self) -> str: ...
+    @property
+    def scale(self) -> float: ...
+    @property
+    def freq(self) -> float: ...
+    @property
+    def offset(self) -> float: ...
+    @property
+    def octaves(self) -> int: ...
+    @property
+    def lacunarity(self) -> float: ...
+    @property
+    def gain(self) -> float: ...
+    @property
+    def seed(self) -> int: ...
+    @property
+    def bound(self) -> float: ...
+    @property
+    def lipschitz(self) -> float: ...
+    def evaluate(
+        self, points: npt.ArrayLike, gradient: bool = False
+    ) -> npt.NDArray[np.float32] | tuple[npt.NDArray[np.float32], npt.NDArray[np.float32]]: ...
+
+class RenderSettings:
+    width: int
+    height: int
+    spp: int
+    bounces: int
+    threads: int
+    seed: int
+    mode: str
+    de: str
+    strategy: str
+    smooth_shading: bool
+    max_edge: float
+    time_limit: float
+    def __init__(
+        self,
+        width: int = 640,
+        height: int = 480,
+        spp: int = 4,
+        bounces: int = 4,
+        mode: str = "sdf",
+        de: str = "triangle",
+        seed: int = 0,
+        threads: int = 0,
+        strategy: str | None = None,
+        smooth_shading: bool = True,
+        max_edge: float = 0.0,
+        time_limit: float = 0.0,
+    ) -> None: ...
+
+class Image:
+    @staticmethod
+    def from_color(color: npt.ArrayLike) -> Image: ...
+    @property
+    def width(self) -> int: ...
+    @property
+    def height(self) -> int: ...
+    @property
+    def color(self) -> npt.NDArray[np.float32]: ...
+    @property
+    def depth(self) -> npt.NDArray[np.float32] | None: ...
+    @property
+    def normal(self) -> npt.NDArray[np.float32] | None: ...
+    @property
+    def albedo(self) -> npt.NDArray[np.float32] | None: ...
+    @property
+    def prim_id(self) -> npt.NDArray[np.int32] | None: ...
+    @property
+    def stats(self) -> dict[str, float | int | bool]: ...
+    def save(self, path: _Path) -> None: ...
+
+class Tracer:
+    def __init__(
+        self, scene: Scene, displacement: Displacement, mode: str = "sdf", de: str = "triangle", strategy: str | None = None
+    ) -> None: ...
+    def intersect(
+        self,
+        origins: npt.ArrayLike,
+        directions: npt.ArrayLike,
+        tmin: float = 0.0,
+        tmax: float | npt.ArrayLike = ...,
+    ) -> dict[str, npt.NDArray[np.float32] | npt.NDArray[np.int32]]: ...
+    def triangles(self) -> npt.NDArray[np.float32]: ...
+    @property
+    def prim_count(self) -> int: ...
+    @property
+    def bvh_bytes(self) -> int: ...
+    @property
+    def primitive_bytes(self) -> int: ...
+    @property
+    def warnings(self) -> list[str]: ...
+
+def render(
+    scene: Scene,
+    settings: RenderSettings | None = None,
+    displacement: Displacement | None = None,
+    progress: Callable[[float], bool | None] | None = None,
+) -> Image: ...
+def intersect(
+    scene: Scene,
+    displacement: Displacement,
+    origins: npt.ArrayLike,
+    directions: npt.ArrayLike,
+    tmax: float | npt.ArrayLike = ...,
+    mode: str = "sdf",
+    de: str = "triangle",
+    strategy: str | None = None,
+    tmin: float = 0.0,
+) -> dict[str, npt.NDArray[np.float32] | npt.NDArray[np.int32]]: ...

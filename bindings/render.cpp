@@ -1,0 +1,282 @@
+// RenderSettings, Image and render(): the render runs with the GIL released;
+// the progress callback (and Ctrl-C) is served from the calling thread.
+#include <algorithm>
+#include <climits>
+#include <filesystem>
+
+#include "bindings.h"
+#include "device/cpu/settings_check.h"
+#include "io/image_output.h"
+
+namespace sdf::python {
+namespace {
+
+struct PyImage {
+  std::shared_ptr<Image> image;  // owns the buffers the arrays view
+  py::object color, depth, normal, albedo, prim_id;  // numpy views, or None for an absent layer
+};
+
+// A numpy array viewing `data` (no copy), kept alive by `owner`.
+template <class T>
+py::object view(std::vector<T>& data, std::vector<py::ssize_t> shape, const py::capsule& owner) {
+  if (data.empty()) return py::none();
+  return py::array_t<T>(shape, data.data(), owner);
+}
+
+PyImage wrap(Image&& img) {
+  PyImage out;
+  out.image = std::make_shared<Image>(std::move(img));
+  auto* keep = new std::shared_ptr<Image>(out.image);
+  py::capsule owner(keep, [](void* p) { delete static_cast<std::shared_ptr<Image>*>(p); });
+  Image& im = *out.image;
+  py::ssize_t h = im.height, w = im.width;
+  out.color = view(im.color, {h, w, 4}, owner);
+  out.depth = view(im.depth, {h, w}, owner);
+  out.normal = view(im.normal, {h, w, 3}, owner);
+  out.albedo = view(im.albedo, {h, w, 3}, owner);
+  out.prim_id = view(im.prim_id, {h, w}, owner);
+  return out;
+}
+
+py::dict stats_dict(const RenderStats& s) {
+  py::dict d;
+  d["seconds"] = s.seconds;
+  d["rays"] = s.rays;
+  d["rays_per_second"] = s.rays_per_second;
+  d["march_steps"] = s.march_steps;
+  d["intersect_calls"] = s.intersect_calls;
+  d["primitive_bytes"] = s.primitive_bytes;
+  d["bvh_bytes"] = s.bvh_bytes;
+  d["samples_done"] = s.samples_done;
+  d["time_limited"] = s.time_limited;
+  return d;
+}
+
+PyImage from_color(const ArrayArg& color) {
+  py::array arr = float_array(color.obj, "color");
+  if (arr.ndim() != 3 || (arr.shape(2) != 3 && arr.shape(2) != 4) || arr.shape(0) < 1 || arr.shape(1) < 1)
+    throw py::value_error("color: expected shape (H, W, 3) or (H, W, 4), got " +
+                          repr_str(arr.attr("shape")));
+  Image img;
+  img.height = int(arr.shape(0));
+  img.width = int(arr.shape(1));
+  const int c = int(arr.shape(2));
+  const float* src = static_cast<const float*>(arr.data());
+  size_t n = size_t(img.width) * size_t(img.height);
+  img.color.resize(n * 4);
+  for (size_t i = 0; i < n; ++i)
+    for (int k = 0; k < 4; ++k) img.color[i * 4 + k] = k < c ? src[i * c + k] : 1.0f;
+  return wrap(std::move(img));
+}
+
+void save(const PyImage& im, const std::filesystem::path& path) {
+  std::string ext = path.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), ::tolower);
+  if (ext != ".exr" && ext != ".png")
+    throw py::value_error("path: '" + path.string() + "' must end in .exr or .png");
+  std::filesystem::path dir = path.has_parent_path() ? path.parent_path() : std::filesystem::path(".");
+  if (!std::filesystem::is_directory(dir)) raise_file_not_found(dir.string(), "path: no such directory");
+  try {
+    py::gil_scoped_release release;
+    write_image(*im.image, path.string());
+  } catch (const std::exception& e) {
+    raise_os_error(path.string(), e.what());
+  }
+}
+
+int narrow(const char* name, int64_t v) {
+  if (v < INT_MIN || v > INT_MAX) throw py::value_error(std::string(name) + " = " + std::to_string(v) + " is out of range");
+  return int(v);
+}
+
+// Sets one field through a copy, so a rejected value leaves the settings as they were.
+template <class F>
+void update(RenderSettings& s, F&& set) {
+  RenderSettings t = s;
+  set(t);
+  check_render_settings(t);
+  s = t;
+}
+
+template <class T>
+void def_int(py::class_<RenderSettings>& c, const char* name, T RenderSettings::*field, const char* doc) {
+  c.def_property(
+      name, [field](const RenderSettings& s) { return s.*field; },
+      [field, name](RenderSettings& s, int64_t v) { update(s, [&](RenderSettings& t) { t.*field = T(narrow(name, v)); }); },
+      doc);
+}
+
+RenderSettings make_settings(int64_t width, int64_t height, int64_t spp, int64_t bounces, const std::string& mode,
+                             const std::string& de, int64_t seed, int64_t threads, const StrategyArg& strategy,
+                             bool smooth_shading, float max_edge, double time_limit) {
+  RenderSettings s;
+  s.width = narrow("width", width);
+  s.height = narrow("height", height);
+  s.spp = narrow("spp", spp);
+  s.bounces = narrow("bounces", bounces);
+  s.mode = parse_mode(mode);
+  s.de = parse_de(de);
+  check_range("seed", double(seed), 0.0, 4294967295.0);
+  s.seed = uint32_t(seed);
+  s.threads = narrow("threads", threads);
+  s.strategy = parse_strategy(strategy.obj);
+  s.smooth_shading = smooth_shading;
+  s.max_edge = max_edge;
+  s.time_limit = time_limit;
+  check_render_settings(s);
+  return s;
+}
+
+template <class T>
+const T& arg_or(const py::object& obj, const char* name, const char* type, std::optional<T>& fallback) {
+  if (obj.is_none()) return fallback.emplace();
+  if (!py::isinstance<T>(obj))
+    throw py::type_error(std::string(name) + ": expected an sdfdisplace." + type + " or None, got " +
+                         repr_str(py::type::of(obj)));
+  return obj.cast<const T&>();
+}
+
+PyImage render_py(PyScene& scene, const SettingsArg& settings_arg, const DisplacementArg& disp_arg,
+                  const CallableArg& progress) {
+  const py::object &settings_obj = settings_arg.obj, &disp_obj = disp_arg.obj;
+  std::optional<RenderSettings> default_settings;
+  std::optional<PyDisplacement> default_disp;
+  const RenderSettings& settings = arg_or(settings_obj, "settings", "RenderSettings", default_settings);
+  const PyDisplacement& disp = disp_obj.is_none() ? default_disp.emplace(default_displacement())
+                                                  : arg_or(disp_obj, "displacement", "Displacement", default_disp);
+  const py::object& cb = progress.obj;
+  if (!cb.is_none() && !PyCallable_Check(cb.ptr()))
+    throw py::type_error("progress: expected a callable or None, got " + repr_str(cb));
+  // Runs on this thread, GIL re-acquired: Ctrl-C (and any exception the
+  // callback raises) cancels the render and propagates from render().
+  ProgressCallback poll = [&cb](float fraction) -> bool {
+    py::gil_scoped_acquire gil;
+    if (PyErr_CheckSignals() != 0) throw py::error_already_set();
+    if (cb.is_none()) return true;
+    py::object r = cb(fraction);
+    if (r.is_none()) return true;
+    int truth = PyObject_IsTrue(r.ptr());
+    if (truth < 0) throw py::error_already_set();
+    return truth == 1;
+  };
+  BusyScope busy(scene);
+  Image img;
+  {
+    py::gil_scoped_release release;
+    img = render(scene.scene, settings, disp.params, poll);
+  }
+  return wrap(std::move(img));
+}
+
+}  // namespace
+
+void init_render(py::module_& m) {
+  py::register_exception<Cancelled>(m, "Cancelled", PyExc_RuntimeError);
+  m.attr("Cancelled").attr("__doc__") =
+      "Raised by render() when the progress callback returned False. (An exception raised by the\n"
+      "callback, or KeyboardInterrupt from Ctrl-C, stops the render too and propagates as itself.)";
+
+  py::class_<RenderSettings> rs(m, "RenderSettings",
+                                "How to render: image size, sampling, mode and limits. Every assignment is\n"
+                                "checked (ValueError naming the parameter and its allowed range).");
+  rs.def(py::init(&make_settings), py::arg("width") = 640, py::arg("height") = 480, py::arg("spp") = 4,
+         py::arg("bounces") = 4, py::arg("mode") = "sdf", py::arg("de") = "triangle", py::arg("seed") = 0,
+         py::arg("threads") = 0, py::arg("strategy") = py::none(), py::arg("smooth_shading") = true,
+         py::arg("max_edge") = 0.0f, py::arg("time_limit") = 0.0,
+         "RenderSettings(width=640, height=480, spp=4, bounces=4, mode='sdf', de='triangle', seed=0,\n"
+         "               threads=0, strategy=None, smooth_shading=True, max_edge=0.0, time_limit=0.0)\n\n"
+         "width, height: image size in pixels, each in [1, 16384].\n"
+         "spp: samples per pixel, in [1, 65536].\n"
+         "bounces: maximum path bounces, in [0, 64].\n"
+         "mode: 'sdf' (triangles marched with the displacement) or 'triangles' (native Embree\n"
+         "    triangles, no displacement: the 1.0x reference).\n"
+         "de: per-primitive distance estimator: 'triangle' (exact udTriangle), 'sphere' or 'box'.\n"
+         "seed: sampler seed, in [0, 2**32 - 1].\n"
+         "threads: worker threads, in [0, 1024]; 0 = all cores.\n"
+         "strategy: 'fast' (clipped, over-relaxed marcher; None means this) or 'reference' (the seed\n"
+         "    technique: march the whole box).\n"
+         "smooth_shading: interpolate vertex normals where meshes have them.\n"
+         "max_edge: > 0 splits longer triangle edges before packing (world units; 0 = off).\n"
+         "time_limit: seconds (0 = none); the render stops cleanly with the samples finished so far\n"
+         "    (Image.stats['samples_done'], ['time_limited']).");
+  def_int(rs, "width", &RenderSettings::width, "Image width in pixels, [1, 16384].");
+  def_int(rs, "height", &RenderSettings::height, "Image height in pixels, [1, 16384].");
+  def_int(rs, "spp", &RenderSettings::spp, "Samples per pixel, [1, 65536].");
+  def_int(rs, "bounces", &RenderSettings::bounces, "Maximum path bounces, [0, 64].");
+  def_int(rs, "threads", &RenderSettings::threads, "Worker threads, [0, 1024]; 0 = all cores.");
+  rs.def_property("seed", [](const RenderSettings& s) { return s.seed; },
+                  [](RenderSettings& s, int64_t v) {
+                    check_range("seed", double(v), 0.0, 4294967295.0);
+                    s.seed = uint32_t(v);
+                  },
+                  "Sampler seed, [0, 2**32 - 1].")
+      .def_property("mode", [](const RenderSettings& s) { return mode_name(s.mode); },
+                    [](RenderSettings& s, const std::string& v) { s.mode = parse_mode(v); }, "'sdf' or 'triangles'.")
+      .def_property("de", [](const RenderSettings& s) { return de_name(s.de); },
+                    [](RenderSettings& s, const std::string& v) { s.de = parse_de(v); },
+                    "'triangle', 'sphere' or 'box'.")
+      .def_property("strategy", [](const RenderSettings& s) { return strategy_name(s.strategy); },
+                    [](RenderSettings& s, const py::object& v) { s.strategy = parse_strategy(v); },
+                    "'fast' or 'reference' (None sets 'fast').")
+      .def_readwrite("smooth_shading", &RenderSettings::smooth_shading, "Interpolate vertex normals.")
+      .def_property("max_edge", [](const RenderSettings& s) { return nice(s.max_edge); },
+                    [](RenderSettings& s, float v) { update(s, [&](RenderSettings& t) { t.max_edge = v; }); },
+                    "Split longer triangle edges before packing (0 = off).")
+      .def_property("time_limit", [](const RenderSettings& s) { return s.time_limit; },
+                    [](RenderSettings& s, double v) { update(s, [&](RenderSettings& t) { t.time_limit = v; }); },
+                    "Seconds, 0 = none.")
+      .def("__repr__", [](const RenderSettings& s) {
+        return py::str("RenderSettings(width={}, height={}, spp={}, bounces={}, mode={!r}, de={!r}, seed={}, "
+                       "threads={}, strategy={!r}, smooth_shading={}, max_edge={}, time_limit={})")
+            .format(s.width, s.height, s.spp, s.bounces, mode_name(s.mode), de_name(s.de), s.seed, s.threads,
+                    strategy_name(s.strategy), s.smooth_shading, nice(s.max_edge), s.time_limit);
+      });
+
+  py::class_<PyImage>(m, "Image",
+                      "A rendered image: linear float layers as numpy arrays, row 0 at the top. The arrays\n"
+                      "view the renderer's own buffers (no copy) and stay valid as long as any of them (or\n"
+                      "the Image) lives; save() writes what they hold.")
+      .def_static("from_color", &from_color, py::arg("color"),
+                  "Image.from_color(color) -> Image\n\nAn Image holding only a colour layer (the others are "
+                  "None), from an (H, W, 3) or\n(H, W, 4) linear float array (copied; alpha 1 if absent): for "
+                  "saving composed images.")
+      .def_property_readonly("width", [](const PyImage& i) { return i.image->width; }, "Width in pixels.")
+      .def_property_readonly("height", [](const PyImage& i) { return i.image->height; }, "Height in pixels.")
+      .def_property_readonly("color", [](const PyImage& i) { return i.color; },
+                             "(H, W, 4) float32: linear RGB radiance and alpha (coverage).")
+      .def_property_readonly("depth", [](const PyImage& i) { return i.depth; },
+                             "(H, W) float32: ray distance of the first hit, inf where nothing was hit.")
+      .def_property_readonly("normal", [](const PyImage& i) { return i.normal; },
+                             "(H, W, 3) float32: world-space geometric normal of the first hit (0 for none).")
+      .def_property_readonly("albedo", [](const PyImage& i) { return i.albedo; },
+                             "(H, W, 3) float32: base colour of the first hit.")
+      .def_property_readonly("prim_id", [](const PyImage& i) { return i.prim_id; },
+                             "(H, W) int32: packed primitive index of the first hit, -1 where nothing was hit.")
+      .def_property_readonly("stats", [](const PyImage& i) { return stats_dict(i.image->stats); },
+                             "dict: seconds, rays, rays_per_second, march_steps, intersect_calls,\n"
+                             "primitive_bytes, bvh_bytes, samples_done, time_limited.")
+      .def("save", &save, py::arg("path"),
+           "save(path)\n\nWrites the image: .exr holds every layer (32-bit float, linear: R,G,B,A, Z, N.X/Y/Z,\n"
+           "albedo.R/G/B, prim_id); .png is 8-bit sRGB RGBA. ValueError for another extension,\n"
+           "FileNotFoundError for a missing directory, OSError when the write fails.")
+      .def("__repr__", [](const PyImage& i) {
+        return py::str("Image({}x{}, {:.3f} s)").format(i.image->width, i.image->height, i.image->stats.seconds);
+      });
+
+  m.def("render", &render_py, py::arg("scene"), py::arg("settings") = py::none(),
+        py::arg("displacement") = py::none(), py::arg("progress") = py::none(),
+        "render(scene, settings=None, displacement=None, progress=None) -> Image\n\n"
+        "Path traces the scene with the displacement added at trace time.\n\n"
+        "scene: a Scene.\n"
+        "settings: a RenderSettings (None: the defaults).\n"
+        "displacement: a Displacement (None: Displacement(), sinxyz 0.01 at frequency 40).\n"
+        "progress: None or a callable progress(fraction) with fraction in [0, 1], called from this\n"
+        "    thread about every 50 ms while the samples run (and once with 1.0 at the end). Returning\n"
+        "    False (or any false value other than None) cancels within about a second and render()\n"
+        "    raises sdfdisplace.Cancelled; an exception raised by the callback cancels and propagates.\n\n"
+        "The GIL is released while rendering, so other Python threads run; Ctrl-C (KeyboardInterrupt)\n"
+        "cancels too. The scene must not be changed meanwhile (its methods raise RuntimeError).\n"
+        "Raises ValueError for an empty scene.");
+}
+
+}  // namespace sdf::python

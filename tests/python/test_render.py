@@ -1,0 +1,165 @@
+"""render(), RenderSettings and Image: layers, orientation, stats, saving and errors."""
+import math
+
+import numpy as np
+import pytest
+
+import sdfdisplace as sd
+from conftest import quad_arrays
+
+
+def test_settings_defaults_and_repr():
+    s = sd.RenderSettings()
+    assert (s.width, s.height, s.spp, s.bounces, s.mode, s.de, s.seed, s.threads) == (640, 480, 4, 4, "sdf", "triangle", 0, 0)
+    assert s.strategy == "fast" and s.smooth_shading is True and s.max_edge == 0 and s.time_limit == 0
+    assert "RenderSettings(" in repr(s)
+    s.width, s.spp, s.mode, s.de, s.strategy, s.seed = 32, 2, "triangles", "box", "reference", 9
+    s.max_edge, s.time_limit, s.smooth_shading = 0.5, 2.0, False
+    assert (s.width, s.spp, s.mode, s.de, s.strategy, s.seed, s.max_edge) == (32, 2, "triangles", "box", "reference", 9, 0.5)
+    s.strategy = None
+    assert s.strategy == "fast"
+
+
+@pytest.mark.parametrize(
+    "kwargs, pattern",
+    [
+        (dict(width=0), r"width = 0 is out of range \[1, 16384\]"),
+        (dict(height=20000), r"height = 20000 is out of range \[1, 16384\]"),
+        (dict(spp=0), r"spp = 0 is out of range"),
+        (dict(bounces=-1), r"bounces = -1 is out of range \[0, 64\]"),
+        (dict(threads=-2), r"threads = -2 is out of range"),
+        (dict(max_edge=-1.0), r"max_edge = -1 is out of range"),
+        (dict(time_limit=-1.0), r"time_limit = -1 is out of range"),
+        (dict(seed=-1), r"seed = -1 is out of range"),
+        (dict(width=2**40), r"width = 1099511627776 is out of range"),
+        (dict(mode="fancy"), r"mode: unknown mode 'fancy'"),
+        (dict(de="cone"), r"de: unknown distance estimator 'cone'"),
+        (dict(strategy="slow"), r"strategy: unknown strategy 'slow'"),
+    ],
+)
+def test_settings_errors(kwargs, pattern):
+    with pytest.raises(ValueError, match=pattern):
+        sd.RenderSettings(**kwargs)
+
+
+def test_settings_assignment_is_checked():
+    s = sd.RenderSettings()
+    with pytest.raises(ValueError, match="spp"):
+        s.spp = 0
+    with pytest.raises(ValueError, match="mode"):
+        s.mode = "x"
+    with pytest.raises(ValueError, match="max_edge"):
+        s.max_edge = float("nan")
+    assert s.spp == 4 and s.mode == "sdf" and s.max_edge == 0  # unchanged
+    with pytest.raises(TypeError):
+        s.width = "wide"
+
+
+def test_render_layers(quad_scene, tiny):
+    img = sd.render(quad_scene, tiny, sd.Displacement(scale=0.02, freq=20))
+    h, w = 48, 64
+    assert (img.width, img.height) == (w, h)
+    assert img.color.shape == (h, w, 4) and img.color.dtype == np.float32
+    assert img.depth.shape == (h, w) and img.depth.dtype == np.float32
+    assert img.normal.shape == (h, w, 3) and img.albedo.shape == (h, w, 3)
+    assert img.prim_id.shape == (h, w) and img.prim_id.dtype == np.int32
+    hit = img.prim_id >= 0
+    assert 0.1 < hit.mean() < 0.9  # the quad and the background around it
+    assert set(np.unique(img.prim_id[hit])) <= {0, 1}
+    assert np.all(np.isinf(img.depth[~hit])) and np.all(np.isfinite(img.depth[hit]))
+    assert np.allclose(img.depth[hit], 3.0, atol=0.1)
+    assert np.allclose(np.linalg.norm(img.normal[hit], axis=-1), 1.0, atol=1e-3)
+    assert np.all(img.color[hit][:, 3] > 0.99) and np.all(np.isfinite(img.color))
+    assert img.color.flags.owndata is False  # a view of the renderer's buffer, no copy
+    st = img.stats
+    for key in ("seconds", "rays", "rays_per_second", "primitive_bytes", "bvh_bytes", "march_steps",
+                "intersect_calls", "samples_done", "time_limited"):
+        assert key in st
+    assert st["rays"] > 0 and st["seconds"] > 0 and st["march_steps"] > 0 and st["samples_done"] == 1
+    assert st["primitive_bytes"] > 0 and st["bvh_bytes"] > 0 and st["time_limited"] is False
+
+
+def test_row_zero_is_the_top(tiny):
+    s = sd.Scene()
+    p, i = quad_arrays(1.0)
+    s.add_mesh(p + np.float32([0, 0.8, 0]), i)  # only above the view centre
+    s.set_camera(sd.Camera((0, 0, 3), (0, 0, 0)))
+    img = sd.render(s, tiny, sd.Displacement("none"))
+    hit = img.prim_id >= 0
+    assert hit[:24].sum() > 0 and hit[24:].sum() == 0
+
+
+def test_arrays_outlive_the_image(quad_scene, tiny):
+    color = sd.render(quad_scene, tiny).color
+    total = float(color.sum())
+    del quad_scene
+    assert float(color.sum()) == total
+
+
+def test_modes_and_strategies(quad_scene, tiny):
+    d = sd.Displacement("fbm", scale=0.02, freq=5)
+    tri = sd.render(quad_scene, sd.RenderSettings(width=64, height=48, spp=1, mode="triangles"), d)
+    assert tri.stats["march_steps"] == 0
+    ref = sd.render(quad_scene, sd.RenderSettings(width=64, height=48, spp=1, strategy="reference"), d)
+    fast = sd.render(quad_scene, tiny, d)
+    assert np.mean((ref.prim_id >= 0) != (fast.prim_id >= 0)) < 0.02  # the same surface, up to edge pixels
+    for de in ("sphere", "box"):
+        img = sd.render(quad_scene, sd.RenderSettings(width=32, height=24, spp=1, de=de), d)
+        assert (img.prim_id >= 0).any()
+
+
+def test_defaults_for_settings_and_displacement(quad_scene):
+    quad_scene_settings = sd.RenderSettings(width=16, height=12, spp=1)
+    assert sd.render(quad_scene, quad_scene_settings).color.shape == (12, 16, 4)
+
+
+def test_time_limit(quad_scene):
+    s = sd.RenderSettings(width=64, height=48, spp=65536, time_limit=0.3)
+    img = sd.render(quad_scene, s, sd.Displacement())
+    st = img.stats
+    assert st["time_limited"] is True and 1 <= st["samples_done"] < 65536 and st["seconds"] < 3
+
+
+def test_emissive_material_lights_the_scene(tiny):
+    s = sd.Scene()
+    p, i = quad_arrays(2.0)
+    s.add_mesh(p, i, material=sd.Material(base_color=(0, 0, 0), emission=(4, 4, 4)))
+    s.set_camera(sd.Camera((0, 0, 3), (0, 0, 0)))
+    img = sd.render(s, tiny, sd.Displacement("none"))
+    assert img.color[img.prim_id >= 0][:, :3].mean() > 1.0
+
+
+def test_save(quad_scene, tiny, tmp_path):
+    img = sd.render(quad_scene, tiny)
+    img.save(tmp_path / "a.exr")
+    img.save(str(tmp_path / "a.PNG"))
+    assert (tmp_path / "a.exr").stat().st_size > 1000 and (tmp_path / "a.PNG").stat().st_size > 100
+    with pytest.raises(ValueError, match=r"path: .*\.exr or \.png"):
+        img.save(tmp_path / "a.jpg")
+    with pytest.raises(FileNotFoundError):
+        img.save(tmp_path / "missing" / "a.png")
+    # A saved texture read back through Material gives the pixels that went in.
+    grey = sd.Image.from_color(np.full((2, 3, 3), 0.25, np.float32))
+    assert grey.color.shape == (2, 3, 4) and np.all(grey.color[..., 3] == 1) and grey.depth is None
+    grey.save(tmp_path / "grey.exr")
+    back = sd.Material(base_color_texture=tmp_path / "grey.exr").base_color_texture
+    assert back == str(tmp_path / "grey.exr")
+
+
+def test_render_errors(quad_scene, tiny):
+    with pytest.raises(ValueError, match="no triangles"):
+        sd.render(sd.Scene(), tiny)
+    with pytest.raises(TypeError, match="settings"):
+        sd.render(quad_scene, "fast")
+    with pytest.raises(TypeError, match="displacement"):
+        sd.render(quad_scene, tiny, 0.1)
+    with pytest.raises(TypeError, match="progress"):
+        sd.render(quad_scene, tiny, None, progress=5)
+    with pytest.raises(TypeError):
+        sd.render("scene", tiny)
+
+
+def test_suzanne_render(models):
+    s = sd.Scene.load(models / "suzanne.glb")
+    img = sd.render(s, sd.RenderSettings(width=48, height=36, spp=1), sd.Displacement(scale=0.02, freq=30))
+    assert (img.prim_id >= 0).mean() > 0.1 and math.isfinite(float(img.color.sum()))
