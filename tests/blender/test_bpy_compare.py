@@ -105,3 +105,22 @@ def test_headless_script_on_glb(tmp_path):
     assert report["metrics"]["silhouette_iou"] >= 0.9
     for name in ("side_by_side.png", "sdf.png", "cycles.png", "difference.png", "sdf.exr", "cycles.exr"):
         assert (tmp_path / name).is_file()
+
+
+@pytest.mark.parametrize("op", ["none", "sinxyz", "fbm", "cells", "ridged"])
+def test_cycles_graph_builds_for_every_operator(scene, op):
+    from sdf_displace import cycles_setup
+    from sdf_displace.helpers import nodespec
+
+    mat = bpy.data.materials.new("M")
+    graph = nodespec.displacement_graph(op, scale=0.02, freq=5.0, octaves=3, seed=2)
+    cycles_setup.add_true_displacement(mat, graph)
+    tree = mat.node_tree
+    assert mat.cycles.displacement_method == "DISPLACEMENT"
+    out = next(n for n in tree.nodes if n.type == "OUTPUT_MATERIAL")
+    disp = out.inputs["Displacement"].links[0].from_node
+    assert disp.type == "DISPLACEMENT" and disp.space == "WORLD"
+    assert disp.inputs["Midlevel"].default_value == 0.0 and disp.inputs["Scale"].default_value == 1.0
+    assert disp.inputs["Height"].is_linked
+    assert all(link.is_valid for link in tree.links)
+    assert len([n for n in tree.nodes if n.name.startswith("SDF ")]) == len(graph["nodes"]) + 1
