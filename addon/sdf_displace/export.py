@@ -143,7 +143,11 @@ def world_environment(world):
         if node is None:
             return {"color": (0.0, 0.0, 0.0), "strength": 0.0}
         if node.type == "BACKGROUND":
-            return {"color": _color(node.inputs["Color"]), "strength": float(node.inputs["Strength"].default_value)}
+            env = {"color": _color(node.inputs["Color"]), "strength": float(node.inputs["Strength"].default_value)}
+            if node.inputs["Color"].is_linked:
+                env["warning"] = ("World '%s': the Background colour is driven by nodes (an environment "
+                                  "texture?); its default colour is used" % world.name)
+            return env
         return {"color": tuple(float(c) for c in world.color[:3]), "strength": 1.0}
     return {"color": tuple(float(c) for c in world.color[:3]), "strength": 1.0}
 
@@ -239,6 +243,8 @@ def export_scene(depsgraph, smooth_shading=True):
     desc = {"meshes": [], "materials": {}, "lights": [], "width": width, "height": height, "warnings": [],
             "camera": camera_values(scene.camera.evaluated_get(depsgraph), width, height),
             "environment": world_environment(scene.world)}
+    if "warning" in desc["environment"]:
+        desc["warnings"].append(desc["environment"].pop("warning"))
     textures, cache = {}, {}
     for inst in depsgraph.object_instances:
         ob = inst.object
