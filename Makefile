@@ -3,7 +3,7 @@ BUILD ?= build
 JOBS ?= $(shell nproc)
 CMAKE_FLAGS ?= -G Ninja -DCMAKE_BUILD_TYPE=Release -DPython_EXECUTABLE=/usr/bin/python3
 
-.PHONY: deps deps-test configure build demo test bench clean
+.PHONY: deps deps-test configure build demo test bench clean fuzz
 
 deps:
 	scripts/install-deps.sh
@@ -33,3 +33,19 @@ bench: deps
 
 clean:
 	rm -rf $(BUILD)
+
+# libFuzzer run of the scene loader for FUZZ_SECONDS (clang-14, ASan + UBSan),
+# seeded with ../shared/data/models/*.glb and the tests/data/bad corpus. The
+# corpus grows in $(FUZZ_BUILD)/corpus; crashes land in $(FUZZ_BUILD)/findings.
+FUZZ_SECONDS ?= 60
+FUZZ_BUILD ?= build-fuzz
+FUZZ_FLAGS ?= -rss_limit_mb=2048 -timeout=10 -jobs=1 -workers=1
+fuzz:
+	CC=clang-14 CXX=clang++-14 cmake -S . -B $(FUZZ_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+	  -DSDF_FUZZ=ON -DSDF_BUILD_TESTS=OFF -DSDF_BUILD_PYTHON=OFF
+	cmake --build $(FUZZ_BUILD) --target fuzz_gltf_loader -j $(JOBS)
+	mkdir -p $(FUZZ_BUILD)/corpus $(FUZZ_BUILD)/seeds $(FUZZ_BUILD)/findings
+	cp ../shared/data/models/*.glb $(FUZZ_BUILD)/seeds/ 2>/dev/null || true
+	cp tests/data/bad/*.gl* $(FUZZ_BUILD)/seeds/ 2>/dev/null || true
+	cd $(FUZZ_BUILD) && ./fuzz/fuzz_gltf_loader corpus seeds -dict=$(CURDIR)/fuzz/gltf.dict \
+	  -max_total_time=$(FUZZ_SECONDS) $(FUZZ_FLAGS) -artifact_prefix=findings/

@@ -1,12 +1,15 @@
-// glTF 2.0 loader. tinygltf parses the file and decodes the images; this file
-// walks the node hierarchy, validates every accessor against its buffer before
-// reading (files are untrusted input) and flattens meshes to world space.
+// glTF 2.0 loader. tinygltf parses the file (gltf_loader_io.cpp vets the bytes,
+// the external files and the images it sees); this file walks the node
+// hierarchy, reads accessors through gltf_accessor.h (validated against their
+// buffers before reading: files are untrusted input) and flattens meshes to
+// world space.
 // tinygltf comes from Debian's shared library: TINYGLTF_IMPLEMENTATION must not
 // be defined here (see the platform notes).
 #include "scene/gltf_loader.h"
 
 #include <tiny_gltf.h>
 
+#include <algorithm>
 #include <array>
 #include <cerrno>
 #include <cmath>
@@ -16,6 +19,8 @@
 #include <map>
 #include <set>
 
+#include "scene/gltf_accessor.h"
+#include "scene/gltf_loader_io.h"
 #include "scene/texture.h"
 
 namespace sdf {
@@ -92,42 +97,10 @@ Mat4 normal_matrix(const Mat4& m) {
   return n;
 }
 
-// tinygltf's messages can span lines and quote raw bytes of a garbage file;
-// ours are one printable line.
-std::string one_line(const std::string& s) {
-  std::string out;
-  for (char c : s) {
-    if (c == '\n' || c == '\r')
-      out += "; ";
-    else
-      out += (c >= 0x20 && c < 0x7f) ? c : '?';
-  }
-  while (out.size() >= 2 && out.compare(out.size() - 2, 2, "; ") == 0) out.resize(out.size() - 2);
-  return out.size() > 400 ? out.substr(0, 400) + "..." : out;
-}
+using gltf_io::one_line;
 
-template <typename T>
-double load(const uint8_t* p) {
-  T v;
-  std::memcpy(&v, p, sizeof v);  // buffers carry no alignment guarantee
-  return double(v);
-}
-
-// Component c of an accessor element, as stored.
-double component(const uint8_t* e, int type, int c) {
-  switch (type) {
-    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE:
-      return e[c];
-    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT:
-      return load<uint16_t>(e + 2 * c);
-    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT:
-      return load<uint32_t>(e + 4 * c);
-    case TINYGLTF_COMPONENT_TYPE_FLOAT:
-      return load<float>(e + 4 * c);
-    default:
-      return 0.0;
-  }
-}
+// Deepest node hierarchy accepted (the walk is recursive).
+constexpr int kMaxNodeDepth = 1000;
 
 // A mesh primitive read into world space, before primitives are merged.
 struct Part {
@@ -146,88 +119,35 @@ struct Loader {
   int default_material = -1;
   bool camera_found = false, warned_ortho = false;
   std::set<int> warned_sparse;
+  size_t used_bytes = 0, budget_bytes = 0;
+  size_t skipped_primitives = 0;
+  std::vector<char> visited;
 
   void warn(const std::string& m) { scene.warnings.push_back(path + ": " + m); }
   [[noreturn]] void fail(const std::string& m) { throw SceneError(path + ": " + m); }
 
-  // Validated view of an accessor's elements: every element lies inside its
-  // bufferView, and the bufferView inside its buffer.
-  struct View {
-    const uint8_t* base = nullptr;
-    size_t stride = 0, count = 0;
-    int component_type = 0, components = 0;
-    bool normalized = false;
-  };
-  View view(int index, const char* what) {
-    const std::string name = std::string(what) + " accessor " + std::to_string(index);
-    if (index < 0 || size_t(index) >= model.accessors.size()) fail(name + " does not exist");
-    const tinygltf::Accessor& acc = model.accessors[size_t(index)];
-    if (acc.sparse.isSparse && warned_sparse.insert(index).second)
-      warn(name + " is sparse: the sparse substitutions are not applied");
-    if (acc.bufferView < 0 || size_t(acc.bufferView) >= model.bufferViews.size())
-      fail(name + " has no valid bufferView");
-    const tinygltf::BufferView& bv = model.bufferViews[size_t(acc.bufferView)];
-    if (bv.buffer < 0 || size_t(bv.buffer) >= model.buffers.size())
-      fail(name + ": bufferView has no valid buffer");
-    const std::vector<unsigned char>& data = model.buffers[size_t(bv.buffer)].data;
-    if (bv.byteOffset > data.size() || bv.byteLength > data.size() - bv.byteOffset)
-      fail(name + ": bufferView " + std::to_string(acc.bufferView) + " lies outside its buffer");
-    View v;
-    v.component_type = acc.componentType;
-    v.components = tinygltf::GetNumComponentsInType(uint32_t(acc.type));
-    const int component_size = tinygltf::GetComponentSizeInBytes(uint32_t(acc.componentType));
-    if (v.components <= 0 || component_size <= 0) fail(name + " has an invalid type or component type");
-    const size_t element = size_t(v.components) * size_t(component_size);
-    v.stride = bv.byteStride ? bv.byteStride : element;
-    if (v.stride < element) fail(name + ": byteStride smaller than an element");
-    v.count = acc.count;
-    v.normalized = acc.normalized;
-    if (v.count > 0) {
-      const size_t span = bv.byteLength;
-      if (acc.byteOffset > span || element > span - acc.byteOffset ||
-          (v.count - 1) > (span - acc.byteOffset - element) / v.stride)
-        fail(name + ": " + std::to_string(v.count) + " elements run past the end of bufferView " +
-             std::to_string(acc.bufferView));
-      v.base = data.data() + bv.byteOffset + acc.byteOffset;
-    }
-    return v;
+  void note_sparse(int index, const char* what) {
+    if (index >= 0 && size_t(index) < model.accessors.size() && model.accessors[size_t(index)].sparse.isSparse &&
+        warned_sparse.insert(index).second)
+      warn(std::string(what) + " accessor " + std::to_string(index) +
+           " is sparse: the sparse substitutions are not applied");
   }
-
-  // Float attributes with `components` components: FLOAT, or (allow_normalized)
-  // normalized UNSIGNED_BYTE / UNSIGNED_SHORT as TEXCOORD_0 permits.
   std::vector<float> read_floats(int index, int components, bool allow_normalized, const char* what) {
-    const View v = view(index, what);
-    if (v.components != components)
-      fail(std::string(what) + " accessor " + std::to_string(index) + " has " + std::to_string(v.components) +
-           " components, expected " + std::to_string(components));
-    const bool is_float = v.component_type == TINYGLTF_COMPONENT_TYPE_FLOAT;
-    const bool is_unorm = allow_normalized && v.normalized &&
-                          (v.component_type == TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE ||
-                           v.component_type == TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT);
-    if (!is_float && !is_unorm)
-      fail(std::string(what) + " accessor " + std::to_string(index) + " has unsupported component type " +
-           std::to_string(v.component_type));
-    const float scale = is_float                                                    ? 1.0f
-                        : v.component_type == TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE ? 1.0f / 255.0f
-                                                                                    : 1.0f / 65535.0f;
-    std::vector<float> out(v.count * size_t(components));
-    for (size_t i = 0; i < v.count; ++i)
-      for (int c = 0; c < components; ++c)
-        out[i * size_t(components) + size_t(c)] =
-            float(component(v.base + i * v.stride, v.component_type, c)) * scale;
-    return out;
+    note_sparse(index, what);
+    return read_float_accessor(model, index, components, allow_normalized, what, path);
+  }
+  std::vector<uint32_t> read_indices(int index) {
+    note_sparse(index, "index");
+    return read_index_accessor(model, index, path);
   }
 
-  std::vector<uint32_t> read_indices(int index) {
-    const View v = view(index, "index");
-    if (v.components != 1 || (v.component_type != TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE &&
-                              v.component_type != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT &&
-                              v.component_type != TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT))
-      fail("index accessor " + std::to_string(index) + " is not SCALAR unsigned byte/short/int");
-    std::vector<uint32_t> out(v.count);
-    for (size_t i = 0; i < v.count; ++i)
-      out[i] = uint32_t(component(v.base + i * v.stride, v.component_type, 0));
-    return out;
+  // Geometry instanced so far, against the budget (nodes may share a mesh, so
+  // a small file could otherwise ask for unbounded memory).
+  void charge(size_t vertices, size_t indices) {
+    used_bytes += vertices * (sizeof(float3) * 2 + sizeof(float2)) + indices * sizeof(uint32_t) * 2;
+    if (used_bytes > budget_bytes)
+      fail("instances more geometry than its size allows (over " + std::to_string(budget_bytes >> 20) +
+           " MiB of vertices and indices)");
   }
 
   // Scene texture for a glTF texture in a colour space, decoded once per pair.
@@ -290,7 +210,8 @@ struct Loader {
   int32_t material_id(int gltf_material, const std::string& mesh) {
     if (gltf_material >= 0 && size_t(gltf_material) < model.materials.size()) return gltf_material;
     if (gltf_material >= 0)
-      warn("mesh " + mesh + ": material " + std::to_string(gltf_material) + " does not exist");
+      fail(mesh + ": material " + std::to_string(gltf_material) + " does not exist (the file has " +
+           std::to_string(model.materials.size()) + " materials)");
     // The renderer's default (grey dielectric), not glTF's default (a rough metal).
     if (default_material < 0) {
       scene.materials.push_back(Material{});
@@ -302,8 +223,11 @@ struct Loader {
 
   bool read_part(const tinygltf::Primitive& p, const Mat4& world, const Mat4& nmat, bool flip,
                  const std::string& label, Part& part) {
+    if (p.mode < -1 || p.mode > TINYGLTF_MODE_TRIANGLE_FAN)
+      fail(label + ": invalid primitive mode " + std::to_string(p.mode));
     if (p.mode != TINYGLTF_MODE_TRIANGLES && p.mode != -1) {  // -1: tinygltf's "absent" = TRIANGLES
       warn(label + ": primitive mode " + std::to_string(p.mode) + " is not TRIANGLES; skipped");
+      ++skipped_primitives;
       return false;
     }
     auto pos = p.attributes.find("POSITION");
@@ -313,6 +237,7 @@ struct Loader {
     }
     const std::vector<float> P = read_floats(pos->second, 3, false, "POSITION");
     const size_t n = P.size() / 3;
+    charge(n, 0);
     for (size_t i = 0; i < n; ++i)
       part.positions.push_back(xform_point(world, make_f3(P[3 * i], P[3 * i + 1], P[3 * i + 2])));
     if (auto it = p.attributes.find("NORMAL"); it != p.attributes.end()) {
@@ -334,6 +259,7 @@ struct Loader {
     }
     if (p.indices >= 0) {
       part.indices = read_indices(p.indices);
+      charge(0, part.indices.size());
     } else {
       part.indices.resize(n);
       for (size_t i = 0; i < n; ++i) part.indices[i] = uint32_t(i);
@@ -436,22 +362,30 @@ struct Loader {
     camera_found = true;
   }
 
-  void visit(int index, const Mat4& parent, std::vector<char>& on_path) {
+  void visit(int index, const Mat4& parent, std::vector<char>& on_path, int depth) {
     if (index < 0 || size_t(index) >= model.nodes.size())
-      fail("node " + std::to_string(index) + " does not exist");
-    if (on_path[size_t(index)]) fail("node " + std::to_string(index) + " is its own ancestor");
+      fail("node " + std::to_string(index) + " does not exist (the file has " + std::to_string(model.nodes.size()) +
+           " nodes)");
+    if (on_path[size_t(index)]) fail("the node graph has a cycle: node " + std::to_string(index) + " is its own ancestor");
+    // glTF nodes form strict trees; a node reached twice would multiply its
+    // subtree (a small file could instance exponentially many meshes).
+    if (visited[size_t(index)])
+      fail("node " + std::to_string(index) + " has more than one parent (or is listed twice in the scene)");
+    if (depth > kMaxNodeDepth) fail("the node hierarchy is deeper than " + std::to_string(kMaxNodeDepth) + " levels");
+    visited[size_t(index)] = 1;
     on_path[size_t(index)] = 1;
     const tinygltf::Node& node = model.nodes[size_t(index)];
     const Mat4 world = mul(parent, local_transform(node));
     if (node.mesh >= 0) {
       if (size_t(node.mesh) >= model.meshes.size())
-        fail("node " + std::to_string(index) + ": mesh does not exist");
+        fail("node " + std::to_string(index) + ": mesh " + std::to_string(node.mesh) + " does not exist");
       add_mesh(node, world);
     }
     add_light(node, world);
-    if (node.camera >= 0 && size_t(node.camera) < model.cameras.size() && !camera_found)
-      add_camera(node, world);
-    for (int child : node.children) visit(child, world, on_path);
+    if (node.camera >= 0 && size_t(node.camera) >= model.cameras.size())
+      fail("node " + std::to_string(index) + ": camera " + std::to_string(node.camera) + " does not exist");
+    if (node.camera >= 0 && !camera_found) add_camera(node, world);
+    for (int child : node.children) visit(child, world, on_path, depth + 1);
     on_path[size_t(index)] = 0;
   }
 
@@ -459,9 +393,10 @@ struct Loader {
     load_materials();
     std::vector<int> roots;
     if (!model.scenes.empty()) {
-      const int s = model.defaultScene >= 0 && size_t(model.defaultScene) < model.scenes.size()
-                        ? model.defaultScene
-                        : 0;
+      if (model.defaultScene >= 0 && size_t(model.defaultScene) >= model.scenes.size())
+        fail("the default scene " + std::to_string(model.defaultScene) + " does not exist (the file has " +
+             std::to_string(model.scenes.size()) + " scenes)");
+      const int s = model.defaultScene >= 0 ? model.defaultScene : 0;
       roots = model.scenes[size_t(s)].nodes;
     } else {
       std::vector<char> is_child(model.nodes.size(), 0);
@@ -472,43 +407,100 @@ struct Loader {
         if (!is_child[i]) roots.push_back(int(i));
     }
     std::vector<char> on_path(model.nodes.size(), 0);
-    for (int r : roots) visit(r, identity(), on_path);
+    visited.assign(model.nodes.size(), 0);
+    for (int r : roots) visit(r, identity(), on_path, 0);
   }
 };
 
 }  // namespace
 
+Scene load_gltf_from_memory(const uint8_t* data, size_t size, const std::string& path,
+                            const std::string& base_dir) {
+  if (size == 0 || data == nullptr) throw SceneError(path + ": empty file");
+  if (size > gltf_io::kMaxFileBytes)
+    throw SceneError(path + ": larger than " + std::to_string(gltf_io::kMaxFileBytes) + " bytes");
+  const bool binary = size >= 4 && std::memcmp(data, "glTF", 4) == 0;  // sniffed: the extension may lie
+  size_t length = size;
+  if (binary) {
+    if (const std::string why = gltf_io::check_glb_layout(data, size, &length); !why.empty())
+      throw SceneError(path + ": not a valid glTF binary: " + why);
+  } else {
+    size_t i = 0;
+    while (i < size && (data[i] == ' ' || data[i] == '\t' || data[i] == '\r' || data[i] == '\n')) ++i;
+    if (i == size) throw SceneError(path + ": empty file");
+    if (i + 3 <= size && data[i] == 0xef && data[i + 1] == 0xbb && data[i + 2] == 0xbf) i += 3;  // UTF-8 BOM
+    if (i >= size || data[i] != '{')
+      throw SceneError(path + ": neither a glTF binary (no 'glTF' magic) nor glTF JSON (no '{')");
+  }
+
+  gltf_io::ExternalAccess access;
+  access.base_dir = base_dir;
+  while (access.base_dir.size() > 1 && access.base_dir.back() == '/') access.base_dir.pop_back();
+  tinygltf::TinyGLTF context;
+  context.SetFsCallbacks(gltf_io::fs_callbacks(&access));
+  context.SetImageLoader(&gltf_io::load_image, &access);
+  tinygltf::Model model;
+  std::string err, warn;
+  bool ok = false;
+  try {
+    ok = binary ? context.LoadBinaryFromMemory(&model, &err, &warn, data, unsigned(length), access.base_dir)
+                : context.LoadASCIIFromString(&model, &err, &warn, reinterpret_cast<const char*>(data),
+                                              unsigned(length), access.base_dir);
+  } catch (const std::exception& e) {  // tinygltf's JSON library may throw on odd values
+    ok = false;
+    err = e.what();
+  }
+  if (!ok) {
+    // A refused external buffer reads "File not found" in tinygltf's words: say why.
+    std::string why = access.refusals.empty() ? one_line(err) : "buffer " + access.refusals.front();
+    if (why.empty()) why = "unknown parse error";
+    throw SceneError(path + ": not a valid glTF " + (binary ? "binary" : "file") + ": " + why);
+  }
+  const std::string& version = model.asset.version;
+  if (version.size() < 2 || version.compare(0, 2, "2.") != 0)
+    throw SceneError(path + ": unsupported glTF version '" + one_line(version) + "' (expected 2.x)");
+  if (!model.asset.minVersion.empty() && model.asset.minVersion != "2.0")
+    throw SceneError(path + ": requires glTF " + one_line(model.asset.minVersion) + " (supported: 2.0)");
+  for (const std::string& ext : model.extensionsRequired)
+    if (ext != "KHR_lights_punctual" && ext != "KHR_materials_emissive_strength")
+      throw SceneError(path + ": requires the unsupported extension " + one_line(ext));
+
+  Scene scene;
+  if (!warn.empty()) scene.warnings.push_back(path + ": " + one_line(warn));
+  for (const std::string& r : access.refusals) scene.warnings.push_back(path + ": image " + r);
+  for (const std::string& w : access.image_warnings) scene.warnings.push_back(path + ": " + w);
+  Loader loader(path, model, scene);
+  // Vertices and indices may take 64x the file's size (a mesh instanced by
+  // several nodes), and at least 256 MiB.
+  loader.budget_bytes = std::max<size_t>(size_t(256) << 20, size * 64);
+  loader.run();
+  if (scene.triangle_count() == 0)
+    throw SceneError(path + ": the scene has no triangle meshes" +
+                     (loader.skipped_primitives ? " (" + std::to_string(loader.skipped_primitives) +
+                                                      " non-triangle primitives skipped)"
+                                                : std::string()));
+  return scene;
+}
+
 Scene load_gltf(const std::string& path) {
   std::error_code ec;
   if (std::filesystem::is_directory(path, ec)) throw SceneError("cannot open " + path + ": is a directory");
-  std::ifstream file(path, std::ios::binary);
+  std::ifstream file(path, std::ios::binary | std::ios::ate);
   if (!file) {
     const int err = errno;
     throw SceneError("cannot open " + path + ": " + std::strerror(err), err == ENOENT);
   }
-  char magic[4] = {0, 0, 0, 0};
-  file.read(magic, 4);
+  const std::streamoff size = file.tellg();
+  if (size < 0) throw SceneError("cannot read " + path);
+  if (uint64_t(size) > gltf_io::kMaxFileBytes)
+    throw SceneError(path + ": larger than " + std::to_string(gltf_io::kMaxFileBytes) + " bytes");
+  std::vector<uint8_t> bytes(static_cast<size_t>(size));
+  file.seekg(0);
+  if (size > 0 && !file.read(reinterpret_cast<char*>(bytes.data()), size)) throw SceneError("cannot read " + path);
   file.close();
-  const bool binary = std::memcmp(magic, "glTF", 4) == 0;  // sniffed: the extension may lie
-
-  tinygltf::TinyGLTF context;
-  tinygltf::Model model;
-  std::string err, warn;
-  const bool ok = binary ? context.LoadBinaryFromFile(&model, &err, &warn, path)
-                         : context.LoadASCIIFromFile(&model, &err, &warn, path);
-  if (!ok)
-    throw SceneError(path + ": not a valid glTF " + (binary ? "binary" : "file") +
-                     (err.empty() ? std::string() : ": " + one_line(err)));
-  for (const std::string& ext : model.extensionsRequired)
-    if (ext != "KHR_lights_punctual" && ext != "KHR_materials_emissive_strength")
-      throw SceneError(path + ": requires the unsupported extension " + ext);
-
-  Scene scene;
-  if (!warn.empty()) scene.warnings.push_back(path + ": " + one_line(warn));
-  Loader loader(path, model, scene);
-  loader.run();
-  if (scene.triangle_count() == 0) throw SceneError(path + ": the scene has no triangle meshes");
-  return scene;
+  std::string base = std::filesystem::path(path).parent_path().string();
+  if (base.empty()) base = ".";
+  return load_gltf_from_memory(bytes.data(), bytes.size(), path, base);
 }
 
 }  // namespace sdf
