@@ -108,7 +108,7 @@ void def_int(py::class_<RenderSettings>& c, const char* name, T RenderSettings::
 
 RenderSettings make_settings(int64_t width, int64_t height, int64_t spp, int64_t bounces, const std::string& mode,
                              const std::string& de, int64_t seed, int64_t threads, const StrategyArg& strategy,
-                             bool smooth_shading, float max_edge, double time_limit) {
+                             bool smooth_shading, float max_edge, double time_limit, bool transparent_background) {
   RenderSettings s;
   s.width = narrow("width", width);
   s.height = narrow("height", height);
@@ -123,6 +123,7 @@ RenderSettings make_settings(int64_t width, int64_t height, int64_t spp, int64_t
   s.smooth_shading = smooth_shading;
   s.max_edge = max_edge;
   s.time_limit = time_limit;
+  s.transparent_background = transparent_background;
   check_render_settings(s);
   return s;
 }
@@ -182,9 +183,10 @@ void init_render(py::module_& m) {
   rs.def(py::init(&make_settings), py::arg("width") = 640, py::arg("height") = 480, py::arg("spp") = 4,
          py::arg("bounces") = 4, py::arg("mode") = "sdf", py::arg("de") = "triangle", py::arg("seed") = 0,
          py::arg("threads") = 0, py::arg("strategy") = py::none(), py::arg("smooth_shading") = true,
-         py::arg("max_edge") = 0.0f, py::arg("time_limit") = 0.0,
+         py::arg("max_edge") = 0.0f, py::arg("time_limit") = 0.0, py::arg("transparent_background") = false,
          "RenderSettings(width=640, height=480, spp=4, bounces=4, mode='sdf', de='triangle', seed=0,\n"
-         "               threads=0, strategy=None, smooth_shading=True, max_edge=0.0, time_limit=0.0)\n\n"
+         "               threads=0, strategy=None, smooth_shading=True, max_edge=0.0, time_limit=0.0,\n"
+         "               transparent_background=False)\n\n"
          "width, height: image size in pixels, each in [1, 16384].\n"
          "spp: samples per pixel, in [1, 65536].\n"
          "bounces: maximum path bounces, in [0, 64].\n"
@@ -198,7 +200,9 @@ void init_render(py::module_& m) {
          "smooth_shading: interpolate vertex normals where meshes have them.\n"
          "max_edge: > 0 splits longer triangle edges before packing (world units; 0 = off).\n"
          "time_limit: seconds (0 = none); the render stops cleanly with the samples finished so far\n"
-         "    (Image.stats['samples_done'], ['time_limited']).");
+         "    (Image.stats['samples_done'], ['time_limited']).\n"
+         "transparent_background: alpha 0 where the camera sees the environment (coverage alpha);\n"
+         "    False: alpha 1 everywhere.");
   def_int(rs, "width", &RenderSettings::width, "Image width in pixels, [1, 16384].");
   def_int(rs, "height", &RenderSettings::height, "Image height in pixels, [1, 16384].");
   def_int(rs, "spp", &RenderSettings::spp, "Samples per pixel, [1, 65536].");
@@ -219,6 +223,8 @@ void init_render(py::module_& m) {
                     [](RenderSettings& s, const py::object& v) { s.strategy = parse_strategy(v); },
                     "'fast' or 'reference' (None sets 'fast').")
       .def_readwrite("smooth_shading", &RenderSettings::smooth_shading, "Interpolate vertex normals.")
+      .def_readwrite("transparent_background", &RenderSettings::transparent_background,
+                     "Alpha 0 where the camera sees the environment (else alpha 1 everywhere).")
       .def_property("max_edge", [](const RenderSettings& s) { return nice(s.max_edge); },
                     [](RenderSettings& s, float v) { update(s, [&](RenderSettings& t) { t.max_edge = v; }); },
                     "Split longer triangle edges before packing (0 = off).")
@@ -227,9 +233,10 @@ void init_render(py::module_& m) {
                     "Seconds, 0 = none.")
       .def("__repr__", [](const RenderSettings& s) {
         return py::str("RenderSettings(width={}, height={}, spp={}, bounces={}, mode={!r}, de={!r}, seed={}, "
-                       "threads={}, strategy={!r}, smooth_shading={}, max_edge={}, time_limit={})")
+                       "threads={}, strategy={!r}, smooth_shading={}, max_edge={}, time_limit={}, transparent_background={})")
             .format(s.width, s.height, s.spp, s.bounces, mode_name(s.mode), de_name(s.de), s.seed, s.threads,
-                    strategy_name(s.strategy), s.smooth_shading, nice(s.max_edge), s.time_limit);
+                    strategy_name(s.strategy), s.smooth_shading, nice(s.max_edge), s.time_limit,
+                    s.transparent_background);
       });
 
   py::class_<PyImage>(m, "Image",

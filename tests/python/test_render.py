@@ -12,9 +12,10 @@ def test_settings_defaults_and_repr():
     s = sd.RenderSettings()
     assert (s.width, s.height, s.spp, s.bounces, s.mode, s.de, s.seed, s.threads) == (640, 480, 4, 4, "sdf", "triangle", 0, 0)
     assert s.strategy == "fast" and s.smooth_shading is True and s.max_edge == 0 and s.time_limit == 0
+    assert s.transparent_background is False
     assert "RenderSettings(" in repr(s)
     s.width, s.spp, s.mode, s.de, s.strategy, s.seed = 32, 2, "triangles", "box", "reference", 9
-    s.max_edge, s.time_limit, s.smooth_shading = 0.5, 2.0, False
+    s.max_edge, s.time_limit, s.smooth_shading, s.transparent_background = 0.5, 2.0, False, True
     assert (s.width, s.spp, s.mode, s.de, s.strategy, s.seed, s.max_edge) == (32, 2, "triangles", "box", "reference", 9, 0.5)
     s.strategy = None
     assert s.strategy == "fast"
@@ -87,6 +88,15 @@ def test_row_zero_is_the_top(tiny):
     img = sd.render(s, tiny, sd.Displacement("none"))
     hit = img.prim_id >= 0
     assert hit[:24].sum() > 0 and hit[24:].sum() == 0
+
+
+def test_transparent_background(quad_scene):
+    opaque = sd.render(quad_scene, sd.RenderSettings(width=32, height=24, spp=1), sd.Displacement("none"))
+    assert np.all(opaque.color[..., 3] == 1.0)
+    clear = sd.render(quad_scene, sd.RenderSettings(width=32, height=24, spp=1, transparent_background=True),
+                      sd.Displacement("none"))
+    hit = clear.prim_id >= 0
+    assert np.all(clear.color[~hit][:, 3] == 0.0) and np.all(clear.color[hit][:, 3] > 0.99)
 
 
 def test_arrays_outlive_the_image(quad_scene, tiny):

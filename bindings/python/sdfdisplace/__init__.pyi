@@ -230,6 +230,7 @@ class RenderSettings:
     smooth_shading: bool
     max_edge: float
     time_limit: float
+    transparent_background: bool
     def __init__(
         self,
         width: int = 640,
@@ -244,6 +245,7 @@ class RenderSettings:
         smooth_shading: bool = True,
         max_edge: float = 0.0,
         time_limit: float = 0.0,
+        transparent_background: bool = False,
     ) -> None: ...
 
 class Image:
