@@ -19,3 +19,14 @@ if(SDF_NVCC)
   set_tests_properties(core_compiles_as_cuda PROPERTIES LABELS portability)
 endif()
 add_subdirectory(python)
+
+# Malformed-scene corpus (tests/data/bad, made by scripts/make_bad_corpus.py):
+# the committed files match the recipes, and the CLI exits 2 with the expected
+# one-line error for each (or renders with the expected warning).
+find_program(SDF_PYTHON3 python3 REQUIRED)
+add_test(NAME bad_corpus_up_to_date
+  COMMAND ${SDF_PYTHON3} ${CMAKE_SOURCE_DIR}/scripts/make_bad_corpus.py --out ${CMAKE_SOURCE_DIR}/tests/data/bad --verify)
+add_test(NAME bad_corpus_cli
+  COMMAND ${SDF_PYTHON3} ${CMAKE_SOURCE_DIR}/scripts/make_bad_corpus.py --out ${CMAKE_SOURCE_DIR}/tests/data/bad
+    --check-cli $<TARGET_FILE:sdfdisplace_cli>)
+set_tests_properties(bad_corpus_up_to_date bad_corpus_cli PROPERTIES LABELS "robustness")

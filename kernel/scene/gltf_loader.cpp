@@ -21,6 +21,7 @@
 
 #include "scene/gltf_accessor.h"
 #include "scene/gltf_loader_io.h"
+#include "scene/mesh_ops.h"
 #include "scene/texture.h"
 
 namespace sdf {
@@ -168,7 +169,10 @@ struct Loader {
     } else {
       const tinygltf::Image& img = model.images[size_t(model.textures[size_t(info.index)].source)];
       const std::string name = img.name.empty() ? img.uri : img.name;
-      try {
+      if (img.image.empty()) {
+        // Refused or undecodable: the image decoder or the URI policy has
+        // already said why (ExternalAccess warnings); the factors are used.
+      } else try {
         scene.textures.push_back(texture_from_pixels(name, img.width, img.height, img.component, img.bits,
                                                      img.image.data(), img.image.size(), srgb));
         result = int(scene.textures.size()) - 1;
@@ -474,6 +478,19 @@ Scene load_gltf_from_memory(const uint8_t* data, size_t size, const std::string&
   // several nodes), and at least 256 MiB.
   loader.budget_bytes = std::max<size_t>(size_t(256) << 20, size * 64);
   loader.run();
+  // Geometry hygiene: triangles with non-finite vertices or zero area cannot
+  // be marched (udTriangle divides by the area); they are counted and dropped.
+  size_t dropped = 0;
+  for (Mesh& m : scene.meshes) dropped += drop_bad_triangles(m);
+  scene.meshes.erase(std::remove_if(scene.meshes.begin(), scene.meshes.end(),
+                                    [](const Mesh& m) { return m.triangle_count() == 0; }),
+                     scene.meshes.end());
+  if (dropped > 0 && scene.triangle_count() == 0)
+    throw SceneError(path + ": nothing left to render: all " + std::to_string(dropped) +
+                     " triangles have non-finite vertices or zero area");
+  if (dropped > 0)
+    scene.warnings.push_back(path + ": " + std::to_string(dropped) +
+                             " triangles dropped (non-finite vertices or zero area)");
   if (scene.triangle_count() == 0)
     throw SceneError(path + ": the scene has no triangle meshes" +
                      (loader.skipped_primitives ? " (" + std::to_string(loader.skipped_primitives) +
