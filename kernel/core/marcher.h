@@ -85,7 +85,8 @@ SDF_DEVICE bool march_find_dip(int de_kind, const SDF_GLOBAL PackedPrimitive& pr
     result.steps++;
   }
   float fmin = fminf(f1, f2);
-  if (fmin < 0.0f || fmin <= ms.abs_eps) {
+  // A touch: only at float precision (bare sheets; deeper dips are roots).
+  if (fmin < 0.0f || fmin <= 0.01f * ms.abs_eps) {
     result.t = f1 < f2 ? x1 : x2;
     result.t_err = tb - ta;
     result.hit = true;
@@ -128,7 +129,11 @@ SDF_DEVICE MarchResult march_primitive(int de_kind, const SDF_GLOBAL PackedPrimi
       omega = 1.0f;
     }
     if (t >= t1) return result;
+    // A ray that grazes the surface crawls at steps ~ F / L. After a while
+    // the smallest step doubles every 32 steps: a sign change is still
+    // bracketed and a thin sliver still caught by the dip search below.
     float tol = march_tolerance(ray, ms, t);
+    if (result.steps > 384) tol *= exp2f(float(result.steps - 384) * (1.0f / 32.0f));
     bool min_step = radius * omega < tol;
     float step = min_step ? tol : radius * omega;
     t_prev2 = t_prev;
@@ -151,10 +156,12 @@ SDF_DEVICE MarchResult march_primitive(int de_kind, const SDF_GLOBAL PackedPrimi
       return result;
     }
     // A minimum step can pass over a sliver of the solid thinner than the
-    // step (where the shell pinches to zero thickness): when F turned from
-    // falling to rising, look for the minimum in between.
-    if (min_step && s * f > s * f_prev && s * f_prev < s * f_prev2 && t_prev > t_prev2) {
-      if (march_find_dip(de_kind, prim, d, ray, s, t_prev2, t, ms, result)) return result;
+    // step (where the shell pinches, or at the end of the interval): when F
+    // rises after a minimum step, or the interval ends, look for the minimum
+    // over the last steps.
+    if (min_step && (s * f > s * f_prev || t >= t1)) {
+      float ta = t_prev > t_prev2 ? t_prev2 : t_prev;
+      if (march_find_dip(de_kind, prim, d, ray, s, ta, t, ms, result)) return result;
     }
   }
   return result;  // step cap: no hit reported

@@ -60,6 +60,58 @@ void intersect_callback(const RTCIntersectFunctionNArguments* args) {
   rh->hit.instID[0] = args->context->instID[0];
 }
 
+void piece_bounds_callback(const RTCBoundsFunctionArguments* args) {
+  auto* g = static_cast<const EmbreeAccel::GeometryData*>(args->geometryUserPtr);
+  const float* b = &g->pieces->bounds[size_t(args->primID) * 6];
+  RTCBounds* o = args->bounds_o;
+  o->lower_x = b[0];
+  o->lower_y = b[1];
+  o->lower_z = b[2];
+  o->upper_x = b[3];
+  o->upper_y = b[4];
+  o->upper_z = b[5];
+}
+
+MarchResult march_piece(const EmbreeAccel::GeometryData* g, unsigned prim_id, Ray ray) {
+  const IntersectParams& ip = *g->params;
+  return intersect_shell_piece(ip.de_kind, ip.disp, ip.march, g->prims, g->pieces->pieces[prim_id],
+                               g->pieces->planes.data(), ray);
+}
+
+void piece_intersect_callback(const RTCIntersectFunctionNArguments* args) {
+  if (args->N != 1 || !args->valid[0]) return;
+  auto* g = static_cast<const EmbreeAccel::GeometryData*>(args->geometryUserPtr);
+  auto* tc = reinterpret_cast<TraceContext*>(args->context);
+  RTCRayHit* rh = reinterpret_cast<RTCRayHit*>(args->rayhit);
+  Ray ray = ray_from_embree(rh->ray, tc);
+  MarchResult r = march_piece(g, args->primID, ray);
+  tc->counters->intersect_calls++;
+  tc->counters->march_steps += uint64_t(r.steps);
+  if (!r.hit) return;
+  const PackedPrimitive& prim = g->prims[g->pieces->pieces[args->primID].owner];
+  float3 n = displaced_hit_normal(*g->params, prim, ray_at(ray, r.t));
+  rh->ray.tfar = r.t;
+  rh->hit.Ng_x = n.x;
+  rh->hit.Ng_y = n.y;
+  rh->hit.Ng_z = n.z;
+  rh->hit.u = 0.0f;
+  rh->hit.v = 0.0f;
+  rh->hit.primID = args->primID;
+  rh->hit.geomID = args->geomID;
+  rh->hit.instID[0] = args->context->instID[0];
+}
+
+void piece_occluded_callback(const RTCOccludedFunctionNArguments* args) {
+  if (args->N != 1 || !args->valid[0]) return;
+  auto* g = static_cast<const EmbreeAccel::GeometryData*>(args->geometryUserPtr);
+  auto* tc = reinterpret_cast<TraceContext*>(args->context);
+  RTCRay* rr = reinterpret_cast<RTCRay*>(args->ray);
+  MarchResult r = march_piece(g, args->primID, ray_from_embree(*rr, tc));
+  tc->counters->intersect_calls++;
+  tc->counters->march_steps += uint64_t(r.steps);
+  if (r.hit) rr->tfar = -std::numeric_limits<float>::infinity();
+}
+
 void occluded_callback(const RTCOccludedFunctionNArguments* args) {
   if (args->N != 1 || !args->valid[0]) return;
   auto* g = static_cast<const EmbreeAccel::GeometryData*>(args->geometryUserPtr);
@@ -108,7 +160,7 @@ MarchSettings default_march_settings(const Bounds& bounds, const DisplacementPar
   float magnitude = std::max(max_component(abs(bounds.lo)), max_component(abs(bounds.hi)));
   // Below this the float positions themselves are uncertain.
   ms.abs_eps = 1e-6f * bounds.diagonal() + 4e-7f * magnitude;
-  ms.cone_fraction = 0.5f;  // half a pixel footprint
+  ms.cone_fraction = 0.1f;  // of the pixel footprint
   ms.relax = strategy == SDF_STRATEGY_FAST ? 1.6f : 1.0f;
   ms.max_steps = 1024;
   return ms;
@@ -129,7 +181,14 @@ EmbreeAccel::EmbreeAccel(const PackedScene& packed, RenderMode mode, const Inter
     (march ? displaced : plain).push_back(i);
   }
   geometries_.reserve(2);
-  if (!displaced.empty()) add_user_geometry(displaced);
+  // The fast path marches the shell pieces; the bare triangle (r = 0, h = 0)
+  // keeps its closed form per triangle.
+  bool use_pieces = params.strategy == SDF_STRATEGY_FAST && params.de_kind == SDF_DE_TRIANGLE &&
+                    !field_is_bare_triangle(params);
+  if (!displaced.empty()) {
+    if (use_pieces) add_piece_geometry(displaced);
+    else add_user_geometry(displaced);
+  }
   if (!plain.empty()) add_triangle_geometry(plain);
   int64_t before_commit = device_bytes_.load();
   rtcCommitScene(scene_);
@@ -153,6 +212,26 @@ void EmbreeAccel::add_user_geometry(const std::vector<uint32_t>& prim_ids) {
   rtcSetGeometryBoundsFunction(geom, bounds_callback, nullptr);
   rtcSetGeometryIntersectFunction(geom, intersect_callback);
   rtcSetGeometryOccludedFunction(geom, occluded_callback);
+  rtcCommitGeometry(geom);
+  rtcAttachGeometryByID(scene_, geom, unsigned(geometries_.size() - 1));
+  rtcReleaseGeometry(geom);
+}
+
+void EmbreeAccel::add_piece_geometry(const std::vector<uint32_t>& prim_ids) {
+  float rho = params_.disp.offset + params_.disp.bound;
+  pieces_ = build_shell_pieces(packed_.prims, prim_ids, rho, 4.0f * params_.march.abs_eps);
+  RTCGeometry geom = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_USER);
+  GeometryData data;
+  data.prims = packed_.prims.data();
+  data.params = &params_;
+  data.pieces = &pieces_;
+  geometries_.push_back(std::move(data));
+  geometry_displaced_.push_back(true);
+  rtcSetGeometryUserPrimitiveCount(geom, unsigned(pieces_.pieces.size()));
+  rtcSetGeometryUserData(geom, &geometries_.back());
+  rtcSetGeometryBoundsFunction(geom, piece_bounds_callback, nullptr);
+  rtcSetGeometryIntersectFunction(geom, piece_intersect_callback);
+  rtcSetGeometryOccludedFunction(geom, piece_occluded_callback);
   rtcCommitGeometry(geom);
   rtcAttachGeometryByID(scene_, geom, unsigned(geometries_.size() - 1));
   rtcReleaseGeometry(geom);
@@ -185,7 +264,7 @@ void EmbreeAccel::add_triangle_geometry(const std::vector<uint32_t>& prim_ids) {
 
 size_t EmbreeAccel::primitive_bytes() const {
   return packed_.prims.size() * sizeof(PackedPrimitive) + triangle_vertices_.size() * sizeof(float) +
-         triangle_indices_.size() * sizeof(uint32_t);
+         triangle_indices_.size() * sizeof(uint32_t) + pieces_.bytes();
 }
 
 float EmbreeAccel::hit_epsilon(float3 p, float t, Ray ray, bool displaced) const {
@@ -207,7 +286,7 @@ bool EmbreeAccel::intersect(Ray ray, SurfaceHit& hit, TraceCounters* counters) c
   if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return false;
   const GeometryData& g = geometries_[rh.hit.geomID];
   hit.t = rh.ray.tfar;
-  hit.prim = g.prim_index[rh.hit.primID];
+  hit.prim = g.pieces ? g.pieces->pieces[rh.hit.primID].owner : g.prim_index[rh.hit.primID];
   hit.ng = normalize(make_f3(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z));
   bool displaced = geometry_displaced_[rh.hit.geomID];
   hit.eps = hit_epsilon(ray_at(ray, hit.t), hit.t, ray, displaced);

@@ -12,6 +12,7 @@
 #include "core/surface_hit.h"
 #include "device/cpu/render.h"
 #include "scene/packing.h"
+#include "scene/shell_pieces.h"
 
 namespace sdf {
 
@@ -48,11 +49,13 @@ class EmbreeAccel {
     const PackedPrimitive* prims = nullptr;
     std::vector<uint32_t> prim_index;  // Embree primID -> packed primitive index
     const IntersectParams* params = nullptr;
+    const ShellPieces* pieces = nullptr;  // shell-piece geometry: primID -> piece
   };
 
  private:
   void add_user_geometry(const std::vector<uint32_t>& prim_ids);
   void add_triangle_geometry(const std::vector<uint32_t>& prim_ids);
+  void add_piece_geometry(const std::vector<uint32_t>& prim_ids);
   float hit_epsilon(float3 p, float t, Ray ray, bool displaced) const;
 
   const PackedScene& packed_;
@@ -64,6 +67,7 @@ class EmbreeAccel {
   std::vector<bool> geometry_displaced_;
   std::vector<float> triangle_vertices_;  // all native-triangle vertices, xyz + padding
   std::vector<uint32_t> triangle_indices_;
+  ShellPieces pieces_;
   std::atomic<int64_t> device_bytes_{0};
   size_t bvh_bytes_ = 0;
 };

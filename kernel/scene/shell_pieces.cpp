@@ -1,0 +1,267 @@
+#include "scene/shell_pieces.h"
+
+#include "scene/scene.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <unordered_map>
+
+namespace sdf {
+namespace {
+
+struct PositionKey {
+  float x, y, z;
+  bool operator==(const PositionKey& o) const { return x == o.x && y == o.y && z == o.z; }
+};
+struct PositionHash {
+  size_t operator()(const PositionKey& k) const {
+    uint32_t b[3];
+    std::memcpy(b, &k, sizeof b);
+    return size_t(b[0]) * 73856093u ^ size_t(b[1]) * 19349663u ^ size_t(b[2]) * 83492791u;
+  }
+};
+
+// Accumulates one piece: its planes and the box of points it can hold.
+class PieceWriter {
+ public:
+  PieceWriter(ShellPieces& out, float margin) : out_(out), margin_(margin) {}
+  void plane(float3 n, float3 through) { plane(n, dot(n, through)); }
+  void plane(float3 n, float c) { planes_.push_back(make_f4(n.x, n.y, n.z, c + margin_)); }
+  void point(float3 p) { box_.grow(p); }
+  void finish(uint32_t owner, uint32_t kind) {
+    ShellPiece piece{owner, uint32_t(out_.planes.size()), uint32_t(planes_.size()), kind};
+    out_.pieces.push_back(piece);
+    out_.planes.insert(out_.planes.end(), planes_.begin(), planes_.end());
+    float3 lo = box_.lo - make_f3(margin_), hi = box_.hi + make_f3(margin_);
+    out_.bounds.insert(out_.bounds.end(), {lo.x, lo.y, lo.z, hi.x, hi.y, hi.z});
+    planes_.clear();
+    box_ = Bounds();
+  }
+
+ private:
+  ShellPieces& out_;
+  float margin_;
+  std::vector<float4> planes_;
+  Bounds box_;
+};
+
+struct Topology {
+  std::vector<float3> verts;
+  std::vector<uint32_t> tri_verts;  // 3 per marched triangle (welded vertex ids)
+  std::vector<uint32_t> owners;     // packed prim per marched triangle
+};
+
+Topology weld(const std::vector<PackedPrimitive>& prims, const std::vector<uint32_t>& prim_ids) {
+  Topology t;
+  std::unordered_map<PositionKey, uint32_t, PositionHash> ids;
+  ids.reserve(prim_ids.size() * 2);
+  for (uint32_t pid : prim_ids) {
+    const PackedPrimitive& p = prims[pid];
+    const float* v[3] = {p.v0, p.v1, p.v2};
+    for (int k = 0; k < 3; ++k) {
+      PositionKey key{v[k][0], v[k][1], v[k][2]};
+      auto it = ids.emplace(key, uint32_t(t.verts.size()));
+      if (it.second) t.verts.push_back(make_f3(key.x, key.y, key.z));
+      t.tri_verts.push_back(it.first->second);
+    }
+    t.owners.push_back(pid);
+  }
+  return t;
+}
+
+// Face piece: the right prism over the triangle, one half-slab per side.
+void add_face_pieces(const Topology& t, size_t tri, float rho, PieceWriter& w) {
+  float3 a = t.verts[t.tri_verts[tri * 3]], b = t.verts[t.tri_verts[tri * 3 + 1]],
+         c = t.verts[t.tri_verts[tri * 3 + 2]];
+  float3 n = normalize(cross(b - a, c - a));
+  const float3 v[3] = {a, b, c};
+  for (int side = 0; side < 2; ++side) {
+    float s = side == 0 ? 1.0f : -1.0f;
+    w.plane(n * s, dot(n * s, a) + rho);  // outer cap
+    w.plane(n * -s, dot(n * -s, a));      // the triangle's plane
+    for (int e = 0; e < 3; ++e) {
+      float3 p = v[e], q = v[(e + 1) % 3];
+      float3 m = normalize(cross(q - p, n));  // outward, in the triangle's plane
+      w.plane(m, p);
+    }
+    for (int k = 0; k < 3; ++k) {
+      w.point(v[k]);
+      w.point(v[k] + n * (s * rho));
+    }
+    w.finish(t.owners[tri], SDF_PIECE_FACE);
+  }
+}
+
+// Edge piece: points whose closest point is inside edge (a, b): directions
+// u perpendicular to the edge with u.w_k <= 0 for every incident triangle.
+void add_edge_piece(float3 a, float3 b, const std::vector<float3>& inward, uint32_t owner, float rho,
+                    PieceWriter& w) {
+  float3 e = normalize(b - a);
+  float3 x, y;
+  make_basis(e, x, y);
+  // The allowed directions form an arc of the circle perpendicular to e: the
+  // intersection of one half-circle per incident triangle. Its end points
+  // are among the directions perpendicular to some w_k.
+  std::vector<float> angles;
+  for (const float3& wk : inward) {
+    float phi = std::atan2(dot(wk, y), dot(wk, x));
+    for (float cand : {phi + 0.5f * SDF_PI, phi - 0.5f * SDF_PI}) {
+      float3 u = x * std::cos(cand) + y * std::sin(cand);
+      bool ok = true;
+      for (const float3& wm : inward) ok = ok && dot(u, wm) <= 1e-6f;
+      if (ok) angles.push_back(cand);
+    }
+  }
+  if (angles.size() < 2) return;  // empty: the edge is concave on both sides
+  float3 u1 = x * std::cos(angles[0]) + y * std::sin(angles[0]);
+  float3 u2 = u1;
+  float best = -2.0f;
+  for (float ang : angles) {
+    float3 u = x * std::cos(ang) + y * std::sin(ang);
+    float c = dot(u, u1);
+    if (c < 1.0f - 1e-6f && (best < -1.5f || c < best)) {  // the end point farthest from u1
+      best = c;
+      u2 = u;
+    }
+  }
+  if (best < -1.5f) return;  // a single direction: measure zero
+  bool half_circle = best < -1.0f + 1e-6f;
+  float3 m = normalize(u1 + u2);
+  if (half_circle) {
+    // Either an open edge or a fin (faces folded onto each other): the arc
+    // is the half circle away from the faces. Or a flat edge: two opposite
+    // points, measure zero, left to the face pieces.
+    float3 wsum = make_f3(0.0f);
+    for (const float3& wk : inward) wsum += wk;
+    if (!(length(wsum) > 1e-3f)) return;
+    m = normalize(-wsum);
+    for (const float3& wk : inward)
+      if (!(dot(m, wk) < -1e-3f)) return;
+  }
+  w.plane(e * -1.0f, a);  // between the planes perpendicular to the edge at a and b
+  w.plane(e, b);
+  for (const float3& wk : inward) w.plane(wk, a);
+  w.plane(m, dot(m, a) + rho);  // every allowed direction has u.m <= 1
+  if (!half_circle && dot(u1, m) > 0.5f) {
+    // Arc under 120 degrees: the triangle of tangents bounds the sector.
+    float reach = rho / dot(u1, m);
+    for (float3 end : {a, b})
+      for (float3 u : {u1, u2}) w.point(end + u * reach);
+    w.point(a);
+    w.point(b);
+  } else {
+    float3 side = cross(e, m);
+    w.plane(side, dot(side, a) + rho);
+    w.plane(-side, dot(-side, a) + rho);
+    for (float3 end : {a, b})
+      for (float sx : {-1.0f, 1.0f})
+        for (float sm : {-1.0f, 1.0f}) w.point(end + side * (sx * rho) + m * (sm * rho));
+  }
+  w.finish(owner, SDF_PIECE_EDGE);
+}
+
+// Vertex piece: directions u with u.e_k <= 0 for every incident edge.
+void add_vertex_piece(float3 v, const std::vector<float3>& edges, uint32_t owner, float rho, PieceWriter& w) {
+  std::vector<float3> rays;
+  for (size_t k = 0; k < edges.size(); ++k)
+    for (size_t l = k + 1; l < edges.size(); ++l) {
+      float3 c = cross(edges[k], edges[l]);
+      if (!(dot(c, c) > 1e-20f)) continue;
+      c = normalize(c);
+      for (float3 u : {c, -c}) {
+        bool ok = true;
+        for (const float3& em : edges) ok = ok && dot(u, em) <= 1e-6f;
+        if (ok) rays.push_back(u);
+      }
+    }
+  if (rays.empty()) return;  // the cone is {0}: a saddle or concave vertex
+  float3 sum = make_f3(0.0f);
+  for (const float3& r : rays) sum += r;
+  bool pointed = length(sum) > 1e-3f * float(rays.size());
+  float3 m = pointed ? normalize(sum) : make_f3(0.0f);
+  float min_cos = 1.0f;
+  bool has_opposite = false;
+  for (const float3& r : rays) {
+    if (pointed) min_cos = std::min(min_cos, dot(r, m));
+    for (const float3& s : rays) has_opposite = has_opposite || dot(r, s) < -1.0f + 1e-6f;
+  }
+  if (has_opposite) {
+    // The cone holds the line along n = rays[0], so every edge is
+    // perpendicular to n and the cone is that line times the 2D cone of
+    // directions w in the edges' plane with w.e_k <= 0. That 2D cone is {0}
+    // (a flat vertex, measure zero) when the edges leave no angular gap of
+    // 180 degrees or more; otherwise (a corner of an open or folded sheet)
+    // the piece has volume and falls back to the ball.
+    float3 n = rays[0], bx, by;
+    make_basis(n, bx, by);
+    std::vector<float> angles;
+    for (const float3& e : edges) angles.push_back(std::atan2(dot(e, by), dot(e, bx)));
+    std::sort(angles.begin(), angles.end());
+    float max_gap = angles.front() + 2.0f * SDF_PI - angles.back();
+    for (size_t k = 1; k < angles.size(); ++k) max_gap = std::max(max_gap, angles[k] - angles[k - 1]);
+    if (max_gap < SDF_PI - 1e-5f) return;
+    pointed = false;
+  }
+  for (const float3& e : edges) w.plane(normalize(e), v);
+  if (pointed && min_cos > 0.5f) {
+    w.plane(m, dot(m, v) + rho);
+    w.point(v);
+    for (const float3& r : rays) w.point(v + r * (rho / dot(r, m)));
+  } else {
+    const float3 axes[3] = {make_f3(1, 0, 0), make_f3(0, 1, 0), make_f3(0, 0, 1)};
+    for (const float3& ax : axes) {
+      w.plane(ax, dot(ax, v) + rho);
+      w.plane(-ax, -dot(ax, v) + rho);
+    }
+    w.point(v - make_f3(rho));
+    w.point(v + make_f3(rho));
+  }
+  w.finish(owner, SDF_PIECE_VERTEX);
+}
+
+}  // namespace
+
+ShellPieces build_shell_pieces(const std::vector<PackedPrimitive>& prims, const std::vector<uint32_t>& prim_ids,
+                               float rho, float margin) {
+  ShellPieces out;
+  Topology t = weld(prims, prim_ids);
+  PieceWriter writer(out, margin);
+  size_t tris = t.owners.size();
+  struct EdgeInfo {
+    uint32_t a, b, owner;
+    std::vector<float3> inward;
+  };
+  std::unordered_map<uint64_t, size_t> edge_index;
+  std::vector<EdgeInfo> edges;
+  std::vector<std::vector<float3>> vertex_edges(t.verts.size());
+  std::vector<uint32_t> vertex_owner(t.verts.size(), UINT32_MAX);
+  for (size_t tri = 0; tri < tris; ++tri) {
+    add_face_pieces(t, tri, rho, writer);
+    const uint32_t* id = &t.tri_verts[tri * 3];
+    float3 n = normalize(cross(t.verts[id[1]] - t.verts[id[0]], t.verts[id[2]] - t.verts[id[0]]));
+    for (int e = 0; e < 3; ++e) {
+      uint32_t ia = id[e], ib = id[(e + 1) % 3], ic = id[(e + 2) % 3];
+      uint32_t lo = std::min(ia, ib), hi = std::max(ia, ib);
+      uint64_t key = (uint64_t(lo) << 32) | hi;
+      auto it = edge_index.emplace(key, edges.size());
+      if (it.second) edges.push_back(EdgeInfo{lo, hi, t.owners[tri], {}});
+      // Inward: in the triangle's plane, perpendicular to the edge, towards c.
+      float3 dir = normalize(t.verts[hi] - t.verts[lo]);
+      float3 in = normalize(cross(n, dir));
+      if (dot(in, t.verts[ic] - t.verts[lo]) < 0.0f) in = -in;
+      edges[it.first->second].inward.push_back(in);
+      if (vertex_owner[ia] == UINT32_MAX) vertex_owner[ia] = t.owners[tri];
+    }
+  }
+  for (const EdgeInfo& e : edges) {
+    vertex_edges[e.a].push_back(t.verts[e.b] - t.verts[e.a]);
+    vertex_edges[e.b].push_back(t.verts[e.a] - t.verts[e.b]);
+    add_edge_piece(t.verts[e.a], t.verts[e.b], e.inward, e.owner, rho, writer);
+  }
+  for (size_t v = 0; v < t.verts.size(); ++v)
+    if (vertex_owner[v] != UINT32_MAX) add_vertex_piece(t.verts[v], vertex_edges[v], vertex_owner[v], rho, writer);
+  return out;
+}
+
+}  // namespace sdf

@@ -1,0 +1,27 @@
+// Host construction of the fast path's shell pieces (see core/shell_piece.h):
+// one per face (front and back half), per edge with a non-empty normal
+// wedge and per vertex with a non-empty normal cone, of the displaced
+// triangles welded by position.
+#pragma once
+#include <vector>
+
+#include "core/shell_piece.h"
+
+namespace sdf {
+
+struct ShellPieces {
+  std::vector<ShellPiece> pieces;
+  std::vector<float4> planes;
+  std::vector<float> bounds;  // 6 floats per piece: lo xyz, hi xyz
+  size_t bytes() const {
+    return pieces.size() * sizeof(ShellPiece) + planes.size() * sizeof(float4) + bounds.size() * sizeof(float);
+  }
+};
+
+// prim_ids: the packed primitives that are marched; rho = r + H, the
+// distance from the mesh within which every zero lies; margin grows every
+// piece so neighbours overlap by float round-off.
+ShellPieces build_shell_pieces(const std::vector<PackedPrimitive>& prims, const std::vector<uint32_t>& prim_ids,
+                               float rho, float margin);
+
+}  // namespace sdf

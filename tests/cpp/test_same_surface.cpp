@@ -1,0 +1,67 @@
+// The fast path (shell pieces, over-relaxation) renders the same surface as
+// the seed-style reference (a box per triangle, march the whole box), for
+// every operator at small and large amplitude.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "device/cpu/render.h"
+#include "scene/displacement_names.h"
+#include "scene/gltf_loader.h"
+#include "scene/mesh_ops.h"
+
+namespace {
+
+struct Amplitude {
+  const char* name;
+  float fraction;  // of the bounding-box diagonal, wavelength 5% of it (as the benchmark)
+};
+
+class SameSurface : public ::testing::TestWithParam<int> {};
+
+TEST_P(SameSurface, FastMatchesReference) {
+  int op = GetParam();
+  sdf::Scene scene = sdf::load_gltf(std::string(SDF_MODELS_DIR) + "/suzanne.glb");
+  for (sdf::Mesh& m : scene.meshes) m = sdf::subdivide_flat(m, 1);
+  float diagonal = scene.bounds().diagonal();
+  float wavelength = 0.05f * diagonal;
+  float freq = op == SDF_OP_SINXYZ ? 2.0f * SDF_PI / wavelength : 1.0f / wavelength;
+  sdf::RenderSettings s;
+  s.width = 160;
+  s.height = 120;
+  s.spp = 1;
+  s.bounces = 0;
+  for (Amplitude a : {Amplitude{"small", 0.003f}, Amplitude{"large", 0.012f}}) {
+    DisplacementParams d = make_displacement(op, a.fraction * diagonal, freq, 4, 2.0f, 0.5f, -1.0f, 0);
+    s.strategy = sdf::Strategy::Reference;
+    sdf::Image ref = sdf::render(scene, s, d);
+    s.strategy = sdf::Strategy::Fast;
+    sdf::Image fast = sdf::render(scene, s, d);
+    size_t n = ref.depth.size(), agree = 0, hit_mismatch = 0, hits = 0;
+    for (size_t i = 0; i < n; ++i) {
+      float r = ref.depth[i], f = fast.depth[i];
+      bool rh = std::isfinite(r), fh = std::isfinite(f);
+      hits += rh;
+      if (rh != fh) {
+        hit_mismatch++;
+        std::printf("    pixel (%zu, %zu): reference %s at %g, fast %s at %g\n", i % s.width, i / s.width,
+                    rh ? "hits" : "misses", r, fh ? "hits" : "misses", f);
+      }
+      if ((!rh && !fh) || (rh && fh && std::fabs(r - f) <= 1e-3f * r)) agree++;
+    }
+    EXPECT_GT(hits, n / 10);
+    EXPECT_EQ(hit_mismatch, 0u) << sdf::displacement_op_name(op) << " " << a.name;
+    EXPECT_GE(double(agree), 0.999 * double(n)) << sdf::displacement_op_name(op) << " " << a.name;
+    std::printf("  %-7s %-5s: %zu of %zu pixels agree, fast %.3f s, reference %.3f s\n",
+                sdf::displacement_op_name(op), a.name, agree, n, fast.stats.seconds, ref.stats.seconds);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Ops, SameSurface,
+                         ::testing::Values(int(SDF_OP_SINXYZ), int(SDF_OP_FBM), int(SDF_OP_CELLS),
+                                           int(SDF_OP_RIDGED)),
+                         [](const ::testing::TestParamInfo<int>& info) {
+                           return std::string(sdf::displacement_op_name(info.param));
+                         });
+
+}  // namespace
