@@ -9,6 +9,7 @@
 #include <random>
 
 #include "core/primitive_intersect.h"
+#include "device/cpu/embree_accel.h"
 
 namespace {
 
@@ -221,4 +222,54 @@ TEST(Marcher, NeverBeyondClosestHit) {
   ASSERT_TRUE(first.hit);
   ray.tmax = first.t * 0.99f;
   EXPECT_FALSE(intersect_displaced_primitive(ip, prim, ray).hit);
+}
+
+// The fast path as the renderer runs it (Embree, shell pieces of a one-
+// triangle mesh: face, open-edge and corner pieces) against the brute force.
+TEST(Marcher, FastPathThroughEmbreeMatchesBruteForce) {
+  std::mt19937 rng(99);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  for (const Case& c : kCases) {
+    DisplacementParams d = make_displacement(c.op, c.scale, c.freq, 4, 2.0f, 0.5f, c.offset, 7);
+    int misses = 0, wrong = 0, hits = 0, total = 0;
+    for (int tri = 0; tri < 4; ++tri) {
+      sdf::Scene scene;
+      sdf::Mesh mesh;
+      for (int k = 0; k < 3; ++k) mesh.positions.push_back(make_f3(u(rng), u(rng), u(rng)));
+      mesh.indices = {0, 1, 2};
+      scene.meshes.push_back(mesh);
+      sdf::PackedScene packed = sdf::pack_scene(scene, sdf::PackOptions{});
+      IntersectParams ip = make_params(d, SDF_STRATEGY_FAST);
+      sdf::EmbreeAccel accel(packed, sdf::RenderMode::Sdf, ip);
+      const PackedPrimitive& prim = packed.prims[0];
+      float3 centroid = (prim_v0(prim) + prim_v1(prim) + prim_v2(prim)) / 3.0f;
+      std::vector<Ray> rays;
+      for (int i = 0; i < 5000; ++i) {
+        float3 origin = centroid + normalize(make_f3(u(rng), u(rng), u(rng))) * 3.0f;
+        float3 target = centroid + make_f3(u(rng), u(rng), u(rng)) * 0.8f;
+        rays.push_back(make_ray(origin, normalize(target - origin), 0.0f, 100.0f));
+      }
+      std::atomic<int> m{0}, w{0}, h{0};
+      tbb::parallel_for(size_t(0), rays.size(), [&](size_t i) {
+        sdf::TraceCounters counters;
+        SurfaceHit hit;
+        bool found = accel.intersect(rays[i], hit, &counters);
+        double tb = brute_first_root(prim, d, rays[i], 0.0, 6.0, 1e-3);
+        if (tb >= 0.0) h++;
+        if (tb >= 0.0 && !found) m++;
+        else if (found && (tb < 0.0 || std::fabs(double(hit.t) - tb) > 1e-4) &&
+                 !sign_change_near(prim, d, rays[i], hit.t, 1e-5f))
+          w++;
+      });
+      misses += m;
+      wrong += w;
+      hits += h;
+      total += int(rays.size());
+    }
+    EXPECT_EQ(misses, 0) << c.name;
+    EXPECT_LE(wrong, total / 1000) << c.name;
+    EXPECT_GT(hits, total / 10) << c.name;
+    std::printf("  %-7s fast path: %d rays, %d hit, %d missed, %d off the brute-force root\n", c.name, total,
+                hits, misses, wrong);
+  }
 }
