@@ -1,5 +1,7 @@
 // `sdfdisplace render`: a scene file (or the built-in scene) to an image.
+#include <cmath>
 #include <cstdio>
+#include <string>
 #include <iostream>
 #include <stdexcept>
 
@@ -24,6 +26,7 @@ struct RenderOptions {
   DisplacementOptions displacement;
   std::vector<float> camera_pos, look_at;
   float fov = 0.0f;
+  bool fov_set = false;
   int subdivide = 0;
   bool flat_shading = false;
 };
@@ -38,22 +41,32 @@ int run_render(const RenderOptions& o) {
   s.strategy = parse_strategy(o.strategy);
   s.smooth_shading = !o.flat_shading;
   DisplacementParams d = make_displacement_params(o.displacement);
+  if (o.subdivide < 0 || o.subdivide > 8)
+    throw std::invalid_argument("--subdivide = " + std::to_string(o.subdivide) + " is out of range [0, 8]");
+  if (o.fov_set && !(o.fov > 0.0f && o.fov < 180.0f))
+    throw std::invalid_argument("--fov = " + std::to_string(o.fov) + " is out of range (0, 180) degrees");
+  for (const auto* v : {&o.camera_pos, &o.look_at})
+    for (float c : *v)
+      if (!(std::fabs(c) <= 1e30f))
+        throw std::invalid_argument(std::string(v == &o.camera_pos ? "--camera-pos" : "--look-at") +
+                                    " coordinate " + std::to_string(c) + " is out of range [-1e30, 1e30]");
 
   Scene scene = o.scene_path.empty() ? make_default_scene() : load_gltf(o.scene_path);
   for (const std::string& w : scene.warnings) std::cerr << "warning: " << w << "\n";
   if (o.subdivide > 0)
     for (Mesh& m : scene.meshes) m = subdivide_flat(m, o.subdivide);
-  if (!o.camera_pos.empty() || !o.look_at.empty() || o.fov > 0.0f) {
+  if (!o.camera_pos.empty() || !o.look_at.empty() || o.fov_set) {
     Camera cam = scene.camera ? *scene.camera : auto_camera(scene.bounds(), float(s.width) / float(s.height));
     if (!o.camera_pos.empty()) cam.position = to_f3(o.camera_pos);
     if (!o.look_at.empty()) cam.look_at = to_f3(o.look_at);
-    if (o.fov > 0.0f) cam.fov_y_deg = o.fov;
+    if (o.fov_set) cam.fov_y_deg = o.fov;
     scene.camera = cam;
   }
 
   ProgressBar bar("rendering");
   Image img = render(scene, s, d, [&](float f) { return bar.update(f); });
   bar.finish();
+  for (const std::string& w : img.stats.warnings) std::cerr << "warning: " << w << "\n";
   write_image(img, o.out);
   const RenderStats& st = img.stats;
   std::printf("%s: %dx%d, %d spp, %.3f s, %.2f Mrays/s, primitives %s, BVH %s%s\n", o.out.c_str(), s.width,
@@ -84,13 +97,14 @@ void register_render_command(CLI::App& app, std::function<int()>& action) {
   cmd->add_option("--seed", o->settings.seed, "Sampler seed")->capture_default_str();
   cmd->add_option("--max-edge", o->settings.max_edge, "Split triangles with longer edges first (0: off)")
       ->capture_default_str();
-  cmd->add_option("--subdivide", o->subdivide, "Flat-subdivide every mesh N times (each level x4 triangles)")
+  cmd->add_option("--subdivide", o->subdivide, "Flat-subdivide every mesh N times, 0-8 (each level x4 triangles)")
       ->capture_default_str();
   cmd->add_option("--time-limit", o->settings.time_limit, "Stop after this many seconds (0: no limit)")
       ->capture_default_str();
   cmd->add_option("--camera-pos", o->camera_pos, "Camera position X Y Z")->expected(3);
   cmd->add_option("--look-at", o->look_at, "Camera target X Y Z")->expected(3);
-  cmd->add_option("--fov", o->fov, "Vertical field of view in degrees");
+  cmd->add_option("--fov", o->fov, "Vertical field of view in degrees, in (0, 180)")
+      ->each([o](const std::string&) { o->fov_set = true; });
   cmd->add_flag("--flat", o->flat_shading, "Flat shading: ignore vertex normals");
   cmd->callback([o, &action] { action = [o] { return run_render(*o); }; });
 }

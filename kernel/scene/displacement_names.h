@@ -87,8 +87,7 @@ inline std::string displacement_check(const DisplacementParams& d) {
        << displacement_op_names() << ")";
     return os.str();
   }
-  if (!std::isfinite(d.scale) || d.scale < 0.0f)
-    return detail::bad_param("scale", d.scale, "must be finite and >= 0");
+  if (!(d.scale >= 0.0f && d.scale <= 1.0e6f)) return detail::bad_param("scale", d.scale, "must be in [0, 1e6]");
   if (d.op != SDF_OP_NONE && !(std::isfinite(d.freq) && d.freq > 0.0f && d.freq <= 1.0e6f))
     return detail::bad_param("freq", d.freq, "must be in (0, 1e6]");
   if (d.op == SDF_OP_FBM || d.op == SDF_OP_RIDGED) {
@@ -98,8 +97,8 @@ inline std::string displacement_check(const DisplacementParams& d) {
       return detail::bad_param("lacunarity", d.lacunarity, "must be in [1, 4]");
     if (!(d.gain > 0.0f && d.gain < 1.0f)) return detail::bad_param("gain", d.gain, "must be in (0, 1)");
   }
-  if (!std::isfinite(d.offset) || !(d.offset >= 0.0f || d.offset == -1.0f))
-    return detail::bad_param("offset", d.offset, "must be >= 0, or -1 for automatic (r = H)");
+  if (!((d.offset >= 0.0f && d.offset <= 1.0e6f) || d.offset == -1.0f))
+    return detail::bad_param("offset", d.offset, "must be in [0, 1e6], or -1 for automatic (r = H)");
   float H = displacement_bound_of(d), L = displacement_lipschitz_of(d);
   if (!(d.bound >= H)) {
     std::ostringstream os;

@@ -7,8 +7,10 @@
 #include <tbb/parallel_for.h>
 
 #include <atomic>
+#include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <exception>
 #include <future>
 #include <memory>
@@ -43,6 +45,7 @@ struct RenderJob {
   std::atomic<bool> out_of_time{false};
   std::atomic<int64_t> tiles_done{0};
   int64_t tiles_total = 0;
+  std::atomic<int64_t> nonfinite_samples{0};  // discarded, reported as a warning
   tbb::enumerable_thread_specific<TraceCounters> counters;
 };
 
@@ -56,6 +59,14 @@ void render_tile(RenderJob& job, Accumulator& acc, int tile, int sample) {
     for (int x = x0; x < x1; ++x) {
       PathSample ps = integrate_sample(*job.kd, tracer, x, y, sample);
       size_t i = size_t(y) * acc.width + x;
+      // A non-finite sample must never reach a pixel: it is discarded (the
+      // pixel keeps its other samples) and counted.
+      if (!std::isfinite(ps.radiance.x) || !std::isfinite(ps.radiance.y) || !std::isfinite(ps.radiance.z) ||
+          !std::isfinite(ps.alpha)) {
+        job.nonfinite_samples.fetch_add(1, std::memory_order_relaxed);
+        ps.radiance = make_f3(0.0f);
+        ps.alpha = 0.0f;
+      }
       acc.sum[i * 4 + 0] += ps.radiance.x;
       acc.sum[i * 4 + 1] += ps.radiance.y;
       acc.sum[i * 4 + 2] += ps.radiance.z;
@@ -121,6 +132,22 @@ Image render(const Scene& scene, const RenderSettings& settings, const Displacem
   pack_options.smooth_shading = settings.smooth_shading;
   PackedScene packed = pack_scene(scene, pack_options);
   if (packed.prims.empty()) throw std::invalid_argument("scene has no triangles to render");
+  std::vector<std::string> warnings = packed.warnings;
+  // A displacement out of proportion to the scene (amplitude plus shell
+  // offset above 10% of the bounding-box diagonal) makes every box overlap
+  // most of the scene: legal, but almost certainly a unit mistake.
+  {
+    const float diag = length(packed.bounds.hi - packed.bounds.lo);
+    const float reach = displacement.bound + std::max(displacement.offset, 0.0f);
+    if (displacement.op != SDF_OP_NONE && std::isfinite(diag) && reach > 0.1f * diag) {
+      char buf[200];
+      std::snprintf(buf, sizeof buf,
+                    "displacement bound %g (amplitude + offset) is more than 10%% of the scene's size (bounding-box "
+                    "diagonal %g): rendering will be slow and the surface may swallow the scene",
+                    double(reach), double(diag));
+      warnings.push_back(buf);
+    }
+  }
 
   int strategy = settings.strategy == Strategy::Reference ? SDF_STRATEGY_REFERENCE : SDF_STRATEGY_FAST;
   IntersectParams ip;
@@ -199,6 +226,9 @@ Image render(const Scene& scene, const RenderSettings& settings, const Displacem
   img.stats.primitive_bytes = accel.primitive_bytes();
   img.stats.bvh_bytes = accel.bvh_bytes();
   img.stats.time_limited = job.out_of_time;
+  if (const int64_t n = job.nonfinite_samples.load(); n > 0)
+    warnings.push_back(std::to_string(n) + " non-finite samples discarded");
+  img.stats.warnings = std::move(warnings);
   return img;
 }
 

@@ -42,6 +42,7 @@ struct RenderStats {
   size_t bvh_bytes = 0;
   int samples_done = 0;
   bool time_limited = false;
+  std::vector<std::string> warnings;  // packing and scene-proportion warnings, non-finite samples
 };
 
 // Linear float layers, row 0 at the top.
