@@ -53,6 +53,7 @@ target_compile_definitions(sdfdisplace_cli PRIVATE
 
 if(SDF_BUILD_PYTHON)
   add_subdirectory(bindings)
+  add_subdirectory(addon)  # target blender_addon_zip
 endif()
 
 if(SDF_BUILD_TESTS)
