@@ -30,3 +30,4 @@ add_test(NAME bad_corpus_cli
   COMMAND ${SDF_PYTHON3} ${CMAKE_SOURCE_DIR}/scripts/make_bad_corpus.py --out ${CMAKE_SOURCE_DIR}/tests/data/bad
     --check-cli $<TARGET_FILE:sdfdisplace_cli>)
 set_tests_properties(bad_corpus_up_to_date bad_corpus_cli PROPERTIES LABELS "robustness")
+target_compile_definitions(sdf_tests PRIVATE SDF_BAD_CORPUS_DIR="${CMAKE_SOURCE_DIR}/tests/data/bad")
