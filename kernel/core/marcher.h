@@ -117,7 +117,7 @@ SDF_DEVICE MarchResult march_primitive(int de_kind, const SDF_GLOBAL PackedPrimi
   float inv_l = 1.0f / ms.lipschitz;
   float omega = ms.relax;
   float t_prev = t, f_prev = f, radius_prev = s * f * inv_l;
-  float t_prev2 = t, f_prev2 = f;
+  float t_prev2 = t;
   while (result.steps < ms.max_steps) {
     float radius = s * f * inv_l;  // no zero closer than this (Lipschitz bound)
     // Over-relaxation is kept only while consecutive safe spheres overlap;
@@ -137,7 +137,6 @@ SDF_DEVICE MarchResult march_primitive(int de_kind, const SDF_GLOBAL PackedPrimi
     bool min_step = radius * omega < tol;
     float step = min_step ? tol : radius * omega;
     t_prev2 = t_prev;
-    f_prev2 = f_prev;
     t_prev = t;
     f_prev = f;
     radius_prev = radius;
