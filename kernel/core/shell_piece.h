@@ -22,11 +22,16 @@
 #define SDF_PIECE_EDGE 1
 #define SDF_PIECE_VERTEX 2
 
+// planes[first_plane] is the piece's slab: slab_lo <= dot(n, p) - c <= slab_hi.
+// The others (nx, ny, nz, c) are half-spaces dot(n, p) <= c. Tall pieces are
+// cut into layers along the slab, which share their planes: a layer's box is
+// much tighter than the whole piece's for faces seen obliquely.
 struct ShellPiece {
   uint32_t owner;        // packed primitive whose field is marched
-  uint32_t first_plane;  // planes (nx, ny, nz, c): the piece is dot(n, p) <= c for all
-  uint32_t plane_count;
-  uint32_t kind;  // SDF_PIECE_*
+  uint32_t first_plane;  // slab plane, then the half-spaces
+  uint32_t plane_count;  // including the slab plane
+  uint32_t kind;         // SDF_PIECE_*
+  float slab_lo, slab_hi;
 };
 
 // Clips [t0, t1] to the convex polytope; false when nothing is left.
@@ -49,7 +54,11 @@ SDF_DEVICE MarchResult intersect_shell_piece(int de_kind, const DisplacementPara
   miss.t_err = 0.0f;
   miss.steps = 0;
   float t0 = ray.tmin, t1 = ray.tmax;
-  if (!clip_ray_planes(ray, planes + piece.first_plane, piece.plane_count, t0, t1)) return miss;
+  float4 slab = planes[piece.first_plane];
+  float3 axis = make_f3(slab.x, slab.y, slab.z);
+  if (!clip_ray_halfspace(ray, axis, slab.w + piece.slab_hi, t0, t1)) return miss;
+  if (!clip_ray_halfspace(ray, -axis, -(slab.w + piece.slab_lo), t0, t1)) return miss;
+  if (!clip_ray_planes(ray, planes + piece.first_plane + 1, piece.plane_count - 1, t0, t1)) return miss;
   MarchResult r = march_primitive(de_kind, prims[piece.owner], d, ray, t0, t1, ms);
   if (r.hit && !(r.t > ray.tmin && r.t < ray.tmax)) r.hit = false;
   return r;

@@ -22,24 +22,58 @@ struct PositionHash {
   }
 };
 
-// Accumulates one piece: its planes and the box of points it can hold.
+// Layers per tall piece (fixed, so memory does not depend on the amplitude).
+// Measured with 3: calls per ray on the bunny fell from 26 to 18 but render
+// time did not, while suzanne's calls and the BVH memory grew: so 1.
+constexpr int kLayers = 1;
+
+// Accumulates one piece: its slab, its planes and the box of what it holds.
 class PieceWriter {
  public:
   PieceWriter(ShellPieces& out, float margin) : out_(out), margin_(margin) {}
   void plane(float3 n, float3 through) { plane(n, dot(n, through)); }
   void plane(float3 n, float c) { planes_.push_back(make_f4(n.x, n.y, n.z, c + margin_)); }
   void point(float3 p) { box_.grow(p); }
-  void finish(uint32_t owner, uint32_t kind) {
-    ShellPiece piece{owner, uint32_t(out_.planes.size()), uint32_t(planes_.size()), kind};
-    out_.pieces.push_back(piece);
-    out_.planes.insert(out_.planes.end(), planes_.begin(), planes_.end());
-    float3 lo = box_.lo - make_f3(margin_), hi = box_.hi + make_f3(margin_);
-    out_.bounds.insert(out_.bounds.end(), {lo.x, lo.y, lo.z, hi.x, hi.y, hi.z});
-    planes_.clear();
+
+  // One piece: slab lo <= axis.(p - origin) <= hi, its box from point().
+  void finish(uint32_t owner, uint32_t kind, float3 axis, float3 origin, float lo, float hi) {
+    uint32_t first = flush_planes(axis, origin);
+    push_piece(owner, kind, first, lo, hi, box_);
+    box_ = Bounds();
+  }
+
+  // A cone or prism cut into kLayers along axis, over heights [0, rho]: the
+  // section at height l holds apex + ray * (l / ray.axis) for each apex and
+  // ray, so a layer's box is the box of its two end sections.
+  void finish_layers(uint32_t owner, uint32_t kind, float3 axis, const std::vector<float3>& apexes,
+                     const std::vector<float3>& rays, float rho) {
+    uint32_t first = flush_planes(axis, apexes[0]);
+    for (int j = 0; j < kLayers; ++j) {
+      float l0 = rho * float(j) / float(kLayers), l1 = rho * float(j + 1) / float(kLayers);
+      Bounds b;
+      for (const float3& a : apexes)
+        for (const float3& r : rays)
+          for (float l : {l0, l1}) b.grow(a + r * (l / dot(r, axis)));
+      push_piece(owner, kind, first, l0, l1, b);
+    }
     box_ = Bounds();
   }
 
  private:
+  uint32_t flush_planes(float3 axis, float3 origin) {
+    uint32_t first = uint32_t(out_.planes.size());
+    out_.planes.push_back(make_f4(axis.x, axis.y, axis.z, dot(axis, origin)));
+    out_.planes.insert(out_.planes.end(), planes_.begin(), planes_.end());
+    planes_.clear();
+    return first;
+  }
+  void push_piece(uint32_t owner, uint32_t kind, uint32_t first, float lo, float hi, const Bounds& b) {
+    uint32_t count = uint32_t(out_.planes.size()) - first;
+    out_.pieces.push_back(ShellPiece{owner, first, count, kind, lo - margin_, hi + margin_});
+    float3 blo = b.lo - make_f3(margin_), bhi = b.hi + make_f3(margin_);
+    out_.bounds.insert(out_.bounds.end(), {blo.x, blo.y, blo.z, bhi.x, bhi.y, bhi.z});
+  }
+
   ShellPieces& out_;
   float margin_;
   std::vector<float4> planes_;
@@ -77,19 +111,13 @@ void add_face_pieces(const Topology& t, size_t tri, float rho, PieceWriter& w) {
   float3 n = normalize(cross(b - a, c - a));
   const float3 v[3] = {a, b, c};
   for (int side = 0; side < 2; ++side) {
-    float s = side == 0 ? 1.0f : -1.0f;
-    w.plane(n * s, dot(n * s, a) + rho);  // outer cap
-    w.plane(n * -s, dot(n * -s, a));      // the triangle's plane
+    float3 axis = n * (side == 0 ? 1.0f : -1.0f);
     for (int e = 0; e < 3; ++e) {
       float3 p = v[e], q = v[(e + 1) % 3];
       float3 m = normalize(cross(q - p, n));  // outward, in the triangle's plane
       w.plane(m, p);
     }
-    for (int k = 0; k < 3; ++k) {
-      w.point(v[k]);
-      w.point(v[k] + n * (s * rho));
-    }
-    w.finish(t.owners[tri], SDF_PIECE_FACE);
+    w.finish_layers(t.owners[tri], SDF_PIECE_FACE, axis, {a, b, c}, {axis}, rho);
   }
 }
 
@@ -142,23 +170,20 @@ void add_edge_piece(float3 a, float3 b, const std::vector<float3>& inward, uint3
   w.plane(e * -1.0f, a);  // between the planes perpendicular to the edge at a and b
   w.plane(e, b);
   for (const float3& wk : inward) w.plane(wk, a);
-  w.plane(m, dot(m, a) + rho);  // every allowed direction has u.m <= 1
+  // Every allowed direction has u.m <= 1: the slab 0 <= m.(p - a) <= rho
+  // holds the wedge cut at rho when the arc is under 180 degrees.
   if (!half_circle && dot(u1, m) > 0.5f) {
     // Arc under 120 degrees: the triangle of tangents bounds the sector.
-    float reach = rho / dot(u1, m);
-    for (float3 end : {a, b})
-      for (float3 u : {u1, u2}) w.point(end + u * reach);
-    w.point(a);
-    w.point(b);
-  } else {
-    float3 side = cross(e, m);
-    w.plane(side, dot(side, a) + rho);
-    w.plane(-side, dot(-side, a) + rho);
-    for (float3 end : {a, b})
-      for (float sx : {-1.0f, 1.0f})
-        for (float sm : {-1.0f, 1.0f}) w.point(end + side * (sx * rho) + m * (sm * rho));
+    w.finish_layers(owner, SDF_PIECE_EDGE, m, {a, b}, {u1, u2}, rho);
+    return;
   }
-  w.finish(owner, SDF_PIECE_EDGE);
+  float3 side = cross(e, m);
+  w.plane(side, dot(side, a) + rho);
+  w.plane(-side, dot(-side, a) + rho);
+  for (float3 end : {a, b})
+    for (float sx : {-1.0f, 1.0f})
+      for (float sm : {-1.0f, 1.0f}) w.point(end + side * (sx * rho) + m * (sm * rho));
+  w.finish(owner, SDF_PIECE_EDGE, m, a, -rho, rho);
 }
 
 // Vertex piece: directions u with u.e_k <= 0 for every incident edge.
@@ -205,19 +230,17 @@ void add_vertex_piece(float3 v, const std::vector<float3>& edges, uint32_t owner
   }
   for (const float3& e : edges) w.plane(normalize(e), v);
   if (pointed && min_cos > 0.5f) {
-    w.plane(m, dot(m, v) + rho);
-    w.point(v);
-    for (const float3& r : rays) w.point(v + r * (rho / dot(r, m)));
-  } else {
-    const float3 axes[3] = {make_f3(1, 0, 0), make_f3(0, 1, 0), make_f3(0, 0, 1)};
-    for (const float3& ax : axes) {
-      w.plane(ax, dot(ax, v) + rho);
-      w.plane(-ax, -dot(ax, v) + rho);
-    }
-    w.point(v - make_f3(rho));
-    w.point(v + make_f3(rho));
+    w.finish_layers(owner, SDF_PIECE_VERTEX, m, {v}, rays, rho);
+    return;
   }
-  w.finish(owner, SDF_PIECE_VERTEX);
+  const float3 axes[3] = {make_f3(1, 0, 0), make_f3(0, 1, 0), make_f3(0, 0, 1)};
+  for (int k = 1; k < 3; ++k) {
+    w.plane(axes[k], dot(axes[k], v) + rho);
+    w.plane(-axes[k], -dot(axes[k], v) + rho);
+  }
+  w.point(v - make_f3(rho));
+  w.point(v + make_f3(rho));
+  w.finish(owner, SDF_PIECE_VERTEX, axes[0], v, -rho, rho);
 }
 
 }  // namespace

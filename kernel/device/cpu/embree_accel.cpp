@@ -48,11 +48,11 @@ void intersect_callback(const RTCIntersectFunctionNArguments* args) {
   tc->counters->intersect_calls++;
   tc->counters->march_steps += uint64_t(r.steps);
   if (!r.hit) return;
-  float3 n = displaced_hit_normal(*g->params, prim, ray_at(ray, r.t));
+  // The normal is computed once for the closest hit, in intersect().
   rh->ray.tfar = r.t;
-  rh->hit.Ng_x = n.x;
-  rh->hit.Ng_y = n.y;
-  rh->hit.Ng_z = n.z;
+  rh->hit.Ng_x = 0.0f;
+  rh->hit.Ng_y = 0.0f;
+  rh->hit.Ng_z = 0.0f;
   rh->hit.u = 0.0f;
   rh->hit.v = 0.0f;
   rh->hit.primID = args->primID;
@@ -88,12 +88,10 @@ void piece_intersect_callback(const RTCIntersectFunctionNArguments* args) {
   tc->counters->intersect_calls++;
   tc->counters->march_steps += uint64_t(r.steps);
   if (!r.hit) return;
-  const PackedPrimitive& prim = g->prims[g->pieces->pieces[args->primID].owner];
-  float3 n = displaced_hit_normal(*g->params, prim, ray_at(ray, r.t));
   rh->ray.tfar = r.t;
-  rh->hit.Ng_x = n.x;
-  rh->hit.Ng_y = n.y;
-  rh->hit.Ng_z = n.z;
+  rh->hit.Ng_x = 0.0f;
+  rh->hit.Ng_y = 0.0f;
+  rh->hit.Ng_z = 0.0f;
   rh->hit.u = 0.0f;
   rh->hit.v = 0.0f;
   rh->hit.primID = args->primID;
@@ -287,8 +285,9 @@ bool EmbreeAccel::intersect(Ray ray, SurfaceHit& hit, TraceCounters* counters) c
   const GeometryData& g = geometries_[rh.hit.geomID];
   hit.t = rh.ray.tfar;
   hit.prim = g.pieces ? g.pieces->pieces[rh.hit.primID].owner : g.prim_index[rh.hit.primID];
-  hit.ng = normalize(make_f3(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z));
   bool displaced = geometry_displaced_[rh.hit.geomID];
+  hit.ng = displaced ? displaced_hit_normal(params_, packed_.prims[hit.prim], ray_at(ray, hit.t))
+                     : normalize(make_f3(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z));
   hit.eps = hit_epsilon(ray_at(ray, hit.t), hit.t, ray, displaced);
   return true;
 }
