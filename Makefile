@@ -3,7 +3,7 @@ BUILD ?= build
 JOBS ?= $(shell nproc)
 CMAKE_FLAGS ?= -G Ninja -DCMAKE_BUILD_TYPE=Release -DPython_EXECUTABLE=/usr/bin/python3
 
-.PHONY: deps deps-test configure build demo test bench clean fuzz
+.PHONY: deps deps-test configure build demo test test-asan bench clean fuzz
 
 deps:
 	scripts/install-deps.sh
@@ -22,10 +22,28 @@ demo: deps
 	$(MAKE) build
 	$(BUILD)/sdfdisplace render --out demo.png
 
-# Installs, builds and runs every test (C++, Python, Blender).
+# Installs, builds and runs every test (C++, Python, Blender), then the
+# sanitizer pass (test-asan).
 test: deps-test
 	$(MAKE) build
 	ctest --test-dir $(BUILD) --output-on-failure -j 1
+	$(MAKE) test-asan
+
+# AddressSanitizer + UndefinedBehaviorSanitizer build (no Python module) of
+# the C++ unit tests, the bad-file corpus through the CLI and one small
+# render; any report fails (halt_on_error). Tests excluded under the
+# sanitizers for time: ASAN_CTEST_EXCLUDE (a ctest -E regex).
+ASAN_BUILD ?= build-asan
+ASAN_CTEST_EXCLUDE ?= ^$$
+SAN_ENV = ASAN_OPTIONS=detect_leaks=1:halt_on_error=1:abort_on_error=0 \
+  UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1
+test-asan:
+	cmake -S . -B $(ASAN_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSDF_SANITIZE=ON \
+	  -DSDF_BUILD_PYTHON=OFF -DPython_EXECUTABLE=/usr/bin/python3
+	$(SAN_ENV) cmake --build $(ASAN_BUILD) -j $(JOBS) --target sdf_tests sdfdisplace_cli
+	$(SAN_ENV) ctest --test-dir $(ASAN_BUILD) --output-on-failure -j 1 -L 'cpp|robustness' -E '$(ASAN_CTEST_EXCLUDE)'
+	$(SAN_ENV) $(ASAN_BUILD)/sdfdisplace render --size 48x32 --spp 2 --displace fbm --scale 0.05 --freq 6 \
+	  --out $(ASAN_BUILD)/asan_render.exr
 
 bench: deps
 	$(MAKE) build

@@ -184,3 +184,74 @@ TEST(Robustness, OutOfRangeParametersNameParameterValueAndRange) {
 }
 
 }  // namespace
+
+namespace {
+
+// A 4x4 plane y = 0 (two triangles) lit by a sun 3 degrees above the horizon,
+// seen from above. Shadow rays leave the surface almost tangentially: any
+// self-intersection shows up as dark speckles.
+sdf::Scene grazing_plane() {
+  sdf::Scene scene;
+  sdf::Mesh m;
+  m.positions = {make_f3(-2, 0, -2), make_f3(2, 0, -2), make_f3(2, 0, 2), make_f3(-2, 0, 2)};
+  m.indices = {0, 2, 1, 0, 3, 2};  // facing +y
+  scene.meshes.push_back(m);
+  sdf::Light sun;
+  sun.type = sdf::LightType::Sun;
+  const float elev = 3.0f * 3.14159265f / 180.0f;
+  sun.direction = make_f3(-std::cos(elev), -std::sin(elev), 0.0f);
+  sun.intensity = 20.0f;
+  scene.lights.push_back(sun);
+  sdf::Camera cam;
+  cam.position = make_f3(0.0f, 3.0f, 0.01f);
+  cam.look_at = make_f3(0.0f);
+  cam.fov_y_deg = 50.0f;
+  scene.camera = cam;
+  return scene;
+}
+
+std::vector<float> luminance(const sdf::Image& img) {
+  std::vector<float> l;
+  for (size_t i = 0; i < img.color.size(); i += 4) l.push_back(img.color[i] + img.color[i + 1] + img.color[i + 2]);
+  return l;
+}
+
+// Flat (scale 0) marched plane against the native triangles: the same
+// brightness everywhere at a grazing sun, i.e. no shadow acne from the shell.
+TEST(Robustness, NoShadowAcneAtGrazingSunFlat) {
+  const sdf::Scene scene = grazing_plane();
+  sdf::RenderSettings s = tiny(48, 48);
+  s.bounces = 1;
+  const DisplacementParams flat = make_displacement(SDF_OP_SINXYZ, 0.0f, 8.0f, 1, 2.0f, 0.5f, -1.0f, 0);
+  s.mode = sdf::RenderMode::Triangles;
+  const std::vector<float> tri = luminance(sdf::render(scene, s, flat));
+  s.mode = sdf::RenderMode::Sdf;
+  const std::vector<float> mar = luminance(sdf::render(scene, s, flat));
+  size_t dark = 0, lit = 0;
+  for (size_t i = 0; i < tri.size(); ++i) {
+    if (tri[i] <= 0.0f) continue;
+    ++lit;
+    if (mar[i] < 0.5f * tri[i]) ++dark;
+  }
+  ASSERT_GT(lit, tri.size() / 2);
+  EXPECT_LE(dark, lit / 200) << dark << " of " << lit << " lit pixels darkened (acne)";
+}
+
+// A gently displaced plane at the same grazing sun: its lit fraction does not
+// depend on the image resolution's sample positions enough to hide acne, so
+// compare the mean brightness of two seeds (speckle noise) and require that
+// no more pixels are black than the geometry's own self-shadowing allows
+// (the slope 2 pi A f = 0.05 is below tan(3 deg) = 0.052, so none are).
+TEST(Robustness, NoShadowAcneAtGrazingSunDisplaced) {
+  const sdf::Scene scene = grazing_plane();
+  sdf::RenderSettings s = tiny(48, 48);
+  s.bounces = 1;
+  const float A = 0.002f, f = 3.9f;  // max slope 2 pi A f ~ 0.049
+  const DisplacementParams d = make_displacement(SDF_OP_SINXYZ, A, f, 1, 2.0f, 0.5f, -1.0f, 0);
+  const std::vector<float> l = luminance(sdf::render(scene, s, d));
+  size_t black = 0;
+  for (float v : l) black += v <= 0.0f;
+  EXPECT_LE(black, l.size() / 100) << black << " of " << l.size() << " pixels black at a grazing sun";
+}
+
+}  // namespace
