@@ -44,13 +44,21 @@ SDF_DEVICE uint32_t noise_seed_hash(uint32_t seed) { return noise_hash_u32(seed 
 
 // Chained per axis, h(z + h(y + h(x + h(seed)))), so the 8 corners of a cell
 // share the x and xy prefixes: 14 mixes per cell instead of 24.
-SDF_DEVICE uint32_t noise_hash_step(uint32_t h, int i) { return noise_hash_u32(h + uint32_t(i)); }
+// One hash per lattice point from its three coordinates: independent of each
+// other (no chained hashing), so the eight corners hash in parallel.
+SDF_DEVICE uint32_t noise_lattice_hash(uint32_t hs, int ix, int iy, int iz) {
+  return noise_hash_u32(hs ^ (uint32_t(ix) * 0x8da6b343u) ^ (uint32_t(iy) * 0xd8163841u) ^
+                        (uint32_t(iz) * 0xcb1ab31fu));
+}
 
 SDF_DEVICE int noise_cell(float x, SDF_PRIVATE float& frac) {
   x = clamp(x, -SDF_NOISE_MAX_COORD, SDF_NOISE_MAX_COORD);
-  float fl = floorf(x);
-  frac = x - fl;  // exact in floating point, in [0, 1)
-  return int(fl);
+  // floor by truncation: exact for |x| <= 2^23, and no libm call on CPUs
+  // without a rounding instruction in the baseline ISA.
+  int i = int(x);
+  if (float(i) > x) --i;
+  frac = x - float(i);  // exact in floating point, in [0, 1)
+  return i;
 }
 
 // --- gradient noise ----------------------------------------------------------------
@@ -100,18 +108,15 @@ SDF_DEVICE float gradient_noise_grad(float3 p, uint32_t seed, SDF_PRIVATE float3
   float ux, uy, uz;
   int ix = noise_cell(p.x, ux), iy = noise_cell(p.y, uy), iz = noise_cell(p.z, uz);
   uint32_t hs = noise_seed_hash(seed);
-  uint32_t hx0 = noise_hash_step(hs, ix), hx1 = noise_hash_step(hs, ix + 1);
-  uint32_t h00 = noise_hash_step(hx0, iy), h10 = noise_hash_step(hx1, iy);
-  uint32_t h01 = noise_hash_step(hx0, iy + 1), h11 = noise_hash_step(hx1, iy + 1);
   // Corners named a..h as (x,y,z) = 000, 100, 010, 110, 001, 101, 011, 111.
-  float3 ga = noise_corner_gradient(noise_hash_step(h00, iz));
-  float3 gb = noise_corner_gradient(noise_hash_step(h10, iz));
-  float3 gc = noise_corner_gradient(noise_hash_step(h01, iz));
-  float3 gd = noise_corner_gradient(noise_hash_step(h11, iz));
-  float3 ge = noise_corner_gradient(noise_hash_step(h00, iz + 1));
-  float3 gf = noise_corner_gradient(noise_hash_step(h10, iz + 1));
-  float3 gg = noise_corner_gradient(noise_hash_step(h01, iz + 1));
-  float3 gh = noise_corner_gradient(noise_hash_step(h11, iz + 1));
+  float3 ga = noise_corner_gradient(noise_lattice_hash(hs, ix, iy, iz));
+  float3 gb = noise_corner_gradient(noise_lattice_hash(hs, ix + 1, iy, iz));
+  float3 gc = noise_corner_gradient(noise_lattice_hash(hs, ix, iy + 1, iz));
+  float3 gd = noise_corner_gradient(noise_lattice_hash(hs, ix + 1, iy + 1, iz));
+  float3 ge = noise_corner_gradient(noise_lattice_hash(hs, ix, iy, iz + 1));
+  float3 gf = noise_corner_gradient(noise_lattice_hash(hs, ix + 1, iy, iz + 1));
+  float3 gg = noise_corner_gradient(noise_lattice_hash(hs, ix, iy + 1, iz + 1));
+  float3 gh = noise_corner_gradient(noise_lattice_hash(hs, ix + 1, iy + 1, iz + 1));
   float3 u = make_f3(ux, uy, uz);
   float va = dot(ga, u);
   float vb = dot(gb, u - make_f3(1.0f, 0.0f, 0.0f));
@@ -179,11 +184,10 @@ SDF_DEVICE float cellular_f1_grad(float3 p, uint32_t seed, SDF_PRIVATE float3& g
   float best = SDF_FLT_MAX;
   float3 best_r = make_f3(0.0f);
   for (int dx = -1; dx <= 1; ++dx) {
-    uint32_t hx = noise_hash_step(hs, ix + dx);
     for (int dy = -1; dy <= 1; ++dy) {
-      uint32_t hxy = noise_hash_step(hx, iy + dy);
       for (int dz = -1; dz <= 1; ++dz) {
-        float3 f = make_f3(float(dx), float(dy), float(dz)) + cell_jitter(noise_hash_step(hxy, iz + dz));
+        float3 f = make_f3(float(dx), float(dy), float(dz)) +
+                   cell_jitter(noise_lattice_hash(hs, ix + dx, iy + dy, iz + dz));
         float3 r = u - f;
         float d2 = dot(r, r);
         if (d2 < best) {

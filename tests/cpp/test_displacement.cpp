@@ -95,15 +95,20 @@ TEST(Noise, GradientNoiseRangeAndGradientBound) {
 
 TEST(Noise, GradientNoiseMatchesFiniteDifferences) {
   std::mt19937 rng(2);
-  const float h = 1e-3f;
+  // Central differences over the step actually taken in float (p + h rounds):
+  // truncation ~ h^2 |n'''| / 6, rounding ~ 1e-7 / h.
+  const float h = 2e-3f;
   for (int i = 0; i < 20000; ++i) {
     float3 p = rand3(rng, -4.0f, 4.0f);
     float3 g;
     gradient_noise_grad(p, 5u, g);
-    float3 fd = make_f3(gradient_noise(p + make_f3(h, 0, 0), 5u) - gradient_noise(p - make_f3(h, 0, 0), 5u),
-                        gradient_noise(p + make_f3(0, h, 0), 5u) - gradient_noise(p - make_f3(0, h, 0), 5u),
-                        gradient_noise(p + make_f3(0, 0, h), 5u) - gradient_noise(p - make_f3(0, 0, h), 5u)) /
-                (2.0f * h);
+    float3 fd;
+    for (int k = 0; k < 3; ++k) {
+      float3 e = make_f3(k == 0 ? h : 0.0f, k == 1 ? h : 0.0f, k == 2 ? h : 0.0f);
+      float3 a = p + e, b = p - e;
+      float step = (&a.x)[k] - (&b.x)[k];
+      (&fd.x)[k] = (gradient_noise(a, 5u) - gradient_noise(b, 5u)) / step;
+    }
     ASSERT_LE(length(fd - g), 2e-3f) << "at " << p.x << " " << p.y << " " << p.z;
   }
 }
