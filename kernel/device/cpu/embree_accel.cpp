@@ -23,12 +23,7 @@ Ray ray_from_embree(const RTCRay& r, const TraceContext* tc) {
   return ray;
 }
 
-void bounds_callback(const RTCBoundsFunctionArguments* args) {
-  auto* g = static_cast<const EmbreeAccel::GeometryData*>(args->geometryUserPtr);
-  const PackedPrimitive& prim = g->prims[g->prim_index[args->primID]];
-  float3 lo, hi;
-  primitive_bounds(g->params->de_kind, prim, g->params->disp, lo, hi);
-  RTCBounds* b = args->bounds_o;
+void write_bounds(RTCBounds* b, float3 lo, float3 hi) {
   b->lower_x = lo.x;
   b->lower_y = lo.y;
   b->lower_z = lo.z;
@@ -37,39 +32,24 @@ void bounds_callback(const RTCBoundsFunctionArguments* args) {
   b->upper_z = hi.z;
 }
 
-void intersect_callback(const RTCIntersectFunctionNArguments* args) {
-  if (args->N != 1 || !args->valid[0]) return;  // only rtcIntersect1 is used
+// Per-triangle user geometry (the reference strategy and the sphere and box
+// estimators): the box from the core, the whole-primitive march.
+void triangle_bounds(const RTCBoundsFunctionArguments* args) {
   auto* g = static_cast<const EmbreeAccel::GeometryData*>(args->geometryUserPtr);
-  auto* tc = reinterpret_cast<TraceContext*>(args->context);
-  RTCRayHit* rh = reinterpret_cast<RTCRayHit*>(args->rayhit);
-  const PackedPrimitive& prim = g->prims[g->prim_index[args->primID]];
-  Ray ray = ray_from_embree(rh->ray, tc);
-  MarchResult r = intersect_displaced_primitive(*g->params, prim, ray);
-  tc->counters->intersect_calls++;
-  tc->counters->march_steps += uint64_t(r.steps);
-  if (!r.hit) return;
-  // The normal is computed once for the closest hit, in intersect().
-  rh->ray.tfar = r.t;
-  rh->hit.Ng_x = 0.0f;
-  rh->hit.Ng_y = 0.0f;
-  rh->hit.Ng_z = 0.0f;
-  rh->hit.u = 0.0f;
-  rh->hit.v = 0.0f;
-  rh->hit.primID = args->primID;
-  rh->hit.geomID = args->geomID;
-  rh->hit.instID[0] = args->context->instID[0];
+  float3 lo, hi;
+  primitive_bounds(g->params->de_kind, g->prims[g->prim_index[args->primID]], g->params->disp, lo, hi);
+  write_bounds(args->bounds_o, lo, hi);
 }
 
-void piece_bounds_callback(const RTCBoundsFunctionArguments* args) {
+MarchResult march_triangle(const EmbreeAccel::GeometryData* g, unsigned prim_id, Ray ray) {
+  return intersect_displaced_primitive(*g->params, g->prims[g->prim_index[prim_id]], ray);
+}
+
+// Shell pieces (the fast path): precomputed boxes, the piece's own march.
+void piece_bounds(const RTCBoundsFunctionArguments* args) {
   auto* g = static_cast<const EmbreeAccel::GeometryData*>(args->geometryUserPtr);
   const float* b = &g->pieces->bounds[size_t(args->primID) * 6];
-  RTCBounds* o = args->bounds_o;
-  o->lower_x = b[0];
-  o->lower_y = b[1];
-  o->lower_z = b[2];
-  o->upper_x = b[3];
-  o->upper_y = b[4];
-  o->upper_z = b[5];
+  write_bounds(args->bounds_o, make_f3(b[0], b[1], b[2]), make_f3(b[3], b[4], b[5]));
 }
 
 MarchResult march_piece(const EmbreeAccel::GeometryData* g, unsigned prim_id, Ray ray) {
@@ -78,13 +58,17 @@ MarchResult march_piece(const EmbreeAccel::GeometryData* g, unsigned prim_id, Ra
                                g->pieces->planes.data(), ray);
 }
 
-void piece_intersect_callback(const RTCIntersectFunctionNArguments* args) {
-  if (args->N != 1 || !args->valid[0]) return;
+using MarchFn = MarchResult (*)(const EmbreeAccel::GeometryData*, unsigned, Ray);
+
+// Embree's hit-reporting rules: only t in (tnear, tfar), then tfar = t and the
+// hit record. The normal is computed once for the closest hit, in intersect().
+template <MarchFn March>
+void intersect_callback(const RTCIntersectFunctionNArguments* args) {
+  if (args->N != 1 || !args->valid[0]) return;  // only rtcIntersect1 is used
   auto* g = static_cast<const EmbreeAccel::GeometryData*>(args->geometryUserPtr);
   auto* tc = reinterpret_cast<TraceContext*>(args->context);
   RTCRayHit* rh = reinterpret_cast<RTCRayHit*>(args->rayhit);
-  Ray ray = ray_from_embree(rh->ray, tc);
-  MarchResult r = march_piece(g, args->primID, ray);
+  MarchResult r = March(g, args->primID, ray_from_embree(rh->ray, tc));
   tc->counters->intersect_calls++;
   tc->counters->march_steps += uint64_t(r.steps);
   if (!r.hit) return;
@@ -99,25 +83,14 @@ void piece_intersect_callback(const RTCIntersectFunctionNArguments* args) {
   rh->hit.instID[0] = args->context->instID[0];
 }
 
-void piece_occluded_callback(const RTCOccludedFunctionNArguments* args) {
-  if (args->N != 1 || !args->valid[0]) return;
-  auto* g = static_cast<const EmbreeAccel::GeometryData*>(args->geometryUserPtr);
-  auto* tc = reinterpret_cast<TraceContext*>(args->context);
-  RTCRay* rr = reinterpret_cast<RTCRay*>(args->ray);
-  MarchResult r = march_piece(g, args->primID, ray_from_embree(*rr, tc));
-  tc->counters->intersect_calls++;
-  tc->counters->march_steps += uint64_t(r.steps);
-  if (r.hit) rr->tfar = -std::numeric_limits<float>::infinity();
-}
-
+// Any hit ends an occlusion query: tfar = -inf.
+template <MarchFn March>
 void occluded_callback(const RTCOccludedFunctionNArguments* args) {
   if (args->N != 1 || !args->valid[0]) return;
   auto* g = static_cast<const EmbreeAccel::GeometryData*>(args->geometryUserPtr);
   auto* tc = reinterpret_cast<TraceContext*>(args->context);
   RTCRay* rr = reinterpret_cast<RTCRay*>(args->ray);
-  const PackedPrimitive& prim = g->prims[g->prim_index[args->primID]];
-  Ray ray = ray_from_embree(*rr, tc);
-  MarchResult r = intersect_displaced_primitive(*g->params, prim, ray);
+  MarchResult r = March(g, args->primID, ray_from_embree(*rr, tc));
   tc->counters->intersect_calls++;
   tc->counters->march_steps += uint64_t(r.steps);
   if (r.hit) rr->tfar = -std::numeric_limits<float>::infinity();
@@ -207,9 +180,9 @@ void EmbreeAccel::add_user_geometry(const std::vector<uint32_t>& prim_ids) {
   geometry_displaced_.push_back(true);
   rtcSetGeometryUserPrimitiveCount(geom, unsigned(prim_ids.size()));
   rtcSetGeometryUserData(geom, &geometries_.back());
-  rtcSetGeometryBoundsFunction(geom, bounds_callback, nullptr);
-  rtcSetGeometryIntersectFunction(geom, intersect_callback);
-  rtcSetGeometryOccludedFunction(geom, occluded_callback);
+  rtcSetGeometryBoundsFunction(geom, triangle_bounds, nullptr);
+  rtcSetGeometryIntersectFunction(geom, intersect_callback<march_triangle>);
+  rtcSetGeometryOccludedFunction(geom, occluded_callback<march_triangle>);
   rtcCommitGeometry(geom);
   rtcAttachGeometryByID(scene_, geom, unsigned(geometries_.size() - 1));
   rtcReleaseGeometry(geom);
@@ -227,9 +200,9 @@ void EmbreeAccel::add_piece_geometry(const std::vector<uint32_t>& prim_ids) {
   geometry_displaced_.push_back(true);
   rtcSetGeometryUserPrimitiveCount(geom, unsigned(pieces_.pieces.size()));
   rtcSetGeometryUserData(geom, &geometries_.back());
-  rtcSetGeometryBoundsFunction(geom, piece_bounds_callback, nullptr);
-  rtcSetGeometryIntersectFunction(geom, piece_intersect_callback);
-  rtcSetGeometryOccludedFunction(geom, piece_occluded_callback);
+  rtcSetGeometryBoundsFunction(geom, piece_bounds, nullptr);
+  rtcSetGeometryIntersectFunction(geom, intersect_callback<march_piece>);
+  rtcSetGeometryOccludedFunction(geom, occluded_callback<march_piece>);
   rtcCommitGeometry(geom);
   rtcAttachGeometryByID(scene_, geom, unsigned(geometries_.size() - 1));
   rtcReleaseGeometry(geom);
