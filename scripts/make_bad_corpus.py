@@ -25,6 +25,7 @@ import tempfile
 import zlib
 
 HERE = os.path.dirname(os.path.abspath(__file__))
+FINDINGS = os.path.join(HERE, "..", "fuzz", "findings")  # fuzzer inputs, kept byte for byte
 DEFAULT_OUT = os.path.join(HERE, "..", "tests", "data", "bad")
 
 POS = struct.pack("<9f", 0, 0, 0, 1, 0, 0, 0, 1, 0)
@@ -251,6 +252,16 @@ def cases():
     yield "image_too_large.gltf", with_image(data_uri(png_header(100000, 100000), "image/png")), W(
         "above the texture size limit")
     yield "image_truncated_png.gltf", with_image(data_uri(png_header(4, 4), "image/png")), W("image 0")
+    # Fuzzer findings (fuzz/findings, byte for byte) and their distilled form.
+    # A PNG whose IDAT chunk runs past the end of the data: OpenImageIO 2.4
+    # leaked a string when libpng longjmp'd out of its read callback.
+    with open(os.path.join(FINDINGS, "leak-b5fd3b2fc4246be221d5097fcfb2c406c5510f4e"), "rb") as f:
+        raw = f.read()
+    yield "fuzz_png_leak_raw.gltf", raw, E("no triangle meshes")
+    png = png_header(4, 4)
+    yield "fuzz_png_chunk_past_end.gltf", with_image(data_uri(png[:40], "image/png")), W("malformed PNG")
+    yield "fuzz_png_bad_crc.gltf", with_image(data_uri(png[:29] + b"\0" + png[30:], "image/png")), W(
+        "malformed PNG")
     # Geometry hygiene.
     yield "nan_vertex_only.gltf", edit(lambda g: None, buf=NAN_POS + IDX), E("nothing left to render")
     yield "inf_vertex_only.gltf", edit(lambda g: None, buf=INF_POS + IDX), E("nothing left to render")
