@@ -57,7 +57,7 @@ clean:
 # corpus grows in $(FUZZ_BUILD)/corpus; crashes land in $(FUZZ_BUILD)/findings.
 FUZZ_SECONDS ?= 60
 FUZZ_BUILD ?= build-fuzz
-FUZZ_FLAGS ?= -rss_limit_mb=2048 -timeout=10 -jobs=1 -workers=1
+FUZZ_FLAGS ?= -rss_limit_mb=2048 -timeout=10 -max_len=65536
 fuzz:
 	CC=clang-14 CXX=clang++-14 cmake -S . -B $(FUZZ_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
 	  -DSDF_FUZZ=ON -DSDF_BUILD_TESTS=OFF -DSDF_BUILD_PYTHON=OFF
@@ -65,5 +65,6 @@ fuzz:
 	mkdir -p $(FUZZ_BUILD)/corpus $(FUZZ_BUILD)/seeds $(FUZZ_BUILD)/findings
 	cp ../shared/data/models/*.glb $(FUZZ_BUILD)/seeds/ 2>/dev/null || true
 	cp tests/data/bad/*.gl* $(FUZZ_BUILD)/seeds/ 2>/dev/null || true
+	mkdir -p $(FUZZ_BUILD)/fuzz/ext_dir/subdir && cp tests/data/bad/subdir/ok.bin $(FUZZ_BUILD)/fuzz/ext_dir/subdir/
 	cd $(FUZZ_BUILD) && ./fuzz/fuzz_gltf_loader corpus seeds -dict=$(CURDIR)/fuzz/gltf.dict \
 	  -max_total_time=$(FUZZ_SECONDS) $(FUZZ_FLAGS) -artifact_prefix=findings/
