@@ -13,6 +13,7 @@ int main(int argc, char** argv) {
   std::function<int()> action;
   sdf::register_render_command(app, action);
   sdf::register_bench_command(app, action);
+  sdf::register_scaling_command(app, action);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
