@@ -456,7 +456,9 @@ Scene load_gltf_from_memory(const uint8_t* data, size_t size, const std::string&
   }
   if (!ok) {
     // A refused external buffer reads "File not found" in tinygltf's words: say why.
-    std::string why = access.refusals.empty() ? one_line(err) : "buffer " + access.refusals.front();
+    const bool file_error = err.find("File not found") != std::string::npos ||
+                            err.find("File read error") != std::string::npos;
+    std::string why = file_error && !access.refusals.empty() ? "buffer " + access.refusals.back() : one_line(err);
     if (why.empty()) why = "unknown parse error";
     throw SceneError(path + ": not a valid glTF " + (binary ? "binary" : "file") + ": " + why);
   }
