@@ -179,8 +179,10 @@ void raise_file_not_found(const std::string& path, const std::string& what) {
 }
 
 void raise_os_error(const std::string& path, const std::string& message) {
+  // OSError's str() only shows the message while filename is unset (with it,
+  // it prints "[Errno None] None: path"); the message names the file itself.
+  (void)path;
   py::object exc = py::reinterpret_borrow<py::object>(PyExc_OSError)(message);
-  exc.attr("filename") = path;
   PyErr_SetObject(PyExc_OSError, exc.ptr());
   throw py::error_already_set();
 }

@@ -49,6 +49,7 @@ py::dict stats_dict(const RenderStats& s) {
   d["bvh_bytes"] = s.bvh_bytes;
   d["samples_done"] = s.samples_done;
   d["time_limited"] = s.time_limited;
+  d["warnings"] = py::cast(s.warnings);
   return d;
 }
 
@@ -261,7 +262,7 @@ void init_render(py::module_& m) {
                              "(H, W) int32: packed primitive index of the first hit, -1 where nothing was hit.")
       .def_property_readonly("stats", [](const PyImage& i) { return stats_dict(i.image->stats); },
                              "dict: seconds, rays, rays_per_second, march_steps, intersect_calls,\n"
-                             "primitive_bytes, bvh_bytes, samples_done, time_limited.")
+                             "primitive_bytes, bvh_bytes, samples_done, time_limited, warnings (list of str).")
       .def("save", &save, py::arg("path"),
            "save(path)\n\nWrites the image: .exr holds every layer (32-bit float, linear: R,G,B,A, Z, N.X/Y/Z,\n"
            "albedo.R/G/B, prim_id); .png is 8-bit sRGB RGBA. ValueError for another extension,\n"

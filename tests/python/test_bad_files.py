@@ -31,8 +31,6 @@ def test_bad_file(name):
             assert any(expect["warning"] in w for w in scene.warnings), scene.warnings
 
 
-@pytest.mark.xfail(reason="bindings raise_os_error sets OSError.filename on a one-argument OSError, "
-                   "so str() reads \"[Errno None] None: 'path'\" and hides the message (bindings owner)")
 def test_error_text_is_what_str_shows():
     with pytest.raises(OSError) as info:
         sd.Scene.load(CORPUS / "cycle.gltf")

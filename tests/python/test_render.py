@@ -74,7 +74,7 @@ def test_render_layers(quad_scene, tiny):
     assert img.color.flags.owndata is False  # a view of the renderer's buffer, no copy
     st = img.stats
     for key in ("seconds", "rays", "rays_per_second", "primitive_bytes", "bvh_bytes", "march_steps",
-                "intersect_calls", "samples_done", "time_limited"):
+                "intersect_calls", "samples_done", "time_limited", "warnings"):
         assert key in st
     assert st["rays"] > 0 and st["seconds"] > 0 and st["march_steps"] > 0 and st["samples_done"] == 1
     assert st["primitive_bytes"] > 0 and st["bvh_bytes"] > 0 and st["time_limited"] is False
