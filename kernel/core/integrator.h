@@ -192,7 +192,8 @@ SDF_DEVICE PathSample integrate_sample(const SDF_GLOBAL KernelData& kd, const Tr
     if (s >= kd.bounces) break;
 
     rng_seek(rng, SDF_RNG_DIM_VERTEX + uint32_t(s) * SDF_RNG_DIMS_PER_VERTEX);
-    float eps = fmaxf(hit.eps, eps_floor);
+    // ray_offset_scale below 1 (a zero-initialised KernelData) means 1.
+    float eps = fmaxf(hit.eps, eps_floor) * fmaxf(kd.ray_offset_scale, 1.0f);
     Ray cone = ray;  // the cone as it leaves this vertex
     cone.cone_width = ray.cone_width + ray.cone_spread * hit.t;
 

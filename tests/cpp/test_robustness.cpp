@@ -254,4 +254,37 @@ TEST(Robustness, NoShadowAcneAtGrazingSunDisplaced) {
   EXPECT_LE(black, l.size() / 100) << black << " of " << l.size() << " pixels black at a grazing sun";
 }
 
+// The acne check: the same displaced plane at a grazing sun with the
+// default spawn offset and with 8 times that offset. Acne (rays re-hitting the
+// surface they leave) would darken pixels only at the small offset. (Checked:
+// it still passes with the offset forced to 0, because the marcher reports a
+// hit on the outer side of a bracketed sign change, so a ray leaving the
+// surface finds no root at its start; the offset guards the triangles path.)
+TEST(Robustness, NoAcneAgainstLargerRayOffset) {
+  const sdf::Scene scene = grazing_plane();
+  sdf::RenderSettings s = tiny(48, 48);
+  s.bounces = 2;
+  s.spp = 4;
+  for (int op : {int(SDF_OP_SINXYZ), int(SDF_OP_FBM)}) {
+    const DisplacementParams d = make_displacement(op, 0.002f, op == SDF_OP_SINXYZ ? 3.9f : 0.6f, 3, 2.0f,
+                                                   0.5f, -1.0f, 0);
+    s.ray_offset_scale = 1.0f;
+    const std::vector<float> base = luminance(sdf::render(scene, s, d));
+    s.ray_offset_scale = 8.0f;
+    const std::vector<float> wide = luminance(sdf::render(scene, s, d));
+    double sum_base = 0.0, sum_wide = 0.0;
+    size_t darker = 0, lit = 0;
+    for (size_t i = 0; i < base.size(); ++i) {
+      sum_base += base[i];
+      sum_wide += wide[i];
+      if (wide[i] <= 0.0f) continue;
+      ++lit;
+      if (base[i] < 0.5f * wide[i]) ++darker;
+    }
+    ASSERT_GT(lit, base.size() / 2);
+    EXPECT_LE(darker, lit / 200) << darker << " of " << lit << " pixels darker at the default offset";
+    EXPECT_NEAR(sum_base / sum_wide, 1.0, 0.03);
+  }
+}
+
 }  // namespace

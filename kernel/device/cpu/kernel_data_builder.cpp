@@ -184,6 +184,7 @@ void build_kernel_data(const Scene& scene, const PackedScene& packed, const Came
   kd.seed = seed;
   float diag = packed.bounds.diagonal();
   kd.scene_scale = (diag > 0.0f && std::isfinite(diag)) ? diag : 1.0f;
+  kd.ray_offset_scale = 1.0f;
 }
 
 }  // namespace sdf

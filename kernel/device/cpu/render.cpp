@@ -172,6 +172,7 @@ Image render(const Scene& scene, const RenderSettings& settings, const Displacem
   uint32_t no_light_sampling = settings.mode == RenderMode::Triangles ? 0u : uint32_t(SDF_PRIM_DISPLACED);
   build_kernel_data(*lighting, packed, camera, settings.width, settings.height, settings.bounces, settings.seed,
                     storage, no_light_sampling);
+  storage.data.ray_offset_scale = settings.ray_offset_scale;
 
   Image img;
   img.width = settings.width;

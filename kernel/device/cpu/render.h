@@ -30,6 +30,7 @@ struct RenderSettings {
   float max_edge = 0.0f;       // > 0: split longer triangle edges before packing
   double time_limit = 0.0;     // seconds, 0: none; stops with the samples finished so far
   bool transparent_background = false;  // alpha 0 where the camera sees the environment
+  float ray_offset_scale = 1.0f;  // >= 1: scales the offset secondary rays start at (for acne checks)
 };
 
 struct RenderStats {
