@@ -192,8 +192,8 @@ SDF_DEVICE PathSample integrate_sample(const SDF_GLOBAL KernelData& kd, const Tr
     if (s >= kd.bounces) break;
 
     rng_seek(rng, SDF_RNG_DIM_VERTEX + uint32_t(s) * SDF_RNG_DIMS_PER_VERTEX);
-    // ray_offset_scale below 1 (a zero-initialised KernelData) means 1.
-    float eps = fmaxf(hit.eps, eps_floor) * fmaxf(kd.ray_offset_scale, 1.0f);
+    // ray_offset_scale <= 0 (a zero-initialised KernelData) means 1; < 1 only in the acne test.
+    float eps = fmaxf(hit.eps, eps_floor) * (kd.ray_offset_scale > 0.0f ? kd.ray_offset_scale : 1.0f);
     Ray cone = ray;  // the cone as it leaves this vertex
     cone.cone_width = ray.cone_width + ray.cone_spread * hit.t;
 

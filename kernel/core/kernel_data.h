@@ -31,7 +31,7 @@ struct KernelData {
   int32_t width, height;  // image size in pixels (the camera's aspect follows it)
   uint32_t seed;          // decorrelates renders: the RNG hashes it with pixel and sample
   float scene_scale;      // bounding-box diagonal of the scene (world units), > 0: the scale for epsilons
-  float ray_offset_scale; // >= 1: multiplies the spawn offset of secondary and shadow rays (1 by default)
+  float ray_offset_scale; // > 0: multiplies the spawn offset of secondary and shadow rays (<= 0: 1)
 };
 
 // Light selection for next-event estimation: one choice, uniform over the

@@ -7,6 +7,7 @@
 #include <tbb/parallel_for.h>
 
 #include <atomic>
+#include <cfloat>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -172,7 +173,9 @@ Image render(const Scene& scene, const RenderSettings& settings, const Displacem
   uint32_t no_light_sampling = settings.mode == RenderMode::Triangles ? 0u : uint32_t(SDF_PRIM_DISPLACED);
   build_kernel_data(*lighting, packed, camera, settings.width, settings.height, settings.bounces, settings.seed,
                     storage, no_light_sampling);
-  storage.data.ray_offset_scale = settings.ray_offset_scale;
+  // The kernel reads 0 as its default 1; FLT_MIN times any tolerance is far
+  // below the float spacing of a position, i.e. no offset.
+  storage.data.ray_offset_scale = settings.ray_offset_scale > 0.0f ? settings.ray_offset_scale : FLT_MIN;
 
   Image img;
   img.width = settings.width;

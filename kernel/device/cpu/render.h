@@ -30,7 +30,10 @@ struct RenderSettings {
   float max_edge = 0.0f;       // > 0: split longer triangle edges before packing
   double time_limit = 0.0;     // seconds, 0: none; stops with the samples finished so far
   bool transparent_background = false;  // alpha 0 where the camera sees the environment
-  float ray_offset_scale = 1.0f;  // >= 1: scales the offset secondary rays start at (for acne checks)
+  // Scales the offset secondary and shadow rays start at, in [0, 1e4]. Values
+  // below 1 (0: no offset) only serve the acne test's positive control; the
+  // CLI and Python do not expose it.
+  float ray_offset_scale = 1.0f;
 };
 
 struct RenderStats {

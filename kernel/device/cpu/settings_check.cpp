@@ -29,7 +29,7 @@ void check_render_settings(const RenderSettings& s) {
   check_range("threads", s.threads, 0, 1024);
   check_range("max_edge", s.max_edge, 0.0f, 1e30f);
   check_range("time_limit", s.time_limit, 0.0, 1e9);
-  check_range("ray_offset_scale", s.ray_offset_scale, 1.0f, 1e4f);
+  check_range("ray_offset_scale", s.ray_offset_scale, 0.0f, 1e4f);
 }
 
 void check_displacement(const DisplacementParams& d) {
