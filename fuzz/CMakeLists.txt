@@ -9,6 +9,7 @@ add_executable(fuzz_gltf_loader
   fuzz_gltf_loader.cpp tinygltf_impl.cpp
   ${CMAKE_SOURCE_DIR}/kernel/scene/gltf_loader.cpp
   ${CMAKE_SOURCE_DIR}/kernel/scene/gltf_loader_io.cpp
+  ${CMAKE_SOURCE_DIR}/kernel/scene/image_check.cpp
   ${CMAKE_SOURCE_DIR}/kernel/scene/gltf_accessor.cpp
   ${CMAKE_SOURCE_DIR}/kernel/scene/texture.cpp
   ${CMAKE_SOURCE_DIR}/kernel/scene/scene.cpp

@@ -91,6 +91,34 @@ def png_header(width, height):
             + png_chunk(b"IEND", b""))
 
 
+def jpeg_segment(marker, payload, length=None):
+    return b"\xff" + bytes([marker]) + struct.pack(">H", len(payload) + 2 if length is None else length) + payload
+
+
+def jpeg(width=8, height=8, sof_length=None, dqt_length=None, dht_counts=b"\x01" + b"\x00" * 15, frame=True):
+    """A baseline greyscale JPEG, made by hand: one quantization table, one
+    one-code Huffman table each for DC (category 0) and AC (EOB), every block
+    DC 0 and EOB. It decodes to a uniform grey 128 (checked with oiiotool)."""
+    dqt = jpeg_segment(0xDB, b"\x00" + b"\x01" * 64, dqt_length)
+    sof = jpeg_segment(0xC0, struct.pack(">BHHB", 8, height, width, 1) + b"\x01\x11\x00", sof_length)
+    dht = jpeg_segment(0xC4, b"\x00" + dht_counts + b"\x00") + jpeg_segment(0xC4, b"\x10" + dht_counts + b"\x00")
+    sos = jpeg_segment(0xDA, b"\x01\x01\x00\x00\x3f\x00")
+    blocks = ((min(width, 64) + 7) // 8) * ((min(height, 64) + 7) // 8)
+    bits = "00" * blocks
+    bits += "1" * (-len(bits) % 8)
+    scan = bytes(int(bits[i:i + 8], 2) for i in range(0, len(bits), 8)).replace(b"\xff", b"\xff\x00")
+    return b"\xff\xd8" + dqt + (sof if frame else b"") + dht + sos + scan + b"\xff\xd9"
+
+
+def jpeg_in_glb(jpg):
+    """A GLB whose texture is a JPEG in the BIN chunk (a bufferView image), so
+    a fuzzer mutates the JPEG bytes themselves rather than base64 text."""
+    g = json.loads(with_image("x.jpg"))
+    g["images"] = [{"bufferView": 2, "mimeType": "image/jpeg"}]
+    g["bufferViews"].append({"buffer": 0, "byteOffset": len(BUF), "byteLength": len(jpg)})
+    return glb(g, bin_bytes=BUF + jpg)
+
+
 def with_image(uri):
     def fn(g):
         g["images"] = [{"uri": uri}]
@@ -271,6 +299,23 @@ def cases():
     yield "image_too_large.gltf", with_image(data_uri(png_header(100000, 100000), "image/png")), W(
         "above the texture size limit")
     yield "image_truncated_png.gltf", with_image(data_uri(png_header(4, 4), "image/png")), W("image 0")
+    # JPEG structure, checked before OpenImageIO decodes it (image_check.h).
+    jpg = jpeg()
+    jpg_uri = lambda b: with_image(data_uri(b, "image/jpeg"))
+    yield "image_jpeg_ok.gltf", jpg_uri(jpg), {}
+    yield "image_jpeg_ok_in_glb.glb", jpeg_in_glb(jpg), {}
+    yield "jpeg_truncated_header.gltf", jpg_uri(jpg[:40]), W("segment FFDB (67 bytes) runs past the end of the data")
+    yield "jpeg_truncated_scan.gltf", jpg_uri(jpg[:-3]), W("truncated: no EOI marker")
+    yield "jpeg_truncated_in_glb.glb", jpeg_in_glb(jpg[:100]), W("malformed JPEG")
+    yield "jpeg_bad_marker_length.gltf", jpg_uri(jpeg(dqt_length=0xFFFF)), W(
+        "segment FFDB (65535 bytes) runs past the end of the data")
+    yield "jpeg_marker_length_below_2.gltf", jpg_uri(jpeg(sof_length=1)), W("segment FFC0: length 1 is below 2")
+    yield "jpeg_huge_sof.gltf", jpg_uri(jpeg(60000, 60000)), W("60000x60000 is above the texture size limit")
+    yield "jpeg_too_many_pixels.gltf", jpg_uri(jpeg(16000, 16000)), W("16000x16000 is above the texture size limit")
+    yield "jpeg_zero_width.gltf", jpg_uri(jpeg(0, 8)), W("frame size 0x8")
+    yield "jpeg_no_frame.gltf", jpg_uri(jpeg(frame=False)), W("scan before the frame header")
+    yield "jpeg_bad_huffman_counts.gltf", jpg_uri(jpeg(dht_counts=b"\xc8" + b"\x00" * 15)), W(
+        "malformed Huffman table")
     # Fuzzer findings (fuzz/findings, byte for byte) and their distilled form.
     # A PNG whose IDAT chunk runs past the end of the data: OpenImageIO 2.4
     # leaked a string when libpng longjmp'd out of its read callback.

@@ -44,8 +44,8 @@ class SceneError : public std::runtime_error {
 // stay inside the file's folder (no "..", absolute paths, URLs, shell syntax or
 // symbolic-link escapes; nothing is expanded): a refused buffer is an error, a
 // refused image a warning (the material's factors are used). Images are
-// decoded only as PNG or JPEG and only up to gltf_io::kMaxTextureSide /
-// kMaxTexturePixels. The geometry a file may instance (nodes sharing a mesh)
+// decoded only as PNG or JPEG, only once their structure checks out
+// (image_check.h) and only up to gltf_io::kMaxTextureSide / kMaxTexturePixels. The geometry a file may instance (nodes sharing a mesh)
 // is capped by a budget proportional to the file's size.
 Scene load_gltf(const std::string& path);
 

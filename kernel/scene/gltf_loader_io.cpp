@@ -13,6 +13,8 @@
 #include <filesystem>
 #include <fstream>
 
+#include "scene/image_check.h"
+
 namespace sdf {
 namespace gltf_io {
 
@@ -117,45 +119,6 @@ bool cb_read(std::vector<unsigned char>* out, std::string* err, const std::strin
   return true;
 }
 
-uint32_t crc32(const uint8_t* p, size_t n) {
-  static uint32_t table[256];
-  static bool ready = [] {
-    for (uint32_t i = 0; i < 256; ++i) {
-      uint32_t c = i;
-      for (int k = 0; k < 8; ++k) c = c & 1 ? 0xEDB88320u ^ (c >> 1) : c >> 1;
-      table[i] = c;
-    }
-    return true;
-  }();
-  (void)ready;
-  uint32_t c = 0xFFFFFFFFu;
-  for (size_t i = 0; i < n; ++i) c = table[(c ^ p[i]) & 0xFF] ^ (c >> 8);
-  return c ^ 0xFFFFFFFFu;
-}
-
-uint32_t be32(const uint8_t* p) {
-  return uint32_t(p[0]) << 24 | uint32_t(p[1]) << 16 | uint32_t(p[2]) << 8 | uint32_t(p[3]);
-}
-
-// PNG chunk structure: IHDR first, every chunk inside the data with a correct
-// CRC, up to IEND. OpenImageIO 2.4's PNG reader leaks (libpng longjmps over
-// its C++ frames) when libpng reads past the end of the data, so such files
-// never reach it (fuzzer finding, see tests/data/bad/fuzz_png_*).
-bool png_chunks_sound(const uint8_t* d, size_t n) {
-  size_t at = 8;
-  bool first = true;
-  while (at + 12 <= n) {
-    const uint32_t len = be32(d + at);
-    if (len > 0x7FFFFFFFu || len > n - at - 12) return false;
-    if (first && std::memcmp(d + at + 4, "IHDR", 4) != 0) return false;
-    first = false;
-    if (crc32(d + at + 4, size_t(len) + 4) != be32(d + at + 8 + len)) return false;
-    if (std::memcmp(d + at + 4, "IEND", 4) == 0) return true;
-    at += 12 + size_t(len);
-  }
-  return false;
-}
-
 bool cb_write(std::string* err, const std::string&, const std::vector<unsigned char>&, void*) {
   if (err) *err += "writing is disabled";
   return false;
@@ -237,14 +200,18 @@ bool load_image(tinygltf::Image* image, const int image_idx, std::string*, std::
   if (bytes == nullptr || size <= 0) return refuse_image("no image data");
   static const unsigned char png[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
   const char* fake_name = nullptr;  // OIIO picks the reader by extension
+  std::string problem;
   if (size >= 8 && std::memcmp(bytes, png, 8) == 0) {
-    if (!png_chunks_sound(bytes, size_t(size))) return refuse_image("malformed PNG (truncated chunk or bad CRC)");
+    problem = image_check::png_problem(bytes, size_t(size));
     fake_name = "image.png";
-  }
-  else if (size >= 3 && bytes[0] == 0xff && bytes[1] == 0xd8 && bytes[2] == 0xff)
+  } else if (size >= 3 && bytes[0] == 0xff && bytes[1] == 0xd8 && bytes[2] == 0xff) {
+    problem = image_check::jpeg_problem(bytes, size_t(size));
     fake_name = "image.jpg";
-  else
+  } else {
     return refuse_image("not a PNG or JPEG image");
+  }
+  // Checked before OpenImageIO sees the bytes (image_check.h says why).
+  if (!problem.empty()) return refuse_image(problem);
   OIIO::Filesystem::IOMemReader proxy(bytes, size_t(size));
   auto input = OIIO::ImageInput::open(fake_name, nullptr, &proxy);
   if (!input) {
@@ -254,11 +221,8 @@ bool load_image(tinygltf::Image* image, const int image_idx, std::string*, std::
   const OIIO::ImageSpec& spec = input->spec();
   if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0 || spec.depth > 1)
     return refuse_image("empty or volumetric image");
-  if (spec.width > kMaxTextureSide || spec.height > kMaxTextureSide ||
-      uint64_t(spec.width) * uint64_t(spec.height) > kMaxTexturePixels)
-    return refuse_image(std::to_string(spec.width) + "x" + std::to_string(spec.height) +
-                        " is above the texture size limit (" + std::to_string(kMaxTextureSide) +
-                        " per side, " + std::to_string(kMaxTexturePixels) + " pixels)");
+  if (std::string why = image_check::size_refusal(uint64_t(spec.width), uint64_t(spec.height)); !why.empty())
+    return refuse_image(why);
   const int channels = std::min(spec.nchannels, 4);
   const bool wide = spec.format.size() > 1;
   std::vector<unsigned char> pixels(size_t(spec.width) * size_t(spec.height) * size_t(channels) * (wide ? 2 : 1));

@@ -48,7 +48,8 @@ struct ExternalAccess {
 tinygltf::FsCallbacks fs_callbacks(ExternalAccess* access);
 
 // tinygltf image callback (user pointer: ExternalAccess*): decodes PNG / JPEG
-// through OpenImageIO after checking the size against the limits above. A
+// through OpenImageIO after checking their structure (image_check.h) and the
+// size against the limits above. A
 // refused or undecodable image is left empty (the loader then warns and uses
 // the material's factors), never a load failure.
 bool load_image(tinygltf::Image* image, const int image_idx, std::string* err, std::string* warn, int req_width,

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "glb_builder.h"
 #include "scene/gltf_loader.h"
 
 namespace {
@@ -21,10 +22,6 @@ constexpr size_t kVertexCost = 32, kIndexCost = 8;
 
 size_t budget_for(size_t file_size) { return std::max(256 * kMiB, 64 * file_size); }
 
-void put32(std::vector<uint8_t>& out, uint32_t v) {
-  for (int i = 0; i < 4; ++i) out.push_back(uint8_t(v >> (8 * i)));
-}
-
 // A GLB: one 3-vertex triangle, `indices` ubyte indices (0,1,2 repeated),
 // the mesh instanced by `nodes` root nodes.
 std::vector<uint8_t> instanced_glb(size_t indices, size_t nodes) {
@@ -32,7 +29,6 @@ std::vector<uint8_t> instanced_glb(size_t indices, size_t nodes) {
   const float pos[9] = {0, 0, 0, 1, 0, 0, 0, 1, 0};
   std::memcpy(bin.data(), pos, sizeof pos);
   for (size_t i = 0; i < indices; ++i) bin.push_back(uint8_t(i % 3));
-  while (bin.size() % 4) bin.push_back(0);
   nlohmann::json g = {
       {"asset", {{"version", "2.0"}}},
       {"scene", 0},
@@ -43,25 +39,14 @@ std::vector<uint8_t> instanced_glb(size_t indices, size_t nodes) {
       {"bufferViews",
        {{{"buffer", 0}, {"byteOffset", 0}, {"byteLength", 36}},
         {{"buffer", 0}, {"byteOffset", 36}, {"byteLength", indices}}}},
-      {"buffers", {{{"byteLength", bin.size()}}}}};
+  };
   g["nodes"] = nlohmann::json::array();
   g["scenes"] = {{{"nodes", nlohmann::json::array()}}};
   for (size_t n = 0; n < nodes; ++n) {
     g["nodes"].push_back({{"mesh", 0}});
     g["scenes"][0]["nodes"].push_back(n);
   }
-  std::string js = g.dump();
-  while (js.size() % 4) js.push_back(' ');
-  std::vector<uint8_t> out = {'g', 'l', 'T', 'F'};
-  put32(out, 2);
-  put32(out, uint32_t(12 + 8 + js.size() + 8 + bin.size()));
-  put32(out, uint32_t(js.size()));
-  put32(out, 0x4E4F534Au);  // "JSON"
-  out.insert(out.end(), js.begin(), js.end());
-  put32(out, uint32_t(bin.size()));
-  put32(out, 0x004E4942u);  // "BIN\0"
-  out.insert(out.end(), bin.begin(), bin.end());
-  return out;
+  return test_glb::make_glb(g, bin);
 }
 
 size_t cost_per_instance(size_t indices) { return 3 * kVertexCost + indices * kIndexCost; }
