@@ -197,9 +197,36 @@ SDF_DEVICE float displacement_eval_grad(const SDF_PRIVATE DisplacementParams& d,
   return clamp(h, -H, H);
 }
 
+// h alone (the march's hot path): the same sums as displacement_eval_grad
+// without the gradients, which cost as much again.
 SDF_DEVICE float displacement_eval(const SDF_PRIVATE DisplacementParams& d, float3 p) {
-  float3 g;
-  return displacement_eval_grad(d, p, g);
+  float h = 0.0f, H = fabsf(d.scale);
+  switch (d.op) {
+    case SDF_OP_SINXYZ:
+      h = d.scale * sinf(d.freq * p.x) * sinf(d.freq * p.y) * sinf(d.freq * p.z);
+      break;
+    case SDF_OP_FBM:
+    case SDF_OP_RIDGED: {
+      bool ridged = d.op == SDF_OP_RIDGED;
+      int n = displacement_octaves(d);
+      float w = 1.0f, f = d.freq, w_sum = 0.0f;
+      for (int k = 0; k < n; ++k) {
+        float nk = gradient_noise(p * f + octave_shift(d.seed, k), octave_seed(d.seed, k));
+        h += w * (ridged ? 2.0f * fabsf(nk) - 1.0f : nk);
+        w_sum += fabsf(w);
+        w *= d.gain;
+        f *= d.lacunarity;
+      }
+      h *= d.scale / w_sum;
+      break;
+    }
+    case SDF_OP_CELLS:
+      h = d.scale - 2.0f * d.scale / SDF_CELL_MAX * cellular_f1(p * d.freq, d.seed);
+      break;
+    default:
+      break;
+  }
+  return clamp_f(h, -H, H);
 }
 
 // --- range over a box --------------------------------------------------------------

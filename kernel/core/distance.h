@@ -67,6 +67,14 @@ SDF_DEVICE float ud_triangle(float3 p, float3 a, float3 b, float3 c) {
   return sqrtf(fminf(fminf(segment_dist2(pa, ba), segment_dist2(pb, cb)), segment_dist2(pc, ac)));
 }
 
+// Whether ud_triangle measures this triangle by its plane at all (slivers
+// are measured by their edges only).
+SDF_DEVICE bool triangle_is_planar(float3 a, float3 b, float3 c) {
+  float3 ba = b - a, cb = c - b, ac = a - c;
+  float3 nor = triangle_plane_normal(ba, ac, cb);
+  return triangle_has_plane(ba, ac, dot(nor, nor));
+}
+
 struct TriangleClosest {
   float3 point;      // closest point of the triangle to p
   float wa, wb, wc;  // its barycentric weights (>= 0, sum 1): point = wa a + wb b + wc c

@@ -1,10 +1,10 @@
 // Sphere tracing of one primitive's field along a ray interval. Steps are
-// F / L with L = 1 + Lip(h) (never past a zero), at least the footprint
-// tolerance (so grazing rays terminate), and every hit is a bracketed sign
-// change refined by bisection: the hit lies on the exact surface, never on
-// a near miss.
+// the safe radius F / rate (ray_field.h; never past a zero), at least the
+// footprint tolerance (so grazing rays terminate), and every hit is a
+// bracketed sign change refined by regula falsi: the hit lies on the exact
+// surface, never on a near miss.
 #pragma once
-#include "field.h"
+#include "ray_field.h"
 
 struct MarchSettings {
   float lipschitz;      // L = 1 + Lip(h)
@@ -12,6 +12,7 @@ struct MarchSettings {
   float cone_fraction;  // tolerance = cone_fraction * ray footprint width
   float relax;          // over-relaxation factor omega in [1, 2) (Keinert et al. 2014); 1 = plain
   int max_steps;
+  int any_hit;          // occlusion queries: any bracketed zero will do, no refinement
 };
 
 struct MarchResult {
@@ -22,21 +23,20 @@ struct MarchResult {
 };
 
 SDF_DEVICE float march_tolerance(Ray ray, const MarchSettings& ms, float t) {
-  return fmaxf(ms.abs_eps, ms.cone_fraction * (ray.cone_width + ray.cone_spread * t));
+  return max_f(ms.abs_eps, ms.cone_fraction * (ray.cone_width + ray.cone_spread * t));
 }
 
-// Refines a root bracketed by [ta, tb] where s * F(ta) >= 0 > s * F(tb).
-SDF_DEVICE void march_refine(int de_kind, const SDF_GLOBAL PackedPrimitive& prim, const DisplacementParams& d,
-                             Ray ray, float s, float ta, float fa, float tb, float fb, float precision,
-                             SDF_PRIVATE MarchResult& result) {
-  for (int i = 0; i < 40 && tb - ta > precision; ++i) {
+// Reports the root bracketed by [ta, tb], where fa = s F(ta) >= 0 > fb = s F(tb),
+// refined to the precision unless only occlusion is asked.
+SDF_DEVICE void march_refine(const SDF_PRIVATE RayField& rf, Ray ray, float s, float ta, float fa, float tb,
+                             float fb, const MarchSettings& ms, SDF_PRIVATE MarchResult& result) {
+  for (int i = 0; i < 40 && tb - ta > ms.abs_eps && !ms.any_hit; ++i) {
     // Regula falsi guarded towards the middle, so each step shrinks the bracket.
-    float w = fa / (fa - fb);
-    w = clamp(w, 0.1f, 0.9f);
+    float w = clamp_f(fa / (fa - fb), 0.1f, 0.9f);
     float tm = ta + (tb - ta) * w;
-    float fm = field_eval(de_kind, prim, d, ray_at(ray, tm));
+    float fm = s * ray_field_eval(rf, ray, tm);
     result.steps++;
-    if (s * fm >= 0.0f) {
+    if (fm >= 0.0f) {
       ta = tm;
       fa = fm;
     } else {
@@ -49,56 +49,68 @@ SDF_DEVICE void march_refine(int de_kind, const SDF_GLOBAL PackedPrimitive& prim
   result.hit = true;
 }
 
-// Golden-section search for the minimum of s * F on [ta, tb]. A negative
-// minimum brackets a root (refined); one within abs_eps of zero is a touch
-// of a zero-thickness sheet, reported as a hit there.
-SDF_DEVICE bool march_find_dip(int de_kind, const SDF_GLOBAL PackedPrimitive& prim, const DisplacementParams& d,
-                               Ray ray, float s, float ta, float tb, const MarchSettings& ms,
+// Whether F (made positive by the caller) can reach zero between two samples
+// dt apart: with |dF/dt| <= lipschitz its minimum there is at least
+// (fa + fb - lipschitz dt) / 2.
+SDF_DEVICE bool may_dip(float fa, float fb, float dt, float lipschitz) { return fa + fb <= lipschitz * dt; }
+
+#define SDF_DIP_DEPTH 16
+#define SDF_DIP_BUDGET 32
+
+// The first point of [ta, tc] (sampled at ta < tb < tc, values s F >= 0) where
+// s F < 0, found by bisection that drops every sub-interval the Lipschitz
+// bound clears (may_dip): a sliver of the solid thinner than a step. A
+// minimum within 0.01 abs_eps of zero is a touch of a zero-thickness sheet,
+// reported as a hit there. Depth-first, left first: the pending right halves
+// are contiguous, so only their right ends are kept.
+SDF_DEVICE bool march_find_dip(const SDF_PRIVATE RayField& rf, Ray ray, float s, float ta, float fa, float tb,
+                               float fb, float tc, float fc, const MarchSettings& ms,
                                SDF_PRIVATE MarchResult& result) {
-  const float g = 0.381966f;
-  float fa = field_eval(de_kind, prim, d, ray_at(ray, ta));
-  float x1 = ta + g * (tb - ta), x2 = tb - g * (tb - ta);
-  float f1 = s * field_eval(de_kind, prim, d, ray_at(ray, x1));
-  float f2 = s * field_eval(de_kind, prim, d, ray_at(ray, x2));
-  result.steps += 3;
-  for (int i = 0; i < 24 && tb - ta > ms.abs_eps; ++i) {
-    float fmin = fminf(f1, f2);
-    if (fmin < 0.0f) {
-      float tm = f1 < f2 ? x1 : x2;
-      march_refine(de_kind, prim, d, ray, s, ta, fa, tm, s * fmin, ms.abs_eps, result);
-      return true;
+  float stack_t[SDF_DIP_DEPTH], stack_f[SDF_DIP_DEPTH];
+  int depth = 0;
+  stack_t[depth] = tc;
+  stack_f[depth] = fc;
+  depth++;
+  float a = ta, f_a = fa, b = tb, f_b = fb;
+  for (int budget = SDF_DIP_BUDGET; budget > 0;) {
+    if (may_dip(f_a, f_b, b - a, ms.lipschitz) && b - a > ms.abs_eps) {
+      float m = 0.5f * (a + b);
+      float fm = s * ray_field_eval(rf, ray, m);
+      result.steps++;
+      budget--;
+      if (fm < 0.0f) {
+        march_refine(rf, ray, s, a, f_a, m, fm, ms, result);
+        return true;
+      }
+      if (fm <= 0.01f * ms.abs_eps) {
+        result.t = m;
+        result.t_err = b - a;
+        result.hit = true;
+        return true;
+      }
+      if (depth < SDF_DIP_DEPTH) {
+        stack_t[depth] = b;
+        stack_f[depth] = f_b;
+        depth++;
+        b = m;
+        f_b = fm;
+        continue;
+      }
     }
-    if (f1 < f2) {
-      tb = x2;
-      x2 = x1;
-      f2 = f1;
-      x1 = ta + g * (tb - ta);
-      f1 = s * field_eval(de_kind, prim, d, ray_at(ray, x1));
-    } else {
-      fa = s * f1;
-      ta = x1;
-      x1 = x2;
-      f1 = f2;
-      x2 = tb - g * (tb - ta);
-      f2 = s * field_eval(de_kind, prim, d, ray_at(ray, x2));
-    }
-    result.steps++;
-  }
-  float fmin = fminf(f1, f2);
-  // A touch: only at float precision (bare sheets; deeper dips are roots).
-  if (fmin < 0.0f || fmin <= 0.01f * ms.abs_eps) {
-    result.t = f1 < f2 ? x1 : x2;
-    result.t_err = tb - ta;
-    result.hit = true;
-    return true;
+    // [a, b] is clear (or cannot be split further): go on with the next one.
+    if (depth == 0) break;
+    a = b;
+    f_a = f_b;
+    depth--;
+    b = stack_t[depth];
+    f_b = stack_f[depth];
   }
   return false;
 }
 
-// First zero of F_i in [t0, t1]. The caller clips [t0, t1] to the region
-// that holds the primitive's zero set and to the ray's current closest hit.
-SDF_DEVICE MarchResult march_primitive(int de_kind, const SDF_GLOBAL PackedPrimitive& prim,
-                                       const DisplacementParams& d, Ray ray, float t0, float t1,
+// First zero of the field in [t0, t1]. The caller clips [t0, t1] to the
+// region that holds the primitive's zero set and to the ray's closest hit.
+SDF_DEVICE MarchResult march_ray_field(const SDF_PRIVATE RayField& rf, Ray ray, float t0, float t1,
                                        const MarchSettings& ms) {
   MarchResult result;
   result.t = t1;
@@ -106,7 +118,7 @@ SDF_DEVICE MarchResult march_primitive(int de_kind, const SDF_GLOBAL PackedPrimi
   result.steps = 1;
   result.hit = false;
   float t = t0;
-  float f = field_eval(de_kind, prim, d, ray_at(ray, t));
+  float f = ray_field_eval(rf, ray, t);
   if (f == 0.0f) {
     result.t = t;
     result.hit = true;
@@ -114,15 +126,14 @@ SDF_DEVICE MarchResult march_primitive(int de_kind, const SDF_GLOBAL PackedPrimi
   }
   // A ray that starts inside the solid (F < 0) looks for the way out.
   float s = f < 0.0f ? -1.0f : 1.0f;
-  float inv_l = 1.0f / ms.lipschitz;
+  StepRates rates = make_step_rates(rf, s, ms.lipschitz);
   float omega = ms.relax;
-  float t_prev = t, f_prev = f, radius_prev = s * f * inv_l;
-  float t_prev2 = t;
+  float t_prev = t, f_prev = f, radius_prev = forward_radius(rf, rates, t, s * f);
   while (result.steps < ms.max_steps) {
-    float radius = s * f * inv_l;  // no zero closer than this (Lipschitz bound)
-    // Over-relaxation is kept only while consecutive safe spheres overlap;
+    float radius = forward_radius(rf, rates, t, s * f);  // no zero closer ahead
+    // Over-relaxation is kept only while consecutive safe intervals overlap;
     // otherwise step back and go on unrelaxed, so no zero can be skipped.
-    if (omega > 1.0f && t > t_prev && radius_prev + radius < t - t_prev) {
+    if (omega > 1.0f && t > t_prev && radius_prev + backward_radius(rf, rates, t, s * f) < t - t_prev) {
       t = t_prev;
       f = f_prev;
       radius = radius_prev;
@@ -136,12 +147,11 @@ SDF_DEVICE MarchResult march_primitive(int de_kind, const SDF_GLOBAL PackedPrimi
     if (result.steps > 384) tol *= exp2f(float(result.steps - 384) * (1.0f / 32.0f));
     bool min_step = radius * omega < tol;
     float step = min_step ? tol : radius * omega;
-    t_prev2 = t_prev;
     t_prev = t;
     f_prev = f;
     radius_prev = radius;
-    t = fminf(t + step, t1);
-    f = field_eval(de_kind, prim, d, ray_at(ray, t));
+    t = min_f(t + step, t1);
+    f = ray_field_eval(rf, ray, t);
     result.steps++;
     if (s * f < 0.0f) {
       if (omega > 1.0f) {
@@ -151,17 +161,31 @@ SDF_DEVICE MarchResult march_primitive(int de_kind, const SDF_GLOBAL PackedPrimi
         omega = 1.0f;
         continue;
       }
-      march_refine(de_kind, prim, d, ray, s, t_prev, f_prev, t, f, ms.abs_eps, result);
+      march_refine(rf, ray, s, t_prev, s * f_prev, t, s * f, ms, result);
       return result;
     }
     // A minimum step can pass over a sliver of the solid thinner than the
-    // step (where the shell pinches, or at the end of the interval): when F
-    // rises after a minimum step, or the interval ends, look for the minimum
-    // over the last steps.
-    if (min_step && (s * f > s * f_prev || t >= t1)) {
-      float ta = t_prev > t_prev2 ? t_prev2 : t_prev;
-      if (march_find_dip(de_kind, prim, d, ray, s, ta, t, ms, result)) return result;
+    // step (where the shell pinches, or a grazing ray): search it unless the
+    // Lipschitz bound clears it. Every other step is safe by construction.
+    if (min_step && may_dip(s * f_prev, s * f, t - t_prev, ms.lipschitz)) {
+      float tm = 0.5f * (t_prev + t);
+      float fm = s * ray_field_eval(rf, ray, tm);
+      result.steps++;
+      if (fm < 0.0f) {
+        march_refine(rf, ray, s, t_prev, s * f_prev, tm, fm, ms, result);
+        return result;
+      }
+      if (march_find_dip(rf, ray, s, t_prev, s * f_prev, tm, fm, t, s * f, ms, result)) return result;
     }
   }
   return result;  // step cap: no hit reported
+}
+
+// The whole primitive's field (no core): the reference strategy, the sphere
+// and box estimators, and the tests.
+SDF_DEVICE MarchResult march_primitive(int de_kind, const SDF_GLOBAL PackedPrimitive& prim,
+                                       const DisplacementParams& d, Ray ray, float t0, float t1,
+                                       const MarchSettings& ms) {
+  RayField rf = make_ray_field(de_kind, &prim, d);
+  return march_ray_field(rf, ray, t0, t1, ms);
 }

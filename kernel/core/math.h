@@ -68,6 +68,11 @@ SDF_DEVICE float4 make_f4(float x, float y, float z, float w) { return float4(x,
 #endif
 
 SDF_DEVICE float saturate(float x) { return clamp(x, 0.0f, 1.0f); }
+// For operands that are never NaN (the march's hot path): one instruction on
+// every backend, where GCC keeps fminf / fmaxf as libm calls for their NaN rule.
+SDF_DEVICE float min_f(float a, float b) { return a < b ? a : b; }
+SDF_DEVICE float max_f(float a, float b) { return a > b ? a : b; }
+SDF_DEVICE float clamp_f(float x, float lo, float hi) { return min_f(max_f(x, lo), hi); }
 SDF_DEVICE float sqr(float x) { return x * x; }
 SDF_DEVICE float dot2(float3 a) { return dot(a, a); }
 SDF_DEVICE float max_component(float3 a) { return fmaxf(a.x, fmaxf(a.y, a.z)); }

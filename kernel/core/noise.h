@@ -146,9 +146,33 @@ SDF_DEVICE float gradient_noise_grad(float3 p, uint32_t seed, SDF_PRIVATE float3
   return clamp(n * SDF_NOISE_VALUE_SCALE, -1.0f, 1.0f);
 }
 
+// Corner c's term g_c . (u - c), with g_c from three hash bits.
+SDF_DEVICE float noise_corner_value(uint32_t h, float dx, float dy, float dz) {
+  return ((h & 1u) ? dx : -dx) + ((h & 2u) ? dy : -dy) + ((h & 4u) ? dz : -dz);
+}
+
+// The value alone, as the march needs it (the same sum as above, without the
+// gradient's arithmetic, which the compiler cannot always drop).
 SDF_DEVICE float gradient_noise(float3 p, uint32_t seed) {
-  float3 g;
-  return gradient_noise_grad(p, seed, g);
+  float ux, uy, uz;
+  int ix = noise_cell(p.x, ux), iy = noise_cell(p.y, uy), iz = noise_cell(p.z, uz);
+  uint32_t hs = noise_seed_hash(seed);
+  float wx = ux - 1.0f, wy = uy - 1.0f, wz = uz - 1.0f;
+  float va = noise_corner_value(noise_lattice_hash(hs, ix, iy, iz), ux, uy, uz);
+  float vb = noise_corner_value(noise_lattice_hash(hs, ix + 1, iy, iz), wx, uy, uz);
+  float vc = noise_corner_value(noise_lattice_hash(hs, ix, iy + 1, iz), ux, wy, uz);
+  float vd = noise_corner_value(noise_lattice_hash(hs, ix + 1, iy + 1, iz), wx, wy, uz);
+  float ve = noise_corner_value(noise_lattice_hash(hs, ix, iy, iz + 1), ux, uy, wz);
+  float vf = noise_corner_value(noise_lattice_hash(hs, ix + 1, iy, iz + 1), wx, uy, wz);
+  float vg = noise_corner_value(noise_lattice_hash(hs, ix, iy + 1, iz + 1), ux, wy, wz);
+  float vh = noise_corner_value(noise_lattice_hash(hs, ix + 1, iy + 1, iz + 1), wx, wy, wz);
+  float sx = noise_fade(ux), sy = noise_fade(uy), sz = noise_fade(uz);
+  // The same expanded interpolation as gradient_noise_grad: equal values.
+  float k1 = vb - va, k2 = vc - va, k3 = ve - va;
+  float k4 = va - vb - vc + vd, k5 = va - vc - ve + vg, k6 = va - vb - ve + vf;
+  float k7 = -va + vb + vc - vd + ve - vf - vg + vh;
+  float n = va + k1 * sx + k2 * sy + k3 * sz + k4 * sx * sy + k5 * sy * sz + k6 * sz * sx + k7 * sx * sy * sz;
+  return clamp_f(n * SDF_NOISE_VALUE_SCALE, -1.0f, 1.0f);
 }
 
 // --- cellular noise --------------------------------------------------------------

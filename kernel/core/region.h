@@ -23,9 +23,9 @@ SDF_DEVICE bool clip_ray_halfspace(Ray ray, float3 m, float c, SDF_PRIVATE float
   if (fabsf(denom) < 1e-30f) return dist >= 0.0f;
   float t = dist / denom;
   if (denom > 0.0f) {
-    t1 = fminf(t1, t);
+    t1 = min_f(t1, t);
   } else {
-    t0 = fmaxf(t0, t);
+    t0 = max_f(t0, t);
   }
   return t0 <= t1;
 }

@@ -14,6 +14,13 @@
 // union's first zero, and the piece holding the first zero finds it there.
 // Pieces barely overlap, so a ray marches each point of the shell about once
 // instead of once per triangle whose box holds it.
+//
+// Inside a piece's cone the owner's distance is the distance to the feature
+// itself: for a face the plane, for an edge (a, b) with p between the planes
+// perpendicular to it at a and b and (p - a).w <= 0 for the owner's inward
+// direction w, every point x of the owner has (p - q).(x - q) <= 0 with q the
+// projection of p onto the edge, so |p - x| >= |p - q|; for a vertex v with
+// (p - v).e <= 0 for the owner's two edges e at v, likewise |p - x| >= |p - v|.
 #pragma once
 #include "marcher.h"
 #include "region.h"
@@ -21,27 +28,92 @@
 #define SDF_PIECE_FACE 0
 #define SDF_PIECE_EDGE 1
 #define SDF_PIECE_VERTEX 2
+// ShellPiece::kind = SDF_PIECE_* | local << SDF_PIECE_LOCAL_SHIFT | flags.
+#define SDF_PIECE_KIND_MASK 3u
+#define SDF_PIECE_LOCAL_SHIFT 2  // owner's vertex k, or its edge (v_k, v_k+1)
+#define SDF_PIECE_LOCAL_MASK 3u
+#define SDF_PIECE_NO_CORE 16u    // owner too thin for a trusted plane: full DE everywhere
 
 // planes[first_plane] is the piece's slab: slab_lo <= dot(n, p) - c <= slab_hi.
-// The others (nx, ny, nz, c) are half-spaces dot(n, p) <= c. Tall pieces are
-// cut into layers along the slab, which share their planes: a layer's box is
-// much tighter than the whole piece's for faces seen obliquely.
+// The others (nx, ny, nz, c) are half-spaces dot(n, p) <= c, each pushed out
+// by the margin.
 struct ShellPiece {
   uint32_t owner;        // packed primitive whose field is marched
   uint32_t first_plane;  // slab plane, then the half-spaces
   uint32_t plane_count;  // including the slab plane
-  uint32_t kind;         // SDF_PIECE_*
+  uint32_t kind;         // see above
   float slab_lo, slab_hi;
 };
 
-// Clips [t0, t1] to the convex polytope; false when nothing is left.
-SDF_DEVICE bool clip_ray_planes(Ray ray, const SDF_GLOBAL float4* planes, uint32_t count, SDF_PRIVATE float& t0,
-                                SDF_PRIVATE float& t1) {
+// How far every piece is grown beyond its cone, so neighbours overlap by
+// more than float round-off.
+SDF_DEVICE float shell_piece_margin(const MarchSettings& ms) { return 4.0f * ms.abs_eps; }
+
+// Clips [t0, t1] to the convex polytope and [c0, c1] to the polytope with
+// every plane moved in by `shrink`; false when the first is empty.
+SDF_DEVICE bool clip_ray_planes(Ray ray, const SDF_GLOBAL float4* planes, uint32_t count, float shrink,
+                                SDF_PRIVATE float& t0, SDF_PRIVATE float& t1, SDF_PRIVATE float& c0,
+                                SDF_PRIVATE float& c1) {
   for (uint32_t i = 0; i < count; ++i) {
     float4 pl = planes[i];
-    if (!clip_ray_halfspace(ray, make_f3(pl.x, pl.y, pl.z), pl.w, t0, t1)) return false;
+    float3 m = make_f3(pl.x, pl.y, pl.z);
+    float denom = dot(m, ray.dir);
+    float dist = pl.w - dot(m, ray.origin);  // >= 0 where the origin is inside
+    if (fabsf(denom) < 1e-30f) {
+      if (dist < 0.0f) return false;
+      if (dist < shrink) c0 = SDF_FLT_MAX;
+      continue;
+    }
+    float t = dist / denom, tc = (dist - shrink) / denom;
+    if (denom > 0.0f) {
+      t1 = min_f(t1, t);
+      c1 = min_f(c1, tc);
+    } else {
+      t0 = max_f(t0, t);
+      c0 = max_f(c0, tc);
+    }
+    if (!(t0 <= t1)) return false;
   }
   return true;
+}
+
+// The owner's field on this ray, with the piece's feature distance inside
+// its core: the ray interval inside every half-space by a margin, where the
+// owner's closest point is on the feature (shell_piece proof above: the
+// half-spaces are the feature's normal cone).
+SDF_DEVICE RayField shell_piece_ray_field(int de_kind, const DisplacementParams& d,
+                                          const SDF_GLOBAL PackedPrimitive& prim, const SDF_GLOBAL ShellPiece& piece,
+                                          const SDF_GLOBAL float4* planes, float margin, Ray ray, float c0,
+                                          float c1) {
+  RayField rf = make_ray_field(de_kind, &prim, d);
+  uint32_t kind = piece.kind & SDF_PIECE_KIND_MASK;
+  if (de_kind != SDF_DE_TRIANGLE || (piece.kind & SDF_PIECE_NO_CORE) != 0u) return rf;
+  uint32_t k = (piece.kind >> SDF_PIECE_LOCAL_SHIFT) & SDF_PIECE_LOCAL_MASK;
+  float3 v[3] = {prim_v0(prim), prim_v1(prim), prim_v2(prim)};
+  if (kind == SDF_PIECE_FACE) {
+    // The slab plane is the face's plane, its normal towards this piece's side.
+    float4 slab = planes[0];
+    rf.feature = SDF_FEATURE_FACE;
+    rf.edge_planes = planes + 1;
+    rf.edge_margin = margin;
+    rf.axis = make_f3(slab.x, slab.y, slab.z);
+    rf.w = slab.w;
+    if (!clip_ray_halfspace(ray, -rf.axis, -(rf.w + margin), c0, c1)) return rf;
+    rf.slope_lo = rf.slope_hi = dot(rf.axis, ray.dir);
+  } else if (kind == SDF_PIECE_EDGE) {
+    rf.feature = SDF_FEATURE_EDGE;
+    rf.point = v[k];
+    rf.axis = normalize(v[(k + 1) % 3] - v[k]);
+    float along = dot(rf.axis, ray.dir);
+    rf.slope_hi = sqrtf(fmaxf(1.0f - along * along, 0.0f));
+    rf.slope_lo = -rf.slope_hi;
+  } else {
+    rf.feature = SDF_FEATURE_VERTEX;
+    rf.point = v[k];
+  }
+  rf.core_t0 = c0;
+  rf.core_t1 = c1;
+  return rf;
 }
 
 SDF_DEVICE MarchResult intersect_shell_piece(int de_kind, const DisplacementParams& d, const MarchSettings& ms,
@@ -58,8 +130,13 @@ SDF_DEVICE MarchResult intersect_shell_piece(int de_kind, const DisplacementPara
   float3 axis = make_f3(slab.x, slab.y, slab.z);
   if (!clip_ray_halfspace(ray, axis, slab.w + piece.slab_hi, t0, t1)) return miss;
   if (!clip_ray_halfspace(ray, -axis, -(slab.w + piece.slab_lo), t0, t1)) return miss;
-  if (!clip_ray_planes(ray, planes + piece.first_plane + 1, piece.plane_count - 1, t0, t1)) return miss;
-  MarchResult r = march_primitive(de_kind, prims[piece.owner], d, ray, t0, t1, ms);
+  float margin = shell_piece_margin(ms);
+  float c0 = t0, c1 = t1;
+  if (!clip_ray_planes(ray, planes + piece.first_plane + 1, piece.plane_count - 1, 2.0f * margin, t0, t1, c0, c1))
+    return miss;
+  RayField rf = shell_piece_ray_field(de_kind, d, prims[piece.owner], piece, planes + piece.first_plane, margin, ray,
+                                      c0, c1);
+  MarchResult r = march_ray_field(rf, ray, t0, t1, ms);
   if (r.hit && !(r.t > ray.tmin && r.t < ray.tmax)) r.hit = false;
   return r;
 }

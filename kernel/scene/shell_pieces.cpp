@@ -104,8 +104,14 @@ Topology weld(const std::vector<PackedPrimitive>& prims, const std::vector<uint3
   return t;
 }
 
+// ShellPiece::kind for a piece of `kind` whose feature is the owner's vertex
+// or edge `local`; slivers get no core (their distance is not the plane's).
+uint32_t piece_kind(uint32_t kind, uint32_t local, bool planar) {
+  return kind | (local << SDF_PIECE_LOCAL_SHIFT) | (planar ? 0u : SDF_PIECE_NO_CORE);
+}
+
 // Face piece: the right prism over the triangle, one half-slab per side.
-void add_face_pieces(const Topology& t, size_t tri, float rho, PieceWriter& w) {
+void add_face_pieces(const Topology& t, size_t tri, float rho, bool planar, PieceWriter& w) {
   float3 a = t.verts[t.tri_verts[tri * 3]], b = t.verts[t.tri_verts[tri * 3 + 1]],
          c = t.verts[t.tri_verts[tri * 3 + 2]];
   float3 n = normalize(cross(b - a, c - a));
@@ -117,14 +123,14 @@ void add_face_pieces(const Topology& t, size_t tri, float rho, PieceWriter& w) {
       float3 m = normalize(cross(q - p, n));  // outward, in the triangle's plane
       w.plane(m, p);
     }
-    w.finish_layers(t.owners[tri], SDF_PIECE_FACE, axis, {a, b, c}, {axis}, rho);
+    w.finish_layers(t.owners[tri], piece_kind(SDF_PIECE_FACE, 0, planar), axis, {a, b, c}, {axis}, rho);
   }
 }
 
 // Edge piece: points whose closest point is inside edge (a, b): directions
 // u perpendicular to the edge with u.w_k <= 0 for every incident triangle.
-void add_edge_piece(float3 a, float3 b, const std::vector<float3>& inward, uint32_t owner, float rho,
-                    PieceWriter& w) {
+void add_edge_piece(float3 a, float3 b, const std::vector<float3>& inward, uint32_t owner, uint32_t kind,
+                    float rho, PieceWriter& w) {
   float3 e = normalize(b - a);
   float3 x, y;
   make_basis(e, x, y);
@@ -174,7 +180,7 @@ void add_edge_piece(float3 a, float3 b, const std::vector<float3>& inward, uint3
   // holds the wedge cut at rho when the arc is under 180 degrees.
   if (!half_circle && dot(u1, m) > 0.5f) {
     // Arc under 120 degrees: the triangle of tangents bounds the sector.
-    w.finish_layers(owner, SDF_PIECE_EDGE, m, {a, b}, {u1, u2}, rho);
+    w.finish_layers(owner, kind, m, {a, b}, {u1, u2}, rho);
     return;
   }
   float3 side = cross(e, m);
@@ -183,11 +189,12 @@ void add_edge_piece(float3 a, float3 b, const std::vector<float3>& inward, uint3
   for (float3 end : {a, b})
     for (float sx : {-1.0f, 1.0f})
       for (float sm : {-1.0f, 1.0f}) w.point(end + side * (sx * rho) + m * (sm * rho));
-  w.finish(owner, SDF_PIECE_EDGE, m, a, -rho, rho);
+  w.finish(owner, kind, m, a, -rho, rho);
 }
 
 // Vertex piece: directions u with u.e_k <= 0 for every incident edge.
-void add_vertex_piece(float3 v, const std::vector<float3>& edges, uint32_t owner, float rho, PieceWriter& w) {
+void add_vertex_piece(float3 v, const std::vector<float3>& edges, uint32_t owner, uint32_t kind, float rho,
+                      PieceWriter& w) {
   std::vector<float3> rays;
   for (size_t k = 0; k < edges.size(); ++k)
     for (size_t l = k + 1; l < edges.size(); ++l) {
@@ -230,7 +237,7 @@ void add_vertex_piece(float3 v, const std::vector<float3>& edges, uint32_t owner
   }
   for (const float3& e : edges) w.plane(normalize(e), v);
   if (pointed && min_cos > 0.5f) {
-    w.finish_layers(owner, SDF_PIECE_VERTEX, m, {v}, rays, rho);
+    w.finish_layers(owner, kind, m, {v}, rays, rho);
     return;
   }
   const float3 axes[3] = {make_f3(1, 0, 0), make_f3(0, 1, 0), make_f3(0, 0, 1)};
@@ -240,7 +247,7 @@ void add_vertex_piece(float3 v, const std::vector<float3>& edges, uint32_t owner
   }
   w.point(v - make_f3(rho));
   w.point(v + make_f3(rho));
-  w.finish(owner, SDF_PIECE_VERTEX, axes[0], v, -rho, rho);
+  w.finish(owner, kind, axes[0], v, -rho, rho);
 }
 
 }  // namespace
@@ -252,38 +259,43 @@ ShellPieces build_shell_pieces(const std::vector<PackedPrimitive>& prims, const 
   PieceWriter writer(out, margin);
   size_t tris = t.owners.size();
   struct EdgeInfo {
-    uint32_t a, b, owner;
+    uint32_t a, b, owner, kind;
     std::vector<float3> inward;
   };
   std::unordered_map<uint64_t, size_t> edge_index;
   std::vector<EdgeInfo> edges;
   std::vector<std::vector<float3>> vertex_edges(t.verts.size());
-  std::vector<uint32_t> vertex_owner(t.verts.size(), UINT32_MAX);
+  std::vector<uint32_t> vertex_owner(t.verts.size(), UINT32_MAX), vertex_kind(t.verts.size(), 0);
   for (size_t tri = 0; tri < tris; ++tri) {
-    add_face_pieces(t, tri, rho, writer);
     const uint32_t* id = &t.tri_verts[tri * 3];
+    bool planar = triangle_is_planar(t.verts[id[0]], t.verts[id[1]], t.verts[id[2]]);
+    add_face_pieces(t, tri, rho, planar, writer);
     float3 n = normalize(cross(t.verts[id[1]] - t.verts[id[0]], t.verts[id[2]] - t.verts[id[0]]));
     for (int e = 0; e < 3; ++e) {
       uint32_t ia = id[e], ib = id[(e + 1) % 3], ic = id[(e + 2) % 3];
       uint32_t lo = std::min(ia, ib), hi = std::max(ia, ib);
       uint64_t key = (uint64_t(lo) << 32) | hi;
       auto it = edge_index.emplace(key, edges.size());
-      if (it.second) edges.push_back(EdgeInfo{lo, hi, t.owners[tri], {}});
+      if (it.second) edges.push_back(EdgeInfo{lo, hi, t.owners[tri], piece_kind(SDF_PIECE_EDGE, e, planar), {}});
       // Inward: in the triangle's plane, perpendicular to the edge, towards c.
       float3 dir = normalize(t.verts[hi] - t.verts[lo]);
       float3 in = normalize(cross(n, dir));
       if (dot(in, t.verts[ic] - t.verts[lo]) < 0.0f) in = -in;
       edges[it.first->second].inward.push_back(in);
-      if (vertex_owner[ia] == UINT32_MAX) vertex_owner[ia] = t.owners[tri];
+      if (vertex_owner[ia] == UINT32_MAX) {
+        vertex_owner[ia] = t.owners[tri];
+        vertex_kind[ia] = piece_kind(SDF_PIECE_VERTEX, e, planar);
+      }
     }
   }
   for (const EdgeInfo& e : edges) {
     vertex_edges[e.a].push_back(t.verts[e.b] - t.verts[e.a]);
     vertex_edges[e.b].push_back(t.verts[e.a] - t.verts[e.b]);
-    add_edge_piece(t.verts[e.a], t.verts[e.b], e.inward, e.owner, rho, writer);
+    add_edge_piece(t.verts[e.a], t.verts[e.b], e.inward, e.owner, e.kind, rho, writer);
   }
   for (size_t v = 0; v < t.verts.size(); ++v)
-    if (vertex_owner[v] != UINT32_MAX) add_vertex_piece(t.verts[v], vertex_edges[v], vertex_owner[v], rho, writer);
+    if (vertex_owner[v] != UINT32_MAX)
+      add_vertex_piece(t.verts[v], vertex_edges[v], vertex_owner[v], vertex_kind[v], rho, writer);
   return out;
 }
 

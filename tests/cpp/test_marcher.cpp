@@ -95,6 +95,7 @@ IntersectParams make_params(const DisplacementParams& d, int strategy) {
   ip.march.cone_fraction = 0.5f;
   ip.march.relax = strategy == SDF_STRATEGY_FAST ? 1.6f : 1.0f;
   ip.march.max_steps = 100000;
+  ip.march.any_hit = 0;
   return ip;
 }
 
@@ -204,7 +205,7 @@ TEST(Marcher, BareTriangleClosedForm) {
   // r = 0 and h = 0: the surface is the triangle; the closed form must hit it.
   DisplacementParams d = make_displacement(SDF_OP_NONE, 0.0f, 1.0f, 1, 2.0f, 0.5f, -1.0f, 0);
   PackedPrimitive prim = make_prim(make_f3(0, 0, 0), make_f3(1, 0, 0), make_f3(0, 1, 0));
-  IntersectParams ip{SDF_DE_TRIANGLE, SDF_STRATEGY_FAST, d, {1.0f, 1e-6f, 0.5f, 1.6f, 1000}};
+  IntersectParams ip{SDF_DE_TRIANGLE, SDF_STRATEGY_FAST, d, {1.0f, 1e-6f, 0.5f, 1.6f, 1000, 0}};
   MarchResult m = intersect_displaced_primitive(ip, prim, make_ray(make_f3(0.2f, 0.2f, 2.0f), make_f3(0, 0, -1), 0.0f, 10.0f));
   ASSERT_TRUE(m.hit);
   EXPECT_NEAR(m.t, 2.0f, 1e-6f);
@@ -216,7 +217,7 @@ TEST(Marcher, BareTriangleClosedForm) {
 TEST(Marcher, NeverBeyondClosestHit) {
   DisplacementParams d = make_displacement(SDF_OP_SINXYZ, 0.05f, 12.0f, 1, 2.0f, 0.5f, -1.0f, 0);
   PackedPrimitive prim = make_prim(make_f3(-1, -1, 0), make_f3(1, -1, 0), make_f3(0, 1, 0));
-  IntersectParams ip{SDF_DE_TRIANGLE, SDF_STRATEGY_FAST, d, {1.0f + d.lipschitz, 1e-6f, 0.5f, 1.6f, 100000}};
+  IntersectParams ip{SDF_DE_TRIANGLE, SDF_STRATEGY_FAST, d, {1.0f + d.lipschitz, 1e-6f, 0.5f, 1.6f, 100000, 0}};
   Ray ray = make_ray(make_f3(0.0f, 0.0f, 2.0f), make_f3(0, 0, -1), 0.0f, 10.0f);
   MarchResult first = intersect_displaced_primitive(ip, prim, ray);
   ASSERT_TRUE(first.hit);

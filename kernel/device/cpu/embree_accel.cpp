@@ -41,8 +41,10 @@ void triangle_bounds(const RTCBoundsFunctionArguments* args) {
   write_bounds(args->bounds_o, lo, hi);
 }
 
-MarchResult march_triangle(const EmbreeAccel::GeometryData* g, unsigned prim_id, Ray ray) {
-  return intersect_displaced_primitive(*g->params, g->prims[g->prim_index[prim_id]], ray);
+MarchResult march_triangle(const EmbreeAccel::GeometryData* g, unsigned prim_id, Ray ray, bool any_hit) {
+  IntersectParams ip = *g->params;
+  ip.march.any_hit = any_hit;
+  return intersect_displaced_primitive(ip, g->prims[g->prim_index[prim_id]], ray);
 }
 
 // Shell pieces (the fast path): precomputed boxes, the piece's own march.
@@ -52,13 +54,16 @@ void piece_bounds(const RTCBoundsFunctionArguments* args) {
   write_bounds(args->bounds_o, make_f3(b[0], b[1], b[2]), make_f3(b[3], b[4], b[5]));
 }
 
-MarchResult march_piece(const EmbreeAccel::GeometryData* g, unsigned prim_id, Ray ray) {
+MarchResult march_piece(const EmbreeAccel::GeometryData* g, unsigned prim_id, Ray ray, bool any_hit) {
   const IntersectParams& ip = *g->params;
-  return intersect_shell_piece(ip.de_kind, ip.disp, ip.march, g->prims, g->pieces->pieces[prim_id],
+  MarchSettings ms = ip.march;
+  ms.any_hit = any_hit;
+  return intersect_shell_piece(ip.de_kind, ip.disp, ms, g->prims, g->pieces->pieces[prim_id],
                                g->pieces->planes.data(), ray);
 }
 
-using MarchFn = MarchResult (*)(const EmbreeAccel::GeometryData*, unsigned, Ray);
+// any_hit: occlusion queries take the first bracketed zero unrefined.
+using MarchFn = MarchResult (*)(const EmbreeAccel::GeometryData*, unsigned, Ray, bool any_hit);
 
 // Embree's hit-reporting rules: only t in (tnear, tfar), then tfar = t and the
 // hit record. The normal is computed once for the closest hit, in intersect().
@@ -68,7 +73,7 @@ void intersect_callback(const RTCIntersectFunctionNArguments* args) {
   auto* g = static_cast<const EmbreeAccel::GeometryData*>(args->geometryUserPtr);
   auto* tc = reinterpret_cast<TraceContext*>(args->context);
   RTCRayHit* rh = reinterpret_cast<RTCRayHit*>(args->rayhit);
-  MarchResult r = March(g, args->primID, ray_from_embree(rh->ray, tc));
+  MarchResult r = March(g, args->primID, ray_from_embree(rh->ray, tc), false);
   tc->counters->intersect_calls++;
   tc->counters->march_steps += uint64_t(r.steps);
   if (!r.hit) return;
@@ -90,7 +95,7 @@ void occluded_callback(const RTCOccludedFunctionNArguments* args) {
   auto* g = static_cast<const EmbreeAccel::GeometryData*>(args->geometryUserPtr);
   auto* tc = reinterpret_cast<TraceContext*>(args->context);
   RTCRay* rr = reinterpret_cast<RTCRay*>(args->ray);
-  MarchResult r = March(g, args->primID, ray_from_embree(*rr, tc));
+  MarchResult r = March(g, args->primID, ray_from_embree(*rr, tc), true);
   tc->counters->intersect_calls++;
   tc->counters->march_steps += uint64_t(r.steps);
   if (r.hit) rr->tfar = -std::numeric_limits<float>::infinity();
@@ -134,6 +139,7 @@ MarchSettings default_march_settings(const Bounds& bounds, const DisplacementPar
   ms.cone_fraction = 0.1f;  // of the pixel footprint
   ms.relax = strategy == SDF_STRATEGY_FAST ? 1.6f : 1.0f;
   ms.max_steps = 1024;
+  ms.any_hit = 0;
   return ms;
 }
 
@@ -190,7 +196,7 @@ void EmbreeAccel::add_user_geometry(const std::vector<uint32_t>& prim_ids) {
 
 void EmbreeAccel::add_piece_geometry(const std::vector<uint32_t>& prim_ids) {
   float rho = params_.disp.offset + params_.disp.bound;
-  pieces_ = build_shell_pieces(packed_.prims, prim_ids, rho, 4.0f * params_.march.abs_eps);
+  pieces_ = build_shell_pieces(packed_.prims, prim_ids, rho, shell_piece_margin(params_.march));
   RTCGeometry geom = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_USER);
   GeometryData data;
   data.prims = packed_.prims.data();

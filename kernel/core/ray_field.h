@@ -1,0 +1,130 @@
+// One primitive's field F_i = DE_i - r + h restricted to one ray, prepared
+// once per intersection call so that a march step costs little:
+//   * h by value only (displacement_eval);
+//   * inside the piece's core, the ray interval where the owner triangle's
+//     closest point is known to lie on one feature (its face, one edge or one
+//     vertex: shell_piece.h), DE_i is the distance to that feature, which is
+//     a few flops instead of the whole triangle distance;
+//   * there the feature distance also has tight bounds on its slope along
+//     the ray, [slope_lo, slope_hi] inside [-1, 1], so the safe step is
+//     F / (Lip(h) - slope_lo) rather than F / (1 + Lip(h)): a ray that leaves
+//     a face faster than h can rise never needs a second step there.
+// Outside the core (and for the sphere and box estimators) nothing changes.
+#pragma once
+#include "field.h"
+
+#define SDF_FEATURE_NONE 0
+#define SDF_FEATURE_FACE 1    // DE = dot(axis, p) - w on the piece's side of the plane
+#define SDF_FEATURE_EDGE 2    // DE = distance to the line through point with unit direction axis
+#define SDF_FEATURE_VERTEX 3  // DE = |p - point|
+
+struct RayField {
+  int de_kind;
+  const SDF_GLOBAL PackedPrimitive* prim;
+  DisplacementParams d;
+  int feature;
+  float3 point, axis;
+  float w;
+  float core_t0, core_t1;    // empty when core_t0 > core_t1
+  float slope_lo, slope_hi;  // bounds of d DE / dt inside the core
+  // FACE: the owner's three edge planes (outward, pushed out by edge_margin),
+  // so that the distance outside the core needs no full triangle distance.
+  const SDF_GLOBAL float4* edge_planes;
+  float edge_margin;
+};
+
+// The whole-primitive field: no core.
+SDF_DEVICE RayField make_ray_field(int de_kind, const SDF_GLOBAL PackedPrimitive* prim,
+                                   const SDF_PRIVATE DisplacementParams& d) {
+  RayField rf;
+  rf.de_kind = de_kind;
+  rf.prim = prim;
+  rf.d = d;
+  rf.feature = SDF_FEATURE_NONE;
+  rf.point = make_f3(0.0f);
+  rf.axis = make_f3(0.0f);
+  rf.w = 0.0f;
+  rf.core_t0 = 1.0f;
+  rf.core_t1 = 0.0f;
+  rf.slope_lo = -1.0f;
+  rf.slope_hi = 1.0f;
+  rf.edge_planes = 0;
+  rf.edge_margin = 0.0f;
+  return rf;
+}
+
+SDF_DEVICE bool ray_field_in_core(const SDF_PRIVATE RayField& rf, float t) {
+  return t >= rf.core_t0 && t <= rf.core_t1;
+}
+
+// A face piece's owner distance anywhere: the plane's inside the prism over
+// the triangle, else the nearest edge among those p lies beyond (the closest
+// point of a triangle is on such an edge).
+SDF_DEVICE float face_piece_distance(const SDF_PRIVATE RayField& rf, float3 p) {
+  const SDF_GLOBAL PackedPrimitive& prim = *rf.prim;
+  float3 v[3] = {prim_v0(prim), prim_v1(prim), prim_v2(prim)};
+  float best2 = SDF_FLT_MAX;
+  for (int j = 0; j < 3; ++j) {
+    float4 pl = rf.edge_planes[j];
+    if (dot(make_f3(pl.x, pl.y, pl.z), p) > pl.w - rf.edge_margin)
+      best2 = min_f(best2, segment_dist2(p - v[j], v[(j + 1) % 3] - v[j]));
+  }
+  return best2 < SDF_FLT_MAX ? sqrtf(best2) : fabsf(dot(rf.axis, p) - rf.w);
+}
+
+SDF_DEVICE float ray_field_eval(const SDF_PRIVATE RayField& rf, Ray ray, float t) {
+  float3 p = ray_at(ray, t);
+  float de;
+  if (rf.feature != SDF_FEATURE_NONE && ray_field_in_core(rf, t)) {
+    if (rf.feature == SDF_FEATURE_FACE) {
+      de = dot(rf.axis, p) - rf.w;
+    } else {
+      float3 q = p - rf.point;
+      if (rf.feature == SDF_FEATURE_EDGE) q = q - rf.axis * dot(q, rf.axis);
+      de = length(q);
+    }
+  } else if (rf.feature == SDF_FEATURE_FACE) {
+    de = face_piece_distance(rf, p);
+  } else {
+    const SDF_GLOBAL PackedPrimitive& prim = *rf.prim;
+    de = de_eval(rf.de_kind, prim_v0(prim), prim_v1(prim), prim_v2(prim), p);
+  }
+  return de - rf.d.offset + displacement_eval(rf.d, p);
+}
+
+// Safe step lengths at t for |F| = a, forward and backward along the ray:
+// no zero of F lies closer. The rate bound is lip + 1 everywhere; in the
+// core it is lip minus the feature's slope in the direction F moves away
+// from zero (no bound needed where that rate is <= 0: F cannot reach zero
+// before the core ends).
+struct StepRates {
+  float inv_full;           // 1 / (1 + Lip(h))
+  float fwd_core, back_core;  // rates in the core (may be <= 0)
+};
+
+SDF_DEVICE StepRates make_step_rates(const SDF_PRIVATE RayField& rf, float s, float lipschitz) {
+  StepRates r;
+  float lip_h = lipschitz - 1.0f;
+  r.inv_full = 1.0f / lipschitz;
+  // For s = +1 F falls towards zero as DE falls: forward rate lip_h - slope_lo.
+  float down = lip_h - rf.slope_lo, up = lip_h + rf.slope_hi;
+  r.fwd_core = s > 0.0f ? down : up;
+  r.back_core = s > 0.0f ? up : down;
+  return r;
+}
+
+SDF_DEVICE float safe_radius(float a, float inv_full, float core_rate, float core_room, bool in_core) {
+  float full = a * inv_full;
+  if (!in_core) return full;
+  float core = core_rate > 0.0f ? a / core_rate : SDF_FLT_MAX;
+  return max_f(min_f(core, core_room), full);
+}
+
+SDF_DEVICE float forward_radius(const SDF_PRIVATE RayField& rf, const SDF_PRIVATE StepRates& r, float t, float a) {
+  return safe_radius(a, r.inv_full, r.fwd_core, rf.core_t1 - t, ray_field_in_core(rf, t));
+}
+
+SDF_DEVICE float backward_radius(const SDF_PRIVATE RayField& rf, const SDF_PRIVATE StepRates& r, float t,
+                                 float a) {
+  return safe_radius(a, r.inv_full, r.back_core, t - rf.core_t0, ray_field_in_core(rf, t));
+}
