@@ -52,6 +52,24 @@ SDF_DEVICE float3 octave_shift(uint32_t seed, int k) {
   return cell_jitter(h) * 64.0f;
 }
 
+// The per-octave constants, made once per render so that an evaluation
+// hashes only the noise cells' corners. count = 0: not made, computed on the fly.
+struct OctaveTable {
+  float3 shift[SDF_MAX_OCTAVES];
+  uint32_t seed_hash[SDF_MAX_OCTAVES];
+  int count;
+};
+
+SDF_DEVICE OctaveTable make_octave_table(const SDF_PRIVATE DisplacementParams& d) {
+  OctaveTable t;
+  t.count = displacement_octaves(d);
+  for (int k = 0; k < SDF_MAX_OCTAVES; ++k) {
+    t.shift[k] = octave_shift(d.seed, k);
+    t.seed_hash[k] = noise_seed_hash(octave_seed(d.seed, k));
+  }
+  return t;
+}
+
 // W = sum_k |w_k| and Q = sum_k |w_k| f_k / freq = sum_k |gain|^k lacunarity^k.
 SDF_DEVICE void octave_sums(const SDF_PRIVATE DisplacementParams& d, SDF_PRIVATE float& w_sum,
                             SDF_PRIVATE float& wf_sum) {
@@ -198,8 +216,10 @@ SDF_DEVICE float displacement_eval_grad(const SDF_PRIVATE DisplacementParams& d,
 }
 
 // h alone (the march's hot path): the same sums as displacement_eval_grad
-// without the gradients, which cost as much again.
-SDF_DEVICE float displacement_eval(const SDF_PRIVATE DisplacementParams& d, float3 p) {
+// without the gradients, which cost as much again. `octaves` may be null, or
+// make_octave_table(d).
+SDF_DEVICE float displacement_eval_with(const SDF_PRIVATE DisplacementParams& d,
+                                        const SDF_GLOBAL OctaveTable* octaves, float3 p) {
   float h = 0.0f, H = fabsf(d.scale);
   switch (d.op) {
     case SDF_OP_SINXYZ:
@@ -209,9 +229,12 @@ SDF_DEVICE float displacement_eval(const SDF_PRIVATE DisplacementParams& d, floa
     case SDF_OP_RIDGED: {
       bool ridged = d.op == SDF_OP_RIDGED;
       int n = displacement_octaves(d);
+      bool table = octaves != 0 && octaves->count == n;
       float w = 1.0f, f = d.freq, w_sum = 0.0f;
       for (int k = 0; k < n; ++k) {
-        float nk = gradient_noise(p * f + octave_shift(d.seed, k), octave_seed(d.seed, k));
+        float3 shift = table ? octaves->shift[k] : octave_shift(d.seed, k);
+        uint32_t hs = table ? octaves->seed_hash[k] : noise_seed_hash(octave_seed(d.seed, k));
+        float nk = gradient_noise_hashed(p * f + shift, hs);
         h += w * (ridged ? 2.0f * fabsf(nk) - 1.0f : nk);
         w_sum += fabsf(w);
         w *= d.gain;
@@ -226,7 +249,11 @@ SDF_DEVICE float displacement_eval(const SDF_PRIVATE DisplacementParams& d, floa
     default:
       break;
   }
-  return clamp_f(h, -H, H);
+  return clamp(h, -H, H);
+}
+
+SDF_DEVICE float displacement_eval(const SDF_PRIVATE DisplacementParams& d, float3 p) {
+  return displacement_eval_with(d, 0, p);
 }
 
 // --- range over a box --------------------------------------------------------------

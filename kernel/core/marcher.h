@@ -32,7 +32,7 @@ SDF_DEVICE void march_refine(const SDF_PRIVATE RayField& rf, Ray ray, float s, f
                              float fb, const MarchSettings& ms, SDF_PRIVATE MarchResult& result) {
   for (int i = 0; i < 40 && tb - ta > ms.abs_eps && !ms.any_hit; ++i) {
     // Regula falsi guarded towards the middle, so each step shrinks the bracket.
-    float w = clamp_f(fa / (fa - fb), 0.1f, 0.9f);
+    float w = clamp(fa / (fa - fb), 0.1f, 0.9f);
     float tm = ta + (tb - ta) * w;
     float fm = s * ray_field_eval(rf, ray, tm);
     result.steps++;

@@ -53,7 +53,9 @@ SDF_DEVICE float3 normalize(float3 a) {
 SDF_DEVICE float3 min(float3 a, float3 b) { return make_f3(fminf(a.x, b.x), fminf(a.y, b.y), fminf(a.z, b.z)); }
 SDF_DEVICE float3 max(float3 a, float3 b) { return make_f3(fmaxf(a.x, b.x), fmaxf(a.y, b.y), fmaxf(a.z, b.z)); }
 SDF_DEVICE float3 abs(float3 a) { return make_f3(fabsf(a.x), fabsf(a.y), fabsf(a.z)); }
-SDF_DEVICE float clamp(float x, float lo, float hi) { return fminf(fmaxf(x, lo), hi); }
+// lo and hi must not be NaN; a NaN x gives lo, as fminf(fmaxf(x, lo), hi)
+// would, without GCC's libm calls for those.
+SDF_DEVICE float clamp(float x, float lo, float hi) { return x > lo ? (x < hi ? x : hi) : lo; }
 SDF_DEVICE float mix(float a, float b, float t) { return a + (b - a) * t; }
 SDF_DEVICE float3 mix(float3 a, float3 b, float t) { return a + (b - a) * t; }
 #else
@@ -67,12 +69,11 @@ SDF_DEVICE float4 make_f4(float x, float y, float z, float w) { return float4(x,
 #define fabsf metal::fabs
 #endif
 
-SDF_DEVICE float saturate(float x) { return clamp(x, 0.0f, 1.0f); }
 // For operands that are never NaN (the march's hot path): one instruction on
 // every backend, where GCC keeps fminf / fmaxf as libm calls for their NaN rule.
 SDF_DEVICE float min_f(float a, float b) { return a < b ? a : b; }
 SDF_DEVICE float max_f(float a, float b) { return a > b ? a : b; }
-SDF_DEVICE float clamp_f(float x, float lo, float hi) { return min_f(max_f(x, lo), hi); }
+SDF_DEVICE float saturate(float x) { return clamp(x, 0.0f, 1.0f); }
 SDF_DEVICE float sqr(float x) { return x * x; }
 SDF_DEVICE float dot2(float3 a) { return dot(a, a); }
 SDF_DEVICE float max_component(float3 a) { return fmaxf(a.x, fmaxf(a.y, a.z)); }

@@ -152,11 +152,11 @@ SDF_DEVICE float noise_corner_value(uint32_t h, float dx, float dy, float dz) {
 }
 
 // The value alone, as the march needs it (the same sum as above, without the
-// gradient's arithmetic, which the compiler cannot always drop).
-SDF_DEVICE float gradient_noise(float3 p, uint32_t seed) {
+// gradient's arithmetic, which the compiler cannot always drop), for a seed
+// already hashed by noise_seed_hash.
+SDF_DEVICE float gradient_noise_hashed(float3 p, uint32_t hs) {
   float ux, uy, uz;
   int ix = noise_cell(p.x, ux), iy = noise_cell(p.y, uy), iz = noise_cell(p.z, uz);
-  uint32_t hs = noise_seed_hash(seed);
   float wx = ux - 1.0f, wy = uy - 1.0f, wz = uz - 1.0f;
   float va = noise_corner_value(noise_lattice_hash(hs, ix, iy, iz), ux, uy, uz);
   float vb = noise_corner_value(noise_lattice_hash(hs, ix + 1, iy, iz), wx, uy, uz);
@@ -172,8 +172,10 @@ SDF_DEVICE float gradient_noise(float3 p, uint32_t seed) {
   float k4 = va - vb - vc + vd, k5 = va - vc - ve + vg, k6 = va - vb - ve + vf;
   float k7 = -va + vb + vc - vd + ve - vf - vg + vh;
   float n = va + k1 * sx + k2 * sy + k3 * sz + k4 * sx * sy + k5 * sy * sz + k6 * sz * sx + k7 * sx * sy * sz;
-  return clamp_f(n * SDF_NOISE_VALUE_SCALE, -1.0f, 1.0f);
+  return clamp(n * SDF_NOISE_VALUE_SCALE, -1.0f, 1.0f);
 }
+
+SDF_DEVICE float gradient_noise(float3 p, uint32_t seed) { return gradient_noise_hashed(p, noise_seed_hash(seed)); }
 
 // --- cellular noise --------------------------------------------------------------
 //

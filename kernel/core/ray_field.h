@@ -31,6 +31,7 @@ struct RayField {
   // so that the distance outside the core needs no full triangle distance.
   const SDF_GLOBAL float4* edge_planes;
   float edge_margin;
+  const SDF_GLOBAL OctaveTable* octaves;  // null: computed per evaluation
 };
 
 // The whole-primitive field: no core.
@@ -50,6 +51,7 @@ SDF_DEVICE RayField make_ray_field(int de_kind, const SDF_GLOBAL PackedPrimitive
   rf.slope_hi = 1.0f;
   rf.edge_planes = 0;
   rf.edge_margin = 0.0f;
+  rf.octaves = 0;
   return rf;
 }
 
@@ -89,7 +91,7 @@ SDF_DEVICE float ray_field_eval(const SDF_PRIVATE RayField& rf, Ray ray, float t
     const SDF_GLOBAL PackedPrimitive& prim = *rf.prim;
     de = de_eval(rf.de_kind, prim_v0(prim), prim_v1(prim), prim_v2(prim), p);
   }
-  return de - rf.d.offset + displacement_eval(rf.d, p);
+  return de - rf.d.offset + displacement_eval_with(rf.d, rf.octaves, p);
 }
 
 // Safe step lengths at t for |F| = a, forward and backward along the ray:

@@ -116,7 +116,8 @@ SDF_DEVICE RayField shell_piece_ray_field(int de_kind, const DisplacementParams&
   return rf;
 }
 
-SDF_DEVICE MarchResult intersect_shell_piece(int de_kind, const DisplacementParams& d, const MarchSettings& ms,
+SDF_DEVICE MarchResult intersect_shell_piece(int de_kind, const DisplacementParams& d,
+                                             const SDF_GLOBAL OctaveTable* octaves, const MarchSettings& ms,
                                              const SDF_GLOBAL PackedPrimitive* prims,
                                              const SDF_GLOBAL ShellPiece& piece, const SDF_GLOBAL float4* planes,
                                              Ray ray) {
@@ -136,6 +137,7 @@ SDF_DEVICE MarchResult intersect_shell_piece(int de_kind, const DisplacementPara
     return miss;
   RayField rf = shell_piece_ray_field(de_kind, d, prims[piece.owner], piece, planes + piece.first_plane, margin, ray,
                                       c0, c1);
+  rf.octaves = octaves;
   MarchResult r = march_ray_field(rf, ray, t0, t1, ms);
   if (r.hit && !(r.t > ray.tmin && r.t < ray.tmax)) r.hit = false;
   return r;

@@ -58,7 +58,7 @@ MarchResult march_piece(const EmbreeAccel::GeometryData* g, unsigned prim_id, Ra
   const IntersectParams& ip = *g->params;
   MarchSettings ms = ip.march;
   ms.any_hit = any_hit;
-  return intersect_shell_piece(ip.de_kind, ip.disp, ms, g->prims, g->pieces->pieces[prim_id],
+  return intersect_shell_piece(ip.de_kind, ip.disp, g->octaves, ms, g->prims, g->pieces->pieces[prim_id],
                                g->pieces->planes.data(), ray);
 }
 
@@ -144,7 +144,7 @@ MarchSettings default_march_settings(const Bounds& bounds, const DisplacementPar
 }
 
 EmbreeAccel::EmbreeAccel(const PackedScene& packed, RenderMode mode, const IntersectParams& params)
-    : packed_(packed), mode_(mode), params_(params) {
+    : packed_(packed), mode_(mode), params_(params), octaves_(make_octave_table(params.disp)) {
   device_ = rtcNewDevice(nullptr);
   if (!device_) throw std::runtime_error("Embree: cannot create a device (error " +
                                          std::to_string(int(rtcGetDeviceError(nullptr))) + ")");
@@ -202,6 +202,7 @@ void EmbreeAccel::add_piece_geometry(const std::vector<uint32_t>& prim_ids) {
   data.prims = packed_.prims.data();
   data.params = &params_;
   data.pieces = &pieces_;
+  data.octaves = &octaves_;
   geometries_.push_back(std::move(data));
   geometry_displaced_.push_back(true);
   rtcSetGeometryUserPrimitiveCount(geom, unsigned(pieces_.pieces.size()));

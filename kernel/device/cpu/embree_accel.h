@@ -50,6 +50,7 @@ class EmbreeAccel {
     std::vector<uint32_t> prim_index;  // Embree primID -> packed primitive index
     const IntersectParams* params = nullptr;
     const ShellPieces* pieces = nullptr;  // shell-piece geometry: primID -> piece
+    const OctaveTable* octaves = nullptr;  // the noise octaves' constants (fast path)
   };
 
  private:
@@ -68,6 +69,7 @@ class EmbreeAccel {
   std::vector<float> triangle_vertices_;  // all native-triangle vertices, xyz + padding
   std::vector<uint32_t> triangle_indices_;
   ShellPieces pieces_;
+  OctaveTable octaves_;
   std::atomic<int64_t> device_bytes_{0};
   size_t bvh_bytes_ = 0;
 };
