@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages SDF Displace needs, only those missing.
-# Usage: scripts/install-deps.sh [--with-blender] [--with-fuzz]
+# Usage: scripts/install-deps.sh [--with-blender] [--with-valgrind] [--with-fuzz]
 set -euo pipefail
 
 packages=(cmake ninja-build g++ pkg-config
@@ -10,6 +10,7 @@ packages=(cmake ninja-build g++ pkg-config
 for arg in "$@"; do
   case "$arg" in
     --with-blender) packages+=(blender) ;;
+    --with-valgrind) packages+=(valgrind) ;;  # the leak test (ctest -L leak)
     --with-fuzz) packages+=(clang libclang-rt-14-dev) ;;
     *) echo "install-deps.sh: unknown option '$arg'" >&2; exit 2 ;;
   esac

@@ -16,3 +16,17 @@ if(SDF_BLENDER_EXECUTABLE)
   add_test(NAME python_blender COMMAND ${pytest} ${CMAKE_CURRENT_SOURCE_DIR}/test_blender.py)
   set_tests_properties(python_blender PROPERTIES LABELS "python;blender" TIMEOUT 300 ENVIRONMENT "${python_env}")
 endif()
+
+# Valgrind memcheck over 100 renders in one Python process (valgrind_leaks.py):
+# zero "definitely lost" bytes allocated through the module. Label leak.
+find_program(SDF_VALGRIND valgrind)
+if(SDF_VALGRIND)
+  add_library(valgrind_hwy_shim SHARED valgrind_hwy_shim.cpp)
+  add_test(NAME python_valgrind_leaks
+    COMMAND ${SDF_PYTHON_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/valgrind_leaks.py --renders 100
+      --preload $<TARGET_FILE:valgrind_hwy_shim>)
+  set_tests_properties(python_valgrind_leaks PROPERTIES LABELS "python;leak" TIMEOUT 600
+    ENVIRONMENT "${python_env}")
+else()
+  message(WARNING "valgrind not found: the leak test python_valgrind_leaks is not registered")
+endif()
