@@ -103,6 +103,10 @@ SDF_DEVICE float3 decode_rgb9e5(uint32_t v) {
 SDF_DEVICE float3 prim_v0(const SDF_GLOBAL PackedPrimitive& p) { return make_f3(p.v0[0], p.v0[1], p.v0[2]); }
 SDF_DEVICE float3 prim_v1(const SDF_GLOBAL PackedPrimitive& p) { return make_f3(p.v1[0], p.v1[1], p.v1[2]); }
 SDF_DEVICE float3 prim_v2(const SDF_GLOBAL PackedPrimitive& p) { return make_f3(p.v2[0], p.v2[1], p.v2[2]); }
+// Vertex k in 0..2.
+SDF_DEVICE float3 prim_vertex(const SDF_GLOBAL PackedPrimitive& p, uint32_t k) {
+  return k == 0u ? prim_v0(p) : (k == 1u ? prim_v1(p) : prim_v2(p));
+}
 SDF_DEVICE float prim_roughness(const SDF_GLOBAL PackedPrimitive& p) { return unorm16_to_float(p.rough_metal); }
 SDF_DEVICE float prim_metallic(const SDF_GLOBAL PackedPrimitive& p) { return unorm16_to_float(p.rough_metal >> 16); }
 SDF_DEVICE float3 prim_base_color(const SDF_GLOBAL PackedPrimitive& p) { return decode_color_srgb8(p.base_color); }

@@ -34,28 +34,37 @@
 #define SDF_PIECE_LOCAL_MASK 3u
 #define SDF_PIECE_NO_CORE 16u    // owner too thin for a trusted plane: full DE everywhere
 
-// planes[first_plane] is the piece's slab: slab_lo <= dot(n, p) - c <= slab_hi.
-// The others (nx, ny, nz, c) are half-spaces dot(n, p) <= c, each pushed out
-// by the margin.
+// Plane 0 (nx, ny, nz, c) is the piece's slab: slab_lo <= dot(n, p) - c <= slab_hi.
+// The others are half-spaces dot(n, p) <= c, each pushed out by the margin.
+// The first SDF_PIECE_INLINE_PLANES live in the piece, so that a face piece
+// (slab and three edge planes), most of the pieces, is read in one go; the
+// rest are more[more_planes ...] in a shared array.
+#define SDF_PIECE_INLINE_PLANES 4
 struct ShellPiece {
+  float4 planes[SDF_PIECE_INLINE_PLANES];
   uint32_t owner;        // packed primitive whose field is marched
-  uint32_t first_plane;  // slab plane, then the half-spaces
+  uint32_t more_planes;  // index of plane SDF_PIECE_INLINE_PLANES in the shared array
   uint32_t plane_count;  // including the slab plane
   uint32_t kind;         // see above
   float slab_lo, slab_hi;
+  float pad[2];
 };
+
+SDF_DEVICE float4 piece_plane(const SDF_GLOBAL ShellPiece& piece, const SDF_GLOBAL float4* more, uint32_t i) {
+  return i < SDF_PIECE_INLINE_PLANES ? piece.planes[i] : more[piece.more_planes + i - SDF_PIECE_INLINE_PLANES];
+}
 
 // How far every piece is grown beyond its cone, so neighbours overlap by
 // more than float round-off.
 SDF_DEVICE float shell_piece_margin(const MarchSettings& ms) { return 4.0f * ms.abs_eps; }
 
-// Clips [t0, t1] to the convex polytope and [c0, c1] to the polytope with
-// every plane moved in by `shrink`; false when the first is empty.
-SDF_DEVICE bool clip_ray_planes(Ray ray, const SDF_GLOBAL float4* planes, uint32_t count, float shrink,
-                                SDF_PRIVATE float& t0, SDF_PRIVATE float& t1, SDF_PRIVATE float& c0,
+// Clips [t0, t1] to the piece's half-spaces and [c0, c1] to them moved in by
+// `shrink`; false when the first is empty.
+SDF_DEVICE bool clip_ray_planes(Ray ray, const SDF_GLOBAL ShellPiece& piece, const SDF_GLOBAL float4* more,
+                                float shrink, SDF_PRIVATE float& t0, SDF_PRIVATE float& t1, SDF_PRIVATE float& c0,
                                 SDF_PRIVATE float& c1) {
-  for (uint32_t i = 0; i < count; ++i) {
-    float4 pl = planes[i];
+  for (uint32_t i = 1; i < piece.plane_count; ++i) {
+    float4 pl = piece_plane(piece, more, i);
     float3 m = make_f3(pl.x, pl.y, pl.z);
     float denom = dot(m, ray.dir);
     float dist = pl.w - dot(m, ray.origin);  // >= 0 where the origin is inside
@@ -83,18 +92,16 @@ SDF_DEVICE bool clip_ray_planes(Ray ray, const SDF_GLOBAL float4* planes, uint32
 // half-spaces are the feature's normal cone).
 SDF_DEVICE RayField shell_piece_ray_field(int de_kind, const DisplacementParams& d,
                                           const SDF_GLOBAL PackedPrimitive& prim, const SDF_GLOBAL ShellPiece& piece,
-                                          const SDF_GLOBAL float4* planes, float margin, Ray ray, float c0,
-                                          float c1) {
+                                          float margin, Ray ray, float c0, float c1) {
   RayField rf = make_ray_field(de_kind, &prim, d);
   uint32_t kind = piece.kind & SDF_PIECE_KIND_MASK;
   if (de_kind != SDF_DE_TRIANGLE || (piece.kind & SDF_PIECE_NO_CORE) != 0u) return rf;
   uint32_t k = (piece.kind >> SDF_PIECE_LOCAL_SHIFT) & SDF_PIECE_LOCAL_MASK;
-  float3 v[3] = {prim_v0(prim), prim_v1(prim), prim_v2(prim)};
   if (kind == SDF_PIECE_FACE) {
     // The slab plane is the face's plane, its normal towards this piece's side.
-    float4 slab = planes[0];
+    float4 slab = piece.planes[0];
     rf.feature = SDF_FEATURE_FACE;
-    rf.edge_planes = planes + 1;
+    rf.edge_planes = piece.planes + 1;  // a face piece's planes are all inline
     rf.edge_margin = margin;
     rf.axis = make_f3(slab.x, slab.y, slab.z);
     rf.w = slab.w;
@@ -102,14 +109,14 @@ SDF_DEVICE RayField shell_piece_ray_field(int de_kind, const DisplacementParams&
     rf.slope_lo = rf.slope_hi = dot(rf.axis, ray.dir);
   } else if (kind == SDF_PIECE_EDGE) {
     rf.feature = SDF_FEATURE_EDGE;
-    rf.point = v[k];
-    rf.axis = normalize(v[(k + 1) % 3] - v[k]);
+    rf.point = prim_vertex(prim, k);
+    rf.axis = normalize(prim_vertex(prim, (k + 1u) % 3u) - rf.point);
     float along = dot(rf.axis, ray.dir);
     rf.slope_hi = sqrtf(fmaxf(1.0f - along * along, 0.0f));
     rf.slope_lo = -rf.slope_hi;
   } else {
     rf.feature = SDF_FEATURE_VERTEX;
-    rf.point = v[k];
+    rf.point = prim_vertex(prim, k);
   }
   rf.core_t0 = c0;
   rf.core_t1 = c1;
@@ -119,7 +126,7 @@ SDF_DEVICE RayField shell_piece_ray_field(int de_kind, const DisplacementParams&
 SDF_DEVICE MarchResult intersect_shell_piece(int de_kind, const DisplacementParams& d,
                                              const SDF_GLOBAL OctaveTable* octaves, const MarchSettings& ms,
                                              const SDF_GLOBAL PackedPrimitive* prims,
-                                             const SDF_GLOBAL ShellPiece& piece, const SDF_GLOBAL float4* planes,
+                                             const SDF_GLOBAL ShellPiece& piece, const SDF_GLOBAL float4* more,
                                              Ray ray) {
   MarchResult miss;
   miss.hit = false;
@@ -127,16 +134,14 @@ SDF_DEVICE MarchResult intersect_shell_piece(int de_kind, const DisplacementPara
   miss.t_err = 0.0f;
   miss.steps = 0;
   float t0 = ray.tmin, t1 = ray.tmax;
-  float4 slab = planes[piece.first_plane];
+  float4 slab = piece.planes[0];
   float3 axis = make_f3(slab.x, slab.y, slab.z);
   if (!clip_ray_halfspace(ray, axis, slab.w + piece.slab_hi, t0, t1)) return miss;
   if (!clip_ray_halfspace(ray, -axis, -(slab.w + piece.slab_lo), t0, t1)) return miss;
   float margin = shell_piece_margin(ms);
   float c0 = t0, c1 = t1;
-  if (!clip_ray_planes(ray, planes + piece.first_plane + 1, piece.plane_count - 1, 2.0f * margin, t0, t1, c0, c1))
-    return miss;
-  RayField rf = shell_piece_ray_field(de_kind, d, prims[piece.owner], piece, planes + piece.first_plane, margin, ray,
-                                      c0, c1);
+  if (!clip_ray_planes(ray, piece, more, 2.0f * margin, t0, t1, c0, c1)) return miss;
+  RayField rf = shell_piece_ray_field(de_kind, d, prims[piece.owner], piece, margin, ray, c0, c1);
   rf.octaves = octaves;
   MarchResult r = march_ray_field(rf, ray, t0, t1, ms);
   if (r.hit && !(r.t > ray.tmin && r.t < ray.tmax)) r.hit = false;

@@ -37,8 +37,8 @@ class PieceWriter {
 
   // One piece: slab lo <= axis.(p - origin) <= hi, its box from point().
   void finish(uint32_t owner, uint32_t kind, float3 axis, float3 origin, float lo, float hi) {
-    uint32_t first = flush_planes(axis, origin);
-    push_piece(owner, kind, first, lo, hi, box_);
+    flush_planes(axis, origin);
+    push_piece(owner, kind, lo, hi, box_);
     box_ = Bounds();
   }
 
@@ -47,36 +47,47 @@ class PieceWriter {
   // ray, so a layer's box is the box of its two end sections.
   void finish_layers(uint32_t owner, uint32_t kind, float3 axis, const std::vector<float3>& apexes,
                      const std::vector<float3>& rays, float rho) {
-    uint32_t first = flush_planes(axis, apexes[0]);
+    flush_planes(axis, apexes[0]);
     for (int j = 0; j < kLayers; ++j) {
       float l0 = rho * float(j) / float(kLayers), l1 = rho * float(j + 1) / float(kLayers);
       Bounds b;
       for (const float3& a : apexes)
         for (const float3& r : rays)
           for (float l : {l0, l1}) b.grow(a + r * (l / dot(r, axis)));
-      push_piece(owner, kind, first, l0, l1, b);
+      push_piece(owner, kind, l0, l1, b);
     }
     box_ = Bounds();
   }
 
  private:
-  uint32_t flush_planes(float3 axis, float3 origin) {
-    uint32_t first = uint32_t(out_.planes.size());
-    out_.planes.push_back(make_f4(axis.x, axis.y, axis.z, dot(axis, origin)));
-    out_.planes.insert(out_.planes.end(), planes_.begin(), planes_.end());
+  // The piece's plane list: its slab plane, then the half-spaces.
+  void flush_planes(float3 axis, float3 origin) {
+    piece_planes_.assign(1, make_f4(axis.x, axis.y, axis.z, dot(axis, origin)));
+    piece_planes_.insert(piece_planes_.end(), planes_.begin(), planes_.end());
     planes_.clear();
-    return first;
   }
-  void push_piece(uint32_t owner, uint32_t kind, uint32_t first, float lo, float hi, const Bounds& b) {
-    uint32_t count = uint32_t(out_.planes.size()) - first;
-    out_.pieces.push_back(ShellPiece{owner, first, count, kind, lo - margin_, hi + margin_});
+  // The first planes go inline with the piece (one read for a face piece),
+  // the rest to the shared array.
+  void push_piece(uint32_t owner, uint32_t kind, float lo, float hi, const Bounds& b) {
+    ShellPiece p{};
+    p.owner = owner;
+    p.kind = kind;
+    p.plane_count = uint32_t(piece_planes_.size());
+    p.more_planes = uint32_t(out_.planes.size());
+    p.slab_lo = lo - margin_;
+    p.slab_hi = hi + margin_;
+    for (size_t i = 0; i < piece_planes_.size(); ++i) {
+      if (i < SDF_PIECE_INLINE_PLANES) p.planes[i] = piece_planes_[i];
+      else out_.planes.push_back(piece_planes_[i]);
+    }
+    out_.pieces.push_back(p);
     float3 blo = b.lo - make_f3(margin_), bhi = b.hi + make_f3(margin_);
     out_.bounds.insert(out_.bounds.end(), {blo.x, blo.y, blo.z, bhi.x, bhi.y, bhi.z});
   }
 
   ShellPieces& out_;
   float margin_;
-  std::vector<float4> planes_;
+  std::vector<float4> planes_, piece_planes_;
   Bounds box_;
 };
 

@@ -11,7 +11,7 @@ namespace sdf {
 
 struct ShellPieces {
   std::vector<ShellPiece> pieces;
-  std::vector<float4> planes;
+  std::vector<float4> planes;  // half-spaces beyond each piece's inline ones
   std::vector<float> bounds;  // 6 floats per piece: lo xyz, hi xyz
   size_t bytes() const {
     return pieces.size() * sizeof(ShellPiece) + planes.size() * sizeof(float4) + bounds.size() * sizeof(float);
