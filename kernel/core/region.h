@@ -30,6 +30,17 @@ SDF_DEVICE bool clip_ray_halfspace(Ray ray, float3 m, float c, SDF_PRIVATE float
   return t0 <= t1;
 }
 
+// Clips [t0, t1] to the slab lo <= dot(m, x) <= hi; one division for both planes.
+SDF_DEVICE bool clip_ray_slab(Ray ray, float3 m, float lo, float hi, SDF_PRIVATE float& t0, SDF_PRIVATE float& t1) {
+  float denom = dot(m, ray.dir), at = dot(m, ray.origin);
+  if (fabsf(denom) < 1e-30f) return at >= lo && at <= hi && t0 <= t1;
+  float inv = 1.0f / denom;
+  float ta = (lo - at) * inv, tb = (hi - at) * inv;
+  t0 = max_f(t0, min_f(ta, tb));
+  t1 = min_f(t1, max_f(ta, tb));
+  return t0 <= t1;
+}
+
 // Every point within distance rho of triangle (a, b, c) lies in the prism
 // bounded by the triangle's plane offset by +-rho and its three edge planes
 // pushed out by rho: the Minkowski sum of the triangle and a ball is convex

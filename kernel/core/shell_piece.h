@@ -73,7 +73,8 @@ SDF_DEVICE bool clip_ray_planes(Ray ray, const SDF_GLOBAL ShellPiece& piece, con
       if (dist < shrink) c0 = SDF_FLT_MAX;
       continue;
     }
-    float t = dist / denom, tc = (dist - shrink) / denom;
+    float inv = 1.0f / denom;
+    float t = dist * inv, tc = t - shrink * inv;
     if (denom > 0.0f) {
       t1 = min_f(t1, t);
       c1 = min_f(c1, tc);
@@ -135,9 +136,8 @@ SDF_DEVICE MarchResult intersect_shell_piece(int de_kind, const DisplacementPara
   miss.steps = 0;
   float t0 = ray.tmin, t1 = ray.tmax;
   float4 slab = piece.planes[0];
-  float3 axis = make_f3(slab.x, slab.y, slab.z);
-  if (!clip_ray_halfspace(ray, axis, slab.w + piece.slab_hi, t0, t1)) return miss;
-  if (!clip_ray_halfspace(ray, -axis, -(slab.w + piece.slab_lo), t0, t1)) return miss;
+  if (!clip_ray_slab(ray, make_f3(slab.x, slab.y, slab.z), slab.w + piece.slab_lo, slab.w + piece.slab_hi, t0, t1))
+    return miss;
   float margin = shell_piece_margin(ms);
   float c0 = t0, c1 = t1;
   if (!clip_ray_planes(ray, piece, more, 2.0f * margin, t0, t1, c0, c1)) return miss;
