@@ -3,13 +3,13 @@ BUILD ?= build
 JOBS ?= $(shell nproc)
 CMAKE_FLAGS ?= -G Ninja -DCMAKE_BUILD_TYPE=Release -DPython_EXECUTABLE=/usr/bin/python3
 
-.PHONY: deps deps-test configure build demo test test-asan bench clean fuzz
+.PHONY: deps deps-test configure build demo test test-asan bench clean fuzz fuzz-build fuzz-jpeg
 
 deps:
 	scripts/install-deps.sh
 
 deps-test:
-	scripts/install-deps.sh --with-blender
+	scripts/install-deps.sh --with-blender --with-valgrind
 
 configure:
 	cmake -S . -B $(BUILD) $(CMAKE_FLAGS)
@@ -55,16 +55,25 @@ clean:
 # libFuzzer run of the scene loader for FUZZ_SECONDS (clang-14, ASan + UBSan),
 # seeded with ../shared/data/models/*.glb and the tests/data/bad corpus. The
 # corpus grows in $(FUZZ_BUILD)/corpus; crashes land in $(FUZZ_BUILD)/findings.
+# fuzz-jpeg: the same with JPEG-heavy seeds (GLBs with a JPEG texture in the
+# BIN chunk, scripts/make_bad_corpus.py --jpeg-seeds) in $(FUZZ_BUILD)/corpus-jpeg.
 FUZZ_SECONDS ?= 60
 FUZZ_BUILD ?= build-fuzz
 FUZZ_FLAGS ?= -rss_limit_mb=2048 -timeout=10 -max_len=65536
-fuzz:
+FUZZ_RUN = cd $(FUZZ_BUILD) && ./fuzz/fuzz_gltf_loader -dict=$(CURDIR)/fuzz/gltf.dict \
+  -max_total_time=$(FUZZ_SECONDS) $(FUZZ_FLAGS) -artifact_prefix=findings/
+fuzz-build:
 	CC=clang-14 CXX=clang++-14 cmake -S . -B $(FUZZ_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
 	  -DSDF_FUZZ=ON -DSDF_BUILD_TESTS=OFF -DSDF_BUILD_PYTHON=OFF
 	cmake --build $(FUZZ_BUILD) --target fuzz_gltf_loader -j $(JOBS)
-	mkdir -p $(FUZZ_BUILD)/corpus $(FUZZ_BUILD)/seeds $(FUZZ_BUILD)/findings
+	mkdir -p $(FUZZ_BUILD)/corpus $(FUZZ_BUILD)/corpus-jpeg $(FUZZ_BUILD)/seeds $(FUZZ_BUILD)/findings
+	mkdir -p $(FUZZ_BUILD)/fuzz/ext_dir/subdir && cp tests/data/bad/subdir/ok.bin $(FUZZ_BUILD)/fuzz/ext_dir/subdir/
+
+fuzz: fuzz-build
 	cp ../shared/data/models/*.glb $(FUZZ_BUILD)/seeds/ 2>/dev/null || true
 	cp tests/data/bad/*.gl* $(FUZZ_BUILD)/seeds/ 2>/dev/null || true
-	mkdir -p $(FUZZ_BUILD)/fuzz/ext_dir/subdir && cp tests/data/bad/subdir/ok.bin $(FUZZ_BUILD)/fuzz/ext_dir/subdir/
-	cd $(FUZZ_BUILD) && ./fuzz/fuzz_gltf_loader corpus seeds -dict=$(CURDIR)/fuzz/gltf.dict \
-	  -max_total_time=$(FUZZ_SECONDS) $(FUZZ_FLAGS) -artifact_prefix=findings/
+	$(FUZZ_RUN) corpus seeds
+
+fuzz-jpeg: fuzz-build
+	python3 scripts/make_bad_corpus.py --jpeg-seeds $(FUZZ_BUILD)/jpeg-seeds
+	$(FUZZ_RUN) corpus-jpeg jpeg-seeds

@@ -5,6 +5,8 @@ expected.json) from the recipes below, or checks the CLI against it.
   scripts/make_bad_corpus.py [--out DIR]          regenerate the corpus
   scripts/make_bad_corpus.py --verify             fail if the committed corpus
       differs from what the recipes make
+  scripts/make_bad_corpus.py --jpeg-seeds DIR     write fuzzer seeds (GLBs with a
+      JPEG texture in the BIN chunk) to DIR
   scripts/make_bad_corpus.py --check-cli BINARY   run `BINARY render` on every
       file: errors must exit 2 with a one-line message naming the file and
       containing the expected text; warning cases must render (exit 0) and
@@ -110,12 +112,13 @@ def jpeg(width=8, height=8, sof_length=None, dqt_length=None, dht_counts=b"\x01"
     return b"\xff\xd8" + dqt + (sof if frame else b"") + dht + sos + scan + b"\xff\xd9"
 
 
-def jpeg_in_glb(jpg):
+def jpeg_in_glb(jpg, view_extra=0):
     """A GLB whose texture is a JPEG in the BIN chunk (a bufferView image), so
-    a fuzzer mutates the JPEG bytes themselves rather than base64 text."""
+    a fuzzer mutates the JPEG bytes themselves rather than base64 text. The
+    image's bufferView claims `view_extra` more bytes than the JPEG has."""
     g = json.loads(with_image("x.jpg"))
     g["images"] = [{"bufferView": 2, "mimeType": "image/jpeg"}]
-    g["bufferViews"].append({"buffer": 0, "byteOffset": len(BUF), "byteLength": len(jpg)})
+    g["bufferViews"].append({"buffer": 0, "byteOffset": len(BUF), "byteLength": len(jpg) + view_extra})
     return glb(g, bin_bytes=BUF + jpg)
 
 
@@ -322,6 +325,14 @@ def cases():
     with open(os.path.join(FINDINGS, "leak-b5fd3b2fc4246be221d5097fcfb2c406c5510f4e"), "rb") as f:
         raw = f.read()
     yield "fuzz_png_leak_raw.gltf", raw, E("no triangle meshes")
+    # A GLB image whose bufferView runs past its buffer: tinygltf 2.7 passed
+    # the out-of-bounds span to the image decoder: a JPEG without EOI there
+    # was scanned past the buffer (heap overflow under ASan).
+    with open(os.path.join(FINDINGS, "crash-05fa69478446cb755ac43035350ea63f8dca671f"), "rb") as f:
+        raw = f.read()
+    yield "fuzz_jpeg_view_past_buffer_raw.glb", raw, E("no triangle meshes")
+    yield "fuzz_jpeg_view_past_buffer.glb", jpeg_in_glb(jpeg()[:-2], view_extra=4096), W(
+        "image 0: bufferView 2 runs past the end of buffer 0")
     png = png_header(4, 4)
     yield "fuzz_png_chunk_past_end.gltf", with_image(data_uri(png[:40], "image/png")), W("malformed PNG")
     yield "fuzz_png_bad_crc.gltf", with_image(data_uri(png[:29] + b"\0" + png[30:], "image/png")), W(
@@ -332,6 +343,29 @@ def cases():
     yield "degenerate_only.gltf", edit(lambda g: None, buf=DEGENERATE_POS + IDX), E("nothing left to render")
     yield "nan_and_valid.gltf", edit(mixed, buf=MIXED_POS + MIXED_IDX), W(
         "1 triangles dropped (non-finite vertices or zero area)")
+
+
+def jpeg_seeds(out):
+    """Fuzzer seeds: GLBs whose texture is a JPEG in the BIN chunk. The
+    hand-made JPEG and its corpus variants, plus (when oiiotool is installed)
+    libjpeg-turbo output: baseline, progressive, greyscale, 4:2:0."""
+    import shutil
+    os.makedirs(out, exist_ok=True)
+    jpegs = {"handmade": jpeg(), "handmade_wide": jpeg(64, 16), "handmade_huge_sof": jpeg(60000, 60000)}
+    oiiotool = shutil.which("oiiotool")
+    variants = {"baseline": [], "progressive": ["--attrib", "jpeg:progressive", "1"],
+                "grey": ["--ch", "R"], "sub420": ["--attrib", "jpeg:subsampling", "4:2:0"]}
+    with tempfile.TemporaryDirectory() as tmp:
+        for name, extra in variants.items() if oiiotool else []:
+            path = os.path.join(tmp, name + ".jpg")
+            subprocess.run([oiiotool, "--pattern", "checker:width=4:height=4:color1=0.9,0.2,0.1", "24x16", "3"]
+                           + extra + ["--attrib", "ImageDescription", "seed", "-o", path], check=True)
+            with open(path, "rb") as f:
+                jpegs["oiio_" + name] = f.read()
+    for name, data in jpegs.items():
+        with open(os.path.join(out, "jpeg_%s.glb" % name), "wb") as f:
+            f.write(jpeg_in_glb(data))
+    print("wrote %d JPEG seeds to %s" % (len(jpegs), out))
 
 
 def write(out):
@@ -376,7 +410,11 @@ def main():
     ap.add_argument("--out", default=DEFAULT_OUT)
     ap.add_argument("--check-cli", metavar="BINARY")
     ap.add_argument("--verify", action="store_true")
+    ap.add_argument("--jpeg-seeds", metavar="DIR", help="write JPEG-heavy fuzzer seeds to DIR and exit")
     args = ap.parse_args()
+    if args.jpeg_seeds:
+        jpeg_seeds(args.jpeg_seeds)
+        return
     if args.verify:
         import filecmp
         with tempfile.TemporaryDirectory() as tmp:

@@ -462,6 +462,7 @@ Scene load_gltf_from_memory(const uint8_t* data, size_t size, const std::string&
     if (why.empty()) why = "unknown parse error";
     throw SceneError(path + ": not a valid glTF " + (binary ? "binary" : "file") + ": " + why);
   }
+  gltf_io::decode_view_images(model, &access);
   const std::string& version = model.asset.version;
   if (version.size() < 2 || version.compare(0, 2, "2.") != 0)
     throw SceneError(path + ": unsupported glTF version '" + one_line(version) + "' (expected 2.x)");

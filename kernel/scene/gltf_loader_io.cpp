@@ -188,31 +188,32 @@ tinygltf::FsCallbacks fs_callbacks(ExternalAccess* access) {
   return cb;
 }
 
-bool load_image(tinygltf::Image* image, const int image_idx, std::string*, std::string*, int, int,
-                const unsigned char* bytes, int size, void* user) {
-  ExternalAccess* access = static_cast<ExternalAccess*>(user);
+namespace {
+
+bool decode_image(tinygltf::Image* image, int image_idx, const unsigned char* bytes, size_t size,
+                  ExternalAccess* access) {
   const std::string label = "image " + std::to_string(image_idx) +
                             (image->name.empty() ? std::string() : " (" + one_line(image->name) + ")");
   auto refuse_image = [&](const std::string& why) {
     access->image_warnings.push_back(label + ": " + why + "; the material's factors are used instead");
     return true;  // not a load failure: the texture is skipped
   };
-  if (bytes == nullptr || size <= 0) return refuse_image("no image data");
+  if (bytes == nullptr || size == 0) return refuse_image("no image data");
   static const unsigned char png[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
   const char* fake_name = nullptr;  // OIIO picks the reader by extension
   std::string problem;
   if (size >= 8 && std::memcmp(bytes, png, 8) == 0) {
-    problem = image_check::png_problem(bytes, size_t(size));
+    problem = image_check::png_problem(bytes, size);
     fake_name = "image.png";
   } else if (size >= 3 && bytes[0] == 0xff && bytes[1] == 0xd8 && bytes[2] == 0xff) {
-    problem = image_check::jpeg_problem(bytes, size_t(size));
+    problem = image_check::jpeg_problem(bytes, size);
     fake_name = "image.jpg";
   } else {
     return refuse_image("not a PNG or JPEG image");
   }
   // Checked before OpenImageIO sees the bytes (image_check.h says why).
   if (!problem.empty()) return refuse_image(problem);
-  OIIO::Filesystem::IOMemReader proxy(bytes, size_t(size));
+  OIIO::Filesystem::IOMemReader proxy(bytes, size);
   auto input = OIIO::ImageInput::open(fake_name, nullptr, &proxy);
   if (!input) {
     (void)OIIO::geterror();
@@ -237,6 +238,34 @@ bool load_image(tinygltf::Image* image, const int image_idx, std::string*, std::
   image->pixel_type = wide ? TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT : TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE;
   image->image.swap(pixels);
   return true;
+}
+
+}  // namespace
+
+bool load_image(tinygltf::Image* image, const int image_idx, std::string*, std::string*, int, int,
+                const unsigned char* bytes, int size, void* user) {
+  // tinygltf 2.7 hands a bufferView image over without checking the view
+  // against its buffer (fuzzer finding, tests/data/bad/fuzz_jpeg_*): those are
+  // decoded after parsing, by decode_view_images.
+  if (image->bufferView >= 0) return true;
+  return decode_image(image, image_idx, bytes, size > 0 ? size_t(size) : 0, static_cast<ExternalAccess*>(user));
+}
+
+void decode_view_images(tinygltf::Model& model, ExternalAccess* access) {
+  for (size_t i = 0; i < model.images.size(); ++i) {
+    tinygltf::Image& image = model.images[i];
+    if (image.bufferView < 0) continue;
+    // tinygltf has checked that the view and its buffer exist.
+    const tinygltf::BufferView& view = model.bufferViews[size_t(image.bufferView)];
+    const std::vector<unsigned char>& data = model.buffers[size_t(view.buffer)].data;
+    if (view.byteOffset > data.size() || view.byteLength > data.size() - view.byteOffset) {
+      access->image_warnings.push_back("image " + std::to_string(i) + ": bufferView " +
+                                       std::to_string(image.bufferView) + " runs past the end of buffer " +
+                                       std::to_string(view.buffer) + "; the material's factors are used instead");
+      continue;
+    }
+    decode_image(&image, int(i), data.data() + view.byteOffset, view.byteLength, access);
+  }
 }
 
 }  // namespace gltf_io

@@ -55,5 +55,10 @@ tinygltf::FsCallbacks fs_callbacks(ExternalAccess* access);
 bool load_image(tinygltf::Image* image, const int image_idx, std::string* err, std::string* warn, int req_width,
                 int req_height, const unsigned char* bytes, int size, void* user);
 
+// Decodes the images stored in bufferViews (load_image defers them), after
+// checking each view lies inside its buffer; a view that does not is a
+// warning and the image stays empty.
+void decode_view_images(tinygltf::Model& model, ExternalAccess* access);
+
 }  // namespace gltf_io
 }  // namespace sdf
