@@ -27,10 +27,13 @@ SDF_DEVICE float march_tolerance(Ray ray, const MarchSettings& ms, float t) {
 }
 
 // Reports the root bracketed by [ta, tb], where fa = s F(ta) >= 0 > fb = s F(tb),
-// refined to the precision unless only occlusion is asked.
+// refined unless only occlusion is asked: to a hundredth of the pixel
+// footprint (a tenth of the tolerance), never coarser than the footprint
+// allows nor finer than abs_eps.
 SDF_DEVICE void march_refine(const SDF_PRIVATE RayField& rf, Ray ray, float s, float ta, float fa, float tb,
                              float fb, const MarchSettings& ms, SDF_PRIVATE MarchResult& result) {
-  for (int i = 0; i < 40 && tb - ta > ms.abs_eps && !ms.any_hit; ++i) {
+  float precision = max_f(ms.abs_eps, 0.1f * march_tolerance(ray, ms, ta));
+  for (int i = 0; i < 40 && tb - ta > precision && !ms.any_hit; ++i) {
     // Regula falsi guarded towards the middle, so each step shrinks the bracket.
     float w = clamp(fa / (fa - fb), 0.1f, 0.9f);
     float tm = ta + (tb - ta) * w;
@@ -139,7 +142,9 @@ SDF_DEVICE MarchResult march_ray_field(const SDF_PRIVATE RayField& rf, Ray ray, 
       radius = radius_prev;
       omega = 1.0f;
     }
-    if (t >= t1) return result;
+    // No zero within the safe radius: when it reaches the end, so does the
+    // march, without evaluating there (most calls end this way).
+    if (t >= t1 || t + radius >= t1) return result;
     // A ray that grazes the surface crawls at steps ~ F / L. After a while
     // the smallest step doubles every 32 steps: a sign change is still
     // bracketed and a thin sliver still caught by the dip search below.
