@@ -95,6 +95,18 @@ def render_settings(sd, scene, width, height):
         return sd.RenderSettings(**kw), False
 
 
+# The native module names its render settings; say which add-on setting that is.
+_SETTING_LABELS = {"spp": "Samples", "bounces": "Bounces", "time_limit": "Time Limit", "seed": "Seed",
+                   "threads": "Threads", "width": "Resolution X", "height": "Resolution Y"}
+
+
+def explain(error):
+    """The message for the user: a render setting's range error gets its add-on label first."""
+    msg = str(error) or type(error).__name__
+    label = _SETTING_LABELS.get(msg.split(" ", 1)[0])
+    return "%s: %s" % (label, msg) if label and " is out of range" in msg else msg
+
+
 def film_pixels(color, environment, transparent):
     """The Combined pass from the renderer's RGBA (environment included, alpha = coverage):
     opaque, or with the directly seen background taken out (Film > Transparent; exact for the
@@ -141,7 +153,7 @@ class SDFDisplaceRenderEngine(bpy.types.RenderEngine):
                 self.update_stats("", "SDF Displace | Cancelled")
             else:
                 traceback.print_exc()
-                self.report({"ERROR"}, "SDF Displace: %s" % (e if str(e) else type(e).__name__))
+                self.report({"ERROR"}, "SDF Displace: %s" % explain(e))
         finally:
             self.end_result(result)
 

@@ -1,6 +1,6 @@
 # The Blender add-on's tests (addon/sdf_displace).
 #   blender.helpers          plain pytest: the helpers that need neither bpy nor the module
-#   blender.engine/export/lights/compare/zip   pytest inside headless Blender (run_in_blender.py)
+#   blender.engine/export/lights/compare/zip/bad_input   pytest inside headless Blender (run_in_blender.py)
 #     with the add-on enabled from the clone (BLENDER_USER_SCRIPTS=<clone>/addon, whose
 #     addons/sdf_displace links to the add-on) and the module from this build tree.
 if(DEFINED SDF_PYTHON_EXECUTABLE)
@@ -21,7 +21,7 @@ if(NOT SDF_BLENDER_EXECUTABLE)
 elseif(NOT TARGET sdfdisplace_native)
   message(WARNING "the Python module is not built (SDF_BUILD_PYTHON=OFF): the Blender tests are not registered")
 else()
-  foreach(name engine export lights compare zip)
+  foreach(name engine export lights compare zip bad_input)
     add_test(NAME blender.${name}
       COMMAND ${SDF_BLENDER_EXECUTABLE} -b --factory-startup --python-exit-code 1 --addons sdf_displace
               --python ${here}/run_in_blender.py -- ${here}/test_bpy_${name}.py)

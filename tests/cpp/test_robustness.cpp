@@ -184,3 +184,26 @@ TEST(Robustness, OutOfRangeParametersNameParameterValueAndRange) {
 }
 
 }  // namespace
+
+namespace {
+
+// A scene whose every triangle is degenerate (collinear) or non-finite: the
+// render is refused with the reason, not an empty image.
+TEST(Robustness, SceneOfOnlyBadTrianglesIsRefusedWithTheReason) {
+  sdf::Scene scene;
+  sdf::Mesh m;
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  m.positions = {make_f3(0, 0, 0), make_f3(1, 1, 1), make_f3(2, 2, 2), make_f3(nan, 0, 0)};
+  m.indices = {0, 1, 2, 0, 1, 3};
+  scene.meshes.push_back(m);
+  try {
+    sdf::render(scene, tiny(), make_displacement(SDF_OP_SINXYZ, 0.01f, 8.0f, 1, 2.0f, 0.5f, -1.0f, 0));
+    ADD_FAILURE() << "rendered a scene with no valid triangle";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("all 2 triangles have non-finite vertices or zero area"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
+}  // namespace

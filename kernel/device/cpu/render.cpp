@@ -132,6 +132,10 @@ Image render(const Scene& scene, const RenderSettings& settings, const Displacem
   pack_options.max_edge = settings.max_edge;
   pack_options.smooth_shading = settings.smooth_shading;
   PackedScene packed = pack_scene(scene, pack_options);
+  if (packed.prims.empty() && packed.dropped_degenerate > 0)
+    throw std::invalid_argument("scene has nothing left to render: all " +
+                                std::to_string(packed.dropped_degenerate) +
+                                " triangles have non-finite vertices or zero area");
   if (packed.prims.empty()) throw std::invalid_argument("scene has no triangles to render");
   std::vector<std::string> warnings = packed.warnings;
   // A displacement out of proportion to the scene (amplitude plus shell
