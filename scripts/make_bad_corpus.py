@@ -382,9 +382,11 @@ def write(out):
     print("wrote %d files to %s" % (len(expected), out))
 
 
-def check_cli(binary, corpus):
+def check_cli(binary, corpus, only=None):
     with open(os.path.join(corpus, "expected.json")) as f:
         expected = json.load(f)
+    if only is not None:
+        expected = {n: e for n, e in expected.items() if n in only}
     failures = 0
     with tempfile.TemporaryDirectory() as tmp:
         for name, expect in sorted(expected.items()):
