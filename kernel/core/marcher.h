@@ -8,7 +8,7 @@
 
 struct MarchSettings {
   float lipschitz;      // L = 1 + Lip(h)
-  float abs_eps;        // smallest step and root precision (world units)
+  float abs_eps;        // smallest step and finest root precision (world units)
   float cone_fraction;  // tolerance = cone_fraction * ray footprint width
   float relax;          // over-relaxation factor omega in [1, 2) (Keinert et al. 2014); 1 = plain
   int max_steps;
