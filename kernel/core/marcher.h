@@ -120,8 +120,8 @@ SDF_DEVICE MarchResult march_ray_field(const SDF_PRIVATE RayField& rf, Ray ray, 
   result.t_err = 0.0f;
   result.steps = 1;
   result.hit = false;
-  float t = t0;
-  float f = ray_field_eval(rf, ray, t);
+  float t = t0, slope;
+  float f = ray_field_eval_slope(rf, ray, t, slope);
   if (f == 0.0f) {
     result.t = t;
     result.hit = true;
@@ -131,14 +131,15 @@ SDF_DEVICE MarchResult march_ray_field(const SDF_PRIVATE RayField& rf, Ray ray, 
   float s = f < 0.0f ? -1.0f : 1.0f;
   StepRates rates = make_step_rates(rf, s, ms.lipschitz);
   float omega = ms.relax;
-  float t_prev = t, f_prev = f, radius_prev = forward_radius(rf, rates, t, s * f);
+  float t_prev = t, f_prev = f, slope_prev = slope, radius_prev = forward_radius(rf, rates, t, s * f, slope);
   while (result.steps < ms.max_steps) {
-    float radius = forward_radius(rf, rates, t, s * f);  // no zero closer ahead
+    float radius = forward_radius(rf, rates, t, s * f, slope);  // no zero closer ahead
     // Over-relaxation is kept only while consecutive safe intervals overlap;
     // otherwise step back and go on unrelaxed, so no zero can be skipped.
-    if (omega > 1.0f && t > t_prev && radius_prev + backward_radius(rf, rates, t, s * f) < t - t_prev) {
+    if (omega > 1.0f && t > t_prev && radius_prev + backward_radius(rf, rates, t, s * f, slope) < t - t_prev) {
       t = t_prev;
       f = f_prev;
+      slope = slope_prev;
       radius = radius_prev;
       omega = 1.0f;
     }
@@ -154,15 +155,17 @@ SDF_DEVICE MarchResult march_ray_field(const SDF_PRIVATE RayField& rf, Ray ray, 
     float step = min_step ? tol : radius * omega;
     t_prev = t;
     f_prev = f;
+    slope_prev = slope;
     radius_prev = radius;
     t = min_f(t + step, t1);
-    f = ray_field_eval(rf, ray, t);
+    f = ray_field_eval_slope(rf, ray, t, slope);
     result.steps++;
     if (s * f < 0.0f) {
       if (omega > 1.0f) {
         // A relaxed step may have passed more than one zero: redo it plainly.
         t = t_prev;
         f = f_prev;
+        slope = slope_prev;
         omega = 1.0f;
         continue;
       }

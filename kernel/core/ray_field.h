@@ -74,9 +74,14 @@ SDF_DEVICE float face_piece_distance(const SDF_PRIVATE RayField& rf, float3 p) {
   return best2 < SDF_FLT_MAX ? sqrtf(best2) : fabsf(dot(rf.axis, p) - rf.w);
 }
 
-SDF_DEVICE float ray_field_eval(const SDF_PRIVATE RayField& rf, Ray ray, float t) {
+// F at t; inside the core also slope = d DE / dt there. The feature
+// distance is convex along the ray (linear for a face), so no later point of
+// the core has a smaller slope and no earlier one a larger. On the edge line
+// or at the vertex itself (no derivative) the smallest slope stands in.
+SDF_DEVICE float ray_field_eval_slope(const SDF_PRIVATE RayField& rf, Ray ray, float t, SDF_PRIVATE float& slope) {
   float3 p = ray_at(ray, t);
   float de;
+  slope = rf.slope_lo;
   if (rf.feature != SDF_FEATURE_NONE && ray_field_in_core(rf, t)) {
     if (rf.feature == SDF_FEATURE_FACE) {
       de = dot(rf.axis, p) - rf.w;
@@ -84,6 +89,7 @@ SDF_DEVICE float ray_field_eval(const SDF_PRIVATE RayField& rf, Ray ray, float t
       float3 q = p - rf.point;
       if (rf.feature == SDF_FEATURE_EDGE) q = q - rf.axis * dot(q, rf.axis);
       de = length(q);
+      if (de > 0.0f) slope = clamp(dot(q, ray.dir) / de, rf.slope_lo, rf.slope_hi);
     }
   } else if (rf.feature == SDF_FEATURE_FACE) {
     de = face_piece_distance(rf, p);
@@ -94,24 +100,31 @@ SDF_DEVICE float ray_field_eval(const SDF_PRIVATE RayField& rf, Ray ray, float t
   return de - rf.d.offset + displacement_eval_with(rf.d, rf.octaves, p);
 }
 
+SDF_DEVICE float ray_field_eval(const SDF_PRIVATE RayField& rf, Ray ray, float t) {
+  float slope;
+  return ray_field_eval_slope(rf, ray, t, slope);
+}
+
 // Safe step lengths at t for |F| = a, forward and backward along the ray:
 // no zero of F lies closer. The rate bound is lip + 1 everywhere; in the
 // core it is lip minus the feature's slope in the direction F moves away
 // from zero (no bound needed where that rate is <= 0: F cannot reach zero
-// before the core ends).
+// before the core ends). Outside the solid (s = +1) F falls towards zero as
+// DE falls, and the slope at t bounds the slopes ahead from below and those
+// behind from above (convexity); inside (s = -1) the static bounds serve.
 struct StepRates {
-  float inv_full;           // 1 / (1 + Lip(h))
-  float fwd_core, back_core;  // rates in the core (may be <= 0)
+  float s, lip_h;
+  float inv_full;             // 1 / (1 + Lip(h))
+  float fwd_core, back_core;  // rates in the core for s = -1 (may be <= 0)
 };
 
 SDF_DEVICE StepRates make_step_rates(const SDF_PRIVATE RayField& rf, float s, float lipschitz) {
   StepRates r;
-  float lip_h = lipschitz - 1.0f;
+  r.s = s;
+  r.lip_h = lipschitz - 1.0f;
   r.inv_full = 1.0f / lipschitz;
-  // For s = +1 F falls towards zero as DE falls: forward rate lip_h - slope_lo.
-  float down = lip_h - rf.slope_lo, up = lip_h + rf.slope_hi;
-  r.fwd_core = s > 0.0f ? down : up;
-  r.back_core = s > 0.0f ? up : down;
+  r.fwd_core = r.lip_h + rf.slope_hi;
+  r.back_core = r.lip_h - rf.slope_lo;
   return r;
 }
 
@@ -122,11 +135,15 @@ SDF_DEVICE float safe_radius(float a, float inv_full, float core_rate, float cor
   return max_f(min_f(core, core_room), full);
 }
 
-SDF_DEVICE float forward_radius(const SDF_PRIVATE RayField& rf, const SDF_PRIVATE StepRates& r, float t, float a) {
-  return safe_radius(a, r.inv_full, r.fwd_core, rf.core_t1 - t, ray_field_in_core(rf, t));
+// slope: d DE / dt at t (ray_field_eval_slope).
+SDF_DEVICE float forward_radius(const SDF_PRIVATE RayField& rf, const SDF_PRIVATE StepRates& r, float t, float a,
+                                float slope) {
+  float rate = r.s > 0.0f ? r.lip_h - slope : r.fwd_core;
+  return safe_radius(a, r.inv_full, rate, rf.core_t1 - t, ray_field_in_core(rf, t));
 }
 
-SDF_DEVICE float backward_radius(const SDF_PRIVATE RayField& rf, const SDF_PRIVATE StepRates& r, float t,
-                                 float a) {
-  return safe_radius(a, r.inv_full, r.back_core, t - rf.core_t0, ray_field_in_core(rf, t));
+SDF_DEVICE float backward_radius(const SDF_PRIVATE RayField& rf, const SDF_PRIVATE StepRates& r, float t, float a,
+                                 float slope) {
+  float rate = r.s > 0.0f ? r.lip_h + slope : r.back_core;
+  return safe_radius(a, r.inv_full, rate, t - rf.core_t0, ray_field_in_core(rf, t));
 }
