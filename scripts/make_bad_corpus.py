@@ -382,7 +382,7 @@ def write(out):
     print("wrote %d files to %s" % (len(expected), out))
 
 
-def check_cli(binary, corpus, only=None):
+def check_cli(binary, corpus, only=None, timeout=120):
     with open(os.path.join(corpus, "expected.json")) as f:
         expected = json.load(f)
     if only is not None:
@@ -392,7 +392,12 @@ def check_cli(binary, corpus, only=None):
         for name, expect in sorted(expected.items()):
             path = os.path.join(corpus, name)
             cmd = [binary, "render", path, "--size", "8x8", "--spp", "1", "--out", os.path.join(tmp, "o.png")]
-            r = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+            try:
+                r = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
+            except subprocess.TimeoutExpired:
+                failures += 1
+                print("FAIL %s: still running after %d s, expected %s" % (name, timeout, expect))
+                continue
             err_lines = [l for l in r.stderr.splitlines() if l.startswith("error: ")]
             ok = True
             if "error" in expect:

@@ -7,11 +7,12 @@ corpus cases that check guards to FAIL through the CLI (make_bad_corpus.py
 
   scripts/mutation_check.py [--work DIR] [--jobs N] [--only NAME ...]
 
-Takes ~10 minutes on 2 cores (one full build, then one file and a link per
-mutation). Exit code 0 when every mutation is caught.
+Takes ~3 minutes on 2 cores (one build of the CLI, then one file and a link
+per mutation). Exit code 0 when every mutation is caught.
 """
 import argparse
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -67,7 +68,8 @@ def check(binary, names):
         with open(os.devnull, "w") as null:
             saved, sys.stdout = sys.stdout, null
             try:
-                code = make_bad_corpus.check_cli(binary, corpus, only=[name])
+                # A mutated loader may accept a bomb: a case still running after 30 s fails.
+                code = make_bad_corpus.check_cli(binary, corpus, only=[name], timeout=30)
             finally:
                 sys.stdout = saved
         if code:
@@ -85,7 +87,7 @@ def main():
     src = os.path.join(work, "src")
     os.makedirs(src, exist_ok=True)
     archive = subprocess.run(["git", "-C", REPO, "archive", "HEAD"], check=True, capture_output=True).stdout
-    run(["tar", "-x", "-C", src], input=archive)
+    run(["tar", "-x", "-m", "-C", src], input=archive)  # -m: new mtimes, so a reused build recompiles
     run(["cmake", "-S", src, "-B", os.path.join(src, "build"), "-G", "Ninja", "-DCMAKE_BUILD_TYPE=Release",
          "-DSDF_BUILD_TESTS=OFF", "-DSDF_BUILD_PYTHON=OFF"], stdout=subprocess.DEVNULL)
     mutations = [m for m in MUTATIONS if not args.only or m[0] in args.only]
@@ -116,6 +118,8 @@ def main():
         print("%-26s %s: %d of %d guarding cases fail%s" % (
             name, "caught" if caught else "MISSED", len(failing), len(cases),
             "" if caught else " (still passing: %s)" % " ".join(sorted(set(cases) - set(failing)))))
+    if not args.work:
+        shutil.rmtree(work, ignore_errors=True)
     return 1 if missed else 0
 
 
