@@ -89,22 +89,27 @@ struct Case {
   float height;  // of the plane: 0, or off the origin where positions have coarser float spacing
   sdf::RenderMode mode;
   DisplacementParams disp;
-  double min_acne_without_offset;  // the positive control's floor (measured: ~0.2, ~0.2, ~0.02, ~0.02)
+  // The positive control's floor (measured ~0.2 for both), or < 0 where no
+  // offset need not mean acne: a marched hit lies on the outer side of the
+  // surface, so whether a ray leaving it finds it again depends on the
+  // marcher's refinement (displaced planes: ~0.02 before commit 499950d, 0 after).
+  double min_acne_without_offset;
 };
 
 std::vector<Case> cases() {
   return {{"triangles", 0.0f, sdf::RenderMode::Triangles, flat(), 0.05},
           {"flat sdf", 0.0f, sdf::RenderMode::Sdf, flat(), 0.05},
-          {"sinxyz", 37.0f, sdf::RenderMode::Sdf, gentle(SDF_OP_SINXYZ), 0.005},
-          {"fbm", 37.0f, sdf::RenderMode::Sdf, gentle(SDF_OP_FBM), 0.005}};
+          {"sinxyz", 37.0f, sdf::RenderMode::Sdf, gentle(SDF_OP_SINXYZ), -1.0},
+          {"fbm", 37.0f, sdf::RenderMode::Sdf, gentle(SDF_OP_FBM), -1.0}};
 }
 
-// Positive control: with no spawn offset, shadow rays re-hit the surface
-// they leave (the hit point lies on either side of it by rounding), so the
-// measure does detect acne when there is some, on native triangles, on the
-// flat marched plane and on displaced ones.
+// Positive control: with no spawn offset, shadow rays re-hit the plane they
+// leave (the hit point lies on either side of it by rounding), so the
+// measure does detect acne when there is some, on native triangles and on
+// the flat marched plane.
 TEST(Acne, DetectedWithoutRayOffset) {
   for (const Case& c : cases()) {
+    if (c.min_acne_without_offset < 0.0) continue;
     const Acne a = acne(grazing_plane(c.height), c.mode, 0.0f, c.disp);
     EXPECT_GT(a.fraction(), c.min_acne_without_offset) << c.name << ": " << label(a);
   }
