@@ -1,5 +1,6 @@
 // `sdfdisplace bench`: triangles mode against sdf mode on real models, in
-// one process, as ratios within the same run (medians of several runs).
+// one process: each run of a case is paired with a triangles run just before
+// it, and the ratio reported is the median of the paired ratios.
 #include <sys/resource.h>
 
 #include <algorithm>
@@ -101,23 +102,31 @@ int run_bench(const BenchOptions& o) {
   for (const std::string& model : o.models) {
     Scene scene = load_bench_scene(o, model);
     float diagonal = scene.bounds().diagonal();
-    double triangles_seconds = 0.0;
+    RenderSettings ts = s;
+    ts.mode = RenderMode::Triangles;
+    DisplacementParams none = case_displacement(kCases[0], diagonal);
     for (const BenchCase& c : kCases) {
       RenderSettings cs = s;
       cs.mode = c.mode;
       DisplacementParams d = case_displacement(c, diagonal);
-      std::vector<double> seconds;
+      std::vector<double> seconds, paired, ratios;
       Image img;
       reset_peak_rss();
       for (int r = 0; r < o.runs; ++r) {
+        // Each run is paired with a triangles run just before it, so the
+        // ratio compares renders seconds apart on this shared machine.
+        double tri = c.mode == RenderMode::Triangles ? 0.0 : render(scene, ts, none).stats.seconds;
         img = render(scene, cs, d);
         seconds.push_back(img.stats.seconds);
+        if (tri > 0.0) {
+          paired.push_back(tri);
+          ratios.push_back(img.stats.seconds / tri);
+        }
       }
       double med = median(seconds);
-      if (c.mode == RenderMode::Triangles) triangles_seconds = med;
       const RenderStats& st = img.stats;
       double rays = double(std::max<uint64_t>(st.rays, 1));
-      double ratio = triangles_seconds > 0.0 ? med / triangles_seconds : 0.0;
+      double ratio = ratios.empty() ? 1.0 : median(ratios);
       size_t rss = peak_rss_bytes();
       std::printf("%-15s %-13s %7zu %9.3f %8.2f %9.2f %9.2f %10s %10s %10s %6.2fx\n", model.c_str(),
                   c.name.c_str(), scene.triangle_count(), med, rays / med * 1e-6, double(st.march_steps) / rays,
@@ -131,6 +140,8 @@ int run_bench(const BenchOptions& o) {
                         {"freq", d.freq},
                         {"seconds_median", med},
                         {"seconds_runs", seconds},
+                        {"paired_triangles_seconds", paired},
+                        {"ratio_runs", ratios},
                         {"rays", st.rays},
                         {"rays_per_second", rays / med},
                         {"march_steps_per_ray", double(st.march_steps) / rays},
