@@ -133,7 +133,7 @@ Image render(const Scene& scene, const RenderSettings& settings, const Displacem
   pack_options.smooth_shading = settings.smooth_shading;
   PackedScene packed = pack_scene(scene, pack_options);
   if (packed.prims.empty() && packed.dropped_degenerate > 0)
-    throw std::invalid_argument("scene has nothing left to render: all " +
+    throw std::invalid_argument("scene has no triangles to render: all " +
                                 std::to_string(packed.dropped_degenerate) +
                                 " triangles have non-finite vertices or zero area");
   if (packed.prims.empty()) throw std::invalid_argument("scene has no triangles to render");
