@@ -40,11 +40,12 @@ def grid_scene(sd, np, n=6):
 
 
 def workload(renders):
-    """`renders` renders at 32x24, 1 spp, cycling through the paths a leak
-    could hide in: the built-in scene (20k triangles, every 10th render: the
-    costly one under valgrind), a numpy-built scene in both modes and every
-    operator, a JPEG-textured glTF loaded each time, a cancelled render and
-    refused settings (the exception paths), and intersect()."""
+    """`renders` renders at 32x24, 1 spp on 2 threads (valgrind runs one
+    thread at a time: more only cost time), cycling through the paths a leak
+    could hide in: the built-in scene (20k triangles, ~4 s under valgrind:
+    every 20th render), a numpy-built scene in both modes and every operator,
+    a JPEG-textured glTF loaded each time, a cancelled render and refused
+    settings (the exception paths), and intersect()."""
     import numpy as np
     import sdfdisplace as sd
 
@@ -53,17 +54,17 @@ def workload(renders):
     ops = ["sinxyz", "fbm", "cells", "ridged", "none"]
     for i in range(renders):
         kind = i % 10
-        settings = sd.RenderSettings(width=32, height=24, spp=1, bounces=1, seed=i,
+        settings = sd.RenderSettings(width=32, height=24, spp=1, bounces=1, seed=i, threads=2,
                                      mode="triangles" if kind in (2, 4) else "sdf")
         disp = sd.Displacement(ops[i % len(ops)], scale=0.02, freq=6.0)
-        if kind == 0:
+        if kind == 0 and i % 20 == 0:
             image = sd.render(builtin, settings, sd.Displacement("sinxyz", scale=0.01, freq=8.0))
         elif kind == 6:
             image = sd.render(sd.Scene.load(os.path.join(corpus, "image_jpeg_ok.gltf")), settings, disp)
         elif kind == 7:
             try:
                 # Large enough to be running when progress is first polled.
-                big = sd.RenderSettings(width=320, height=240, spp=4096, bounces=4, seed=i)
+                big = sd.RenderSettings(width=320, height=240, spp=4096, bounces=4, seed=i, threads=2)
                 sd.render(grid, big, disp, progress=lambda f: False)
                 raise AssertionError("the render was not cancelled")
             except sd.Cancelled:
