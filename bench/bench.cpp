@@ -64,7 +64,7 @@ float freq_for_wavelength(int op, float wavelength) {
 }
 
 DisplacementParams case_displacement(const BenchCase& c, float diagonal) {
-  if (c.op == "none") return make_displacement(SDF_OP_NONE, 0.0f, 1.0f, 1, 2.0f, 0.5f, -1.0f, 0);
+  if (c.op == "none") return make_displacement_none();
   float wavelength = kWavelengthFraction * diagonal;
   int op = displacement_op_from_name(c.op);
   return make_displacement(op, c.amplitude * diagonal, freq_for_wavelength(op, wavelength), 4,
@@ -104,7 +104,7 @@ int run_bench(const BenchOptions& o) {
     float diagonal = scene.bounds().diagonal();
     RenderSettings ts = s;
     ts.mode = RenderMode::Triangles;
-    DisplacementParams none = case_displacement(kCases[0], diagonal);
+    DisplacementParams none = make_displacement_none();
     for (const BenchCase& c : kCases) {
       RenderSettings cs = s;
       cs.mode = c.mode;

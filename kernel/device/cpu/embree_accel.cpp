@@ -180,39 +180,37 @@ EmbreeAccel::~EmbreeAccel() {
   if (device_) rtcReleaseDevice(device_);
 }
 
-void EmbreeAccel::add_user_geometry(const std::vector<uint32_t>& prim_ids) {
+// One displaced user geometry of `count` primitives with its callbacks.
+void EmbreeAccel::attach_user_geometry(GeometryData data, unsigned count, RTCBoundsFunction bounds,
+                                       RTCIntersectFunctionN intersect, RTCOccludedFunctionN occluded) {
   RTCGeometry geom = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_USER);
-  geometries_.push_back(GeometryData{packed_.prims.data(), prim_ids, &params_});
+  geometries_.push_back(std::move(data));
   geometry_displaced_.push_back(true);
-  rtcSetGeometryUserPrimitiveCount(geom, unsigned(prim_ids.size()));
+  rtcSetGeometryUserPrimitiveCount(geom, count);
   rtcSetGeometryUserData(geom, &geometries_.back());
-  rtcSetGeometryBoundsFunction(geom, triangle_bounds, nullptr);
-  rtcSetGeometryIntersectFunction(geom, intersect_callback<march_triangle>);
-  rtcSetGeometryOccludedFunction(geom, occluded_callback<march_triangle>);
+  rtcSetGeometryBoundsFunction(geom, bounds, nullptr);
+  rtcSetGeometryIntersectFunction(geom, intersect);
+  rtcSetGeometryOccludedFunction(geom, occluded);
   rtcCommitGeometry(geom);
   rtcAttachGeometryByID(scene_, geom, unsigned(geometries_.size() - 1));
   rtcReleaseGeometry(geom);
 }
 
+void EmbreeAccel::add_user_geometry(const std::vector<uint32_t>& prim_ids) {
+  attach_user_geometry(GeometryData{packed_.prims.data(), prim_ids, &params_}, unsigned(prim_ids.size()),
+                       triangle_bounds, intersect_callback<march_triangle>, occluded_callback<march_triangle>);
+}
+
 void EmbreeAccel::add_piece_geometry(const std::vector<uint32_t>& prim_ids) {
   float rho = params_.disp.offset + params_.disp.bound;
   pieces_ = build_shell_pieces(packed_.prims, prim_ids, rho, shell_piece_margin(params_.march));
-  RTCGeometry geom = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_USER);
   GeometryData data;
   data.prims = packed_.prims.data();
   data.params = &params_;
   data.pieces = &pieces_;
   data.octaves = &octaves_;
-  geometries_.push_back(std::move(data));
-  geometry_displaced_.push_back(true);
-  rtcSetGeometryUserPrimitiveCount(geom, unsigned(pieces_.pieces.size()));
-  rtcSetGeometryUserData(geom, &geometries_.back());
-  rtcSetGeometryBoundsFunction(geom, piece_bounds, nullptr);
-  rtcSetGeometryIntersectFunction(geom, intersect_callback<march_piece>);
-  rtcSetGeometryOccludedFunction(geom, occluded_callback<march_piece>);
-  rtcCommitGeometry(geom);
-  rtcAttachGeometryByID(scene_, geom, unsigned(geometries_.size() - 1));
-  rtcReleaseGeometry(geom);
+  attach_user_geometry(std::move(data), unsigned(pieces_.pieces.size()), piece_bounds, intersect_callback<march_piece>,
+                       occluded_callback<march_piece>);
 }
 
 void EmbreeAccel::add_triangle_geometry(const std::vector<uint32_t>& prim_ids) {

@@ -57,6 +57,8 @@ class EmbreeAccel {
   void add_user_geometry(const std::vector<uint32_t>& prim_ids);
   void add_triangle_geometry(const std::vector<uint32_t>& prim_ids);
   void add_piece_geometry(const std::vector<uint32_t>& prim_ids);
+  void attach_user_geometry(GeometryData data, unsigned count, RTCBoundsFunction bounds,
+                            RTCIntersectFunctionN intersect, RTCOccludedFunctionN occluded);
   float hit_epsilon(float3 p, float t, Ray ray, bool displaced) const;
 
   const PackedScene& packed_;
