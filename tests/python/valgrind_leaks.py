@@ -147,8 +147,11 @@ def main():
     if args.preload:
         env["LD_PRELOAD"] = os.path.abspath(args.preload)
     # Leaks only: --undef-value-errors=no roughly halves memcheck's time.
+    # --fair-sched=yes: valgrind runs one thread at a time, and without fair
+    # scheduling the render's workers can starve the thread that polls the
+    # cancel callback, so the cancelled render ran to its end (> 600 s).
     cmd = [valgrind, "--tool=memcheck", "--leak-check=full", "--show-leak-kinds=definite",
-           "--undef-value-errors=no", "--num-callers=40", "--xml=yes", "--xml-file=" + xml_path,
+           "--fair-sched=yes", "--undef-value-errors=no", "--num-callers=40", "--xml=yes", "--xml-file=" + xml_path,
            sys.executable, os.path.abspath(__file__), "--workload", "--renders", str(args.renders)]
     r = subprocess.run(cmd, env=env, capture_output=True, text=True)
     print(r.stdout.strip())
