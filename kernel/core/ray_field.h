@@ -74,11 +74,12 @@ SDF_DEVICE float face_piece_distance(const SDF_PRIVATE RayField& rf, float3 p) {
   return best2 < SDF_FLT_MAX ? sqrtf(best2) : fabsf(dot(rf.axis, p) - rf.w);
 }
 
-// F at t; inside the core also slope = d DE / dt there. The feature
-// distance is convex along the ray (linear for a face), so no later point of
-// the core has a smaller slope and no earlier one a larger. On the edge line
-// or at the vertex itself (no derivative) the smallest slope stands in.
-SDF_DEVICE float ray_field_eval_slope(const SDF_PRIVATE RayField& rf, Ray ray, float t, SDF_PRIVATE float& slope) {
+// F at t, and h there; inside the core also slope = d DE / dt there. The
+// feature distance is convex along the ray (linear for a face), so no later
+// point of the core has a smaller slope and no earlier one a larger. On the
+// edge line or at the vertex itself (no derivative) the smallest slope stands in.
+SDF_DEVICE float ray_field_eval_slope(const SDF_PRIVATE RayField& rf, Ray ray, float t, SDF_PRIVATE float& slope,
+                                      SDF_PRIVATE float& h) {
   float3 p = ray_at(ray, t);
   float de;
   slope = rf.slope_lo;
@@ -97,12 +98,13 @@ SDF_DEVICE float ray_field_eval_slope(const SDF_PRIVATE RayField& rf, Ray ray, f
     const SDF_GLOBAL PackedPrimitive& prim = *rf.prim;
     de = de_eval(rf.de_kind, prim_v0(prim), prim_v1(prim), prim_v2(prim), p);
   }
-  return de - rf.d.offset + displacement_eval_with(rf.d, rf.octaves, p);
+  h = displacement_eval_with(rf.d, rf.octaves, p);
+  return de - rf.d.offset + h;
 }
 
 SDF_DEVICE float ray_field_eval(const SDF_PRIVATE RayField& rf, Ray ray, float t) {
-  float slope;
-  return ray_field_eval_slope(rf, ray, t, slope);
+  float slope, h;
+  return ray_field_eval_slope(rf, ray, t, slope, h);
 }
 
 // Safe step lengths at t for |F| = a, forward and backward along the ray:

@@ -124,16 +124,53 @@ SDF_DEVICE RayField shell_piece_ray_field(int de_kind, const DisplacementParams&
   return rf;
 }
 
+// One value of h on the ray, left by an earlier piece's march. h is a
+// function of position alone, so |h(t) - known.h| <= Lip(h) |t - known.t| on
+// the whole ray, whichever piece measured it. A ray crossing the shell above
+// the surface meets one piece after another; this lets most of them go
+// without a single evaluation of h.
+struct RayHSample {
+  float t, h;
+  int valid;
+};
+
+// A piece's field on [t0, t1] against that bound: the owner's distance is at
+// least its distance to its own plane, and so at least dot(n, p) - w for
+// either orientation (n, w) of that plane; so
+//   F(t) >= b(t) = dot(n, p(t)) - w - r + known.h - Lip(h) |t - known.t|,
+// concave in t, hence positive on the interval when positive at both ends
+// (required to clear abs_eps, more than its float round-off). False: no zero
+// on [t0, t1]. (Starting the march where b first reaches zero saved another
+// 5% of the steps but moved the march's sample grid, and a grazing sliver of
+// ridged large was then missed: not done.)
+SDF_DEVICE bool piece_may_hold_zero(Ray ray, float3 n, float w, float offset, float lip_h, const RayHSample& known,
+                                    float abs_eps, float t0, float t1) {
+  float dn = dot(n, ray.dir);
+  float mid = dot(n, ray.origin) + dn * 0.5f * (t0 + t1) - w;
+  if (mid < 0.0f) {  // the orientation that is positive mid-interval
+    n = -n;
+    w = -w;
+    dn = -dn;
+  }
+  float base = dot(n, ray.origin) - w - offset + known.h - abs_eps;
+  float b0 = base + dn * t0 - lip_h * fabsf(t0 - known.t);
+  float b1 = base + dn * t1 - lip_h * fabsf(t1 - known.t);
+  return !(b0 > 0.0f && b1 > 0.0f);
+}
+
 SDF_DEVICE MarchResult intersect_shell_piece(int de_kind, const DisplacementParams& d,
                                              const SDF_GLOBAL OctaveTable* octaves, const MarchSettings& ms,
                                              const SDF_GLOBAL PackedPrimitive* prims,
                                              const SDF_GLOBAL ShellPiece& piece, const SDF_GLOBAL float4* more,
-                                             Ray ray) {
+                                             Ray ray, SDF_PRIVATE RayHSample& known) {
   MarchResult miss;
   miss.hit = false;
   miss.t = ray.tmax;
   miss.t_err = 0.0f;
   miss.steps = 0;
+  miss.entered = false;
+  miss.h_t = 0.0f;
+  miss.h = 0.0f;
   float t0 = ray.tmin, t1 = ray.tmax;
   float4 slab = piece.planes[0];
   if (!clip_ray_slab(ray, make_f3(slab.x, slab.y, slab.z), slab.w + piece.slab_lo, slab.w + piece.slab_hi, t0, t1))
@@ -141,9 +178,23 @@ SDF_DEVICE MarchResult intersect_shell_piece(int de_kind, const DisplacementPara
   float margin = shell_piece_margin(ms);
   float c0 = t0, c1 = t1;
   if (!clip_ray_planes(ray, piece, more, 2.0f * margin, t0, t1, c0, c1)) return miss;
-  RayField rf = shell_piece_ray_field(de_kind, d, prims[piece.owner], piece, margin, ray, c0, c1);
+  const SDF_GLOBAL PackedPrimitive& prim = prims[piece.owner];
+  if (known.valid && (piece.kind & SDF_PIECE_NO_CORE) == 0u) {
+    // The owner's plane: a face piece's slab plane, else from its vertices.
+    float3 n = make_f3(slab.x, slab.y, slab.z);
+    float w = slab.w;
+    if ((piece.kind & SDF_PIECE_KIND_MASK) != SDF_PIECE_FACE) {
+      n = prim_face_normal(prim);
+      w = dot(n, prim_v0(prim));
+    }
+    if (!piece_may_hold_zero(ray, n, w, d.offset, ms.lipschitz - 1.0f, known, ms.abs_eps, t0, t1)) return miss;
+  }
+  RayField rf = shell_piece_ray_field(de_kind, d, prim, piece, margin, ray, c0, c1);
   rf.octaves = octaves;
   MarchResult r = march_ray_field(rf, ray, t0, t1, ms);
+  known.t = r.h_t;
+  known.h = r.h;
+  known.valid = 1;
   if (r.hit && !(r.t > ray.tmin && r.t < ray.tmax)) r.hit = false;
   return r;
 }
