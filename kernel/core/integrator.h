@@ -119,7 +119,6 @@ SDF_DEVICE float3 sample_direct(const SDF_GLOBAL KernelData& kd, const Tracer& t
   Ray shadow = make_ray(p + ng * eps, ls.wi, 0.0f, tmax);
   shadow.cone_width = cone.cone_width;
   shadow.cone_spread = cone.cone_spread;
-  shadow.starts_outside = cone.starts_outside;
   if (tracer.occluded(shadow)) return make_f3(0.0f);
   float p_select = 1.0f / float(n);
   float w = ls.nee_only ? 1.0f : power_heuristic(p_select * ls.pdf, bsdf_pdf(bp, ns, wo, ls.wi));
@@ -154,7 +153,6 @@ SDF_DEVICE PathSample integrate_sample(const SDF_GLOBAL KernelData& kd, const Tr
     hit.prim = 0u;
     hit.ng = make_f3(0.0f, 0.0f, 1.0f);
     hit.eps = 0.0f;
-    hit.entered = 0;
     bool found = tracer.intersect(ray, hit);
     if (found && (!(hit.t >= 0.0f && hit.t <= SDF_FLT_MAX) || hit.prim >= kd.prim_count))
       break;  // a broken hit (NaN distance, bad index): end the path rather than read garbage
@@ -196,11 +194,8 @@ SDF_DEVICE PathSample integrate_sample(const SDF_GLOBAL KernelData& kd, const Tr
     rng_seek(rng, SDF_RNG_DIM_VERTEX + uint32_t(s) * SDF_RNG_DIMS_PER_VERTEX);
     // ray_offset_scale <= 0 (a zero-initialised KernelData) means 1; < 1 only in the acne test.
     float eps = fmaxf(hit.eps, eps_floor) * (kd.ray_offset_scale > 0.0f ? kd.ray_offset_scale : 1.0f);
-    // The cone as it leaves this vertex, and whether it leaves from outside
-    // the displaced solid (it only ever leaves on the ng side: no transmission).
-    Ray cone = ray;
+    Ray cone = ray;  // the cone as it leaves this vertex
     cone.cone_width = ray.cone_width + ray.cone_spread * hit.t;
-    cone.starts_outside = hit.entered;
 
     radiance += beta * sample_direct(kd, tracer, bp, p, ng, ns, wo, eps, cone, rng);
 
@@ -221,7 +216,6 @@ SDF_DEVICE PathSample integrate_sample(const SDF_GLOBAL KernelData& kd, const Tr
     ray = make_ray(p + ng * eps, wi, 0.0f, SDF_FLT_MAX);
     ray.cone_width = cone.cone_width;
     ray.cone_spread = cone.cone_spread;
-    ray.starts_outside = cone.starts_outside;
   }
 
   out.radiance = is_finite3(radiance) ? radiance : make_f3(0.0f);

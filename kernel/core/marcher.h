@@ -20,7 +20,6 @@ struct MarchResult {
   float t_err;  // width of the final bracket
   int steps;    // field evaluations
   bool hit;
-  bool entered;  // the hit is an entry: F > 0 before it along the ray
   float h_t, h;  // h at ray distance h_t: the march's last step (valid when steps > 0)
 };
 
@@ -52,7 +51,6 @@ SDF_DEVICE void march_refine(const SDF_PRIVATE RayField& rf, Ray ray, float s, f
   result.t = ta;
   result.t_err = tb - ta;
   result.hit = true;
-  result.entered = s > 0.0f;
 }
 
 // Whether F (made positive by the caller) can reach zero between two samples
@@ -92,7 +90,6 @@ SDF_DEVICE bool march_find_dip(const SDF_PRIVATE RayField& rf, Ray ray, float s,
         result.t = m;
         result.t_err = b - a;
         result.hit = true;
-        result.entered = s > 0.0f;
         return true;
       }
       if (depth < SDF_DIP_DEPTH) {
@@ -124,7 +121,6 @@ SDF_DEVICE MarchResult march_ray_field(const SDF_PRIVATE RayField& rf, Ray ray, 
   result.t_err = 0.0f;
   result.steps = 1;
   result.hit = false;
-  result.entered = false;
   float t = t0, slope;
   float f = ray_field_eval_slope(rf, ray, t, slope, result.h);
   result.h_t = t;

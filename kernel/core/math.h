@@ -99,10 +99,6 @@ struct Ray {
   float tmax;
   float cone_width;   // footprint width at the origin (world units)
   float cone_spread;  // footprint growth per unit distance (radians)
-  // 1: the caller knows the origin is outside every displaced solid (the
-  // union field is >= 0 there), so an occlusion query may count a crossing of
-  // a displaced triangle itself as a hit (see EmbreeAccel: base-mesh caps).
-  int starts_outside;
 };
 
 SDF_DEVICE Ray make_ray(float3 origin, float3 dir, float tmin, float tmax) {
@@ -113,7 +109,6 @@ SDF_DEVICE Ray make_ray(float3 origin, float3 dir, float tmin, float tmax) {
   r.tmax = tmax;
   r.cone_width = 0.0f;
   r.cone_spread = 0.0f;
-  r.starts_outside = 0;
   return r;
 }
 

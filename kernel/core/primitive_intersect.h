@@ -47,7 +47,6 @@ SDF_DEVICE MarchResult intersect_displaced_primitive(const IntersectParams& ip,
   miss.t = ray.tmax;
   miss.t_err = 0.0f;
   miss.steps = 0;
-  miss.entered = false;
   miss.h_t = 0.0f;
   miss.h = 0.0f;
   float3 a = prim_v0(prim), b = prim_v1(prim), c = prim_v2(prim);

@@ -168,7 +168,6 @@ SDF_DEVICE MarchResult intersect_shell_piece(int de_kind, const DisplacementPara
   miss.t = ray.tmax;
   miss.t_err = 0.0f;
   miss.steps = 0;
-  miss.entered = false;
   miss.h_t = 0.0f;
   miss.h = 0.0f;
   float t0 = ray.tmin, t1 = ray.tmax;

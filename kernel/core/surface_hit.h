@@ -9,6 +9,4 @@ struct SurfaceHit {
   uint32_t prim;  // index into KernelData::prims
   float3 ng;      // unit geometric normal (the field gradient for displaced prims), any orientation
   float eps;      // the tracer's position tolerance at the hit: offset for rays spawned here
-  int entered;    // 1: the ray entered a displaced solid here from outside, so rays spawned
-                  // on the ng side start outside it (Ray::starts_outside); 0: not known
 };

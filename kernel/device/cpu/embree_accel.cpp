@@ -8,22 +8,6 @@
 namespace sdf {
 namespace {
 
-// Base-mesh caps. With the shell offset r >= H, F = DE - r + h <= h - r <= 0
-// wherever a ray crosses a marched triangle itself (DE = 0), so a ray whose
-// origin has F >= 0 meets the surface at or before its first crossing of the
-// base mesh. The marched triangles therefore also enter the scene as native
-// triangles (mask kCapMask), which Embree finds cheaply:
-//   * closest hit: the trace returns min(first surface zero, first crossing).
-//     Every zero before the crossing is still found (it lies inside the
-//     shortened ray), so a piece's hit is the answer; a cap's hit (a ray
-//     starting inside the solid, or the surface touching the mesh exactly at
-//     the crossing) sends the ray through once more without caps. Exact for
-//     every origin, no flag needed.
-//   * occlusion: for rays known to start outside (Ray::starts_outside, set
-//     for rays leaving a hit that entered the solid) any crossing occludes.
-constexpr unsigned kSurfaceMask = 1u;
-constexpr unsigned kCapMask = 2u;
-
 // Intersection context extended with what the callbacks need per ray
 // (Embree passes the context pointer through unchanged).
 struct TraceContext {
@@ -81,7 +65,8 @@ MarchResult march_piece(const EmbreeAccel::GeometryData* g, unsigned prim_id, Ra
                                g->pieces->planes.data(), ray, known);
 }
 
-// any_hit: occlusion queries take the first bracketed zero unrefined.
+// any_hit: occlusion queries take the first bracketed zero unrefined;
+// known: carried from piece to piece along the ray (shell_piece.h).
 using MarchFn = MarchResult (*)(const EmbreeAccel::GeometryData*, unsigned, Ray, bool any_hit, RayHSample& known);
 
 // Embree's hit-reporting rules: only t in (tnear, tfar), then tfar = t and the
@@ -100,7 +85,7 @@ void intersect_callback(const RTCIntersectFunctionNArguments* args) {
   rh->hit.Ng_x = 0.0f;
   rh->hit.Ng_y = 0.0f;
   rh->hit.Ng_z = 0.0f;
-  rh->hit.u = r.entered ? 1.0f : 0.0f;  // read back by EmbreeAccel::intersect
+  rh->hit.u = 0.0f;
   rh->hit.v = 0.0f;
   rh->hit.primID = args->primID;
   rh->hit.geomID = args->geomID;
@@ -135,7 +120,7 @@ void init_context(TraceContext& tc, const Ray& ray, TraceCounters* counters) {
   tc.known.valid = 0;
 }
 
-void init_embree_ray(RTCRay& r, const Ray& ray, unsigned mask) {
+void init_embree_ray(RTCRay& r, const Ray& ray) {
   r.org_x = ray.origin.x;
   r.org_y = ray.origin.y;
   r.org_z = ray.origin.z;
@@ -145,7 +130,7 @@ void init_embree_ray(RTCRay& r, const Ray& ray, unsigned mask) {
   r.tnear = ray.tmin;
   r.tfar = ray.tmax;
   r.time = 0.0f;
-  r.mask = mask;
+  r.mask = 0xffffffffu;
   r.id = 0;
   r.flags = 0;
 }
@@ -179,7 +164,7 @@ EmbreeAccel::EmbreeAccel(const PackedScene& packed, RenderMode mode, const Inter
     bool march = mode == RenderMode::Sdf && prim_displaced(packed.prims[i]);
     (march ? displaced : plain).push_back(i);
   }
-  geometries_.reserve(3);
+  geometries_.reserve(2);
   // The fast path marches the shell pieces; the bare triangle (r = 0, h = 0)
   // keeps its closed form per triangle.
   bool use_pieces = params.strategy == SDF_STRATEGY_FAST && params.de_kind == SDF_DE_TRIANGLE &&
@@ -188,9 +173,7 @@ EmbreeAccel::EmbreeAccel(const PackedScene& packed, RenderMode mode, const Inter
     if (use_pieces) add_piece_geometry(displaced);
     else add_user_geometry(displaced);
   }
-  if (!plain.empty()) add_triangle_geometry(plain, false);
-  if (use_pieces && !displaced.empty() && params.disp.offset >= params.disp.bound)
-    add_triangle_geometry(displaced, true);
+  if (!plain.empty()) add_triangle_geometry(plain);
   int64_t before_commit = device_bytes_.load();
   rtcCommitScene(scene_);
   RTCError err = rtcGetDeviceError(device_);
@@ -215,7 +198,6 @@ void EmbreeAccel::attach_user_geometry(GeometryData data, unsigned count, RTCBou
   rtcSetGeometryBoundsFunction(geom, bounds, nullptr);
   rtcSetGeometryIntersectFunction(geom, intersect);
   rtcSetGeometryOccludedFunction(geom, occluded);
-  rtcSetGeometryMask(geom, kSurfaceMask);
   rtcCommitGeometry(geom);
   rtcAttachGeometryByID(scene_, geom, unsigned(geometries_.size() - 1));
   rtcReleaseGeometry(geom);
@@ -238,38 +220,34 @@ void EmbreeAccel::add_piece_geometry(const std::vector<uint32_t>& prim_ids) {
                        occluded_callback<march_piece>);
 }
 
-void EmbreeAccel::add_triangle_geometry(const std::vector<uint32_t>& prim_ids, bool cap) {
+void EmbreeAccel::add_triangle_geometry(const std::vector<uint32_t>& prim_ids) {
   RTCGeometry geom = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_TRIANGLE);
-  if (cap) cap_geometry_ = unsigned(geometries_.size());
   geometries_.push_back(GeometryData{packed_.prims.data(), prim_ids, &params_});
   geometry_displaced_.push_back(false);
   // One extra float so Embree's 16-byte loads of the last vertex stay in bounds.
-  std::vector<float>& vertices = triangle_vertices_.emplace_back(prim_ids.size() * 9 + 1, 0.0f);
-  std::vector<uint32_t>& indices = triangle_indices_.emplace_back(prim_ids.size() * 3);
+  triangle_vertices_.assign(prim_ids.size() * 9 + 1, 0.0f);
+  triangle_indices_.resize(prim_ids.size() * 3);
   for (size_t i = 0; i < prim_ids.size(); ++i) {
     const PackedPrimitive& p = packed_.prims[prim_ids[i]];
     for (int k = 0; k < 3; ++k) {
-      vertices[i * 9 + 0 + k] = p.v0[k];
-      vertices[i * 9 + 3 + k] = p.v1[k];
-      vertices[i * 9 + 6 + k] = p.v2[k];
+      triangle_vertices_[i * 9 + 0 + k] = p.v0[k];
+      triangle_vertices_[i * 9 + 3 + k] = p.v1[k];
+      triangle_vertices_[i * 9 + 6 + k] = p.v2[k];
     }
-    for (int k = 0; k < 3; ++k) indices[i * 3 + k] = uint32_t(i * 3 + k);
+    for (int k = 0; k < 3; ++k) triangle_indices_[i * 3 + k] = uint32_t(i * 3 + k);
   }
-  rtcSetSharedGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, vertices.data(), 0,
+  rtcSetSharedGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, triangle_vertices_.data(), 0,
                              3 * sizeof(float), prim_ids.size() * 3);
-  rtcSetSharedGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, indices.data(), 0,
+  rtcSetSharedGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, triangle_indices_.data(), 0,
                              3 * sizeof(uint32_t), prim_ids.size());
-  rtcSetGeometryMask(geom, cap ? kCapMask : kSurfaceMask);
   rtcCommitGeometry(geom);
   rtcAttachGeometryByID(scene_, geom, unsigned(geometries_.size() - 1));
   rtcReleaseGeometry(geom);
 }
 
 size_t EmbreeAccel::primitive_bytes() const {
-  size_t bytes = packed_.prims.size() * sizeof(PackedPrimitive) + pieces_.bytes();
-  for (const std::vector<float>& v : triangle_vertices_) bytes += v.size() * sizeof(float);
-  for (const std::vector<uint32_t>& i : triangle_indices_) bytes += i.size() * sizeof(uint32_t);
-  return bytes;
+  return packed_.prims.size() * sizeof(PackedPrimitive) + triangle_vertices_.size() * sizeof(float) +
+         triangle_indices_.size() * sizeof(uint32_t) + pieces_.bytes();
 }
 
 float EmbreeAccel::hit_epsilon(float3 p, float t, Ray ray, bool displaced) const {
@@ -278,19 +256,15 @@ float EmbreeAccel::hit_epsilon(float3 p, float t, Ray ray, bool displaced) const
   return eps;
 }
 
-bool EmbreeAccel::intersect(Ray ray, SurfaceHit& hit, TraceCounters* counters, bool use_caps) const {
+bool EmbreeAccel::intersect(Ray ray, SurfaceHit& hit, TraceCounters* counters) const {
   TraceContext tc;
   init_context(tc, ray, counters);
   RTCRayHit rh;
-  for (unsigned mask = use_caps && has_caps() ? kSurfaceMask | kCapMask : kSurfaceMask;; mask = kSurfaceMask) {
-    init_embree_ray(rh.ray, ray, mask);
-    rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-    rh.hit.primID = RTC_INVALID_GEOMETRY_ID;
-    rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-    rtcIntersect1(scene_, &tc.embree, &rh);
-    if (rh.hit.geomID != cap_geometry_ || rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) break;
-    counters->cap_retraces++;  // the crossing came first: no zero before it, look beyond
-  }
+  init_embree_ray(rh.ray, ray);
+  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+  rh.hit.primID = RTC_INVALID_GEOMETRY_ID;
+  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  rtcIntersect1(scene_, &tc.embree, &rh);
   counters->rays++;
   if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return false;
   const GeometryData& g = geometries_[rh.hit.geomID];
@@ -300,7 +274,6 @@ bool EmbreeAccel::intersect(Ray ray, SurfaceHit& hit, TraceCounters* counters, b
   hit.ng = displaced ? displaced_hit_normal(params_, packed_.prims[hit.prim], ray_at(ray, hit.t))
                      : normalize(make_f3(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z));
   hit.eps = hit_epsilon(ray_at(ray, hit.t), hit.t, ray, displaced);
-  hit.entered = displaced && rh.hit.u > 0.5f;
   return true;
 }
 
@@ -308,7 +281,7 @@ bool EmbreeAccel::occluded(Ray ray, TraceCounters* counters) const {
   TraceContext tc;
   init_context(tc, ray, counters);
   RTCRay r;
-  init_embree_ray(r, ray, has_caps() && ray.starts_outside ? kSurfaceMask | kCapMask : kSurfaceMask);
+  init_embree_ray(r, ray);
   rtcOccluded1(scene_, &tc.embree, &r);
   counters->rays++;
   return r.tfar < 0.0f;

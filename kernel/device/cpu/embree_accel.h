@@ -20,12 +20,10 @@ struct TraceCounters {
   uint64_t rays = 0;
   uint64_t march_steps = 0;
   uint64_t intersect_calls = 0;
-  uint64_t cap_retraces = 0;  // closest-hit queries traced again without the base-mesh caps
   void add(const TraceCounters& o) {
     rays += o.rays;
     march_steps += o.march_steps;
     intersect_calls += o.intersect_calls;
-    cap_retraces += o.cap_retraces;
   }
 };
 
@@ -37,13 +35,11 @@ class EmbreeAccel {
   EmbreeAccel(const EmbreeAccel&) = delete;
   EmbreeAccel& operator=(const EmbreeAccel&) = delete;
 
-  // use_caps = false answers the same without the base-mesh caps (the tests' comparison).
-  bool intersect(Ray ray, SurfaceHit& hit, TraceCounters* counters, bool use_caps = true) const;
+  bool intersect(Ray ray, SurfaceHit& hit, TraceCounters* counters) const;
   bool occluded(Ray ray, TraceCounters* counters) const;
   float3 shading_normal(const SurfaceHit& hit, float3 p) const;
 
   size_t bvh_bytes() const { return bvh_bytes_; }
-  bool has_caps() const { return cap_geometry_ != kNoGeometry; }
   size_t primitive_bytes() const;
   const IntersectParams& params() const { return params_; }
   const PackedScene& packed() const { return packed_; }
@@ -59,8 +55,7 @@ class EmbreeAccel {
 
  private:
   void add_user_geometry(const std::vector<uint32_t>& prim_ids);
-  // Native triangles of prim_ids; cap: the base mesh of the marched ones.
-  void add_triangle_geometry(const std::vector<uint32_t>& prim_ids, bool cap);
+  void add_triangle_geometry(const std::vector<uint32_t>& prim_ids);
   void add_piece_geometry(const std::vector<uint32_t>& prim_ids);
   void attach_user_geometry(GeometryData data, unsigned count, RTCBoundsFunction bounds,
                             RTCIntersectFunctionN intersect, RTCOccludedFunctionN occluded);
@@ -73,10 +68,8 @@ class EmbreeAccel {
   RTCScene scene_ = nullptr;
   std::vector<GeometryData> geometries_;  // indexed by geomID, reserved so pointers stay valid
   std::vector<bool> geometry_displaced_;
-  std::vector<std::vector<float>> triangle_vertices_;  // per native-triangle geometry, xyz + padding
-  std::vector<std::vector<uint32_t>> triangle_indices_;
-  static constexpr unsigned kNoGeometry = ~0u;
-  unsigned cap_geometry_ = kNoGeometry;  // geomID of the base-mesh caps, if any
+  std::vector<float> triangle_vertices_;  // all native-triangle vertices, xyz + padding
+  std::vector<uint32_t> triangle_indices_;
   ShellPieces pieces_;
   OctaveTable octaves_;
   std::atomic<int64_t> device_bytes_{0};

@@ -231,7 +231,6 @@ Image render(const Scene& scene, const RenderSettings& settings, const Displacem
   img.stats.rays_per_second = render_seconds > 0.0 ? double(total.rays) / render_seconds : 0.0;
   img.stats.march_steps = total.march_steps;
   img.stats.intersect_calls = total.intersect_calls;
-  img.stats.cap_retraces = total.cap_retraces;
   img.stats.primitive_bytes = accel.primitive_bytes();
   img.stats.bvh_bytes = accel.bvh_bytes();
   img.stats.time_limited = job.out_of_time;

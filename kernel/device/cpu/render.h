@@ -42,7 +42,6 @@ struct RenderStats {
   double rays_per_second = 0.0;
   uint64_t march_steps = 0;     // field evaluations in the marcher
   uint64_t intersect_calls = 0; // user-geometry intersection callbacks
-  uint64_t cap_retraces = 0;    // closest-hit queries traced again without the base-mesh caps
   size_t primitive_bytes = 0;
   size_t bvh_bytes = 0;
   int samples_done = 0;
