@@ -23,6 +23,18 @@ struct MarchResult {
   float h_t, h;  // h at ray distance h_t: the march's last step (valid when steps > 0)
 };
 
+// No hit, nothing evaluated.
+SDF_DEVICE MarchResult march_miss(float tmax) {
+  MarchResult miss;
+  miss.t = tmax;
+  miss.t_err = 0.0f;
+  miss.steps = 0;
+  miss.hit = false;
+  miss.h_t = 0.0f;
+  miss.h = 0.0f;
+  return miss;
+}
+
 SDF_DEVICE float march_tolerance(Ray ray, const MarchSettings& ms, float t) {
   return max_f(ms.abs_eps, ms.cone_fraction * (ray.cone_width + ray.cone_spread * t));
 }

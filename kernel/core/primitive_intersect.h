@@ -42,13 +42,7 @@ SDF_DEVICE bool field_is_bare_triangle(const IntersectParams& ip) {
 // First surface point of primitive prim on ray within (ray.tmin, ray.tmax).
 SDF_DEVICE MarchResult intersect_displaced_primitive(const IntersectParams& ip,
                                                      const SDF_GLOBAL PackedPrimitive& prim, Ray ray) {
-  MarchResult miss;
-  miss.hit = false;
-  miss.t = ray.tmax;
-  miss.t_err = 0.0f;
-  miss.steps = 0;
-  miss.h_t = 0.0f;
-  miss.h = 0.0f;
+  MarchResult miss = march_miss(ray.tmax);
   float3 a = prim_v0(prim), b = prim_v1(prim), c = prim_v2(prim);
   if (field_is_bare_triangle(ip)) {
     float t = intersect_triangle(ray, a, b, c);

@@ -163,13 +163,7 @@ SDF_DEVICE MarchResult intersect_shell_piece(int de_kind, const DisplacementPara
                                              const SDF_GLOBAL PackedPrimitive* prims,
                                              const SDF_GLOBAL ShellPiece& piece, const SDF_GLOBAL float4* more,
                                              Ray ray, SDF_PRIVATE RayHSample& known) {
-  MarchResult miss;
-  miss.hit = false;
-  miss.t = ray.tmax;
-  miss.t_err = 0.0f;
-  miss.steps = 0;
-  miss.h_t = 0.0f;
-  miss.h = 0.0f;
+  MarchResult miss = march_miss(ray.tmax);
   float t0 = ray.tmin, t1 = ray.tmax;
   float4 slab = piece.planes[0];
   if (!clip_ray_slab(ray, make_f3(slab.x, slab.y, slab.z), slab.w + piece.slab_lo, slab.w + piece.slab_hi, t0, t1))
