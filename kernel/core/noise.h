@@ -56,7 +56,7 @@ SDF_DEVICE int noise_cell(float x, SDF_PRIVATE float& frac) {
   // floor by truncation: exact for |x| <= 2^23, and no libm call on CPUs
   // without a rounding instruction in the baseline ISA.
   int i = int(x);
-  if (float(i) > x) --i;
+  i -= int(float(i) > x);  // no branch: the sign of x is as random as the ray
   frac = x - float(i);  // exact in floating point, in [0, 1)
   return i;
 }
@@ -146,9 +146,15 @@ SDF_DEVICE float gradient_noise_grad(float3 p, uint32_t seed, SDF_PRIVATE float3
   return clamp(n * SDF_NOISE_VALUE_SCALE, -1.0f, 1.0f);
 }
 
-// Corner c's term g_c . (u - c), with g_c from three hash bits.
+// +1 or -1 from one bit, without a branch.
+SDF_DEVICE float noise_sign(uint32_t bit) { return float(int(bit) * 2 - 1); }
+
+// Corner c's term g_c . (u - c), with g_c from three hash bits. The signs are
+// multiplied in (exact: times +-1), not selected: compiled as branches, the
+// random bits were mispredicted about half the time, and that was most of the
+// cost of fbm (426 ns for 4 octaves, against 28 ns for sinxyz).
 SDF_DEVICE float noise_corner_value(uint32_t h, float dx, float dy, float dz) {
-  return ((h & 1u) ? dx : -dx) + ((h & 2u) ? dy : -dy) + ((h & 4u) ? dz : -dz);
+  return dx * noise_sign(h & 1u) + dy * noise_sign((h >> 1) & 1u) + dz * noise_sign((h >> 2) & 1u);
 }
 
 // The value alone, as the march needs it (the same sum as above, without the
@@ -245,7 +251,21 @@ SDF_DEVICE float cellular_f1_grad(float3 p, uint32_t seed, SDF_PRIVATE float3& g
   return dmin;
 }
 
+// G alone, for the march: the same minima as cellular_f1_grad, taken
+// without branches (the nearest of 27 random points is unpredictable).
 SDF_DEVICE float cellular_f1(float3 p, uint32_t seed) {
-  float3 g;
-  return cellular_f1_grad(p, seed, g);
+  float ux, uy, uz;
+  int ix = noise_cell(p.x, ux), iy = noise_cell(p.y, uy), iz = noise_cell(p.z, uz);
+  float3 u = make_f3(ux, uy, uz);
+  uint32_t hs = noise_seed_hash(seed);
+  float best = SDF_FLT_MAX;
+  for (int dx = -1; dx <= 1; ++dx)
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dz = -1; dz <= 1; ++dz) {
+        float3 r = u - (make_f3(float(dx), float(dy), float(dz)) +
+                        cell_jitter(noise_lattice_hash(hs, ix + dx, iy + dy, iz + dz)));
+        best = min_f(best, dot(r, r));
+      }
+  float dmin = min_f(min_f(min_f(1.0f + ux, 2.0f - ux), min_f(1.0f + uy, 2.0f - uy)), min_f(1.0f + uz, 2.0f - uz));
+  return min_f(sqrtf(best), dmin);
 }
