@@ -30,7 +30,7 @@ constexpr int kLayers = 1;
 // Accumulates one piece: its slab, its planes and the box of what it holds.
 class PieceWriter {
  public:
-  PieceWriter(ShellPieces& out, float margin) : out_(out), margin_(margin) {}
+  PieceWriter(ShellPieces& out, const DisplacementParams& d, float margin) : out_(out), d_(d), margin_(margin) {}
   void plane(float3 n, float3 through) { plane(n, dot(n, through)); }
   void plane(float3 n, float c) { planes_.push_back(make_f4(n.x, n.y, n.z, c + margin_)); }
   void point(float3 p) { box_.grow(p); }
@@ -42,19 +42,18 @@ class PieceWriter {
     box_ = Bounds();
   }
 
-  // A cone or prism cut into kLayers along axis, over heights [0, rho]: the
-  // section at height l holds apex + ray * (l / ray.axis) for each apex and
-  // ray, so a layer's box is the box of its two end sections.
+  // A cone or prism along axis over the heights where it can hold a zero
+  // (zero_band, within [0, rho]), cut into kLayers: the section at height l
+  // holds apex + ray * (l / ray.axis) for each apex and ray, so a layer's box
+  // is the box of its two end sections.
   void finish_layers(uint32_t owner, uint32_t kind, float3 axis, const std::vector<float3>& apexes,
                      const std::vector<float3>& rays, float rho) {
     flush_planes(axis, apexes[0]);
+    float lo = 0.0f, hi = rho;
+    zero_band(axis, apexes, rays, lo, hi);
     for (int j = 0; j < kLayers; ++j) {
-      float l0 = rho * float(j) / float(kLayers), l1 = rho * float(j + 1) / float(kLayers);
-      Bounds b;
-      for (const float3& a : apexes)
-        for (const float3& r : rays)
-          for (float l : {l0, l1}) b.grow(a + r * (l / dot(r, axis)));
-      push_piece(owner, kind, l0, l1, b);
+      float l0 = lo + (hi - lo) * float(j) / float(kLayers), l1 = lo + (hi - lo) * float(j + 1) / float(kLayers);
+      push_piece(owner, kind, l0, l1, section_box(axis, apexes, rays, l0, l1));
     }
     box_ = Bounds();
   }
@@ -85,7 +84,44 @@ class PieceWriter {
     out_.bounds.insert(out_.bounds.end(), {blo.x, blo.y, blo.z, bhi.x, bhi.y, bhi.z});
   }
 
+  static Bounds section_box(float3 axis, const std::vector<float3>& apexes, const std::vector<float3>& rays,
+                            float l0, float l1) {
+    Bounds b;
+    for (const float3& a : apexes)
+      for (const float3& r : rays)
+        for (float l : {l0, l1}) b.grow(a + r * (l / dot(r, axis)));
+    return b;
+  }
+
+  // Narrows [lo, hi] to the heights of the zeros the piece can hold. A zero
+  // at distance D from the feature has D = r - h, with h inside
+  // displacement_range over the piece's box (grown by the margin); its height
+  // along axis is D times the cosine of its direction to axis, between the
+  // rays' smallest cosine and 1. A smaller box gives a tighter range, so a few
+  // passes. The pieces stay as many whatever the displacement (memory does
+  // not depend on it); only their boxes shrink where h varies little.
+  void zero_band(float3 axis, const std::vector<float3>& apexes, const std::vector<float3>& rays,
+                 float& lo, float& hi) const {
+    float min_cos = 1.0f;
+    for (const float3& r : rays) min_cos = std::min(min_cos, dot(r, axis));
+    for (int pass = 0; pass < 3; ++pass) {
+      Bounds b = section_box(axis, apexes, rays, lo, hi);
+      float hmin, hmax;
+      displacement_range(d_, b.lo - make_f3(margin_), b.hi + make_f3(margin_), hmin, hmax);
+      float new_lo = std::max(lo, (d_.offset - hmax) * min_cos), new_hi = std::min(hi, d_.offset - hmin);
+      if (!(new_lo <= new_hi)) return;  // float trouble: keep the last band, which is sound
+      if (new_lo - lo + hi - new_hi < 0.01f * (hi - lo)) {
+        lo = new_lo;
+        hi = new_hi;
+        return;
+      }
+      lo = new_lo;
+      hi = new_hi;
+    }
+  }
+
   ShellPieces& out_;
+  const DisplacementParams& d_;
   float margin_;
   std::vector<float4> planes_, piece_planes_;
   Bounds box_;
@@ -264,10 +300,11 @@ void add_vertex_piece(float3 v, const std::vector<float3>& edges, uint32_t owner
 }  // namespace
 
 ShellPieces build_shell_pieces(const std::vector<PackedPrimitive>& prims, const std::vector<uint32_t>& prim_ids,
-                               float rho, float margin) {
+                               const DisplacementParams& d, float margin) {
   ShellPieces out;
   Topology t = weld(prims, prim_ids);
-  PieceWriter writer(out, margin);
+  PieceWriter writer(out, d, margin);
+  float rho = d.offset + d.bound;
   size_t tris = t.owners.size();
   struct EdgeInfo {
     uint32_t a, b, owner, kind;

@@ -18,10 +18,11 @@ struct ShellPieces {
   }
 };
 
-// prim_ids: the packed primitives that are marched; rho = r + H, the
-// distance from the mesh within which every zero lies; margin grows every
-// piece so neighbours overlap by float round-off.
+// prim_ids: the packed primitives that are marched; every zero of the
+// displacement d lies within rho = r + H of the mesh, and each piece is cut
+// to the heights where h over its box allows one; margin grows every piece so
+// neighbours overlap by float round-off.
 ShellPieces build_shell_pieces(const std::vector<PackedPrimitive>& prims, const std::vector<uint32_t>& prim_ids,
-                               float rho, float margin);
+                               const DisplacementParams& d, float margin);
 
 }  // namespace sdf

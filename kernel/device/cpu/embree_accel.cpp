@@ -209,8 +209,7 @@ void EmbreeAccel::add_user_geometry(const std::vector<uint32_t>& prim_ids) {
 }
 
 void EmbreeAccel::add_piece_geometry(const std::vector<uint32_t>& prim_ids) {
-  float rho = params_.disp.offset + params_.disp.bound;
-  pieces_ = build_shell_pieces(packed_.prims, prim_ids, rho, shell_piece_margin(params_.march));
+  pieces_ = build_shell_pieces(packed_.prims, prim_ids, params_.disp, shell_piece_margin(params_.march));
   GeometryData data;
   data.prims = packed_.prims.data();
   data.params = &params_;

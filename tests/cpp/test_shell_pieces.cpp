@@ -1,0 +1,97 @@
+// The property the fast path's exactness rests on (core/shell_piece.h): every
+// zero of the union field min_i F_i lies inside a shell piece whose owner
+// triangle is a closest one there (its field equals the union's). Zeros are
+// found by bisection of the brute-force union field along random segments
+// leaving the mesh, so the check is independent of the pieces and the
+// marcher; it fails when a piece is cut too short (the height band of
+// build_shell_pieces 5% short at the top leaves 8-9 of ~600 points out).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "core/field.h"
+#include "scene/gltf_loader.h"
+#include "scene/packing.h"
+#include "scene/shell_pieces.h"
+
+namespace {
+
+float union_field(const std::vector<PackedPrimitive>& prims, const DisplacementParams& d, float3 p) {
+  float best = SDF_FLT_MAX;
+  for (const PackedPrimitive& prim : prims) best = std::min(best, field_eval(SDF_DE_TRIANGLE, prim, d, p));
+  return best;
+}
+
+bool piece_holds(const ShellPiece& piece, const std::vector<float4>& more, float3 p) {
+  float4 slab = piece.planes[0];
+  float s = slab.x * p.x + slab.y * p.y + slab.z * p.z - slab.w;
+  if (!(s >= piece.slab_lo && s <= piece.slab_hi)) return false;
+  for (uint32_t i = 1; i < piece.plane_count; ++i) {
+    float4 pl = piece_plane(piece, more.data(), i);
+    if (pl.x * p.x + pl.y * p.y + pl.z * p.z > pl.w) return false;
+  }
+  return true;
+}
+
+struct OpCase {
+  const char* name;
+  int op;
+  float amplitude;  // fraction of the bounding-box diagonal, wavelength 5% of it
+};
+
+TEST(ShellPieces, EveryZeroLiesInAPieceOfAClosestTriangle) {
+  sdf::Scene scene = sdf::load_gltf(std::string(SDF_MODELS_DIR) + "/suzanne.glb");
+  sdf::PackedScene packed = sdf::pack_scene(scene, sdf::PackOptions{});
+  const std::vector<PackedPrimitive>& prims = packed.prims;
+  std::vector<uint32_t> ids(prims.size());
+  for (uint32_t i = 0; i < ids.size(); ++i) ids[i] = i;
+  float diag = packed.bounds.diagonal();
+  float margin = 4.0f * 1e-6f * diag;
+  std::mt19937 rng(21);
+  std::uniform_real_distribution<float> u01(0.0f, 1.0f), u(-1.0f, 1.0f);
+  for (OpCase c : {OpCase{"sinxyz small", SDF_OP_SINXYZ, 0.003f}, OpCase{"sinxyz large", SDF_OP_SINXYZ, 0.012f},
+                   OpCase{"fbm large", SDF_OP_FBM, 0.012f}}) {
+    float wavelength = 0.05f * diag;
+    float freq = c.op == SDF_OP_SINXYZ ? 2.0f * SDF_PI / wavelength : 1.0f / wavelength;
+    DisplacementParams d = make_displacement(c.op, c.amplitude * diag, freq, 4, 2.0f, 0.5f, -1.0f, 0);
+    sdf::ShellPieces pieces = sdf::build_shell_pieces(prims, ids, d, margin);
+    float rho = d.offset + d.bound;
+    int zeros = 0, uncovered = 0;
+    for (int walk = 0; walk < 1000; ++walk) {
+      // From a random point of a random triangle along a random direction,
+      // out to rho: the union field goes from <= 0 (h - r on the mesh) to > 0
+      // or stays <= 0; bisect where it changes sign.
+      const PackedPrimitive& prim = prims[size_t(u01(rng) * float(prims.size())) % prims.size()];
+      float a = u01(rng), b = u01(rng) * (1.0f - a);
+      float3 q = prim_v0(prim) + (prim_v1(prim) - prim_v0(prim)) * a + (prim_v2(prim) - prim_v0(prim)) * b;
+      float3 dir = normalize(make_f3(u(rng), u(rng), u(rng)));
+      float s0 = 0.0f, s1 = 1.5f * rho;
+      float f0 = union_field(prims, d, q), f1 = union_field(prims, d, q + dir * s1);
+      if (!(f0 <= 0.0f && f1 > 0.0f)) continue;
+      for (int k = 0; k < 28; ++k) {
+        float sm = 0.5f * (s0 + s1), fm = union_field(prims, d, q + dir * sm);
+        if (fm <= 0.0f) s0 = sm;
+        else s1 = sm;
+      }
+      float3 x = q + dir * (0.5f * (s0 + s1));
+      float fx = union_field(prims, d, x);
+      zeros++;
+      bool covered = false;
+      for (const ShellPiece& piece : pieces.pieces) {
+        if (!piece_holds(piece, pieces.planes, x)) continue;
+        if (field_eval(SDF_DE_TRIANGLE, prims[piece.owner], d, x) <= fx + 1e-5f * diag) {
+          covered = true;
+          break;
+        }
+      }
+      uncovered += !covered;
+    }
+    EXPECT_GT(zeros, 300) << c.name;
+    EXPECT_EQ(uncovered, 0) << c.name;
+    std::printf("  %-12s %zu pieces, %d surface points, %d outside every piece of a closest triangle\n", c.name,
+                pieces.pieces.size(), zeros, uncovered);
+  }
+}
+
+}  // namespace
