@@ -46,9 +46,12 @@ SDF_DEVICE uint32_t noise_seed_hash(uint32_t seed) { return noise_hash_u32(seed 
 // share the x and xy prefixes: 14 mixes per cell instead of 24.
 // One hash per lattice point from its three coordinates: independent of each
 // other (no chained hashing), so the eight corners hash in parallel.
+#define SDF_HASH_KX 0x8da6b343u
+#define SDF_HASH_KY 0xd8163841u
+#define SDF_HASH_KZ 0xcb1ab31fu
 SDF_DEVICE uint32_t noise_lattice_hash(uint32_t hs, int ix, int iy, int iz) {
-  return noise_hash_u32(hs ^ (uint32_t(ix) * 0x8da6b343u) ^ (uint32_t(iy) * 0xd8163841u) ^
-                        (uint32_t(iz) * 0xcb1ab31fu));
+  return noise_hash_u32(hs ^ (uint32_t(ix) * SDF_HASH_KX) ^ (uint32_t(iy) * SDF_HASH_KY) ^
+                        (uint32_t(iz) * SDF_HASH_KZ));
 }
 
 SDF_DEVICE int noise_cell(float x, SDF_PRIVATE float& frac) {
@@ -164,14 +167,18 @@ SDF_DEVICE float gradient_noise_hashed(float3 p, uint32_t hs) {
   float ux, uy, uz;
   int ix = noise_cell(p.x, ux), iy = noise_cell(p.y, uy), iz = noise_cell(p.z, uz);
   float wx = ux - 1.0f, wy = uy - 1.0f, wz = uz - 1.0f;
-  float va = noise_corner_value(noise_lattice_hash(hs, ix, iy, iz), ux, uy, uz);
-  float vb = noise_corner_value(noise_lattice_hash(hs, ix + 1, iy, iz), wx, uy, uz);
-  float vc = noise_corner_value(noise_lattice_hash(hs, ix, iy + 1, iz), ux, wy, uz);
-  float vd = noise_corner_value(noise_lattice_hash(hs, ix + 1, iy + 1, iz), wx, wy, uz);
-  float ve = noise_corner_value(noise_lattice_hash(hs, ix, iy, iz + 1), ux, uy, wz);
-  float vf = noise_corner_value(noise_lattice_hash(hs, ix + 1, iy, iz + 1), wx, uy, wz);
-  float vg = noise_corner_value(noise_lattice_hash(hs, ix, iy + 1, iz + 1), ux, wy, wz);
-  float vh = noise_corner_value(noise_lattice_hash(hs, ix + 1, iy + 1, iz + 1), wx, wy, wz);
+  // noise_lattice_hash's coordinate products, shared by the corners:
+  // (i + 1) * k = i * k + k in wrapping uint32 arithmetic.
+  uint32_t x0 = uint32_t(ix) * SDF_HASH_KX, y0 = uint32_t(iy) * SDF_HASH_KY, z0 = uint32_t(iz) * SDF_HASH_KZ;
+  uint32_t x1 = x0 + SDF_HASH_KX, y1 = y0 + SDF_HASH_KY, z1 = z0 + SDF_HASH_KZ;
+  float va = noise_corner_value(noise_hash_u32(hs ^ x0 ^ y0 ^ z0), ux, uy, uz);
+  float vb = noise_corner_value(noise_hash_u32(hs ^ x1 ^ y0 ^ z0), wx, uy, uz);
+  float vc = noise_corner_value(noise_hash_u32(hs ^ x0 ^ y1 ^ z0), ux, wy, uz);
+  float vd = noise_corner_value(noise_hash_u32(hs ^ x1 ^ y1 ^ z0), wx, wy, uz);
+  float ve = noise_corner_value(noise_hash_u32(hs ^ x0 ^ y0 ^ z1), ux, uy, wz);
+  float vf = noise_corner_value(noise_hash_u32(hs ^ x1 ^ y0 ^ z1), wx, uy, wz);
+  float vg = noise_corner_value(noise_hash_u32(hs ^ x0 ^ y1 ^ z1), ux, wy, wz);
+  float vh = noise_corner_value(noise_hash_u32(hs ^ x1 ^ y1 ^ z1), wx, wy, wz);
   float sx = noise_fade(ux), sy = noise_fade(uy), sz = noise_fade(uz);
   // The same expanded interpolation as gradient_noise_grad: equal values.
   float k1 = vb - va, k2 = vc - va, k3 = ve - va;
