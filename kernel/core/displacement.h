@@ -298,7 +298,9 @@ SDF_DEVICE float range_arg_error(float mag) { return 5.0e-7f * mag; }
 // point of the box lie between f * lo.x and f * hi.x: rounding is monotone).
 // fbm / ridged: per octave, n_k(c_k) +- Ln f_k R (c the box centre, R its half
 // diagonal), each clamped to [-1, 1] before the sum, so the high octaves that
-// vary across the box cost at most their own amplitude. cells: G(c) +- f R
+// vary across the box cost at most their own amplitude; where that slack is
+// between 1/4 and 1, the union of the same bound over the eight half-size
+// boxes (half the slack, eight evaluations), and none where it is above 1. cells: G(c) +- f R
 // clamped to [0, Gmax]. For the noise, the rounding of the argument is added
 // (range_arg_error), and a relative slack covers the float evaluation error.
 SDF_DEVICE void displacement_range(const SDF_PRIVATE DisplacementParams& d, float3 lo, float3 hi,
@@ -324,9 +326,29 @@ SDF_DEVICE void displacement_range(const SDF_PRIVATE DisplacementParams& d, floa
       int n = displacement_octaves(d);
       float w = 1.0f, f = d.freq, w_sum = 0.0f;
       for (int k = 0; k < n; ++k) {
-        float nk = gradient_noise(c * f + octave_shift(d.seed, k), octave_seed(d.seed, k));
-        float e = SDF_NOISE_LIPSCHITZ * (fabsf(f) * R + range_arg_error(fabsf(f) * (cmag + R) + 64.0f));
-        float nl = fmaxf(nk - e, -1.0f), nh = fminf(nk + e, 1.0f);
+        float3 shift = octave_shift(d.seed, k);
+        uint32_t hs = noise_seed_hash(octave_seed(d.seed, k));
+        float arg_err = range_arg_error(fabsf(f) * (cmag + R) + 64.0f);
+        float e = SDF_NOISE_LIPSCHITZ * (fabsf(f) * R + arg_err);
+        float nl = -1.0f, nh = 1.0f;
+        if (e < 0.25f) {  // the centre's value and the Lipschitz bound
+          float nk = gradient_noise_hashed(c * f + shift, hs);
+          nl = fmaxf(nk - e, -1.0f);
+          nh = fminf(nk + e, 1.0f);
+        } else if (e < 1.0f) {  // the same over the eight half-size boxes: half the slack
+          float e2 = SDF_NOISE_LIPSCHITZ * (0.5f * fabsf(f) * R + arg_err);
+          float3 q = (hi - lo) * 0.25f;
+          nl = 1.0f;
+          nh = -1.0f;
+          for (int j = 0; j < 8; ++j) {
+            float3 cj = c + make_f3((j & 1) ? q.x : -q.x, (j & 2) ? q.y : -q.y, (j & 4) ? q.z : -q.z);
+            float nk = gradient_noise_hashed(cj * f + shift, hs);
+            nl = fminf(nl, nk - e2);
+            nh = fmaxf(nh, nk + e2);
+          }
+          nl = fmaxf(nl, -1.0f);
+          nh = fminf(nh, 1.0f);
+        }  // else the octave may take any value over the box
         float tl = nl, th = nh;
         if (ridged) {  // 2|n| - 1 over [nl, nh]
           float al = (nl <= 0.0f && nh >= 0.0f) ? 0.0f : fminf(fabsf(nl), fabsf(nh));
