@@ -300,8 +300,8 @@ SDF_DEVICE float range_arg_error(float mag) { return 5.0e-7f * mag; }
 // diagonal), each clamped to [-1, 1] before the sum, so the high octaves that
 // vary across the box cost at most their own amplitude; where that slack is
 // between 1/4 and 1, the union of the same bound over the eight half-size
-// boxes (half the slack, eight evaluations), and none where it is above 1. cells: G(c) +- f R
-// clamped to [0, Gmax]. For the noise, the rounding of the argument is added
+// boxes (half the slack, eight evaluations), and none where it is above 1.
+// cells: G(c) +- f R clamped to [0, Gmax]. For the noise, the rounding of the argument is added
 // (range_arg_error), and a relative slack covers the float evaluation error.
 SDF_DEVICE void displacement_range(const SDF_PRIVATE DisplacementParams& d, float3 lo, float3 hi,
                                    SDF_PRIVATE float& hmin, SDF_PRIVATE float& hmax) {

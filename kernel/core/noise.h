@@ -42,8 +42,6 @@ SDF_DEVICE uint32_t noise_hash_u32(uint32_t x) {
 // Seed scrambled once so that seeds 0, 1, 2... give unrelated lattices.
 SDF_DEVICE uint32_t noise_seed_hash(uint32_t seed) { return noise_hash_u32(seed ^ 0x9e3779b9u); }
 
-// Chained per axis, h(z + h(y + h(x + h(seed)))), so the 8 corners of a cell
-// share the x and xy prefixes: 14 mixes per cell instead of 24.
 // One hash per lattice point from its three coordinates: independent of each
 // other (no chained hashing), so the eight corners hash in parallel.
 #define SDF_HASH_KX 0x8da6b343u
@@ -154,8 +152,8 @@ SDF_DEVICE float noise_sign(uint32_t bit) { return float(int(bit) * 2 - 1); }
 
 // Corner c's term g_c . (u - c), with g_c from three hash bits. The signs are
 // multiplied in (exact: times +-1), not selected: compiled as branches, the
-// random bits were mispredicted about half the time, and that was most of the
-// cost of fbm (426 ns for 4 octaves, against 28 ns for sinxyz).
+// random bits were mispredicted about half the time at incoherent points
+// (fbm's 4 octaves took 426 ns there, 151 ns without the branches).
 SDF_DEVICE float noise_corner_value(uint32_t h, float dx, float dy, float dz) {
   return dx * noise_sign(h & 1u) + dy * noise_sign((h >> 1) & 1u) + dz * noise_sign((h >> 2) & 1u);
 }
