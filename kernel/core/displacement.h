@@ -333,8 +333,8 @@ SDF_DEVICE void displacement_range(const SDF_PRIVATE DisplacementParams& d, floa
         float nl = -1.0f, nh = 1.0f;
         if (e < 0.25f) {  // the centre's value and the Lipschitz bound
           float nk = gradient_noise_hashed(c * f + shift, hs);
-          nl = fmaxf(nk - e, -1.0f);
-          nh = fminf(nk + e, 1.0f);
+          nl = max_f(nk - e, -1.0f);
+          nh = min_f(nk + e, 1.0f);
         } else if (e < 1.0f) {  // the same over the eight half-size boxes: half the slack
           float e2 = SDF_NOISE_LIPSCHITZ * (0.5f * fabsf(f) * R + arg_err);
           float3 q = (hi - lo) * 0.25f;
@@ -342,12 +342,12 @@ SDF_DEVICE void displacement_range(const SDF_PRIVATE DisplacementParams& d, floa
           nh = -1.0f;
           for (int j = 0; j < 8; ++j) {
             float3 cj = c + make_f3((j & 1) ? q.x : -q.x, (j & 2) ? q.y : -q.y, (j & 4) ? q.z : -q.z);
-            float nk = gradient_noise_hashed(cj * f + shift, hs);
-            nl = fminf(nl, nk - e2);
-            nh = fmaxf(nh, nk + e2);
+            float nk = gradient_noise_hashed(cj * f + shift, hs);  // in [-1, 1], never NaN
+            nl = min_f(nl, nk - e2);
+            nh = max_f(nh, nk + e2);
           }
-          nl = fmaxf(nl, -1.0f);
-          nh = fminf(nh, 1.0f);
+          nl = max_f(nl, -1.0f);
+          nh = min_f(nh, 1.0f);
         }  // else the octave may take any value over the box
         float tl = nl, th = nh;
         if (ridged) {  // 2|n| - 1 over [nl, nh]

@@ -7,6 +7,9 @@
 #include <cstring>
 #include <unordered_map>
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 namespace sdf {
 namespace {
 
@@ -42,20 +45,36 @@ class PieceWriter {
     box_ = Bounds();
   }
 
-  // A cone or prism along axis over the heights where it can hold a zero
-  // (zero_band, within [0, rho]), cut into kLayers: the section at height l
-  // holds apex + ray * (l / ray.axis) for each apex and ray, so a layer's box
-  // is the box of its two end sections.
+  // A cone or prism along axis over heights [0, rho], cut into kLayers: the
+  // section at height l holds apex + ray * (l / ray.axis) for each apex and
+  // ray, so a layer's box is the box of its two end sections. finish_bands()
+  // later narrows the heights to where the piece can hold a zero.
   void finish_layers(uint32_t owner, uint32_t kind, float3 axis, const std::vector<float3>& apexes,
                      const std::vector<float3>& rays, float rho) {
     flush_planes(axis, apexes[0]);
-    float lo = 0.0f, hi = rho;
-    zero_band(axis, apexes, rays, lo, hi);
+    Layered cone{out_.pieces.size(), axis, rho, uint32_t(cone_points_.size()), uint32_t(apexes.size()),
+                 uint32_t(rays.size())};
+    cone_points_.insert(cone_points_.end(), apexes.begin(), apexes.end());
+    cone_points_.insert(cone_points_.end(), rays.begin(), rays.end());
+    layered_.push_back(cone);
     for (int j = 0; j < kLayers; ++j) {
-      float l0 = lo + (hi - lo) * float(j) / float(kLayers), l1 = lo + (hi - lo) * float(j + 1) / float(kLayers);
-      push_piece(owner, kind, l0, l1, section_box(axis, apexes, rays, l0, l1));
+      float l0 = rho * float(j) / float(kLayers), l1 = rho * float(j + 1) / float(kLayers);
+      push_piece(owner, kind, l0, l1, section_box(cone, l0, l1));
     }
     box_ = Bounds();
+  }
+
+  // Cuts every layered piece to its zero band (zero_band), in parallel: the
+  // bound of h over each box is most of the build's time for the noise
+  // operators.
+  void finish_bands() {
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, layered_.size(), 256), [&](const tbb::blocked_range<size_t>& r) {
+      for (size_t i = r.begin(); i != r.end(); ++i) {
+        float lo = 0.0f, hi = layered_[i].rho;
+        zero_band(layered_[i], lo, hi);
+        set_layers(layered_[i], lo, hi);
+      }
+    });
   }
 
  private:
@@ -80,17 +99,50 @@ class PieceWriter {
       else out_.planes.push_back(piece_planes_[i]);
     }
     out_.pieces.push_back(p);
-    float3 blo = b.lo - make_f3(margin_), bhi = b.hi + make_f3(margin_);
-    out_.bounds.insert(out_.bounds.end(), {blo.x, blo.y, blo.z, bhi.x, bhi.y, bhi.z});
+    out_.bounds.resize(out_.bounds.size() + 6);
+    write_bounds(out_.pieces.size() - 1, b);
   }
 
-  static Bounds section_box(float3 axis, const std::vector<float3>& apexes, const std::vector<float3>& rays,
-                            float l0, float l1) {
+  // Piece i's box: b grown by the margin.
+  void write_bounds(size_t i, const Bounds& b) {
+    float3 blo = b.lo - make_f3(margin_), bhi = b.hi + make_f3(margin_);
+    float* o = &out_.bounds[i * 6];
+    o[0] = blo.x;
+    o[1] = blo.y;
+    o[2] = blo.z;
+    o[3] = bhi.x;
+    o[4] = bhi.y;
+    o[5] = bhi.z;
+  }
+
+  // A finish_layers() cone: its pieces first_piece .. + kLayers, its apexes
+  // and then its rays at cone_points_[points ...].
+  struct Layered {
+    size_t first_piece;
+    float3 axis;
+    float rho;
+    uint32_t points, apexes, rays;
+  };
+
+  Bounds section_box(const Layered& c, float l0, float l1) const {
     Bounds b;
-    for (const float3& a : apexes)
-      for (const float3& r : rays)
-        for (float l : {l0, l1}) b.grow(a + r * (l / dot(r, axis)));
+    const float3* apex = &cone_points_[c.points];
+    const float3* ray = apex + c.apexes;
+    for (uint32_t a = 0; a < c.apexes; ++a)
+      for (uint32_t k = 0; k < c.rays; ++k)
+        for (float l : {l0, l1}) b.grow(apex[a] + ray[k] * (l / dot(ray[k], c.axis)));
     return b;
+  }
+
+  // Rewrites the layers of cone c to cover heights [lo, hi].
+  void set_layers(const Layered& c, float lo, float hi) {
+    for (int j = 0; j < kLayers; ++j) {
+      float l0 = lo + (hi - lo) * float(j) / float(kLayers), l1 = lo + (hi - lo) * float(j + 1) / float(kLayers);
+      size_t i = c.first_piece + size_t(j);
+      out_.pieces[i].slab_lo = l0 - margin_;
+      out_.pieces[i].slab_hi = l1 + margin_;
+      write_bounds(i, section_box(c, l0, l1));
+    }
   }
 
   // Narrows [lo, hi] to the heights of the zeros the piece can hold. A zero
@@ -100,12 +152,12 @@ class PieceWriter {
   // rays' smallest cosine and 1. A smaller box gives a tighter range, so a few
   // passes. The pieces stay as many whatever the displacement (memory does
   // not depend on it); only their boxes shrink where h varies little.
-  void zero_band(float3 axis, const std::vector<float3>& apexes, const std::vector<float3>& rays,
-                 float& lo, float& hi) const {
+  void zero_band(const Layered& c, float& lo, float& hi) const {
     float min_cos = 1.0f;
-    for (const float3& r : rays) min_cos = std::min(min_cos, dot(r, axis));
+    const float3* ray = &cone_points_[c.points + c.apexes];
+    for (uint32_t k = 0; k < c.rays; ++k) min_cos = std::min(min_cos, dot(ray[k], c.axis));
     for (int pass = 0; pass < 3; ++pass) {
-      Bounds b = section_box(axis, apexes, rays, lo, hi);
+      Bounds b = section_box(c, lo, hi);
       float hmin, hmax;
       displacement_range(d_, b.lo - make_f3(margin_), b.hi + make_f3(margin_), hmin, hmax);
       float new_lo = std::max(lo, (d_.offset - hmax) * min_cos), new_hi = std::min(hi, d_.offset - hmin);
@@ -123,6 +175,8 @@ class PieceWriter {
   ShellPieces& out_;
   const DisplacementParams& d_;
   float margin_;
+  std::vector<Layered> layered_;
+  std::vector<float3> cone_points_;
   std::vector<float4> planes_, piece_planes_;
   Bounds box_;
 };
@@ -344,6 +398,7 @@ ShellPieces build_shell_pieces(const std::vector<PackedPrimitive>& prims, const 
   for (size_t v = 0; v < t.verts.size(); ++v)
     if (vertex_owner[v] != UINT32_MAX)
       add_vertex_piece(t.verts[v], vertex_edges[v], vertex_owner[v], vertex_kind[v], rho, writer);
+  writer.finish_bands();
   return out;
 }
 
