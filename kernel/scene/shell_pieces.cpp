@@ -26,8 +26,10 @@ struct PositionHash {
 };
 
 // Layers per tall piece (fixed, so memory does not depend on the amplitude).
-// Measured with 3: calls per ray on the bunny fell from 26 to 18 but render
-// time did not, while suzanne's calls and the BVH memory grew: so 1.
+// Measured with 3 (before the zero bands): calls per ray on the bunny fell
+// from 26 to 18 but render time did not, while suzanne's calls and the BVH
+// memory grew. With the bands, 2 layers: bunny sinxyz large calls -18%, the
+// small cases +60% calls and slower, twice the memory. So 1.
 constexpr int kLayers = 1;
 
 // Accumulates one piece: its slab, its planes and the box of what it holds.
@@ -162,13 +164,10 @@ class PieceWriter {
       displacement_range(d_, b.lo - make_f3(margin_), b.hi + make_f3(margin_), hmin, hmax);
       float new_lo = std::max(lo, (d_.offset - hmax) * min_cos), new_hi = std::min(hi, d_.offset - hmin);
       if (!(new_lo <= new_hi)) return;  // float trouble: keep the last band, which is sound
-      if (new_lo - lo + hi - new_hi < 0.01f * (hi - lo)) {
-        lo = new_lo;
-        hi = new_hi;
-        return;
-      }
+      bool settled = new_lo - lo + hi - new_hi < 0.01f * (hi - lo);
       lo = new_lo;
       hi = new_hi;
+      if (settled) return;
     }
   }
 
