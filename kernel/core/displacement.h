@@ -300,7 +300,8 @@ SDF_DEVICE float range_arg_error(float mag) { return 5.0e-7f * mag; }
 // diagonal), each clamped to [-1, 1] before the sum, so the high octaves that
 // vary across the box cost at most their own amplitude; where that slack is
 // between 1/4 and 1, the union of the same bound over the eight half-size
-// boxes (half the slack, eight evaluations), and none where it is above 1.
+// boxes (half the slack), between 1 and 3 over the 27 third-size boxes (a
+// third of it), and none where it is above 3.
 // cells: G(c) +- f R clamped to [0, Gmax]. For the noise, the rounding of the argument is added
 // (range_arg_error), and a relative slack covers the float evaluation error.
 SDF_DEVICE void displacement_range(const SDF_PRIVATE DisplacementParams& d, float3 lo, float3 hi,
@@ -335,17 +336,22 @@ SDF_DEVICE void displacement_range(const SDF_PRIVATE DisplacementParams& d, floa
           float nk = gradient_noise_hashed(c * f + shift, hs);
           nl = max_f(nk - e, -1.0f);
           nh = min_f(nk + e, 1.0f);
-        } else if (e < 1.0f) {  // the same over the eight half-size boxes: half the slack
-          float e2 = SDF_NOISE_LIPSCHITZ * (0.5f * fabsf(f) * R + arg_err);
-          float3 q = (hi - lo) * 0.25f;
+        } else if (e < 3.0f) {
+          // The same over n^3 boxes of 1/n the size (n = 2 or 3): 1/n the slack.
+          int m = e < 1.0f ? 2 : 3;
+          float inv = 1.0f / float(m);
+          float em = SDF_NOISE_LIPSCHITZ * (inv * fabsf(f) * R + arg_err);
+          float3 step = (hi - lo) * inv;
           nl = 1.0f;
           nh = -1.0f;
-          for (int j = 0; j < 8; ++j) {
-            float3 cj = c + make_f3((j & 1) ? q.x : -q.x, (j & 2) ? q.y : -q.y, (j & 4) ? q.z : -q.z);
-            float nk = gradient_noise_hashed(cj * f + shift, hs);  // in [-1, 1], never NaN
-            nl = min_f(nl, nk - e2);
-            nh = max_f(nh, nk + e2);
-          }
+          for (int i = 0; i < m; ++i)
+            for (int j = 0; j < m; ++j)
+              for (int l = 0; l < m; ++l) {
+                float3 cj = lo + step * make_f3(float(i) + 0.5f, float(j) + 0.5f, float(l) + 0.5f);
+                float nk = gradient_noise_hashed(cj * f + shift, hs);  // in [-1, 1], never NaN
+                nl = min_f(nl, nk - em);
+                nh = max_f(nh, nk + em);
+              }
           nl = max_f(nl, -1.0f);
           nh = min_f(nh, 1.0f);
         }  // else the octave may take any value over the box
