@@ -52,6 +52,22 @@ SDF_DEVICE uint32_t noise_lattice_hash(uint32_t hs, int ix, int iy, int iz) {
                         (uint32_t(iz) * SDF_HASH_KZ));
 }
 
+// The lattice hashes of the 8 corners of cell (ix, iy, iz), corner j at
+// (j & 1, (j >> 1) & 1, j >> 2): noise_lattice_hash with the coordinate
+// products shared ((i + 1) k = i k + k in wrapping uint32 arithmetic).
+SDF_DEVICE void noise_cell_hashes(uint32_t hs, int ix, int iy, int iz, SDF_PRIVATE uint32_t* h) {
+  uint32_t x0 = uint32_t(ix) * SDF_HASH_KX, y0 = uint32_t(iy) * SDF_HASH_KY, z0 = uint32_t(iz) * SDF_HASH_KZ;
+  uint32_t x1 = x0 + SDF_HASH_KX, y1 = y0 + SDF_HASH_KY, z1 = z0 + SDF_HASH_KZ;
+  h[0] = noise_hash_u32(hs ^ x0 ^ y0 ^ z0);
+  h[1] = noise_hash_u32(hs ^ x1 ^ y0 ^ z0);
+  h[2] = noise_hash_u32(hs ^ x0 ^ y1 ^ z0);
+  h[3] = noise_hash_u32(hs ^ x1 ^ y1 ^ z0);
+  h[4] = noise_hash_u32(hs ^ x0 ^ y0 ^ z1);
+  h[5] = noise_hash_u32(hs ^ x1 ^ y0 ^ z1);
+  h[6] = noise_hash_u32(hs ^ x0 ^ y1 ^ z1);
+  h[7] = noise_hash_u32(hs ^ x1 ^ y1 ^ z1);
+}
+
 SDF_DEVICE int noise_cell(float x, SDF_PRIVATE float& frac) {
   x = clamp(x, -SDF_NOISE_MAX_COORD, SDF_NOISE_MAX_COORD);
   // floor by truncation: exact for |x| <= 2^23, and no libm call on CPUs
@@ -110,14 +126,12 @@ SDF_DEVICE float gradient_noise_grad(float3 p, uint32_t seed, SDF_PRIVATE float3
   int ix = noise_cell(p.x, ux), iy = noise_cell(p.y, uy), iz = noise_cell(p.z, uz);
   uint32_t hs = noise_seed_hash(seed);
   // Corners named a..h as (x,y,z) = 000, 100, 010, 110, 001, 101, 011, 111.
-  float3 ga = noise_corner_gradient(noise_lattice_hash(hs, ix, iy, iz));
-  float3 gb = noise_corner_gradient(noise_lattice_hash(hs, ix + 1, iy, iz));
-  float3 gc = noise_corner_gradient(noise_lattice_hash(hs, ix, iy + 1, iz));
-  float3 gd = noise_corner_gradient(noise_lattice_hash(hs, ix + 1, iy + 1, iz));
-  float3 ge = noise_corner_gradient(noise_lattice_hash(hs, ix, iy, iz + 1));
-  float3 gf = noise_corner_gradient(noise_lattice_hash(hs, ix + 1, iy, iz + 1));
-  float3 gg = noise_corner_gradient(noise_lattice_hash(hs, ix, iy + 1, iz + 1));
-  float3 gh = noise_corner_gradient(noise_lattice_hash(hs, ix + 1, iy + 1, iz + 1));
+  uint32_t h[8];
+  noise_cell_hashes(hs, ix, iy, iz, h);
+  float3 ga = noise_corner_gradient(h[0]), gb = noise_corner_gradient(h[1]);
+  float3 gc = noise_corner_gradient(h[2]), gd = noise_corner_gradient(h[3]);
+  float3 ge = noise_corner_gradient(h[4]), gf = noise_corner_gradient(h[5]);
+  float3 gg = noise_corner_gradient(h[6]), gh = noise_corner_gradient(h[7]);
   float3 u = make_f3(ux, uy, uz);
   float va = dot(ga, u);
   float vb = dot(gb, u - make_f3(1.0f, 0.0f, 0.0f));
@@ -165,18 +179,12 @@ SDF_DEVICE float gradient_noise_hashed(float3 p, uint32_t hs) {
   float ux, uy, uz;
   int ix = noise_cell(p.x, ux), iy = noise_cell(p.y, uy), iz = noise_cell(p.z, uz);
   float wx = ux - 1.0f, wy = uy - 1.0f, wz = uz - 1.0f;
-  // noise_lattice_hash's coordinate products, shared by the corners:
-  // (i + 1) * k = i * k + k in wrapping uint32 arithmetic.
-  uint32_t x0 = uint32_t(ix) * SDF_HASH_KX, y0 = uint32_t(iy) * SDF_HASH_KY, z0 = uint32_t(iz) * SDF_HASH_KZ;
-  uint32_t x1 = x0 + SDF_HASH_KX, y1 = y0 + SDF_HASH_KY, z1 = z0 + SDF_HASH_KZ;
-  float va = noise_corner_value(noise_hash_u32(hs ^ x0 ^ y0 ^ z0), ux, uy, uz);
-  float vb = noise_corner_value(noise_hash_u32(hs ^ x1 ^ y0 ^ z0), wx, uy, uz);
-  float vc = noise_corner_value(noise_hash_u32(hs ^ x0 ^ y1 ^ z0), ux, wy, uz);
-  float vd = noise_corner_value(noise_hash_u32(hs ^ x1 ^ y1 ^ z0), wx, wy, uz);
-  float ve = noise_corner_value(noise_hash_u32(hs ^ x0 ^ y0 ^ z1), ux, uy, wz);
-  float vf = noise_corner_value(noise_hash_u32(hs ^ x1 ^ y0 ^ z1), wx, uy, wz);
-  float vg = noise_corner_value(noise_hash_u32(hs ^ x0 ^ y1 ^ z1), ux, wy, wz);
-  float vh = noise_corner_value(noise_hash_u32(hs ^ x1 ^ y1 ^ z1), wx, wy, wz);
+  uint32_t h[8];
+  noise_cell_hashes(hs, ix, iy, iz, h);
+  float va = noise_corner_value(h[0], ux, uy, uz), vb = noise_corner_value(h[1], wx, uy, uz);
+  float vc = noise_corner_value(h[2], ux, wy, uz), vd = noise_corner_value(h[3], wx, wy, uz);
+  float ve = noise_corner_value(h[4], ux, uy, wz), vf = noise_corner_value(h[5], wx, uy, wz);
+  float vg = noise_corner_value(h[6], ux, wy, wz), vh = noise_corner_value(h[7], wx, wy, wz);
   float sx = noise_fade(ux), sy = noise_fade(uy), sz = noise_fade(uz);
   // The same expanded interpolation as gradient_noise_grad: equal values.
   float k1 = vb - va, k2 = vc - va, k3 = ve - va;
