@@ -332,13 +332,10 @@ SDF_DEVICE void displacement_range(const SDF_PRIVATE DisplacementParams& d, floa
         float arg_err = range_arg_error(fabsf(f) * (cmag + R) + 64.0f);
         float e = SDF_NOISE_LIPSCHITZ * (fabsf(f) * R + arg_err);
         float nl = -1.0f, nh = 1.0f;
-        if (e < 0.25f) {  // the centre's value and the Lipschitz bound
-          float nk = gradient_noise_hashed(c * f + shift, hs);
-          nl = max_f(nk - e, -1.0f);
-          nh = min_f(nk + e, 1.0f);
-        } else if (e < 3.0f) {
-          // The same over n^3 boxes of 1/n the size (n = 2 or 3): 1/n the slack.
-          int m = e < 1.0f ? 2 : 3;
+        if (e < 3.0f) {
+          // The centre's value and the Lipschitz bound, over m^3 boxes of 1/m
+          // the size (1/m the slack) where the slack is larger.
+          int m = e < 0.25f ? 1 : (e < 1.0f ? 2 : 3);
           float inv = 1.0f / float(m);
           float em = SDF_NOISE_LIPSCHITZ * (inv * fabsf(f) * R + arg_err);
           float3 step = (hi - lo) * inv;

@@ -180,7 +180,7 @@ SDF_DEVICE MarchResult intersect_shell_piece(int de_kind, const DisplacementPara
       n = prim_face_normal(prim);
       w = dot(n, prim_v0(prim));
     }
-    if (!piece_may_hold_zero(ray, n, w, d.offset, ms.lipschitz - 1.0f, known, ms.abs_eps, t0, t1)) return miss;
+    if (!piece_may_hold_zero(ray, n, w, d.offset, d.lipschitz, known, ms.abs_eps, t0, t1)) return miss;
   }
   RayField rf = shell_piece_ray_field(de_kind, d, prim, piece, margin, ray, c0, c1);
   rf.octaves = octaves;

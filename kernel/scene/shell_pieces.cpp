@@ -54,7 +54,7 @@ class PieceWriter {
   void finish_layers(uint32_t owner, uint32_t kind, float3 axis, const std::vector<float3>& apexes,
                      const std::vector<float3>& rays, float rho) {
     flush_planes(axis, apexes[0]);
-    Layered cone{out_.pieces.size(), axis, rho, uint32_t(cone_points_.size()), uint32_t(apexes.size()),
+    Layered cone{out_.pieces.size(), axis, uint32_t(cone_points_.size()), uint32_t(apexes.size()),
                  uint32_t(rays.size())};
     cone_points_.insert(cone_points_.end(), apexes.begin(), apexes.end());
     cone_points_.insert(cone_points_.end(), rays.begin(), rays.end());
@@ -72,7 +72,7 @@ class PieceWriter {
   void finish_bands() {
     tbb::parallel_for(tbb::blocked_range<size_t>(0, layered_.size(), 256), [&](const tbb::blocked_range<size_t>& r) {
       for (size_t i = r.begin(); i != r.end(); ++i) {
-        float lo = 0.0f, hi = layered_[i].rho;
+        float lo = 0.0f, hi = d_.offset + d_.bound;  // the rho every cone was built with
         zero_band(layered_[i], lo, hi);
         set_layers(layered_[i], lo, hi);
       }
@@ -122,7 +122,6 @@ class PieceWriter {
   struct Layered {
     size_t first_piece;
     float3 axis;
-    float rho;
     uint32_t points, apexes, rays;
   };
 
