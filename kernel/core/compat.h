@@ -1,5 +1,6 @@
 // Qualifier macros so the core headers compile unchanged as C++17, CUDA and
-// Metal Shading Language. Algorithms never use #ifdef; only this file does.
+// Metal Shading Language, and the bit casts each spells differently.
+// Algorithms never use #ifdef; only this file does.
 #pragma once
 
 #if defined(__METAL_VERSION__)
@@ -12,6 +13,8 @@ using namespace metal;
 #  define SDF_KERNEL_GPU 1
 typedef uint uint32_t;
 typedef int int32_t;
+inline uint32_t float_as_uint(float f) { return as_type<uint32_t>(f); }
+inline float uint_as_float(uint32_t u) { return as_type<float>(u); }
 #elif defined(__CUDACC__)
 #  define SDF_DEVICE __host__ __device__ inline
 #  define SDF_GLOBAL
@@ -23,12 +26,35 @@ typedef int int32_t;
 #  define SDF_KERNEL_GPU 1
 #  define SDF_KERNEL_CUDA 1
 #  include <stdint.h>
+#  include <string.h>
+// memcpy, not __float_as_uint: these are host functions too.
+__host__ __device__ inline uint32_t float_as_uint(float f) {
+  uint32_t u;
+  memcpy(&u, &f, sizeof u);
+  return u;
+}
+__host__ __device__ inline float uint_as_float(uint32_t u) {
+  float f;
+  memcpy(&f, &u, sizeof f);
+  return f;
+}
 #else
 #  include <cmath>
 #  include <cstdint>
+#  include <cstring>
 #  define SDF_DEVICE inline
 #  define SDF_GLOBAL
 #  define SDF_CONSTANT
 #  define SDF_PRIVATE
 #  define SDF_KERNEL_CPU 1
+inline uint32_t float_as_uint(float f) {
+  uint32_t u;
+  std::memcpy(&u, &f, sizeof u);
+  return u;
+}
+inline float uint_as_float(uint32_t u) {
+  float f;
+  std::memcpy(&f, &u, sizeof f);
+  return f;
+}
 #endif

@@ -161,15 +161,16 @@ SDF_DEVICE float gradient_noise_grad(float3 p, uint32_t seed, SDF_PRIVATE float3
   return clamp(n * SDF_NOISE_VALUE_SCALE, -1.0f, 1.0f);
 }
 
-// +1 or -1 from one bit, without a branch.
-SDF_DEVICE float noise_sign(uint32_t bit) { return float(int(bit) * 2 - 1); }
+// v, negated where `bit` (0 or 1) is 0: the sign bit is xor-ed in, exactly
+// the product with +-1 but cheaper than making the +-1 first.
+SDF_DEVICE float noise_signed(float v, uint32_t bit) { return uint_as_float(float_as_uint(v) ^ ((bit ^ 1u) << 31)); }
 
-// Corner c's term g_c . (u - c), with g_c from three hash bits. The signs are
-// multiplied in (exact: times +-1), not selected: compiled as branches, the
-// random bits were mispredicted about half the time at incoherent points
-// (fbm's 4 octaves took 426 ns there, 151 ns without the branches).
+// Corner c's term g_c . (u - c), with g_c from three hash bits (bit set: +1).
+// No branch: compiled as branches, the random bits were mispredicted about
+// half the time at incoherent points (fbm's 4 octaves took 426 ns there, 151
+// ns without the branches; 108 ns with the xor against 115 with products).
 SDF_DEVICE float noise_corner_value(uint32_t h, float dx, float dy, float dz) {
-  return dx * noise_sign(h & 1u) + dy * noise_sign((h >> 1) & 1u) + dz * noise_sign((h >> 2) & 1u);
+  return noise_signed(dx, h & 1u) + noise_signed(dy, (h >> 1) & 1u) + noise_signed(dz, (h >> 2) & 1u);
 }
 
 // The value alone, as the march needs it (the same sum as above, without the

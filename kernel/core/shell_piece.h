@@ -59,7 +59,8 @@ SDF_DEVICE float4 piece_plane(const SDF_GLOBAL ShellPiece& piece, const SDF_GLOB
 SDF_DEVICE float shell_piece_margin(const MarchSettings& ms) { return 4.0f * ms.abs_eps; }
 
 // Clips [t0, t1] to the piece's half-spaces and [c0, c1] to them moved in by
-// `shrink`; false when the first is empty.
+// `shrink`; false when the first is empty. Without a branch per plane: most
+// calls end here, and the early exits were mispredicted.
 SDF_DEVICE bool clip_ray_planes(Ray ray, const SDF_GLOBAL ShellPiece& piece, const SDF_GLOBAL float4* more,
                                 float shrink, SDF_PRIVATE float& t0, SDF_PRIVATE float& t1, SDF_PRIVATE float& c0,
                                 SDF_PRIVATE float& c1) {
@@ -68,23 +69,19 @@ SDF_DEVICE bool clip_ray_planes(Ray ray, const SDF_GLOBAL ShellPiece& piece, con
     float3 m = make_f3(pl.x, pl.y, pl.z);
     float denom = dot(m, ray.dir);
     float dist = pl.w - dot(m, ray.origin);  // >= 0 where the origin is inside
-    if (fabsf(denom) < 1e-30f) {
-      if (dist < 0.0f) return false;
-      if (dist < shrink) c0 = SDF_FLT_MAX;
-      continue;
-    }
-    float inv = 1.0f / denom;
-    float t = dist * inv, tc = t - shrink * inv;
-    if (denom > 0.0f) {
-      t1 = min_f(t1, t);
-      c1 = min_f(c1, tc);
-    } else {
-      t0 = max_f(t0, t);
-      c0 = max_f(c0, tc);
-    }
-    if (!(t0 <= t1)) return false;
+    // A ray parallel to the plane is inside it everywhere or nowhere: an
+    // exit at +-FLT_MAX says which.
+    bool parallel = fabsf(denom) < 1e-30f;
+    float inv = 1.0f / (parallel ? 1.0f : denom);
+    float t = parallel ? (dist < 0.0f ? -SDF_FLT_MAX : SDF_FLT_MAX) : dist * inv;
+    float tc = parallel ? (dist < shrink ? -SDF_FLT_MAX : SDF_FLT_MAX) : t - shrink * inv;
+    bool exits = parallel || denom > 0.0f;
+    t1 = exits ? min_f(t1, t) : t1;
+    c1 = exits ? min_f(c1, tc) : c1;
+    t0 = exits ? t0 : max_f(t0, t);
+    c0 = exits ? c0 : max_f(c0, tc);
   }
-  return true;
+  return t0 <= t1;
 }
 
 // The owner's field on this ray, with the piece's feature distance inside

@@ -349,6 +349,53 @@ void add_vertex_piece(float3 v, const std::vector<float3>& edges, uint32_t owner
   w.finish(owner, kind, axes[0], v, -rho, rho);
 }
 
+// 10 bits of x spread to every third bit.
+uint32_t spread_bits(uint32_t x) {
+  x &= 0x3ffu;
+  x = (x | (x << 16)) & 0x030000ffu;
+  x = (x | (x << 8)) & 0x0300f00fu;
+  x = (x | (x << 4)) & 0x030c30c3u;
+  x = (x | (x << 2)) & 0x09249249u;
+  return x;
+}
+
+// Reorders the pieces (and their shared planes) along a Morton curve of
+// their box centres. A ray meets pieces that are neighbours in space; built
+// feature by feature (faces, then edges, then vertices) they lay far apart
+// in memory, and fetching each rejected piece was a cache miss.
+void sort_spatially(ShellPieces& s) {
+  size_t n = s.pieces.size();
+  Bounds all;
+  for (size_t i = 0; i < n; ++i) {
+    all.grow(make_f3(s.bounds[i * 6], s.bounds[i * 6 + 1], s.bounds[i * 6 + 2]));
+    all.grow(make_f3(s.bounds[i * 6 + 3], s.bounds[i * 6 + 4], s.bounds[i * 6 + 5]));
+  }
+  float3 extent = max(all.hi - all.lo, make_f3(1e-30f));
+  std::vector<std::pair<uint32_t, uint32_t>> keys(n);
+  for (size_t i = 0; i < n; ++i) {
+    const float* b = &s.bounds[i * 6];
+    float3 c = (make_f3(b[0] + b[3], b[1] + b[4], b[2] + b[5]) * 0.5f - all.lo) / extent;
+    uint32_t q[3];
+    for (int k = 0; k < 3; ++k) q[k] = uint32_t(std::clamp((&c.x)[k], 0.0f, 1.0f) * 1023.0f);
+    keys[i] = {spread_bits(q[0]) | spread_bits(q[1]) << 1 | spread_bits(q[2]) << 2, uint32_t(i)};
+  }
+  std::sort(keys.begin(), keys.end());
+  ShellPieces out;
+  out.pieces.reserve(n);
+  out.bounds.reserve(s.bounds.size());
+  out.planes.reserve(s.planes.size());
+  for (const auto& k : keys) {
+    ShellPiece p = s.pieces[k.second];
+    uint32_t extra = p.plane_count > SDF_PIECE_INLINE_PLANES ? p.plane_count - SDF_PIECE_INLINE_PLANES : 0u;
+    const float4* planes = s.planes.data() + p.more_planes;
+    p.more_planes = uint32_t(out.planes.size());
+    out.planes.insert(out.planes.end(), planes, planes + extra);
+    out.pieces.push_back(p);
+    out.bounds.insert(out.bounds.end(), &s.bounds[k.second * 6], &s.bounds[k.second * 6] + 6);
+  }
+  s = std::move(out);
+}
+
 }  // namespace
 
 ShellPieces build_shell_pieces(const std::vector<PackedPrimitive>& prims, const std::vector<uint32_t>& prim_ids,
@@ -397,6 +444,7 @@ ShellPieces build_shell_pieces(const std::vector<PackedPrimitive>& prims, const 
     if (vertex_owner[v] != UINT32_MAX)
       add_vertex_piece(t.verts[v], vertex_edges[v], vertex_owner[v], vertex_kind[v], rho, writer);
   writer.finish_bands();
+  sort_spatially(out);
   return out;
 }
 
