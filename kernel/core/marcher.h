@@ -189,8 +189,12 @@ SDF_DEVICE MarchResult march_ray_field(const SDF_PRIVATE RayField& rf, Ray ray, 
     }
     // A minimum step can pass over a sliver of the solid thinner than the
     // step (where the shell pinches, or a grazing ray): search it unless the
-    // Lipschitz bound clears it. Every other step is safe by construction.
-    if (min_step && may_dip(s * f_prev, s * f, t - t_prev, ms.lipschitz)) {
+    // safe radii ahead of t_prev and behind t cover the step. They use the
+    // slopes (ray_field.h), so a ray heading into the surface is cleared
+    // where the plain Lipschitz bound (may_dip) was not: the dip search was
+    // a fifth of the evaluations in the small cases. Every other step is
+    // safe by construction.
+    if (min_step && radius_prev + backward_radius(rf, rates, t, s * f, slope) <= t - t_prev) {
       float tm = 0.5f * (t_prev + t);
       float fm = s * ray_field_eval(rf, ray, tm);
       result.steps++;
