@@ -11,22 +11,16 @@ SDF_DEVICE float field_eval(int de_kind, const SDF_GLOBAL PackedPrimitive& prim,
   return de - d.offset + displacement_eval(d, p);
 }
 
-// Unnormalised gradient grad DE + grad h; |grad F| <= 1 + Lip(h).
-SDF_DEVICE float field_eval_grad(int de_kind, const SDF_GLOBAL PackedPrimitive& prim, const DisplacementParams& d,
-                                 float3 p, SDF_PRIVATE float3& grad) {
-  float3 g_de, g_h;
-  float de = de_eval_grad(de_kind, prim_v0(prim), prim_v1(prim), prim_v2(prim), p, g_de);
-  float h = displacement_eval_grad(d, p, g_h);
-  grad = g_de + g_h;
-  return de - d.offset + h;
-}
-
 // Geometric normal at a surface point: the field's gradient. Where it
 // vanishes (r = 0 and h = 0 on the triangle itself) the face normal serves.
+// grad_h: the displacement's part of it, which the shading normal needs too
+// (evaluating it twice was an eighth of an fbm render).
 SDF_DEVICE float3 field_normal(int de_kind, const SDF_GLOBAL PackedPrimitive& prim, const DisplacementParams& d,
-                               float3 p) {
-  float3 g;
-  field_eval_grad(de_kind, prim, d, p, g);
+                               float3 p, SDF_PRIVATE float3& grad_h) {
+  float3 g_de;
+  de_eval_grad(de_kind, prim_v0(prim), prim_v1(prim), prim_v2(prim), p, g_de);
+  displacement_eval_grad(d, p, grad_h);
+  float3 g = g_de + grad_h;
   float len2 = dot(g, g);
   if (!(len2 > 1e-12f)) return prim_face_normal(prim);
   return g * (1.0f / sqrtf(len2));
@@ -35,8 +29,9 @@ SDF_DEVICE float3 field_normal(int de_kind, const SDF_GLOBAL PackedPrimitive& pr
 // Smooth shading: the interpolated vertex normal at the closest point of the
 // base triangle stands in for grad DE, then the displacement gradient tilts
 // it, so low-poly meshes do not look faceted while the displacement shows.
-SDF_DEVICE float3 field_shading_normal(int de_kind, const SDF_GLOBAL PackedPrimitive& prim,
-                                       const DisplacementParams& d, float3 p, float3 geometric_normal) {
+// grad_h: grad h at p, from field_normal.
+SDF_DEVICE float3 field_shading_normal(int de_kind, const SDF_GLOBAL PackedPrimitive& prim, float3 p,
+                                       float3 geometric_normal, float3 grad_h) {
   if (de_kind != SDF_DE_TRIANGLE || !prim_has_normals(prim)) return geometric_normal;
   TriangleClosest c = triangle_closest_point(p, prim_v0(prim), prim_v1(prim), prim_v2(prim));
   float3 n = decode_octahedral(prim.n0) * c.wa + decode_octahedral(prim.n1) * c.wb +
@@ -49,9 +44,7 @@ SDF_DEVICE float3 field_shading_normal(int de_kind, const SDF_GLOBAL PackedPrimi
   float side_dot = dot(side, n);
   if (side_dot == 0.0f) side_dot = dot(geometric_normal, n);
   if (side_dot < 0.0f) n = -n;
-  float3 g_h;
-  displacement_eval_grad(d, p, g_h);
-  float3 ns = normalize(n + g_h);
+  float3 ns = normalize(n + grad_h);
   // Keep the shading normal on the geometric normal's side.
   return dot(ns, geometric_normal) > 0.0f ? ns : geometric_normal;
 }

@@ -116,8 +116,15 @@ SDF_DEVICE int noise_cell(float x, SDF_PRIVATE float& frac) {
 SDF_DEVICE float noise_fade(float t) { return t * t * t * (t * (t * 6.0f - 15.0f) + 10.0f); }
 SDF_DEVICE float noise_fade_d(float t) { return 30.0f * t * t * (t - 1.0f) * (t - 1.0f); }
 
+
+// v, negated where `bit` (0 or 1) is 0: the sign bit is xor-ed in, exactly
+// the product with +-1 but cheaper than making the +-1 first.
+SDF_DEVICE float noise_signed(float v, uint32_t bit) { return uint_as_float(float_as_uint(v) ^ ((bit ^ 1u) << 31)); }
+
+// Corner gradient g_c in {-1, 1}^3 from three hash bits (bit set: +1), without
+// a branch (as branches: fbm with gradients 482 ns per evaluation, 194 without).
 SDF_DEVICE float3 noise_corner_gradient(uint32_t h) {
-  return make_f3((h & 1u) ? 1.0f : -1.0f, (h & 2u) ? 1.0f : -1.0f, (h & 4u) ? 1.0f : -1.0f);
+  return make_f3(noise_signed(1.0f, h & 1u), noise_signed(1.0f, (h >> 1) & 1u), noise_signed(1.0f, (h >> 2) & 1u));
 }
 
 // Normalised gradient noise in [-1, 1] with its gradient (lattice units).
@@ -160,10 +167,6 @@ SDF_DEVICE float gradient_noise_grad(float3 p, uint32_t seed, SDF_PRIVATE float3
   grad = (gw + gs) * SDF_NOISE_VALUE_SCALE;
   return clamp(n * SDF_NOISE_VALUE_SCALE, -1.0f, 1.0f);
 }
-
-// v, negated where `bit` (0 or 1) is 0: the sign bit is xor-ed in, exactly
-// the product with +-1 but cheaper than making the +-1 first.
-SDF_DEVICE float noise_signed(float v, uint32_t bit) { return uint_as_float(float_as_uint(v) ^ ((bit ^ 1u) << 31)); }
 
 // Corner c's term g_c . (u - c), with g_c from three hash bits (bit set: +1).
 // No branch: compiled as branches, the random bits were mispredicted about

@@ -9,4 +9,5 @@ struct SurfaceHit {
   uint32_t prim;  // index into KernelData::prims
   float3 ng;      // unit geometric normal (the field gradient for displaced prims), any orientation
   float eps;      // the tracer's position tolerance at the hit: offset for rays spawned here
+  float3 grad_h;  // grad h at the hit point for displaced prims (else 0), kept for the shading normal
 };

@@ -56,7 +56,7 @@ struct ArrayTracer {
         ray.tmax = m.t;
         hit.t = m.t;
         hit.prim = uint32_t(i);
-        hit.ng = displaced_hit_normal(ip, prims[i], ray_at(ray, m.t));
+        hit.ng = displaced_hit_normal(ip, prims[i], ray_at(ray, m.t), hit.grad_h);
         hit.eps = 16.0f * ip.march.abs_eps;
         found = true;
       }
@@ -68,7 +68,7 @@ struct ArrayTracer {
     return intersect(ray, h);
   }
   __device__ float3 shading_normal(SurfaceHit hit, float3 p) const {
-    return field_shading_normal(ip.de_kind, prims[hit.prim], ip.disp, p, hit.ng);
+    return field_shading_normal(ip.de_kind, prims[hit.prim], p, hit.ng, hit.grad_h);
   }
 };
 

@@ -270,7 +270,8 @@ bool EmbreeAccel::intersect(Ray ray, SurfaceHit& hit, TraceCounters* counters) c
   hit.t = rh.ray.tfar;
   hit.prim = g.pieces ? g.pieces->pieces[rh.hit.primID].owner : g.prim_index[rh.hit.primID];
   bool displaced = geometry_displaced_[rh.hit.geomID];
-  hit.ng = displaced ? displaced_hit_normal(params_, packed_.prims[hit.prim], ray_at(ray, hit.t))
+  hit.grad_h = make_f3(0.0f);
+  hit.ng = displaced ? displaced_hit_normal(params_, packed_.prims[hit.prim], ray_at(ray, hit.t), hit.grad_h)
                      : normalize(make_f3(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z));
   hit.eps = hit_epsilon(ray_at(ray, hit.t), hit.t, ray, displaced);
   return true;
@@ -289,7 +290,7 @@ bool EmbreeAccel::occluded(Ray ray, TraceCounters* counters) const {
 float3 EmbreeAccel::shading_normal(const SurfaceHit& hit, float3 p) const {
   const PackedPrimitive& prim = packed_.prims[hit.prim];
   bool displaced = mode_ == RenderMode::Sdf && prim_displaced(prim);
-  if (displaced) return field_shading_normal(params_.de_kind, prim, params_.disp, p, hit.ng);
+  if (displaced) return field_shading_normal(params_.de_kind, prim, p, hit.ng, hit.grad_h);
   if (!prim_has_normals(prim)) return hit.ng;
   // Plain triangle: interpolate the vertex normals at the hit's barycentrics.
   TriangleClosest c = triangle_closest_point(p, prim_v0(prim), prim_v1(prim), prim_v2(prim));
