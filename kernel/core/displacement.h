@@ -227,18 +227,34 @@ SDF_DEVICE float displacement_eval_with(const SDF_PRIVATE DisplacementParams& d,
       break;
     case SDF_OP_FBM:
     case SDF_OP_RIDGED: {
+      // Four octaves at a time in the lanes of gradient_noise_lanes; their
+      // arguments and the sum are formed octave by octave as in
+      // octave_sum_grad, so the value is the same to the bit.
       bool ridged = d.op == SDF_OP_RIDGED;
       int n = displacement_octaves(d);
       bool table = octaves != 0 && octaves->count == n;
       float w = 1.0f, f = d.freq, w_sum = 0.0f;
-      for (int k = 0; k < n; ++k) {
-        float3 shift = table ? octaves->shift[k] : octave_shift(d.seed, k);
-        uint32_t hs = table ? octaves->seed_hash[k] : noise_seed_hash(octave_seed(d.seed, k));
-        float nk = gradient_noise_hashed(p * f + shift, hs);
-        h += w * (ridged ? 2.0f * fabsf(nk) - 1.0f : nk);
-        w_sum += fabsf(w);
-        w *= d.gain;
-        f *= d.lacunarity;
+      for (int k0 = 0; k0 < n; k0 += 4) {
+        lanes_f x = lanes_splat(0.0f), y = x, z = x;
+        lanes_u hs = lanes_splat(0u);
+        float fj = f;
+        for (int j = 0; j < 4 && k0 + j < n; ++j) {
+          int k = k0 + j;
+          float3 q = p * fj + (table ? octaves->shift[k] : octave_shift(d.seed, k));
+          x[j] = q.x;
+          y[j] = q.y;
+          z[j] = q.z;
+          hs[j] = table ? octaves->seed_hash[k] : noise_seed_hash(octave_seed(d.seed, k));
+          fj *= d.lacunarity;
+        }
+        lanes_f nl = gradient_noise_lanes(x, y, z, hs);
+        for (int j = 0; j < 4 && k0 + j < n; ++j) {
+          float nk = nl[j];
+          h += w * (ridged ? 2.0f * fabsf(nk) - 1.0f : nk);
+          w_sum += fabsf(w);
+          w *= d.gain;
+        }
+        f = fj;
       }
       h *= d.scale / w_sum;
       break;

@@ -8,6 +8,7 @@
 // chain rule. Value-only calls go through the *_grad functions: they are
 // inline, so the unused gradient arithmetic is removed by the compiler.
 #pragma once
+#include "lanes.h"
 #include "math.h"
 
 // Inputs are clamped to +-2^23 before the float -> int cell conversion, which
@@ -30,7 +31,9 @@
 
 // lowbias32 (C. Wellons): a bijective 32-bit integer mix with good avalanche.
 // Integer hashing, not permutation tables: no constant memory on any backend.
-SDF_DEVICE uint32_t noise_hash_u32(uint32_t x) {
+// U: uint32_t or lanes_u (lanes.h), as for the templates below.
+template <class U>
+SDF_DEVICE U noise_hash_u32(U x) {
   x ^= x >> 16;
   x *= 0x7feb352du;
   x ^= x >> 15;
@@ -113,13 +116,19 @@ SDF_DEVICE int noise_cell(float x, SDF_PRIVATE float& frac) {
 //   best signs give |1/8 - 15/64| per x term plus 2 * 15/64 for y, z, times 8:
 //   7/8 + 15/4 = 37/8.
 
-SDF_DEVICE float noise_fade(float t) { return t * t * t * (t * (t * 6.0f - 15.0f) + 10.0f); }
+template <class F>
+SDF_DEVICE F noise_fade(F t) {
+  return t * t * t * (t * (t * 6.0f - 15.0f) + 10.0f);
+}
 SDF_DEVICE float noise_fade_d(float t) { return 30.0f * t * t * (t - 1.0f) * (t - 1.0f); }
 
 
 // v, negated where `bit` (0 or 1) is 0: the sign bit is xor-ed in, exactly
 // the product with +-1 but cheaper than making the +-1 first.
-SDF_DEVICE float noise_signed(float v, uint32_t bit) { return uint_as_float(float_as_uint(v) ^ ((bit ^ 1u) << 31)); }
+template <class F, class U>
+SDF_DEVICE F noise_signed(F v, U bit) {
+  return uint_as_float(float_as_uint(v) ^ ((bit ^ 1u) << 31u));
+}
 
 // Corner gradient g_c in {-1, 1}^3 from three hash bits (bit set: +1), without
 // a branch (as branches: fbm with gradients 482 ns per evaluation, 194 without).
@@ -172,30 +181,54 @@ SDF_DEVICE float gradient_noise_grad(float3 p, uint32_t seed, SDF_PRIVATE float3
 // No branch: compiled as branches, the random bits were mispredicted about
 // half the time at incoherent points (fbm's 4 octaves took 426 ns there, 151
 // ns without the branches; 108 ns with the xor against 115 with products).
-SDF_DEVICE float noise_corner_value(uint32_t h, float dx, float dy, float dz) {
+template <class F, class U>
+SDF_DEVICE F noise_corner_value(U h, F dx, F dy, F dz) {
   return noise_signed(dx, h & 1u) + noise_signed(dy, (h >> 1) & 1u) + noise_signed(dz, (h >> 2) & 1u);
 }
 
+// noise_cell in each lane.
+SDF_DEVICE lanes_i noise_cell_lanes(lanes_f x, SDF_PRIVATE lanes_f& frac) {
+  x = lanes_clamp(x, -SDF_NOISE_MAX_COORD, SDF_NOISE_MAX_COORD);
+  lanes_i i = lanes_trunc(x);
+  i = i + lanes_greater(lanes_float(i), x);  // the mask is -1 where the truncation rounded up
+  frac = x - lanes_float(i);
+  return i;
+}
+
 // The value alone, as the march needs it (the same sum as above, without the
-// gradient's arithmetic, which the compiler cannot always drop), for a seed
-// already hashed by noise_seed_hash.
-SDF_DEVICE float gradient_noise_hashed(float3 p, uint32_t hs) {
-  float ux, uy, uz;
-  int ix = noise_cell(p.x, ux), iy = noise_cell(p.y, uy), iz = noise_cell(p.z, uz);
-  float wx = ux - 1.0f, wy = uy - 1.0f, wz = uz - 1.0f;
-  uint32_t h[8];
-  noise_cell_hashes(hs, ix, iy, iz, h);
-  float va = noise_corner_value(h[0], ux, uy, uz), vb = noise_corner_value(h[1], wx, uy, uz);
-  float vc = noise_corner_value(h[2], ux, wy, uz), vd = noise_corner_value(h[3], wx, wy, uz);
-  float ve = noise_corner_value(h[4], ux, uy, wz), vf = noise_corner_value(h[5], wx, uy, wz);
-  float vg = noise_corner_value(h[6], ux, wy, wz), vh = noise_corner_value(h[7], wx, wy, wz);
-  float sx = noise_fade(ux), sy = noise_fade(uy), sz = noise_fade(uz);
+// gradient's arithmetic), at four points at once: lane k is the noise at
+// (x[k], y[k], z[k]) for the seed hashed (noise_seed_hash) into hs[k]. The
+// fractal operators put their octaves in the lanes: 4 octaves of fbm in 55
+// ns against 112 one by one, values bit-identical.
+SDF_DEVICE lanes_f gradient_noise_lanes(lanes_f x, lanes_f y, lanes_f z, lanes_u hs) {
+  lanes_f ux, uy, uz;
+  lanes_u ix = lanes_uint(noise_cell_lanes(x, ux)), iy = lanes_uint(noise_cell_lanes(y, uy));
+  lanes_u iz = lanes_uint(noise_cell_lanes(z, uz));
+  lanes_f wx = ux - 1.0f, wy = uy - 1.0f, wz = uz - 1.0f;
+  // noise_cell_hashes, lane-wise.
+  lanes_u x0 = ix * SDF_HASH_KX, y0 = iy * SDF_HASH_KY, z0 = iz * SDF_HASH_KZ;
+  lanes_u x1 = x0 + SDF_HASH_KX, y1 = y0 + SDF_HASH_KY, z1 = z0 + SDF_HASH_KZ;
+  lanes_f va = noise_corner_value(noise_hash_u32(hs ^ x0 ^ y0 ^ z0), ux, uy, uz);
+  lanes_f vb = noise_corner_value(noise_hash_u32(hs ^ x1 ^ y0 ^ z0), wx, uy, uz);
+  lanes_f vc = noise_corner_value(noise_hash_u32(hs ^ x0 ^ y1 ^ z0), ux, wy, uz);
+  lanes_f vd = noise_corner_value(noise_hash_u32(hs ^ x1 ^ y1 ^ z0), wx, wy, uz);
+  lanes_f ve = noise_corner_value(noise_hash_u32(hs ^ x0 ^ y0 ^ z1), ux, uy, wz);
+  lanes_f vf = noise_corner_value(noise_hash_u32(hs ^ x1 ^ y0 ^ z1), wx, uy, wz);
+  lanes_f vg = noise_corner_value(noise_hash_u32(hs ^ x0 ^ y1 ^ z1), ux, wy, wz);
+  lanes_f vh = noise_corner_value(noise_hash_u32(hs ^ x1 ^ y1 ^ z1), wx, wy, wz);
+  lanes_f sx = noise_fade(ux), sy = noise_fade(uy), sz = noise_fade(uz);
   // The same expanded interpolation as gradient_noise_grad: equal values.
-  float k1 = vb - va, k2 = vc - va, k3 = ve - va;
-  float k4 = va - vb - vc + vd, k5 = va - vc - ve + vg, k6 = va - vb - ve + vf;
-  float k7 = -va + vb + vc - vd + ve - vf - vg + vh;
-  float n = va + k1 * sx + k2 * sy + k3 * sz + k4 * sx * sy + k5 * sy * sz + k6 * sz * sx + k7 * sx * sy * sz;
-  return clamp(n * SDF_NOISE_VALUE_SCALE, -1.0f, 1.0f);
+  lanes_f k1 = vb - va, k2 = vc - va, k3 = ve - va;
+  lanes_f k4 = va - vb - vc + vd, k5 = va - vc - ve + vg, k6 = va - vb - ve + vf;
+  lanes_f k7 = -va + vb + vc - vd + ve - vf - vg + vh;
+  lanes_f n = va + k1 * sx + k2 * sy + k3 * sz + k4 * sx * sy + k5 * sy * sz + k6 * sz * sx + k7 * sx * sy * sz;
+  return lanes_clamp(n * SDF_NOISE_VALUE_SCALE, -1.0f, 1.0f);
+}
+
+// One value, for a seed already hashed by noise_seed_hash: a lane of the
+// above (as fast as scalar code on CPU, and one definition of the value).
+SDF_DEVICE float gradient_noise_hashed(float3 p, uint32_t hs) {
+  return gradient_noise_lanes(lanes_splat(p.x), lanes_splat(p.y), lanes_splat(p.z), lanes_splat(hs))[0];
 }
 
 SDF_DEVICE float gradient_noise(float3 p, uint32_t seed) { return gradient_noise_hashed(p, noise_seed_hash(seed)); }
