@@ -122,9 +122,9 @@ SDF_DEVICE F noise_fade(F t) {
 }
 SDF_DEVICE float noise_fade_d(float t) { return 30.0f * t * t * (t - 1.0f) * (t - 1.0f); }
 
-
 // v, negated where `bit` (0 or 1) is 0: the sign bit is xor-ed in, exactly
-// the product with +-1 but cheaper than making the +-1 first.
+// the product with +-1 but cheaper than making the +-1 first. F, U: float
+// and uint32_t, or lanes_f and lanes_u.
 template <class F, class U>
 SDF_DEVICE F noise_signed(F v, U bit) {
   return uint_as_float(float_as_uint(v) ^ ((bit ^ 1u) << 31u));
