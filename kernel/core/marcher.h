@@ -65,61 +65,65 @@ SDF_DEVICE void march_refine(const SDF_PRIVATE RayField& rf, Ray ray, float s, f
   result.hit = true;
 }
 
-// Whether F (made positive by the caller) can reach zero between two samples
-// dt apart: with |dF/dt| <= lipschitz its minimum there is at least
-// (fa + fb - lipschitz dt) / 2.
-SDF_DEVICE bool may_dip(float fa, float fb, float dt, float lipschitz) { return fa + fb <= lipschitz * dt; }
+// Whether F (made positive by the caller: fa, fb >= 0) may reach zero
+// between samples at ta < tb with slopes sa, sb (ray_field_eval_slope): the
+// safe radius ahead of ta and the one behind tb leave a gap. With the slopes
+// (ray_field.h), a ray heading into the surface is cleared where the plain
+// Lipschitz bound, fa + fb <= L (tb - ta), was not.
+SDF_DEVICE bool may_dip(const SDF_PRIVATE RayField& rf, const SDF_PRIVATE StepRates& rates, float ta, float fa,
+                        float sa, float tb, float fb, float sb) {
+  return forward_radius(rf, rates, ta, fa, sa) + backward_radius(rf, rates, tb, fb, sb) <= tb - ta;
+}
 
 #define SDF_DIP_DEPTH 16
 #define SDF_DIP_BUDGET 32
 
-// The first point of [ta, tc] (sampled at ta < tb < tc, values s F >= 0) where
-// s F < 0, found by bisection that drops every sub-interval the Lipschitz
-// bound clears (may_dip): a sliver of the solid thinner than a step. A
-// minimum within 0.01 abs_eps of zero is a touch of a zero-thickness sheet,
-// reported as a hit there. Depth-first, left first: the pending right halves
-// are contiguous, so only their right ends are kept.
-SDF_DEVICE bool march_find_dip(const SDF_PRIVATE RayField& rf, Ray ray, float s, float ta, float fa, float tb,
-                               float fb, float tc, float fc, const MarchSettings& ms,
+// A sample of s F on the ray, with the slope of the feature distance there.
+struct MarchSample {
+  float t, f, slope;
+};
+
+// The first point of [a.t, c.t] (sampled at a, b, c in order, values s F >= 0)
+// where s F < 0, found by bisection that drops every sub-interval may_dip
+// clears: a sliver of the solid thinner than a step. A minimum within 0.01
+// abs_eps of zero is a touch of a zero-thickness sheet, reported as a hit
+// there. Depth-first, left first: the pending right halves are contiguous, so
+// only their right ends are kept.
+SDF_DEVICE bool march_find_dip(const SDF_PRIVATE RayField& rf, Ray ray, const SDF_PRIVATE StepRates& rates,
+                               MarchSample a, MarchSample b, MarchSample c, const MarchSettings& ms,
                                SDF_PRIVATE MarchResult& result) {
-  float stack_t[SDF_DIP_DEPTH], stack_f[SDF_DIP_DEPTH];
+  float s = rates.s;
+  MarchSample stack[SDF_DIP_DEPTH];
   int depth = 0;
-  stack_t[depth] = tc;
-  stack_f[depth] = fc;
-  depth++;
-  float a = ta, f_a = fa, b = tb, f_b = fb;
+  stack[depth++] = c;
   for (int budget = SDF_DIP_BUDGET; budget > 0;) {
-    if (may_dip(f_a, f_b, b - a, ms.lipschitz) && b - a > ms.abs_eps) {
-      float m = 0.5f * (a + b);
-      float fm = s * ray_field_eval(rf, ray, m);
+    if (b.t - a.t > ms.abs_eps && may_dip(rf, rates, a.t, a.f, a.slope, b.t, b.f, b.slope)) {
+      MarchSample m;
+      float h;
+      m.t = 0.5f * (a.t + b.t);
+      m.f = s * ray_field_eval_slope(rf, ray, m.t, m.slope, h);
       result.steps++;
       budget--;
-      if (fm < 0.0f) {
-        march_refine(rf, ray, s, a, f_a, m, fm, ms, result);
+      if (m.f < 0.0f) {
+        march_refine(rf, ray, s, a.t, a.f, m.t, m.f, ms, result);
         return true;
       }
-      if (fm <= 0.01f * ms.abs_eps) {
-        result.t = m;
-        result.t_err = b - a;
+      if (m.f <= 0.01f * ms.abs_eps) {
+        result.t = m.t;
+        result.t_err = b.t - a.t;
         result.hit = true;
         return true;
       }
       if (depth < SDF_DIP_DEPTH) {
-        stack_t[depth] = b;
-        stack_f[depth] = f_b;
-        depth++;
+        stack[depth++] = b;
         b = m;
-        f_b = fm;
         continue;
       }
     }
     // [a, b] is clear (or cannot be split further): go on with the next one.
     if (depth == 0) break;
     a = b;
-    f_a = f_b;
-    depth--;
-    b = stack_t[depth];
-    f_b = stack_f[depth];
+    b = stack[--depth];
   }
   return false;
 }
@@ -188,21 +192,21 @@ SDF_DEVICE MarchResult march_ray_field(const SDF_PRIVATE RayField& rf, Ray ray, 
       return result;
     }
     // A minimum step can pass over a sliver of the solid thinner than the
-    // step (where the shell pinches, or a grazing ray): search it unless the
-    // safe radii ahead of t_prev and behind t cover the step. They use the
-    // slopes (ray_field.h), so a ray heading into the surface is cleared
-    // where the plain Lipschitz bound (may_dip) was not: the dip search was
-    // a fifth of the evaluations in the small cases. Every other step is
-    // safe by construction.
-    if (min_step && radius_prev + backward_radius(rf, rates, t, s * f, slope) <= t - t_prev) {
-      float tm = 0.5f * (t_prev + t);
-      float fm = s * ray_field_eval(rf, ray, tm);
+    // step (where the shell pinches, or a grazing ray): search it unless
+    // may_dip clears it (with the slopes it clears most; with the plain
+    // Lipschitz bound the dip search was a fifth of the evaluations in the
+    // small cases). Every other step is safe by construction.
+    if (min_step && may_dip(rf, rates, t_prev, s * f_prev, slope_prev, t, s * f, slope)) {
+      MarchSample a = {t_prev, s * f_prev, slope_prev}, c = {t, s * f, slope}, m;
+      float h;
+      m.t = 0.5f * (t_prev + t);
+      m.f = s * ray_field_eval_slope(rf, ray, m.t, m.slope, h);
       result.steps++;
-      if (fm < 0.0f) {
-        march_refine(rf, ray, s, t_prev, s * f_prev, tm, fm, ms, result);
+      if (m.f < 0.0f) {
+        march_refine(rf, ray, s, a.t, a.f, m.t, m.f, ms, result);
         return result;
       }
-      if (march_find_dip(rf, ray, s, t_prev, s * f_prev, tm, fm, t, s * f, ms, result)) return result;
+      if (march_find_dip(rf, ray, rates, a, m, c, ms, result)) return result;
     }
   }
   return result;  // step cap: no hit reported
