@@ -302,6 +302,24 @@ SDF_DEVICE void interval_mul(float alo, float ahi, float blo, float bhi, SDF_PRI
   hi = fmaxf(fmaxf(p0, p1), fmaxf(p2, p3));
 }
 
+// Range of sin(f x) over x in [a, b], for f of either sign: the float
+// arguments f x of the interval lie between f a and f b (rounding is monotone).
+SDF_DEVICE void sin_axis_range(float f, float a, float b, SDF_PRIVATE float& lo, SDF_PRIVATE float& hi) {
+  sin_range(fminf(f * a, f * b), fmaxf(f * a, f * b), lo, hi);
+}
+
+// [hmin, hmax] of h from the range [a, b] of the normalised operator (before
+// the scale), widened by a relative slack for the float evaluation error and
+// kept inside [-H, H].
+SDF_DEVICE void displacement_scale_range(const SDF_PRIVATE DisplacementParams& d, float a, float b,
+                                         SDF_PRIVATE float& hmin, SDF_PRIVATE float& hmax) {
+  float H = displacement_bound_of(d), s = d.scale;
+  float l = s >= 0.0f ? s * a : s * b, u = s >= 0.0f ? s * b : s * a;
+  float slack = 4.0e-6f * H;
+  hmin = fmaxf(l - slack, -H);
+  hmax = fminf(u + slack, H);
+}
+
 // Distance (lattice units) by which the float noise argument p * f + shift can
 // sit from its exact value, for arguments up to `mag` per axis: half an ulp
 // for the product and for the sum, for p and for the centre, in 3 axes
@@ -320,19 +338,18 @@ SDF_DEVICE float range_arg_error(float mag) { return 5.0e-7f * mag; }
 // third of it), and none where it is above 3.
 // cells: G(c) +- f R clamped to [0, Gmax]. For the noise, the rounding of the argument is added
 // (range_arg_error), and a relative slack covers the float evaluation error.
-SDF_DEVICE void displacement_range(const SDF_PRIVATE DisplacementParams& d, float3 lo, float3 hi,
-                                   SDF_PRIVATE float& hmin, SDF_PRIVATE float& hmax) {
-  float H = displacement_bound_of(d);
+// `octaves` may be null, or make_octave_table(d) (as for displacement_eval_with).
+SDF_DEVICE void displacement_range_with(const SDF_PRIVATE DisplacementParams& d, const SDF_GLOBAL OctaveTable* octaves,
+                                        float3 lo, float3 hi, SDF_PRIVATE float& hmin, SDF_PRIVATE float& hmax) {
   float3 c = (lo + hi) * 0.5f;
   float R = length(hi - lo) * 0.5f, cmag = max_component(abs(c));
   float a = 0.0f, b = 0.0f;  // range of the normalised operator before scaling
   switch (d.op) {
     case SDF_OP_SINXYZ: {
-      float f = d.freq;
       float xl, xh, yl, yh, zl, zh, tl, th;
-      sin_range(fminf(f * lo.x, f * hi.x), fmaxf(f * lo.x, f * hi.x), xl, xh);
-      sin_range(fminf(f * lo.y, f * hi.y), fmaxf(f * lo.y, f * hi.y), yl, yh);
-      sin_range(fminf(f * lo.z, f * hi.z), fmaxf(f * lo.z, f * hi.z), zl, zh);
+      sin_axis_range(d.freq, lo.x, hi.x, xl, xh);
+      sin_axis_range(d.freq, lo.y, hi.y, yl, yh);
+      sin_axis_range(d.freq, lo.z, hi.z, zl, zh);
       interval_mul(xl, xh, yl, yh, tl, th);
       interval_mul(tl, th, zl, zh, a, b);
       break;
@@ -341,10 +358,11 @@ SDF_DEVICE void displacement_range(const SDF_PRIVATE DisplacementParams& d, floa
     case SDF_OP_RIDGED: {
       bool ridged = d.op == SDF_OP_RIDGED;
       int n = displacement_octaves(d);
+      bool table = octaves != 0 && octaves->count == n;
       float w = 1.0f, f = d.freq, w_sum = 0.0f;
       for (int k = 0; k < n; ++k) {
-        float3 shift = octave_shift(d.seed, k);
-        uint32_t hs = noise_seed_hash(octave_seed(d.seed, k));
+        float3 shift = table ? octaves->shift[k] : octave_shift(d.seed, k);
+        uint32_t hs = table ? octaves->seed_hash[k] : noise_seed_hash(octave_seed(d.seed, k));
         float arg_err = range_arg_error(fabsf(f) * (cmag + R) + 64.0f);
         float e = SDF_NOISE_LIPSCHITZ * (fabsf(f) * R + arg_err);
         float nl = -1.0f, nh = 1.0f;
@@ -357,14 +375,30 @@ SDF_DEVICE void displacement_range(const SDF_PRIVATE DisplacementParams& d, floa
           float3 step = (hi - lo) * inv;
           nl = 1.0f;
           nh = -1.0f;
-          for (int i = 0; i < m; ++i)
-            for (int j = 0; j < m; ++j)
-              for (int l = 0; l < m; ++l) {
-                float3 cj = lo + step * make_f3(float(i) + 0.5f, float(j) + 0.5f, float(l) + 0.5f);
-                float nk = gradient_noise_hashed(cj * f + shift, hs);  // in [-1, 1], never NaN
-                nl = min_f(nl, nk - em);
-                nh = max_f(nh, nk + em);
+          // The m^3 centres go four at a time through the noise's lanes
+          // (spare lanes repeat the last centre).
+          int count = m * m * m, ci = 0, cj = 0, ck = 0;
+          for (int b0 = 0; b0 < count; b0 += 4) {
+            lanes_f x = lanes_splat(0.0f), y = x, z = x;
+            for (int j = 0; j < 4; ++j) {
+              float3 q = (lo + step * make_f3(float(ci) + 0.5f, float(cj) + 0.5f, float(ck) + 0.5f)) * f + shift;
+              x[j] = q.x;
+              y[j] = q.y;
+              z[j] = q.z;
+              if (b0 + j + 1 < count && ++ci == m) {
+                ci = 0;
+                if (++cj == m) {
+                  cj = 0;
+                  ++ck;
+                }
               }
+            }
+            lanes_f nv = gradient_noise_lanes(x, y, z, lanes_splat(hs));  // in [-1, 1], never NaN
+            for (int j = 0; j < 4; ++j) {
+              nl = min_f(nl, nv[j] - em);
+              nh = max_f(nh, nv[j] + em);
+            }
+          }
           nl = max_f(nl, -1.0f);
           nh = min_f(nh, 1.0f);
         }  // else the octave may take any value over the box
@@ -396,9 +430,10 @@ SDF_DEVICE void displacement_range(const SDF_PRIVATE DisplacementParams& d, floa
     default:
       break;
   }
-  float s = d.scale;
-  float l = s >= 0.0f ? s * a : s * b, u = s >= 0.0f ? s * b : s * a;
-  float slack = 4.0e-6f * H;
-  hmin = fmaxf(l - slack, -H);
-  hmax = fminf(u + slack, H);
+  displacement_scale_range(d, a, b, hmin, hmax);
+}
+
+SDF_DEVICE void displacement_range(const SDF_PRIVATE DisplacementParams& d, float3 lo, float3 hi,
+                                   SDF_PRIVATE float& hmin, SDF_PRIVATE float& hmax) {
+  displacement_range_with(d, 0, lo, hi, hmin, hmax);
 }

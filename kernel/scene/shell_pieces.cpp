@@ -31,11 +31,21 @@ struct PositionHash {
 // memory grew. With the bands, 2 layers: bunny sinxyz large calls -18%, the
 // small cases +60% calls and slower, twice the memory. So 1.
 constexpr int kLayers = 1;
+// Cells per axis of the grid that zero_band bounds h over after its first
+// pass. sinxyz's cells cost two interval products: 4 (bunny sinxyz large
+// calls per ray 12.9 -> 10.9; 6 gave 9.8 for 40% more build time at 991k
+// triangles and no faster render). The noises' cost a displacement_range
+// each: 2 (bunny fbm large calls 13.1 -> 8.1, build at 991k 15.6 -> 18.5 s;
+// 3 gave 6.4 calls for 28 s).
+constexpr int kSinxyzSplit = 4;
+constexpr int kNoiseSplit = 2;
+constexpr int kMaxSplit = 4;
 
 // Accumulates one piece: its slab, its planes and the box of what it holds.
 class PieceWriter {
  public:
-  PieceWriter(ShellPieces& out, const DisplacementParams& d, float margin) : out_(out), d_(d), margin_(margin) {}
+  PieceWriter(ShellPieces& out, const DisplacementParams& d, float margin)
+      : out_(out), d_(d), octaves_(make_octave_table(d)), margin_(margin) {}
   void plane(float3 n, float3 through) { plane(n, dot(n, through)); }
   void plane(float3 n, float c) { planes_.push_back(make_f4(n.x, n.y, n.z, c + margin_)); }
   void point(float3 p) { box_.grow(p); }
@@ -158,9 +168,8 @@ class PieceWriter {
     const float3* ray = &cone_points_[c.points + c.apexes];
     for (uint32_t k = 0; k < c.rays; ++k) min_cos = std::min(min_cos, dot(ray[k], c.axis));
     for (int pass = 0; pass < 3; ++pass) {
-      Bounds b = section_box(c, lo, hi);
       float hmin, hmax;
-      displacement_range(d_, b.lo - make_f3(margin_), b.hi + make_f3(margin_), hmin, hmax);
+      range_over_piece(c, lo, hi, pass == 0 ? 1 : (d_.op == SDF_OP_SINXYZ ? kSinxyzSplit : kNoiseSplit), hmin, hmax);
       float new_lo = std::max(lo, (d_.offset - hmax) * min_cos), new_hi = std::min(hi, d_.offset - hmin);
       if (!(new_lo <= new_hi)) return;  // float trouble: keep the last band, which is sound
       bool settled = new_lo - lo + hi - new_hi < 0.01f * (hi - lo);
@@ -170,8 +179,79 @@ class PieceWriter {
     }
   }
 
+  // The range of h over the part of the piece's box (grown by the margin)
+  // near the piece: the union over the cells of an m^3 grid on the box that
+  // no plane of the piece (its slab cut to [lo, hi], its half-spaces) leaves
+  // out. A tilted piece fills little of its box, and h over the rest widened
+  // the band it was cut to. Cells share their boundary coordinates, so they
+  // cover the box.
+  void range_over_piece(const Layered& c, float lo, float hi, int m, float& hmin, float& hmax) const {
+    Bounds b = section_box(c, lo, hi);
+    float3 blo = b.lo - make_f3(margin_), bhi = b.hi + make_f3(margin_);
+    if (m == 1) {
+      displacement_range_with(d_, &octaves_, blo, bhi, hmin, hmax);
+      return;
+    }
+    float cut[3][kMaxSplit + 1];
+    for (int axis = 0; axis < 3; ++axis) {
+      float l = (&blo.x)[axis], h = (&bhi.x)[axis];
+      for (int i = 0; i <= m; ++i) cut[axis][i] = i == m ? h : l + (h - l) * (float(i) / float(m));
+    }
+    // sinxyz is a product of one sine per axis: each axis's m ranges serve
+    // every cell in its row.
+    bool sines = d_.op == SDF_OP_SINXYZ;
+    float sin_lo[3][kMaxSplit], sin_hi[3][kMaxSplit];
+    if (sines)
+      for (int axis = 0; axis < 3; ++axis)
+        for (int i = 0; i < m; ++i)
+          sin_axis_range(d_.freq, cut[axis][i], cut[axis][i + 1], sin_lo[axis][i], sin_hi[axis][i]);
+    const ShellPiece& p = out_.pieces[c.first_piece];
+    hmin = SDF_FLT_MAX;
+    hmax = -SDF_FLT_MAX;
+    for (int k = 0; k < m; ++k)
+      for (int j = 0; j < m; ++j)
+        for (int i = 0; i < m; ++i) {
+          float3 clo = make_f3(cut[0][i], cut[1][j], cut[2][k]), chi = make_f3(cut[0][i + 1], cut[1][j + 1], cut[2][k + 1]);
+          if (!box_may_meet_piece(p, lo, hi, clo, chi)) continue;
+          float l, u;
+          if (sines) {
+            float tl, th, a, z;
+            interval_mul(sin_lo[0][i], sin_hi[0][i], sin_lo[1][j], sin_hi[1][j], tl, th);
+            interval_mul(tl, th, sin_lo[2][k], sin_hi[2][k], a, z);
+            displacement_scale_range(d_, a, z, l, u);
+          } else {
+            displacement_range_with(d_, &octaves_, clo, chi, l, u);
+          }
+          hmin = std::min(hmin, l);
+          hmax = std::max(hmax, u);
+        }
+    if (hmin > hmax) displacement_range_with(d_, &octaves_, blo, bhi, hmin, hmax);  // float trouble: the whole box
+  }
+
+  // False when a plane of piece p (its slab taken as [lo, hi] grown by the
+  // margin, its half-spaces) has the whole box [blo, bhi] outside.
+  bool box_may_meet_piece(const ShellPiece& p, float lo, float hi, float3 blo, float3 bhi) const {
+    auto extent = [&](float4 pl, float& mn, float& mx) {
+      float3 n = make_f3(pl.x, pl.y, pl.z);
+      float3 a = make_f3(n.x > 0.0f ? blo.x : bhi.x, n.y > 0.0f ? blo.y : bhi.y, n.z > 0.0f ? blo.z : bhi.z);
+      float3 z = make_f3(n.x > 0.0f ? bhi.x : blo.x, n.y > 0.0f ? bhi.y : blo.y, n.z > 0.0f ? bhi.z : blo.z);
+      mn = dot(n, a);
+      mx = dot(n, z);
+    };
+    float mn, mx;
+    extent(p.planes[0], mn, mx);
+    if (mx - p.planes[0].w < lo - 2.0f * margin_ || mn - p.planes[0].w > hi + 2.0f * margin_) return false;
+    for (uint32_t i = 1; i < p.plane_count; ++i) {
+      float4 pl = piece_plane(p, out_.planes.data(), i);
+      extent(pl, mn, mx);
+      if (mn > pl.w + margin_) return false;
+    }
+    return true;
+  }
+
   ShellPieces& out_;
   const DisplacementParams& d_;
+  OctaveTable octaves_;
   float margin_;
   std::vector<Layered> layered_;
   std::vector<float3> cone_points_;

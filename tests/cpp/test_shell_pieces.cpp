@@ -94,4 +94,68 @@ TEST(ShellPieces, EveryZeroLiesInAPieceOfAClosestTriangle) {
   }
 }
 
+// The height band each face piece is cut to (zero_band: heights r - h for h
+// over the piece) holds every zero of its owner's field in the piece: along
+// the normal from a point of the face, the distance to the owner is the
+// height t, so F(t) = t - r + h changes sign only at heights inside
+// [slab_lo, slab_hi]. Many more zeros per piece than the walk above; it fails
+// when zero_band bounds h over too little of a piece (cells of its grid
+// dropped while the piece still reaches them).
+TEST(ShellPieces, FacePieceBandsHoldTheirOwnersZeros) {
+  sdf::Scene scene = sdf::load_gltf(std::string(SDF_MODELS_DIR) + "/suzanne.glb");
+  sdf::PackedScene packed = sdf::pack_scene(scene, sdf::PackOptions{});
+  const std::vector<PackedPrimitive>& prims = packed.prims;
+  std::vector<uint32_t> ids(prims.size());
+  for (uint32_t i = 0; i < ids.size(); ++i) ids[i] = i;
+  float diag = packed.bounds.diagonal();
+  float margin = 4.0f * 1e-6f * diag;
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> u01(0.0f, 1.0f);
+  for (OpCase c : {OpCase{"sinxyz small", SDF_OP_SINXYZ, 0.003f}, OpCase{"sinxyz large", SDF_OP_SINXYZ, 0.012f},
+                   OpCase{"fbm large", SDF_OP_FBM, 0.012f}, OpCase{"ridged large", SDF_OP_RIDGED, 0.012f},
+                   OpCase{"cells large", SDF_OP_CELLS, 0.012f}}) {
+    float wavelength = 0.05f * diag;
+    float freq = c.op == SDF_OP_SINXYZ ? 2.0f * SDF_PI / wavelength : 1.0f / wavelength;
+    DisplacementParams d = make_displacement(c.op, c.amplitude * diag, freq, 4, 2.0f, 0.5f, -1.0f, 0);
+    sdf::ShellPieces pieces = sdf::build_shell_pieces(prims, ids, d, margin);
+    float rho = d.offset + d.bound, tol = 1e-5f * diag;
+    const int samples = 96;
+    int zeros = 0, outside = 0;
+    for (const ShellPiece& piece : pieces.pieces) {
+      if ((piece.kind & SDF_PIECE_KIND_MASK) != SDF_PIECE_FACE || (piece.kind & SDF_PIECE_NO_CORE) != 0u) continue;
+      const PackedPrimitive& prim = prims[piece.owner];
+      float3 n = make_f3(piece.planes[0].x, piece.planes[0].y, piece.planes[0].z);
+      for (int column = 0; column < 16; ++column) {
+        float a = u01(rng), b = u01(rng);
+        if (a + b > 1.0f) {
+          a = 1.0f - a;
+          b = 1.0f - b;
+        }
+        float3 q = prim_v0(prim) + (prim_v1(prim) - prim_v0(prim)) * a + (prim_v2(prim) - prim_v0(prim)) * b;
+        auto field = [&](float t) { return t - d.offset + displacement_eval(d, q + n * t); };
+        float t_prev = 0.0f, f_prev = field(0.0f);
+        for (int k = 1; k <= samples; ++k) {
+          float t = rho * float(k) / float(samples), f = field(t);
+          if ((f_prev <= 0.0f) != (f <= 0.0f)) {
+            float lo = t_prev, hi = t;
+            for (int it = 0; it < 30; ++it) {
+              float mid = 0.5f * (lo + hi);
+              if ((field(mid) <= 0.0f) == (f_prev <= 0.0f)) lo = mid;
+              else hi = mid;
+            }
+            float height = 0.5f * (lo + hi);
+            zeros++;
+            outside += height < piece.slab_lo - tol || height > piece.slab_hi + tol;
+          }
+          t_prev = t;
+          f_prev = f;
+        }
+      }
+    }
+    EXPECT_GT(zeros, 20000) << c.name;
+    EXPECT_EQ(outside, 0) << c.name;
+    std::printf("  %-12s %d zeros of face pieces' owners, %d outside their band\n", c.name, zeros, outside);
+  }
+}
+
 }  // namespace
