@@ -279,15 +279,15 @@ SDF_DEVICE float displacement_eval(const SDF_PRIVATE DisplacementParams& d, floa
 // crest or a trough. Falls back to [-1, 1] where float can't resolve a period.
 SDF_DEVICE void sin_range(float a, float b, SDF_PRIVATE float& lo, SDF_PRIVATE float& hi) {
   const float two_pi = 2.0f * SDF_PI;
-  if (!(b - a < two_pi) || fmaxf(fabsf(a), fabsf(b)) > 1.0e5f) {
+  if (!(b - a < two_pi) || max_f(fabsf(a), fabsf(b)) > 1.0e5f) {
     lo = -1.0f;
     hi = 1.0f;
     return;
   }
   float sa = sinf(a), sb = sinf(b);
-  float slack = 1.0e-6f * (1.0f + fmaxf(fabsf(a), fabsf(b)));
-  lo = fmaxf(fminf(sa, sb) - 1.0e-6f, -1.0f);
-  hi = fminf(fmaxf(sa, sb) + 1.0e-6f, 1.0f);
+  float slack = 1.0e-6f * (1.0f + max_f(fabsf(a), fabsf(b)));
+  lo = max_f(min_f(sa, sb) - 1.0e-6f, -1.0f);
+  hi = min_f(max_f(sa, sb) + 1.0e-6f, 1.0f);
   float a0 = a - slack, b0 = b + slack;
   float crest = 0.5f * SDF_PI + two_pi * ceilf((a0 - 0.5f * SDF_PI) / two_pi);
   if (crest - slack <= b0) hi = 1.0f;
@@ -298,14 +298,14 @@ SDF_DEVICE void sin_range(float a, float b, SDF_PRIVATE float& lo, SDF_PRIVATE f
 SDF_DEVICE void interval_mul(float alo, float ahi, float blo, float bhi, SDF_PRIVATE float& lo,
                              SDF_PRIVATE float& hi) {
   float p0 = alo * blo, p1 = alo * bhi, p2 = ahi * blo, p3 = ahi * bhi;
-  lo = fminf(fminf(p0, p1), fminf(p2, p3));
-  hi = fmaxf(fmaxf(p0, p1), fmaxf(p2, p3));
+  lo = min_f(min_f(p0, p1), min_f(p2, p3));
+  hi = max_f(max_f(p0, p1), max_f(p2, p3));
 }
 
 // Range of sin(f x) over x in [a, b], for f of either sign: the float
 // arguments f x of the interval lie between f a and f b (rounding is monotone).
 SDF_DEVICE void sin_axis_range(float f, float a, float b, SDF_PRIVATE float& lo, SDF_PRIVATE float& hi) {
-  sin_range(fminf(f * a, f * b), fmaxf(f * a, f * b), lo, hi);
+  sin_range(min_f(f * a, f * b), max_f(f * a, f * b), lo, hi);
 }
 
 // [hmin, hmax] of h from the range [a, b] of the normalised operator (before
@@ -316,8 +316,8 @@ SDF_DEVICE void displacement_scale_range(const SDF_PRIVATE DisplacementParams& d
   float H = displacement_bound_of(d), s = d.scale;
   float l = s >= 0.0f ? s * a : s * b, u = s >= 0.0f ? s * b : s * a;
   float slack = 4.0e-6f * H;
-  hmin = fmaxf(l - slack, -H);
-  hmax = fminf(u + slack, H);
+  hmin = max_f(l - slack, -H);
+  hmax = min_f(u + slack, H);
 }
 
 // Distance (lattice units) by which the float noise argument p * f + shift can

@@ -32,14 +32,54 @@ struct PositionHash {
 // small cases +60% calls and slower, twice the memory. So 1.
 constexpr int kLayers = 1;
 // Cells per axis of the grid that zero_band bounds h over after its first
-// pass. sinxyz's cells cost two interval products: 4 (bunny sinxyz large
-// calls per ray 12.9 -> 10.9; 6 gave 9.8 for 40% more build time at 991k
-// triangles and no faster render). The noises' cost a displacement_range
-// each: 2 (bunny fbm large calls 13.1 -> 8.1, build at 991k 15.6 -> 18.5 s;
-// 3 gave 6.4 calls for 28 s).
-constexpr int kSinxyzSplit = 4;
+// pass (640x480 bunny, calls per ray; build times of Suzanne at 991k
+// triangles). sinxyz's cells cost two interval products: 6 (large 12.9 ->
+// 10.0, render -6% against 4's 11.1; build 8.8 -> 11.1 s). The noises' cost
+// a displacement_range each: 2 (fbm large 13.1 -> 8.3; build 15.1 -> 18 s;
+// 3 cells per axis took 24.7 s).
+constexpr int kSinxyzSplit = 6;
 constexpr int kNoiseSplit = 2;
-constexpr int kMaxSplit = 4;
+constexpr int kMaxSplit = 6;
+
+// Which cells of a grid (cut[axis][0..m] per axis) a piece may reach: a
+// cell is out when one of the piece's half-spaces (n.x <= c: its planes
+// pushed out by `grow`, its slab taken as [slab_lo, slab_hi]) holds none of
+// it. The smallest n.x over a cell is a sum of one term per axis, so the
+// terms are tabled once per grid.
+class CellCull {
+ public:
+  CellCull(const ShellPiece& p, const std::vector<float4>& more, float slab_lo, float slab_hi, float grow,
+           const float (*cut)[kMaxSplit + 1], int m)
+      : m_(m) {
+    float4 s = p.planes[0];
+    add(make_f3(s.x, s.y, s.z), s.w + slab_hi, cut);
+    add(make_f3(-s.x, -s.y, -s.z), -(s.w + slab_lo), cut);
+    for (uint32_t i = 1; i < p.plane_count; ++i) {
+      float4 pl = piece_plane(p, more.data(), i);
+      add(make_f3(pl.x, pl.y, pl.z), pl.w + grow, cut);
+    }
+  }
+  bool may_meet(int i, int j, int k) const {
+    for (int q = 0; q < count_; ++q)
+      if (low_[q][0][i] + low_[q][1][j] + low_[q][2][k] > bound_[q]) return false;
+    return true;
+  }
+
+ private:
+  static constexpr int kMaxPlanes = 16;
+  // Half-spaces beyond kMaxPlanes are left out: fewer cells culled, still sound.
+  void add(float3 n, float c, const float (*cut)[kMaxSplit + 1]) {
+    if (count_ == kMaxPlanes) return;
+    for (int axis = 0; axis < 3; ++axis) {
+      float na = (&n.x)[axis];
+      for (int i = 0; i < m_; ++i) low_[count_][axis][i] = std::min(na * cut[axis][i], na * cut[axis][i + 1]);
+    }
+    bound_[count_++] = c;
+  }
+  int m_, count_ = 0;
+  float low_[kMaxPlanes][3][kMaxSplit];
+  float bound_[kMaxPlanes];
+};
 
 // Accumulates one piece: its slab, its planes and the box of what it holds.
 class PieceWriter {
@@ -205,14 +245,13 @@ class PieceWriter {
       for (int axis = 0; axis < 3; ++axis)
         for (int i = 0; i < m; ++i)
           sin_axis_range(d_.freq, cut[axis][i], cut[axis][i + 1], sin_lo[axis][i], sin_hi[axis][i]);
-    const ShellPiece& p = out_.pieces[c.first_piece];
+    CellCull cull(out_.pieces[c.first_piece], out_.planes, lo - 2.0f * margin_, hi + 2.0f * margin_, margin_, cut, m);
     hmin = SDF_FLT_MAX;
     hmax = -SDF_FLT_MAX;
     for (int k = 0; k < m; ++k)
       for (int j = 0; j < m; ++j)
         for (int i = 0; i < m; ++i) {
-          float3 clo = make_f3(cut[0][i], cut[1][j], cut[2][k]), chi = make_f3(cut[0][i + 1], cut[1][j + 1], cut[2][k + 1]);
-          if (!box_may_meet_piece(p, lo, hi, clo, chi)) continue;
+          if (!cull.may_meet(i, j, k)) continue;
           float l, u;
           if (sines) {
             float tl, th, a, z;
@@ -220,33 +259,14 @@ class PieceWriter {
             interval_mul(tl, th, sin_lo[2][k], sin_hi[2][k], a, z);
             displacement_scale_range(d_, a, z, l, u);
           } else {
+            float3 clo = make_f3(cut[0][i], cut[1][j], cut[2][k]);
+            float3 chi = make_f3(cut[0][i + 1], cut[1][j + 1], cut[2][k + 1]);
             displacement_range_with(d_, &octaves_, clo, chi, l, u);
           }
           hmin = std::min(hmin, l);
           hmax = std::max(hmax, u);
         }
     if (hmin > hmax) displacement_range_with(d_, &octaves_, blo, bhi, hmin, hmax);  // float trouble: the whole box
-  }
-
-  // False when a plane of piece p (its slab taken as [lo, hi] grown by the
-  // margin, its half-spaces) has the whole box [blo, bhi] outside.
-  bool box_may_meet_piece(const ShellPiece& p, float lo, float hi, float3 blo, float3 bhi) const {
-    auto extent = [&](float4 pl, float& mn, float& mx) {
-      float3 n = make_f3(pl.x, pl.y, pl.z);
-      float3 a = make_f3(n.x > 0.0f ? blo.x : bhi.x, n.y > 0.0f ? blo.y : bhi.y, n.z > 0.0f ? blo.z : bhi.z);
-      float3 z = make_f3(n.x > 0.0f ? bhi.x : blo.x, n.y > 0.0f ? bhi.y : blo.y, n.z > 0.0f ? bhi.z : blo.z);
-      mn = dot(n, a);
-      mx = dot(n, z);
-    };
-    float mn, mx;
-    extent(p.planes[0], mn, mx);
-    if (mx - p.planes[0].w < lo - 2.0f * margin_ || mn - p.planes[0].w > hi + 2.0f * margin_) return false;
-    for (uint32_t i = 1; i < p.plane_count; ++i) {
-      float4 pl = piece_plane(p, out_.planes.data(), i);
-      extent(pl, mn, mx);
-      if (mn > pl.w + margin_) return false;
-    }
-    return true;
   }
 
   ShellPieces& out_;
