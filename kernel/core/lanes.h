@@ -56,6 +56,7 @@ SDF_LANES_STRUCT(lanes_i, int32_t)
 SDF_LANES_OP(lanes_f, float, +)
 SDF_LANES_OP(lanes_f, float, -)
 SDF_LANES_OP(lanes_f, float, *)
+SDF_LANES_OP(lanes_f, float, /)
 SDF_LANES_OP(lanes_u, uint32_t, +)
 SDF_LANES_OP(lanes_u, uint32_t, *)
 SDF_LANES_OP(lanes_u, uint32_t, ^)
@@ -63,6 +64,7 @@ SDF_LANES_OP(lanes_u, uint32_t, &)
 SDF_LANES_OP(lanes_u, uint32_t, >>)
 SDF_LANES_OP(lanes_u, uint32_t, <<)
 SDF_LANES_OP(lanes_i, int32_t, +)
+SDF_LANES_OP(lanes_i, int32_t, |)
 #  undef SDF_LANES_OP
 #  undef SDF_LANES_STRUCT
 // One lane-wise function body for the helpers below.
@@ -99,6 +101,10 @@ inline lanes_u lanes_uint(lanes_i a) { return lanes_u(a); }
 inline lanes_u float_as_uint(lanes_f a) { return lanes_u(a); }
 inline lanes_f uint_as_float(lanes_u a) { return lanes_f(a); }
 #endif
+
+// min_f / max_f of math.h, lane-wise.
+SDF_DEVICE lanes_f lanes_min(lanes_f a, lanes_f b) { return lanes_select(lanes_less(a, b), a, b); }
+SDF_DEVICE lanes_f lanes_max(lanes_f a, lanes_f b) { return lanes_select(lanes_greater(a, b), a, b); }
 
 // clamp() of math.h, lane-wise: a NaN x gives lo.
 SDF_DEVICE lanes_f lanes_clamp(lanes_f x, float lo, float hi) {

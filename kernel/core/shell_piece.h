@@ -59,27 +59,45 @@ SDF_DEVICE float4 piece_plane(const SDF_GLOBAL ShellPiece& piece, const SDF_GLOB
 SDF_DEVICE float shell_piece_margin(const MarchSettings& ms) { return 4.0f * ms.abs_eps; }
 
 // Clips [t0, t1] to the piece's half-spaces and [c0, c1] to them moved in by
-// `shrink`; false when the first is empty. Without a branch per plane: most
-// calls end here, and the early exits were mispredicted.
+// `shrink`; false when the first is empty. Four planes per step in lanes
+// (a face piece's three in one), without a branch per plane: most calls end
+// here (72% on the bunny sinxyz large), and the early exits were
+// mispredicted. The same operations per plane as scalar code: the same t.
 SDF_DEVICE bool clip_ray_planes(Ray ray, const SDF_GLOBAL ShellPiece& piece, const SDF_GLOBAL float4* more,
                                 float shrink, SDF_PRIVATE float& t0, SDF_PRIVATE float& t1, SDF_PRIVATE float& c0,
                                 SDF_PRIVATE float& c1) {
-  for (uint32_t i = 1; i < piece.plane_count; ++i) {
-    float4 pl = piece_plane(piece, more, i);
-    float3 m = make_f3(pl.x, pl.y, pl.z);
-    float denom = dot(m, ray.dir);
-    float dist = pl.w - dot(m, ray.origin);  // >= 0 where the origin is inside
-    // A ray parallel to the plane is inside it everywhere or nowhere: an
-    // exit at +-FLT_MAX says which.
-    bool parallel = fabsf(denom) < 1e-30f;
-    float inv = 1.0f / (parallel ? 1.0f : denom);
-    float t = parallel ? (dist < 0.0f ? -SDF_FLT_MAX : SDF_FLT_MAX) : dist * inv;
-    float tc = parallel ? (dist < shrink ? -SDF_FLT_MAX : SDF_FLT_MAX) : t - shrink * inv;
-    bool exits = parallel || denom > 0.0f;
-    t1 = exits ? min_f(t1, t) : t1;
-    c1 = exits ? min_f(c1, tc) : c1;
-    t0 = exits ? t0 : max_f(t0, t);
-    c0 = exits ? c0 : max_f(c0, tc);
+  lanes_f in = lanes_splat(-SDF_FLT_MAX), out = lanes_splat(SDF_FLT_MAX), core_in = in, core_out = out;
+  const lanes_f big = lanes_splat(SDF_FLT_MAX), zero = lanes_splat(0.0f);
+  for (uint32_t i0 = 1; i0 < piece.plane_count; i0 += 4u) {
+    lanes_f nx, ny, nz, w;
+    for (uint32_t j = 0; j < 4u; ++j) {
+      uint32_t i = i0 + j < piece.plane_count ? i0 + j : piece.plane_count - 1u;  // spare lanes repeat a plane
+      float4 pl = piece_plane(piece, more, i);
+      nx[j] = pl.x;
+      ny[j] = pl.y;
+      nz[j] = pl.z;
+      w[j] = pl.w;
+    }
+    lanes_f denom = nx * ray.dir.x + ny * ray.dir.y + nz * ray.dir.z;
+    lanes_f dist = w - (nx * ray.origin.x + ny * ray.origin.y + nz * ray.origin.z);  // >= 0 where the origin is inside
+    // A ray parallel to a plane is inside it everywhere or nowhere: an exit
+    // at +-FLT_MAX says which.
+    lanes_i parallel = lanes_less(uint_as_float(float_as_uint(denom) & 0x7fffffffu), lanes_splat(1e-30f));
+    lanes_f inv = 1.0f / lanes_select(parallel, lanes_splat(1.0f), denom);
+    lanes_f t = lanes_select(parallel, lanes_select(lanes_less(dist, zero), -big, big), dist * inv);
+    lanes_f tc = lanes_select(parallel, lanes_select(lanes_less(dist, lanes_splat(shrink)), -big, big),
+                              t - shrink * inv);
+    lanes_i exits = parallel | lanes_greater(denom, zero);
+    out = lanes_min(out, lanes_select(exits, t, big));
+    core_out = lanes_min(core_out, lanes_select(exits, tc, big));
+    in = lanes_max(in, lanes_select(exits, -big, t));
+    core_in = lanes_max(core_in, lanes_select(exits, -big, tc));
+  }
+  for (int j = 0; j < 4; ++j) {
+    t1 = min_f(t1, out[j]);
+    c1 = min_f(c1, core_out[j]);
+    t0 = max_f(t0, in[j]);
+    c0 = max_f(c0, core_in[j]);
   }
   return t0 <= t1;
 }
