@@ -167,20 +167,36 @@ SDF_DEVICE float octave_sum_grad(const SDF_PRIVATE DisplacementParams& d, float3
   int n = displacement_octaves(d);
   float w = 1.0f, f = d.freq, w_sum = 0.0f, h = 0.0f;
   float3 g = make_f3(0.0f);
-  for (int k = 0; k < n; ++k) {
-    float3 gk;
-    float nk = gradient_noise_grad(p * f + octave_shift(d.seed, k), octave_seed(d.seed, k), gk);
-    if (ridged) {
-      float sgn = nk > 0.0f ? 1.0f : (nk < 0.0f ? -1.0f : 0.0f);
-      h += w * (2.0f * fabsf(nk) - 1.0f);
-      g += gk * (2.0f * sgn * w * f);
-    } else {
-      h += w * nk;
-      g += gk * (w * f);
+  // Four octaves at a time in the lanes, as in displacement_eval_with.
+  for (int k0 = 0; k0 < n; k0 += 4) {
+    lanes_f x = lanes_splat(0.0f), y = x, z = x;
+    lanes_u hs = lanes_splat(0u);
+    float fj = f;
+    for (int j = 0; j < 4 && k0 + j < n; ++j) {
+      float3 q = p * fj + octave_shift(d.seed, k0 + j);
+      x[j] = q.x;
+      y[j] = q.y;
+      z[j] = q.z;
+      hs[j] = noise_seed_hash(octave_seed(d.seed, k0 + j));
+      fj *= d.lacunarity;
     }
-    w_sum += fabsf(w);
-    w *= d.gain;
-    f *= d.lacunarity;
+    lanes_f gx, gy, gz;
+    lanes_f nl = gradient_noise_grad_lanes(x, y, z, hs, gx, gy, gz);
+    for (int j = 0; j < 4 && k0 + j < n; ++j) {
+      float nk = nl[j];
+      float3 gk = make_f3(gx[j], gy[j], gz[j]);
+      if (ridged) {
+        float sgn = nk > 0.0f ? 1.0f : (nk < 0.0f ? -1.0f : 0.0f);
+        h += w * (2.0f * fabsf(nk) - 1.0f);
+        g += gk * (2.0f * sgn * w * f);
+      } else {
+        h += w * nk;
+        g += gk * (w * f);
+      }
+      w_sum += fabsf(w);
+      w *= d.gain;
+      f *= d.lacunarity;
+    }
   }
   float k = d.scale / w_sum;
   grad = g * k;

@@ -120,7 +120,10 @@ template <class F>
 SDF_DEVICE F noise_fade(F t) {
   return t * t * t * (t * (t * 6.0f - 15.0f) + 10.0f);
 }
-SDF_DEVICE float noise_fade_d(float t) { return 30.0f * t * t * (t - 1.0f) * (t - 1.0f); }
+template <class F>
+SDF_DEVICE F noise_fade_d(F t) {
+  return 30.0f * t * t * (t - 1.0f) * (t - 1.0f);
+}
 
 // v, negated where `bit` (0 or 1) is 0: the sign bit is xor-ed in, exactly
 // the product with +-1 but cheaper than making the +-1 first. F, U: float
@@ -130,52 +133,6 @@ SDF_DEVICE F noise_signed(F v, U bit) {
   return uint_as_float(float_as_uint(v) ^ ((bit ^ 1u) << 31u));
 }
 
-// Corner gradient g_c in {-1, 1}^3 from three hash bits (bit set: +1), without
-// a branch (as branches: fbm with gradients 482 ns per evaluation, 194 without).
-SDF_DEVICE float3 noise_corner_gradient(uint32_t h) {
-  return make_f3(noise_signed(1.0f, h & 1u), noise_signed(1.0f, (h >> 1) & 1u), noise_signed(1.0f, (h >> 2) & 1u));
-}
-
-// Normalised gradient noise in [-1, 1] with its gradient (lattice units).
-SDF_DEVICE float gradient_noise_grad(float3 p, uint32_t seed, SDF_PRIVATE float3& grad) {
-  float ux, uy, uz;
-  int ix = noise_cell(p.x, ux), iy = noise_cell(p.y, uy), iz = noise_cell(p.z, uz);
-  uint32_t hs = noise_seed_hash(seed);
-  // Corners named a..h as (x,y,z) = 000, 100, 010, 110, 001, 101, 011, 111.
-  uint32_t h[8];
-  noise_cell_hashes(hs, ix, iy, iz, h);
-  float3 ga = noise_corner_gradient(h[0]), gb = noise_corner_gradient(h[1]);
-  float3 gc = noise_corner_gradient(h[2]), gd = noise_corner_gradient(h[3]);
-  float3 ge = noise_corner_gradient(h[4]), gf = noise_corner_gradient(h[5]);
-  float3 gg = noise_corner_gradient(h[6]), gh = noise_corner_gradient(h[7]);
-  float3 u = make_f3(ux, uy, uz);
-  float va = dot(ga, u);
-  float vb = dot(gb, u - make_f3(1.0f, 0.0f, 0.0f));
-  float vc = dot(gc, u - make_f3(0.0f, 1.0f, 0.0f));
-  float vd = dot(gd, u - make_f3(1.0f, 1.0f, 0.0f));
-  float ve = dot(ge, u - make_f3(0.0f, 0.0f, 1.0f));
-  float vf = dot(gf, u - make_f3(1.0f, 0.0f, 1.0f));
-  float vg = dot(gg, u - make_f3(0.0f, 1.0f, 1.0f));
-  float vh = dot(gh, u - make_f3(1.0f, 1.0f, 1.0f));
-  float sx = noise_fade(ux), sy = noise_fade(uy), sz = noise_fade(uz);
-  float dsx = noise_fade_d(ux), dsy = noise_fade_d(uy), dsz = noise_fade_d(uz);
-  // Trilinear interpolation in the faded coordinates, expanded (iq's form) so
-  // the derivative with respect to each faded coordinate is explicit.
-  float k1 = vb - va, k2 = vc - va, k3 = ve - va;
-  float k4 = va - vb - vc + vd, k5 = va - vc - ve + vg, k6 = va - vb - ve + vf;
-  float k7 = -va + vb + vc - vd + ve - vf - vg + vh;
-  float n = va + k1 * sx + k2 * sy + k3 * sz + k4 * sx * sy + k5 * sy * sz + k6 * sz * sx + k7 * sx * sy * sz;
-  // grad = sum_c w_c g_c (same interpolation of the corner gradients) + the
-  // fade derivative times d n / d s.
-  float3 gw = ga + (gb - ga) * sx + (gc - ga) * sy + (ge - ga) * sz + (ga - gb - gc + gd) * (sx * sy) +
-              (ga - gc - ge + gg) * (sy * sz) + (ga - gb - ge + gf) * (sz * sx) +
-              (gb + gc - gd + ge - gf - gg + gh - ga) * (sx * sy * sz);
-  float3 gs =
-      make_f3(dsx * (k1 + k4 * sy + k6 * sz + k7 * sy * sz), dsy * (k2 + k4 * sx + k5 * sz + k7 * sz * sx),
-              dsz * (k3 + k6 * sx + k5 * sy + k7 * sx * sy));
-  grad = (gw + gs) * SDF_NOISE_VALUE_SCALE;
-  return clamp(n * SDF_NOISE_VALUE_SCALE, -1.0f, 1.0f);
-}
 
 // Corner c's term g_c . (u - c), with g_c from three hash bits (bit set: +1).
 // No branch: compiled as branches, the random bits were mispredicted about
@@ -223,6 +180,67 @@ SDF_DEVICE lanes_f gradient_noise_lanes(lanes_f x, lanes_f y, lanes_f z, lanes_u
   lanes_f k7 = -va + vb + vc - vd + ve - vf - vg + vh;
   lanes_f n = va + k1 * sx + k2 * sy + k3 * sz + k4 * sx * sy + k5 * sy * sz + k6 * sz * sx + k7 * sx * sy * sz;
   return lanes_clamp(n * SDF_NOISE_VALUE_SCALE, -1.0f, 1.0f);
+}
+
+// The trilinear interpolation in the faded coordinates, expanded (iq's form),
+// of eight corner values a..h, corners (x,y,z) = 000, 100, 010, 110, 001,
+// 101, 011, 111: for the corner gradients' components.
+template <class F>
+SDF_DEVICE F noise_interpolate(F a, F b, F c, F d, F e, F f, F g, F h, F sx, F sy, F sz) {
+  return a + (b - a) * sx + (c - a) * sy + (e - a) * sz + (a - b - c + d) * (sx * sy) + (a - c - e + g) * (sy * sz) +
+         (a - b - e + f) * (sz * sx) + (b + c - d + e - f - g + h - a) * (sx * sy * sz);
+}
+
+// gradient_noise_lanes with the gradient (lattice units) in gx, gy, gz:
+// grad n = sum_c w_c g_c (the corner gradients interpolated) + the fade
+// derivatives times d n / d s.
+SDF_DEVICE lanes_f gradient_noise_grad_lanes(lanes_f x, lanes_f y, lanes_f z, lanes_u hs, SDF_PRIVATE lanes_f& gx,
+                                             SDF_PRIVATE lanes_f& gy, SDF_PRIVATE lanes_f& gz) {
+  lanes_f ux, uy, uz;
+  lanes_u ix = lanes_uint(noise_cell_lanes(x, ux)), iy = lanes_uint(noise_cell_lanes(y, uy));
+  lanes_u iz = lanes_uint(noise_cell_lanes(z, uz));
+  lanes_f wx = ux - 1.0f, wy = uy - 1.0f, wz = uz - 1.0f;
+  lanes_u x0 = ix * SDF_HASH_KX, y0 = iy * SDF_HASH_KY, z0 = iz * SDF_HASH_KZ;
+  lanes_u x1 = x0 + SDF_HASH_KX, y1 = y0 + SDF_HASH_KY, z1 = z0 + SDF_HASH_KZ;
+  lanes_u h[8] = {noise_hash_u32(hs ^ x0 ^ y0 ^ z0), noise_hash_u32(hs ^ x1 ^ y0 ^ z0), noise_hash_u32(hs ^ x0 ^ y1 ^ z0),
+                  noise_hash_u32(hs ^ x1 ^ y1 ^ z0), noise_hash_u32(hs ^ x0 ^ y0 ^ z1), noise_hash_u32(hs ^ x1 ^ y0 ^ z1),
+                  noise_hash_u32(hs ^ x0 ^ y1 ^ z1), noise_hash_u32(hs ^ x1 ^ y1 ^ z1)};
+  // Corner gradient components, +-1 from three hash bits (bit set: +1),
+  // without a branch (as branches: fbm with gradients took 482 ns per
+  // evaluation, 194 without, 4 octaves one by one).
+  lanes_f one = lanes_splat(1.0f), cx[8], cy[8], cz[8];
+  for (int c = 0; c < 8; ++c) {
+    cx[c] = noise_signed(one, h[c] & 1u);
+    cy[c] = noise_signed(one, (h[c] >> 1) & 1u);
+    cz[c] = noise_signed(one, (h[c] >> 2) & 1u);
+  }
+  lanes_f va = noise_corner_value(h[0], ux, uy, uz), vb = noise_corner_value(h[1], wx, uy, uz);
+  lanes_f vc = noise_corner_value(h[2], ux, wy, uz), vd = noise_corner_value(h[3], wx, wy, uz);
+  lanes_f ve = noise_corner_value(h[4], ux, uy, wz), vf = noise_corner_value(h[5], wx, uy, wz);
+  lanes_f vg = noise_corner_value(h[6], ux, wy, wz), vh = noise_corner_value(h[7], wx, wy, wz);
+  lanes_f sx = noise_fade(ux), sy = noise_fade(uy), sz = noise_fade(uz);
+  lanes_f dsx = noise_fade_d(ux), dsy = noise_fade_d(uy), dsz = noise_fade_d(uz);
+  lanes_f k1 = vb - va, k2 = vc - va, k3 = ve - va;
+  lanes_f k4 = va - vb - vc + vd, k5 = va - vc - ve + vg, k6 = va - vb - ve + vf;
+  lanes_f k7 = -va + vb + vc - vd + ve - vf - vg + vh;
+  lanes_f n = va + k1 * sx + k2 * sy + k3 * sz + k4 * sx * sy + k5 * sy * sz + k6 * sz * sx + k7 * sx * sy * sz;
+  lanes_f gwx = noise_interpolate(cx[0], cx[1], cx[2], cx[3], cx[4], cx[5], cx[6], cx[7], sx, sy, sz);
+  lanes_f gwy = noise_interpolate(cy[0], cy[1], cy[2], cy[3], cy[4], cy[5], cy[6], cy[7], sx, sy, sz);
+  lanes_f gwz = noise_interpolate(cz[0], cz[1], cz[2], cz[3], cz[4], cz[5], cz[6], cz[7], sx, sy, sz);
+  gx = (gwx + dsx * (k1 + k4 * sy + k6 * sz + k7 * sy * sz)) * SDF_NOISE_VALUE_SCALE;
+  gy = (gwy + dsy * (k2 + k4 * sx + k5 * sz + k7 * sz * sx)) * SDF_NOISE_VALUE_SCALE;
+  gz = (gwz + dsz * (k3 + k6 * sx + k5 * sy + k7 * sx * sy)) * SDF_NOISE_VALUE_SCALE;
+  return lanes_clamp(n * SDF_NOISE_VALUE_SCALE, -1.0f, 1.0f);
+}
+
+// Normalised gradient noise in [-1, 1] with its gradient (lattice units): a
+// lane of the above.
+SDF_DEVICE float gradient_noise_grad(float3 p, uint32_t seed, SDF_PRIVATE float3& grad) {
+  lanes_f gx, gy, gz;
+  lanes_f n = gradient_noise_grad_lanes(lanes_splat(p.x), lanes_splat(p.y), lanes_splat(p.z),
+                                        lanes_splat(noise_seed_hash(seed)), gx, gy, gz);
+  grad = make_f3(gx[0], gy[0], gz[0]);
+  return n[0];
 }
 
 // One value, for a seed already hashed by noise_seed_hash: a lane of the
