@@ -1,5 +1,6 @@
 #include "scene/shell_pieces.h"
 
+#include "scene/piece_range.h"
 #include "scene/scene.h"
 
 #include <algorithm>
@@ -35,51 +36,10 @@ constexpr int kLayers = 1;
 // pass (640x480 bunny, calls per ray; build times of Suzanne at 991k
 // triangles). sinxyz's cells cost two interval products: 6 (large 12.9 ->
 // 10.0, render -6% against 4's 11.1; build 8.8 -> 11.1 s). The noises' cost
-// a displacement_range each: 2 (fbm large 13.1 -> 8.3; build 15.1 -> 18 s;
-// 3 cells per axis took 24.7 s).
+// a displacement_range each: 2 then 3 (fbm large 13.1 -> 7.2; build 15 ->
+// 21 s; 2 then 2: 8.3 calls, 18 s; 3 then 3: 24.7 s).
 constexpr int kSinxyzSplit = 6;
-constexpr int kNoiseSplit = 2;
-constexpr int kMaxSplit = 6;
-
-// Which cells of a grid (cut[axis][0..m] per axis) a piece may reach: a
-// cell is out when one of the piece's half-spaces (n.x <= c: its planes
-// pushed out by `grow`, its slab taken as [slab_lo, slab_hi]) holds none of
-// it. The smallest n.x over a cell is a sum of one term per axis, so the
-// terms are tabled once per grid.
-class CellCull {
- public:
-  CellCull(const ShellPiece& p, const std::vector<float4>& more, float slab_lo, float slab_hi, float grow,
-           const float (*cut)[kMaxSplit + 1], int m)
-      : m_(m) {
-    float4 s = p.planes[0];
-    add(make_f3(s.x, s.y, s.z), s.w + slab_hi, cut);
-    add(make_f3(-s.x, -s.y, -s.z), -(s.w + slab_lo), cut);
-    for (uint32_t i = 1; i < p.plane_count; ++i) {
-      float4 pl = piece_plane(p, more.data(), i);
-      add(make_f3(pl.x, pl.y, pl.z), pl.w + grow, cut);
-    }
-  }
-  bool may_meet(int i, int j, int k) const {
-    for (int q = 0; q < count_; ++q)
-      if (low_[q][0][i] + low_[q][1][j] + low_[q][2][k] > bound_[q]) return false;
-    return true;
-  }
-
- private:
-  static constexpr int kMaxPlanes = 16;
-  // Half-spaces beyond kMaxPlanes are left out: fewer cells culled, still sound.
-  void add(float3 n, float c, const float (*cut)[kMaxSplit + 1]) {
-    if (count_ == kMaxPlanes) return;
-    for (int axis = 0; axis < 3; ++axis) {
-      float na = (&n.x)[axis];
-      for (int i = 0; i < m_; ++i) low_[count_][axis][i] = std::min(na * cut[axis][i], na * cut[axis][i + 1]);
-    }
-    bound_[count_++] = c;
-  }
-  int m_, count_ = 0;
-  float low_[kMaxPlanes][3][kMaxSplit];
-  float bound_[kMaxPlanes];
-};
+constexpr int kNoiseSplit[2] = {2, 3};
 
 // Accumulates one piece: its slab, its planes and the box of what it holds.
 class PieceWriter {
@@ -209,7 +169,8 @@ class PieceWriter {
     for (uint32_t k = 0; k < c.rays; ++k) min_cos = std::min(min_cos, dot(ray[k], c.axis));
     for (int pass = 0; pass < 3; ++pass) {
       float hmin, hmax;
-      range_over_piece(c, lo, hi, pass == 0 ? 1 : (d_.op == SDF_OP_SINXYZ ? kSinxyzSplit : kNoiseSplit), hmin, hmax);
+      int m = pass == 0 ? 1 : (d_.op == SDF_OP_SINXYZ ? kSinxyzSplit : kNoiseSplit[pass - 1]);
+      range_over_piece(c, lo, hi, m, hmin, hmax);
       float new_lo = std::max(lo, (d_.offset - hmax) * min_cos), new_hi = std::min(hi, d_.offset - hmin);
       if (!(new_lo <= new_hi)) return;  // float trouble: keep the last band, which is sound
       bool settled = new_lo - lo + hi - new_hi < 0.01f * (hi - lo);
@@ -220,53 +181,11 @@ class PieceWriter {
   }
 
   // The range of h over the part of the piece's box (grown by the margin)
-  // near the piece: the union over the cells of an m^3 grid on the box that
-  // no plane of the piece (its slab cut to [lo, hi], its half-spaces) leaves
-  // out. A tilted piece fills little of its box, and h over the rest widened
-  // the band it was cut to. Cells share their boundary coordinates, so they
-  // cover the box.
+  // near the piece (range_near_piece), its slab cut to [lo, hi].
   void range_over_piece(const Layered& c, float lo, float hi, int m, float& hmin, float& hmax) const {
     Bounds b = section_box(c, lo, hi);
-    float3 blo = b.lo - make_f3(margin_), bhi = b.hi + make_f3(margin_);
-    if (m == 1) {
-      displacement_range_with(d_, &octaves_, blo, bhi, hmin, hmax);
-      return;
-    }
-    float cut[3][kMaxSplit + 1];
-    for (int axis = 0; axis < 3; ++axis) {
-      float l = (&blo.x)[axis], h = (&bhi.x)[axis];
-      for (int i = 0; i <= m; ++i) cut[axis][i] = i == m ? h : l + (h - l) * (float(i) / float(m));
-    }
-    // sinxyz is a product of one sine per axis: each axis's m ranges serve
-    // every cell in its row.
-    bool sines = d_.op == SDF_OP_SINXYZ;
-    float sin_lo[3][kMaxSplit], sin_hi[3][kMaxSplit];
-    if (sines)
-      for (int axis = 0; axis < 3; ++axis)
-        for (int i = 0; i < m; ++i)
-          sin_axis_range(d_.freq, cut[axis][i], cut[axis][i + 1], sin_lo[axis][i], sin_hi[axis][i]);
-    CellCull cull(out_.pieces[c.first_piece], out_.planes, lo - 2.0f * margin_, hi + 2.0f * margin_, margin_, cut, m);
-    hmin = SDF_FLT_MAX;
-    hmax = -SDF_FLT_MAX;
-    for (int k = 0; k < m; ++k)
-      for (int j = 0; j < m; ++j)
-        for (int i = 0; i < m; ++i) {
-          if (!cull.may_meet(i, j, k)) continue;
-          float l, u;
-          if (sines) {
-            float tl, th, a, z;
-            interval_mul(sin_lo[0][i], sin_hi[0][i], sin_lo[1][j], sin_hi[1][j], tl, th);
-            interval_mul(tl, th, sin_lo[2][k], sin_hi[2][k], a, z);
-            displacement_scale_range(d_, a, z, l, u);
-          } else {
-            float3 clo = make_f3(cut[0][i], cut[1][j], cut[2][k]);
-            float3 chi = make_f3(cut[0][i + 1], cut[1][j + 1], cut[2][k + 1]);
-            displacement_range_with(d_, &octaves_, clo, chi, l, u);
-          }
-          hmin = std::min(hmin, l);
-          hmax = std::max(hmax, u);
-        }
-    if (hmin > hmax) displacement_range_with(d_, &octaves_, blo, bhi, hmin, hmax);  // float trouble: the whole box
+    range_near_piece(d_, octaves_, out_.pieces[c.first_piece], out_.planes, lo - 2.0f * margin_, hi + 2.0f * margin_,
+                     margin_, b.lo - make_f3(margin_), b.hi + make_f3(margin_), m, hmin, hmax);
   }
 
   ShellPieces& out_;
