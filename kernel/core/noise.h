@@ -55,22 +55,6 @@ SDF_DEVICE uint32_t noise_lattice_hash(uint32_t hs, int ix, int iy, int iz) {
                         (uint32_t(iz) * SDF_HASH_KZ));
 }
 
-// The lattice hashes of the 8 corners of cell (ix, iy, iz), corner j at
-// (j & 1, (j >> 1) & 1, j >> 2): noise_lattice_hash with the coordinate
-// products shared ((i + 1) k = i k + k in wrapping uint32 arithmetic).
-SDF_DEVICE void noise_cell_hashes(uint32_t hs, int ix, int iy, int iz, SDF_PRIVATE uint32_t* h) {
-  uint32_t x0 = uint32_t(ix) * SDF_HASH_KX, y0 = uint32_t(iy) * SDF_HASH_KY, z0 = uint32_t(iz) * SDF_HASH_KZ;
-  uint32_t x1 = x0 + SDF_HASH_KX, y1 = y0 + SDF_HASH_KY, z1 = z0 + SDF_HASH_KZ;
-  h[0] = noise_hash_u32(hs ^ x0 ^ y0 ^ z0);
-  h[1] = noise_hash_u32(hs ^ x1 ^ y0 ^ z0);
-  h[2] = noise_hash_u32(hs ^ x0 ^ y1 ^ z0);
-  h[3] = noise_hash_u32(hs ^ x1 ^ y1 ^ z0);
-  h[4] = noise_hash_u32(hs ^ x0 ^ y0 ^ z1);
-  h[5] = noise_hash_u32(hs ^ x1 ^ y0 ^ z1);
-  h[6] = noise_hash_u32(hs ^ x0 ^ y1 ^ z1);
-  h[7] = noise_hash_u32(hs ^ x1 ^ y1 ^ z1);
-}
-
 SDF_DEVICE int noise_cell(float x, SDF_PRIVATE float& frac) {
   x = clamp(x, -SDF_NOISE_MAX_COORD, SDF_NOISE_MAX_COORD);
   // floor by truncation: exact for |x| <= 2^23, and no libm call on CPUs
@@ -152,6 +136,26 @@ SDF_DEVICE lanes_i noise_cell_lanes(lanes_f x, SDF_PRIVATE lanes_f& frac) {
   return i;
 }
 
+// The cells of four points (x[k], y[k], z[k]): their fractions u in [0, 1)^3
+// and the lattice hashes (seeds hs[k]) of the 8 corners, corner j at
+// (j & 1, (j >> 1) & 1, j >> 2): noise_lattice_hash with the coordinate
+// products shared ((i + 1) k = i k + k in wrapping uint32 arithmetic).
+SDF_DEVICE void noise_cell_corners(lanes_f x, lanes_f y, lanes_f z, lanes_u hs, SDF_PRIVATE lanes_f& ux,
+                                   SDF_PRIVATE lanes_f& uy, SDF_PRIVATE lanes_f& uz, SDF_PRIVATE lanes_u* h) {
+  lanes_u x0 = lanes_uint(noise_cell_lanes(x, ux)) * SDF_HASH_KX;
+  lanes_u y0 = lanes_uint(noise_cell_lanes(y, uy)) * SDF_HASH_KY;
+  lanes_u z0 = lanes_uint(noise_cell_lanes(z, uz)) * SDF_HASH_KZ;
+  lanes_u x1 = x0 + SDF_HASH_KX, y1 = y0 + SDF_HASH_KY, z1 = z0 + SDF_HASH_KZ;
+  h[0] = noise_hash_u32(hs ^ x0 ^ y0 ^ z0);
+  h[1] = noise_hash_u32(hs ^ x1 ^ y0 ^ z0);
+  h[2] = noise_hash_u32(hs ^ x0 ^ y1 ^ z0);
+  h[3] = noise_hash_u32(hs ^ x1 ^ y1 ^ z0);
+  h[4] = noise_hash_u32(hs ^ x0 ^ y0 ^ z1);
+  h[5] = noise_hash_u32(hs ^ x1 ^ y0 ^ z1);
+  h[6] = noise_hash_u32(hs ^ x0 ^ y1 ^ z1);
+  h[7] = noise_hash_u32(hs ^ x1 ^ y1 ^ z1);
+}
+
 // The value alone, as the march needs it (the same sum as above, without the
 // gradient's arithmetic), at four points at once: lane k is the noise at
 // (x[k], y[k], z[k]) for the seed hashed (noise_seed_hash) into hs[k]. The
@@ -159,20 +163,13 @@ SDF_DEVICE lanes_i noise_cell_lanes(lanes_f x, SDF_PRIVATE lanes_f& frac) {
 // ns against 112 one by one, values bit-identical.
 SDF_DEVICE lanes_f gradient_noise_lanes(lanes_f x, lanes_f y, lanes_f z, lanes_u hs) {
   lanes_f ux, uy, uz;
-  lanes_u ix = lanes_uint(noise_cell_lanes(x, ux)), iy = lanes_uint(noise_cell_lanes(y, uy));
-  lanes_u iz = lanes_uint(noise_cell_lanes(z, uz));
+  lanes_u h[8];
+  noise_cell_corners(x, y, z, hs, ux, uy, uz, h);
   lanes_f wx = ux - 1.0f, wy = uy - 1.0f, wz = uz - 1.0f;
-  // noise_cell_hashes, lane-wise.
-  lanes_u x0 = ix * SDF_HASH_KX, y0 = iy * SDF_HASH_KY, z0 = iz * SDF_HASH_KZ;
-  lanes_u x1 = x0 + SDF_HASH_KX, y1 = y0 + SDF_HASH_KY, z1 = z0 + SDF_HASH_KZ;
-  lanes_f va = noise_corner_value(noise_hash_u32(hs ^ x0 ^ y0 ^ z0), ux, uy, uz);
-  lanes_f vb = noise_corner_value(noise_hash_u32(hs ^ x1 ^ y0 ^ z0), wx, uy, uz);
-  lanes_f vc = noise_corner_value(noise_hash_u32(hs ^ x0 ^ y1 ^ z0), ux, wy, uz);
-  lanes_f vd = noise_corner_value(noise_hash_u32(hs ^ x1 ^ y1 ^ z0), wx, wy, uz);
-  lanes_f ve = noise_corner_value(noise_hash_u32(hs ^ x0 ^ y0 ^ z1), ux, uy, wz);
-  lanes_f vf = noise_corner_value(noise_hash_u32(hs ^ x1 ^ y0 ^ z1), wx, uy, wz);
-  lanes_f vg = noise_corner_value(noise_hash_u32(hs ^ x0 ^ y1 ^ z1), ux, wy, wz);
-  lanes_f vh = noise_corner_value(noise_hash_u32(hs ^ x1 ^ y1 ^ z1), wx, wy, wz);
+  lanes_f va = noise_corner_value(h[0], ux, uy, uz), vb = noise_corner_value(h[1], wx, uy, uz);
+  lanes_f vc = noise_corner_value(h[2], ux, wy, uz), vd = noise_corner_value(h[3], wx, wy, uz);
+  lanes_f ve = noise_corner_value(h[4], ux, uy, wz), vf = noise_corner_value(h[5], wx, uy, wz);
+  lanes_f vg = noise_corner_value(h[6], ux, wy, wz), vh = noise_corner_value(h[7], wx, wy, wz);
   lanes_f sx = noise_fade(ux), sy = noise_fade(uy), sz = noise_fade(uz);
   // The same expanded interpolation as gradient_noise_grad: equal values.
   lanes_f k1 = vb - va, k2 = vc - va, k3 = ve - va;
@@ -197,14 +194,9 @@ SDF_DEVICE F noise_interpolate(F a, F b, F c, F d, F e, F f, F g, F h, F sx, F s
 SDF_DEVICE lanes_f gradient_noise_grad_lanes(lanes_f x, lanes_f y, lanes_f z, lanes_u hs, SDF_PRIVATE lanes_f& gx,
                                              SDF_PRIVATE lanes_f& gy, SDF_PRIVATE lanes_f& gz) {
   lanes_f ux, uy, uz;
-  lanes_u ix = lanes_uint(noise_cell_lanes(x, ux)), iy = lanes_uint(noise_cell_lanes(y, uy));
-  lanes_u iz = lanes_uint(noise_cell_lanes(z, uz));
+  lanes_u h[8];
+  noise_cell_corners(x, y, z, hs, ux, uy, uz, h);
   lanes_f wx = ux - 1.0f, wy = uy - 1.0f, wz = uz - 1.0f;
-  lanes_u x0 = ix * SDF_HASH_KX, y0 = iy * SDF_HASH_KY, z0 = iz * SDF_HASH_KZ;
-  lanes_u x1 = x0 + SDF_HASH_KX, y1 = y0 + SDF_HASH_KY, z1 = z0 + SDF_HASH_KZ;
-  lanes_u h[8] = {noise_hash_u32(hs ^ x0 ^ y0 ^ z0), noise_hash_u32(hs ^ x1 ^ y0 ^ z0), noise_hash_u32(hs ^ x0 ^ y1 ^ z0),
-                  noise_hash_u32(hs ^ x1 ^ y1 ^ z0), noise_hash_u32(hs ^ x0 ^ y0 ^ z1), noise_hash_u32(hs ^ x1 ^ y0 ^ z1),
-                  noise_hash_u32(hs ^ x0 ^ y1 ^ z1), noise_hash_u32(hs ^ x1 ^ y1 ^ z1)};
   // Corner gradient components, +-1 from three hash bits (bit set: +1),
   // without a branch (as branches: fbm with gradients took 482 ns per
   // evaluation, 194 without, 4 octaves one by one).

@@ -34,6 +34,21 @@ bool piece_holds(const ShellPiece& piece, const std::vector<float4>& more, float
   return true;
 }
 
+// Suzanne's packed triangles, all marched, and its bounding-box diagonal.
+struct Mesh {
+  std::vector<PackedPrimitive> prims;
+  std::vector<uint32_t> ids;
+  float diag;
+};
+
+Mesh load_suzanne() {
+  sdf::PackedScene packed =
+      sdf::pack_scene(sdf::load_gltf(std::string(SDF_MODELS_DIR) + "/suzanne.glb"), sdf::PackOptions{});
+  Mesh m{packed.prims, std::vector<uint32_t>(packed.prims.size()), packed.bounds.diagonal()};
+  for (uint32_t i = 0; i < m.ids.size(); ++i) m.ids[i] = i;
+  return m;
+}
+
 struct OpCase {
   const char* name;
   int op;
@@ -41,13 +56,10 @@ struct OpCase {
 };
 
 TEST(ShellPieces, EveryZeroLiesInAPieceOfAClosestTriangle) {
-  sdf::Scene scene = sdf::load_gltf(std::string(SDF_MODELS_DIR) + "/suzanne.glb");
-  sdf::PackedScene packed = sdf::pack_scene(scene, sdf::PackOptions{});
-  const std::vector<PackedPrimitive>& prims = packed.prims;
-  std::vector<uint32_t> ids(prims.size());
-  for (uint32_t i = 0; i < ids.size(); ++i) ids[i] = i;
-  float diag = packed.bounds.diagonal();
-  float margin = 4.0f * 1e-6f * diag;
+  Mesh m = load_suzanne();
+  const std::vector<PackedPrimitive>& prims = m.prims;
+  const std::vector<uint32_t>& ids = m.ids;
+  float diag = m.diag, margin = 4.0f * 1e-6f * diag;
   std::mt19937 rng(21);
   std::uniform_real_distribution<float> u01(0.0f, 1.0f), u(-1.0f, 1.0f);
   for (OpCase c : {OpCase{"sinxyz small", SDF_OP_SINXYZ, 0.003f}, OpCase{"sinxyz large", SDF_OP_SINXYZ, 0.012f},
@@ -102,13 +114,10 @@ TEST(ShellPieces, EveryZeroLiesInAPieceOfAClosestTriangle) {
 // when zero_band bounds h over too little of a piece (cells of its grid
 // dropped while the piece still reaches them).
 TEST(ShellPieces, FacePieceBandsHoldTheirOwnersZeros) {
-  sdf::Scene scene = sdf::load_gltf(std::string(SDF_MODELS_DIR) + "/suzanne.glb");
-  sdf::PackedScene packed = sdf::pack_scene(scene, sdf::PackOptions{});
-  const std::vector<PackedPrimitive>& prims = packed.prims;
-  std::vector<uint32_t> ids(prims.size());
-  for (uint32_t i = 0; i < ids.size(); ++i) ids[i] = i;
-  float diag = packed.bounds.diagonal();
-  float margin = 4.0f * 1e-6f * diag;
+  Mesh m = load_suzanne();
+  const std::vector<PackedPrimitive>& prims = m.prims;
+  const std::vector<uint32_t>& ids = m.ids;
+  float diag = m.diag, margin = 4.0f * 1e-6f * diag;
   std::mt19937 rng(5);
   std::uniform_real_distribution<float> u01(0.0f, 1.0f);
   for (OpCase c : {OpCase{"sinxyz small", SDF_OP_SINXYZ, 0.003f}, OpCase{"sinxyz large", SDF_OP_SINXYZ, 0.012f},
