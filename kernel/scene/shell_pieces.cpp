@@ -378,7 +378,7 @@ uint32_t spread_bits(uint32_t x) {
   return x;
 }
 
-// Reorders the pieces (and their shared planes) along a Morton curve of
+// Reorders the pieces along a Morton curve of
 // their box centres. A ray meets pieces that are neighbours in space; built
 // feature by feature (faces, then edges, then vertices) they lay far apart
 // in memory, and fetching each rejected piece was a cache miss.
@@ -399,20 +399,27 @@ void sort_spatially(ShellPieces& s) {
     keys[i] = {spread_bits(q[0]) | spread_bits(q[1]) << 1 | spread_bits(q[2]) << 2, uint32_t(i)};
   }
   std::sort(keys.begin(), keys.end());
-  ShellPieces out;
-  out.pieces.reserve(n);
-  out.bounds.reserve(s.bounds.size());
-  out.planes.reserve(s.planes.size());
-  for (const auto& k : keys) {
-    ShellPiece p = s.pieces[k.second];
-    uint32_t extra = p.plane_count > SDF_PIECE_INLINE_PLANES ? p.plane_count - SDF_PIECE_INLINE_PLANES : 0u;
-    const float4* planes = s.planes.data() + p.more_planes;
-    p.more_planes = uint32_t(out.planes.size());
-    out.planes.insert(out.planes.end(), planes, planes + extra);
-    out.pieces.push_back(p);
-    out.bounds.insert(out.bounds.end(), &s.bounds[k.second * 6], &s.bounds[k.second * 6] + 6);
+  // Moved in place, cycle by cycle, so the pieces are never held twice (at
+  // a million triangles they are hundreds of MB). The shared planes stay
+  // where they are: few pieces have any.
+  std::vector<bool> placed(n, false);
+  for (size_t start = 0; start < n; ++start) {
+    if (placed[start]) continue;
+    ShellPiece piece = s.pieces[start];
+    float box[6];
+    std::copy(&s.bounds[start * 6], &s.bounds[start * 6] + 6, box);
+    size_t to = start;
+    for (;;) {  // slot `to` takes the piece keys[to] names
+      placed[to] = true;
+      size_t from = keys[to].second;
+      if (from == start) break;
+      s.pieces[to] = s.pieces[from];
+      std::copy(&s.bounds[from * 6], &s.bounds[from * 6] + 6, &s.bounds[to * 6]);
+      to = from;
+    }
+    s.pieces[to] = piece;
+    std::copy(box, box + 6, &s.bounds[to * 6]);
   }
-  s = std::move(out);
 }
 
 }  // namespace
