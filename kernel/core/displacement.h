@@ -70,6 +70,27 @@ SDF_DEVICE OctaveTable make_octave_table(const SDF_PRIVATE DisplacementParams& d
   return t;
 }
 
+// The noise arguments p f_k + shift_k and hashed seeds of octaves k0 .. k0 + 3
+// (those below n; spare lanes 0) in lanes, f being octave k0's frequency:
+// the fractal operators evaluate their octaves four at a time, with the
+// frequencies and sums formed octave by octave as one at a time would.
+// `table` may be null, or make_octave_table(d).
+SDF_DEVICE void octave_lanes(const SDF_PRIVATE DisplacementParams& d, const SDF_GLOBAL OctaveTable* table, float3 p,
+                             int k0, int n, float f, SDF_PRIVATE lanes_f& x, SDF_PRIVATE lanes_f& y,
+                             SDF_PRIVATE lanes_f& z, SDF_PRIVATE lanes_u& hs) {
+  x = y = z = lanes_splat(0.0f);
+  hs = lanes_splat(0u);
+  for (int j = 0; j < 4 && k0 + j < n; ++j) {
+    int k = k0 + j;
+    float3 q = p * f + (table ? table->shift[k] : octave_shift(d.seed, k));
+    x[j] = q.x;
+    y[j] = q.y;
+    z[j] = q.z;
+    hs[j] = table ? table->seed_hash[k] : noise_seed_hash(octave_seed(d.seed, k));
+    f *= d.lacunarity;
+  }
+}
+
 // W = sum_k |w_k| and Q = sum_k |w_k| f_k / freq = sum_k |gain|^k lacunarity^k.
 SDF_DEVICE void octave_sums(const SDF_PRIVATE DisplacementParams& d, SDF_PRIVATE float& w_sum,
                             SDF_PRIVATE float& wf_sum) {
@@ -167,19 +188,10 @@ SDF_DEVICE float octave_sum_grad(const SDF_PRIVATE DisplacementParams& d, float3
   int n = displacement_octaves(d);
   float w = 1.0f, f = d.freq, w_sum = 0.0f, h = 0.0f;
   float3 g = make_f3(0.0f);
-  // Four octaves at a time in the lanes, as in displacement_eval_with.
   for (int k0 = 0; k0 < n; k0 += 4) {
-    lanes_f x = lanes_splat(0.0f), y = x, z = x;
-    lanes_u hs = lanes_splat(0u);
-    float fj = f;
-    for (int j = 0; j < 4 && k0 + j < n; ++j) {
-      float3 q = p * fj + octave_shift(d.seed, k0 + j);
-      x[j] = q.x;
-      y[j] = q.y;
-      z[j] = q.z;
-      hs[j] = noise_seed_hash(octave_seed(d.seed, k0 + j));
-      fj *= d.lacunarity;
-    }
+    lanes_f x, y, z;
+    lanes_u hs;
+    octave_lanes(d, 0, p, k0, n, f, x, y, z, hs);
     lanes_f gx, gy, gz;
     lanes_f nl = gradient_noise_grad_lanes(x, y, z, hs, gx, gy, gz);
     for (int j = 0; j < 4 && k0 + j < n; ++j) {
@@ -243,34 +255,22 @@ SDF_DEVICE float displacement_eval_with(const SDF_PRIVATE DisplacementParams& d,
       break;
     case SDF_OP_FBM:
     case SDF_OP_RIDGED: {
-      // Four octaves at a time in the lanes of gradient_noise_lanes; their
-      // arguments and the sum are formed octave by octave as in
-      // octave_sum_grad, so the value is the same to the bit.
       bool ridged = d.op == SDF_OP_RIDGED;
       int n = displacement_octaves(d);
-      bool table = octaves != 0 && octaves->count == n;
+      const SDF_GLOBAL OctaveTable* table = octaves != 0 && octaves->count == n ? octaves : 0;
       float w = 1.0f, f = d.freq, w_sum = 0.0f;
       for (int k0 = 0; k0 < n; k0 += 4) {
-        lanes_f x = lanes_splat(0.0f), y = x, z = x;
-        lanes_u hs = lanes_splat(0u);
-        float fj = f;
-        for (int j = 0; j < 4 && k0 + j < n; ++j) {
-          int k = k0 + j;
-          float3 q = p * fj + (table ? octaves->shift[k] : octave_shift(d.seed, k));
-          x[j] = q.x;
-          y[j] = q.y;
-          z[j] = q.z;
-          hs[j] = table ? octaves->seed_hash[k] : noise_seed_hash(octave_seed(d.seed, k));
-          fj *= d.lacunarity;
-        }
+        lanes_f x, y, z;
+        lanes_u hs;
+        octave_lanes(d, table, p, k0, n, f, x, y, z, hs);
         lanes_f nl = gradient_noise_lanes(x, y, z, hs);
         for (int j = 0; j < 4 && k0 + j < n; ++j) {
           float nk = nl[j];
           h += w * (ridged ? 2.0f * fabsf(nk) - 1.0f : nk);
           w_sum += fabsf(w);
           w *= d.gain;
+          f *= d.lacunarity;
         }
-        f = fj;
       }
       h *= d.scale / w_sum;
       break;
