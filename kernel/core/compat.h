@@ -27,34 +27,28 @@ inline float uint_as_float(uint32_t u) { return as_type<float>(u); }
 #  define SDF_KERNEL_CUDA 1
 #  include <stdint.h>
 #  include <string.h>
-// memcpy, not __float_as_uint: these are host functions too.
-__host__ __device__ inline uint32_t float_as_uint(float f) {
-  uint32_t u;
-  memcpy(&u, &f, sizeof u);
-  return u;
-}
-__host__ __device__ inline float uint_as_float(uint32_t u) {
-  float f;
-  memcpy(&f, &u, sizeof f);
-  return f;
-}
 #else
 #  include <cmath>
 #  include <cstdint>
-#  include <cstring>
+#  include <string.h>
 #  define SDF_DEVICE inline
 #  define SDF_GLOBAL
 #  define SDF_CONSTANT
 #  define SDF_PRIVATE
 #  define SDF_KERNEL_CPU 1
-inline uint32_t float_as_uint(float f) {
+#endif
+
+#if !defined(__METAL_VERSION__)
+// Bit casts by memcpy (CUDA's __float_as_uint is device-only; these serve
+// host code too).
+SDF_DEVICE uint32_t float_as_uint(float f) {
   uint32_t u;
-  std::memcpy(&u, &f, sizeof u);
+  memcpy(&u, &f, sizeof u);
   return u;
 }
-inline float uint_as_float(uint32_t u) {
+SDF_DEVICE float uint_as_float(uint32_t u) {
   float f;
-  std::memcpy(&f, &u, sizeof f);
+  memcpy(&f, &u, sizeof f);
   return f;
 }
 #endif

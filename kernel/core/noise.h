@@ -136,47 +136,62 @@ SDF_DEVICE lanes_i noise_cell_lanes(lanes_f x, SDF_PRIVATE lanes_f& frac) {
   return i;
 }
 
-// The cells of four points (x[k], y[k], z[k]): their fractions u in [0, 1)^3
-// and the lattice hashes (seeds hs[k]) of the 8 corners, corner j at
-// (j & 1, (j >> 1) & 1, j >> 2): noise_lattice_hash with the coordinate
-// products shared ((i + 1) k = i k + k in wrapping uint32 arithmetic).
-SDF_DEVICE void noise_cell_corners(lanes_f x, lanes_f y, lanes_f z, lanes_u hs, SDF_PRIVATE lanes_f& ux,
-                                   SDF_PRIVATE lanes_f& uy, SDF_PRIVATE lanes_f& uz, SDF_PRIVATE lanes_u* h) {
-  lanes_u x0 = lanes_uint(noise_cell_lanes(x, ux)) * SDF_HASH_KX;
-  lanes_u y0 = lanes_uint(noise_cell_lanes(y, uy)) * SDF_HASH_KY;
-  lanes_u z0 = lanes_uint(noise_cell_lanes(z, uz)) * SDF_HASH_KZ;
+// What the value and the gradient of the noise at four points (x[k], y[k],
+// z[k]) share: the fractions u in [0, 1)^3 of their cells, the lattice hashes
+// (seeds hs[k]) of the 8 corners, corner j at (j & 1, (j >> 1) & 1, j >> 2),
+// the faded fractions s and the expanded trilinear interpolation (iq's form)
+// n = va + k1 sx + k2 sy + k3 sz + k4 sx sy + k5 sy sz + k6 sz sx + k7 sx sy sz
+// of the corner terms va..vh, whose coefficients are the derivative's too.
+struct NoiseCellLanes {
+  lanes_f ux, uy, uz, sx, sy, sz;
+  lanes_f k1, k2, k3, k4, k5, k6, k7, n;  // n unscaled
+  lanes_u h[8];
+};
+
+SDF_DEVICE NoiseCellLanes noise_cell_eval(lanes_f x, lanes_f y, lanes_f z, lanes_u hs) {
+  NoiseCellLanes c;
+  // noise_lattice_hash with the coordinate products shared ((i + 1) k = i k + k
+  // in wrapping uint32 arithmetic).
+  lanes_u x0 = lanes_uint(noise_cell_lanes(x, c.ux)) * SDF_HASH_KX;
+  lanes_u y0 = lanes_uint(noise_cell_lanes(y, c.uy)) * SDF_HASH_KY;
+  lanes_u z0 = lanes_uint(noise_cell_lanes(z, c.uz)) * SDF_HASH_KZ;
   lanes_u x1 = x0 + SDF_HASH_KX, y1 = y0 + SDF_HASH_KY, z1 = z0 + SDF_HASH_KZ;
-  h[0] = noise_hash_u32(hs ^ x0 ^ y0 ^ z0);
-  h[1] = noise_hash_u32(hs ^ x1 ^ y0 ^ z0);
-  h[2] = noise_hash_u32(hs ^ x0 ^ y1 ^ z0);
-  h[3] = noise_hash_u32(hs ^ x1 ^ y1 ^ z0);
-  h[4] = noise_hash_u32(hs ^ x0 ^ y0 ^ z1);
-  h[5] = noise_hash_u32(hs ^ x1 ^ y0 ^ z1);
-  h[6] = noise_hash_u32(hs ^ x0 ^ y1 ^ z1);
-  h[7] = noise_hash_u32(hs ^ x1 ^ y1 ^ z1);
+  c.h[0] = noise_hash_u32(hs ^ x0 ^ y0 ^ z0);
+  c.h[1] = noise_hash_u32(hs ^ x1 ^ y0 ^ z0);
+  c.h[2] = noise_hash_u32(hs ^ x0 ^ y1 ^ z0);
+  c.h[3] = noise_hash_u32(hs ^ x1 ^ y1 ^ z0);
+  c.h[4] = noise_hash_u32(hs ^ x0 ^ y0 ^ z1);
+  c.h[5] = noise_hash_u32(hs ^ x1 ^ y0 ^ z1);
+  c.h[6] = noise_hash_u32(hs ^ x0 ^ y1 ^ z1);
+  c.h[7] = noise_hash_u32(hs ^ x1 ^ y1 ^ z1);
+  lanes_f ux = c.ux, uy = c.uy, uz = c.uz, wx = ux - 1.0f, wy = uy - 1.0f, wz = uz - 1.0f;
+  lanes_f va = noise_corner_value(c.h[0], ux, uy, uz), vb = noise_corner_value(c.h[1], wx, uy, uz);
+  lanes_f vc = noise_corner_value(c.h[2], ux, wy, uz), vd = noise_corner_value(c.h[3], wx, wy, uz);
+  lanes_f ve = noise_corner_value(c.h[4], ux, uy, wz), vf = noise_corner_value(c.h[5], wx, uy, wz);
+  lanes_f vg = noise_corner_value(c.h[6], ux, wy, wz), vh = noise_corner_value(c.h[7], wx, wy, wz);
+  c.sx = noise_fade(ux);
+  c.sy = noise_fade(uy);
+  c.sz = noise_fade(uz);
+  c.k1 = vb - va;
+  c.k2 = vc - va;
+  c.k3 = ve - va;
+  c.k4 = va - vb - vc + vd;
+  c.k5 = va - vc - ve + vg;
+  c.k6 = va - vb - ve + vf;
+  c.k7 = -va + vb + vc - vd + ve - vf - vg + vh;
+  lanes_f sx = c.sx, sy = c.sy, sz = c.sz;
+  c.n = va + c.k1 * sx + c.k2 * sy + c.k3 * sz + c.k4 * sx * sy + c.k5 * sy * sz + c.k6 * sz * sx +
+        c.k7 * sx * sy * sz;
+  return c;
 }
 
-// The value alone, as the march needs it (the same sum as above, without the
-// gradient's arithmetic), at four points at once: lane k is the noise at
-// (x[k], y[k], z[k]) for the seed hashed (noise_seed_hash) into hs[k]. The
-// fractal operators put their octaves in the lanes: 4 octaves of fbm in 55
-// ns against 112 one by one, values bit-identical.
+// The value alone, as the march needs it (no gradient arithmetic), at four
+// points at once: lane k is the noise at (x[k], y[k], z[k]) for the seed
+// hashed (noise_seed_hash) into hs[k]. The fractal operators put their
+// octaves in the lanes: 4 octaves of fbm in 55 ns (31 with SSE4.1) against
+// 112 one by one, values bit-identical.
 SDF_DEVICE lanes_f gradient_noise_lanes(lanes_f x, lanes_f y, lanes_f z, lanes_u hs) {
-  lanes_f ux, uy, uz;
-  lanes_u h[8];
-  noise_cell_corners(x, y, z, hs, ux, uy, uz, h);
-  lanes_f wx = ux - 1.0f, wy = uy - 1.0f, wz = uz - 1.0f;
-  lanes_f va = noise_corner_value(h[0], ux, uy, uz), vb = noise_corner_value(h[1], wx, uy, uz);
-  lanes_f vc = noise_corner_value(h[2], ux, wy, uz), vd = noise_corner_value(h[3], wx, wy, uz);
-  lanes_f ve = noise_corner_value(h[4], ux, uy, wz), vf = noise_corner_value(h[5], wx, uy, wz);
-  lanes_f vg = noise_corner_value(h[6], ux, wy, wz), vh = noise_corner_value(h[7], wx, wy, wz);
-  lanes_f sx = noise_fade(ux), sy = noise_fade(uy), sz = noise_fade(uz);
-  // The same expanded interpolation as gradient_noise_grad: equal values.
-  lanes_f k1 = vb - va, k2 = vc - va, k3 = ve - va;
-  lanes_f k4 = va - vb - vc + vd, k5 = va - vc - ve + vg, k6 = va - vb - ve + vf;
-  lanes_f k7 = -va + vb + vc - vd + ve - vf - vg + vh;
-  lanes_f n = va + k1 * sx + k2 * sy + k3 * sz + k4 * sx * sy + k5 * sy * sz + k6 * sz * sx + k7 * sx * sy * sz;
-  return lanes_clamp(n * SDF_NOISE_VALUE_SCALE, -1.0f, 1.0f);
+  return lanes_clamp(noise_cell_eval(x, y, z, hs).n * SDF_NOISE_VALUE_SCALE, -1.0f, 1.0f);
 }
 
 // The trilinear interpolation in the faded coordinates, expanded (iq's form),
@@ -193,36 +208,25 @@ SDF_DEVICE F noise_interpolate(F a, F b, F c, F d, F e, F f, F g, F h, F sx, F s
 // derivatives times d n / d s.
 SDF_DEVICE lanes_f gradient_noise_grad_lanes(lanes_f x, lanes_f y, lanes_f z, lanes_u hs, SDF_PRIVATE lanes_f& gx,
                                              SDF_PRIVATE lanes_f& gy, SDF_PRIVATE lanes_f& gz) {
-  lanes_f ux, uy, uz;
-  lanes_u h[8];
-  noise_cell_corners(x, y, z, hs, ux, uy, uz, h);
-  lanes_f wx = ux - 1.0f, wy = uy - 1.0f, wz = uz - 1.0f;
+  NoiseCellLanes c = noise_cell_eval(x, y, z, hs);
   // Corner gradient components, +-1 from three hash bits (bit set: +1),
   // without a branch (as branches: fbm with gradients took 482 ns per
   // evaluation, 194 without, 4 octaves one by one).
   lanes_f one = lanes_splat(1.0f), cx[8], cy[8], cz[8];
-  for (int c = 0; c < 8; ++c) {
-    cx[c] = noise_signed(one, h[c] & 1u);
-    cy[c] = noise_signed(one, (h[c] >> 1) & 1u);
-    cz[c] = noise_signed(one, (h[c] >> 2) & 1u);
+  for (int j = 0; j < 8; ++j) {
+    cx[j] = noise_signed(one, c.h[j] & 1u);
+    cy[j] = noise_signed(one, (c.h[j] >> 1) & 1u);
+    cz[j] = noise_signed(one, (c.h[j] >> 2) & 1u);
   }
-  lanes_f va = noise_corner_value(h[0], ux, uy, uz), vb = noise_corner_value(h[1], wx, uy, uz);
-  lanes_f vc = noise_corner_value(h[2], ux, wy, uz), vd = noise_corner_value(h[3], wx, wy, uz);
-  lanes_f ve = noise_corner_value(h[4], ux, uy, wz), vf = noise_corner_value(h[5], wx, uy, wz);
-  lanes_f vg = noise_corner_value(h[6], ux, wy, wz), vh = noise_corner_value(h[7], wx, wy, wz);
-  lanes_f sx = noise_fade(ux), sy = noise_fade(uy), sz = noise_fade(uz);
-  lanes_f dsx = noise_fade_d(ux), dsy = noise_fade_d(uy), dsz = noise_fade_d(uz);
-  lanes_f k1 = vb - va, k2 = vc - va, k3 = ve - va;
-  lanes_f k4 = va - vb - vc + vd, k5 = va - vc - ve + vg, k6 = va - vb - ve + vf;
-  lanes_f k7 = -va + vb + vc - vd + ve - vf - vg + vh;
-  lanes_f n = va + k1 * sx + k2 * sy + k3 * sz + k4 * sx * sy + k5 * sy * sz + k6 * sz * sx + k7 * sx * sy * sz;
+  lanes_f sx = c.sx, sy = c.sy, sz = c.sz;
+  lanes_f dsx = noise_fade_d(c.ux), dsy = noise_fade_d(c.uy), dsz = noise_fade_d(c.uz);
   lanes_f gwx = noise_interpolate(cx[0], cx[1], cx[2], cx[3], cx[4], cx[5], cx[6], cx[7], sx, sy, sz);
   lanes_f gwy = noise_interpolate(cy[0], cy[1], cy[2], cy[3], cy[4], cy[5], cy[6], cy[7], sx, sy, sz);
   lanes_f gwz = noise_interpolate(cz[0], cz[1], cz[2], cz[3], cz[4], cz[5], cz[6], cz[7], sx, sy, sz);
-  gx = (gwx + dsx * (k1 + k4 * sy + k6 * sz + k7 * sy * sz)) * SDF_NOISE_VALUE_SCALE;
-  gy = (gwy + dsy * (k2 + k4 * sx + k5 * sz + k7 * sz * sx)) * SDF_NOISE_VALUE_SCALE;
-  gz = (gwz + dsz * (k3 + k6 * sx + k5 * sy + k7 * sx * sy)) * SDF_NOISE_VALUE_SCALE;
-  return lanes_clamp(n * SDF_NOISE_VALUE_SCALE, -1.0f, 1.0f);
+  gx = (gwx + dsx * (c.k1 + c.k4 * sy + c.k6 * sz + c.k7 * sy * sz)) * SDF_NOISE_VALUE_SCALE;
+  gy = (gwy + dsy * (c.k2 + c.k4 * sx + c.k5 * sz + c.k7 * sz * sx)) * SDF_NOISE_VALUE_SCALE;
+  gz = (gwz + dsz * (c.k3 + c.k6 * sx + c.k5 * sy + c.k7 * sx * sy)) * SDF_NOISE_VALUE_SCALE;
+  return lanes_clamp(c.n * SDF_NOISE_VALUE_SCALE, -1.0f, 1.0f);
 }
 
 // Normalised gradient noise in [-1, 1] with its gradient (lattice units): a

@@ -56,10 +56,8 @@ struct OpCase {
 };
 
 TEST(ShellPieces, EveryZeroLiesInAPieceOfAClosestTriangle) {
-  Mesh m = load_suzanne();
-  const std::vector<PackedPrimitive>& prims = m.prims;
-  const std::vector<uint32_t>& ids = m.ids;
-  float diag = m.diag, margin = 4.0f * 1e-6f * diag;
+  const auto [prims, ids, diag] = load_suzanne();
+  float margin = 4.0f * 1e-6f * diag;
   std::mt19937 rng(21);
   std::uniform_real_distribution<float> u01(0.0f, 1.0f), u(-1.0f, 1.0f);
   for (OpCase c : {OpCase{"sinxyz small", SDF_OP_SINXYZ, 0.003f}, OpCase{"sinxyz large", SDF_OP_SINXYZ, 0.012f},
@@ -114,10 +112,8 @@ TEST(ShellPieces, EveryZeroLiesInAPieceOfAClosestTriangle) {
 // when zero_band bounds h over too little of a piece (cells of its grid
 // dropped while the piece still reaches them).
 TEST(ShellPieces, FacePieceBandsHoldTheirOwnersZeros) {
-  Mesh m = load_suzanne();
-  const std::vector<PackedPrimitive>& prims = m.prims;
-  const std::vector<uint32_t>& ids = m.ids;
-  float diag = m.diag, margin = 4.0f * 1e-6f * diag;
+  const auto [prims, ids, diag] = load_suzanne();
+  float margin = 4.0f * 1e-6f * diag;
   std::mt19937 rng(5);
   std::uniform_real_distribution<float> u01(0.0f, 1.0f);
   for (OpCase c : {OpCase{"sinxyz small", SDF_OP_SINXYZ, 0.003f}, OpCase{"sinxyz large", SDF_OP_SINXYZ, 0.012f},
