@@ -8,7 +8,7 @@ tested with plain pytest; register() brings in the bpy parts.
 bl_info = {
     "name": "SDF Displace",
     "author": "SDF Displace developers",
-    "version": (0, 1, 0),
+    "version": (0, 2, 0),
     "blender": (3, 4, 0),
     "location": "Properties > Render > Render Engine > SDF Displace",
     "description": "Ray traced triangle meshes with procedural displacement added at trace time",

@@ -15,7 +15,7 @@ import time
 import bpy
 import numpy as np
 
-from . import cycles_setup, engine, export, properties
+from . import compat, cycles_setup, engine, export, properties
 from .helpers import imageio, metrics, sidebyside, statsline, units
 
 IMAGE_NAMES = ("SDF Displace", "Cycles", "Difference x4", "SDF Displace vs Cycles")
@@ -144,8 +144,7 @@ def add_automatic_camera_and_light(scene):
         scene.collection.objects.link(ob)
         _point_down(ob, units.default_sun_direction())
         world = bpy.data.worlds.new("SDF Default Sky")
-        world.use_nodes = True
-        bg = world.node_tree.nodes["Background"]
+        bg = compat.node_tree(world, create=True).nodes["Background"]
         bg.inputs["Color"].default_value = tuple(units.DEFAULT_SKY_COLOR) + (1.0,)
         bg.inputs["Strength"].default_value = 1.0
         scene.world = world
@@ -208,11 +207,8 @@ class Comparison:
         with open(cfg_path, "w") as f:
             json.dump(self.cfg, f, indent=1)
         worker = os.path.join(os.path.dirname(os.path.abspath(__file__)), "cycles_worker.py")
-        cmd = [bpy.app.binary_path, "-b", "--factory-startup", blend, "--python-exit-code", "1",
-               "--python", worker, "--", cfg_path]
         threads = self.scene.render.threads if self.scene.render.threads_mode == "FIXED" else 0
-        if threads:
-            cmd[1:1] = ["-t", str(threads)]
+        cmd = compat.child_blender_command(blend, worker, [cfg_path], threads)
         self.log_path = os.path.join(self.out_dir, "cycles.log")
         self.log = open(self.log_path, "w")
         self.started = time.perf_counter()

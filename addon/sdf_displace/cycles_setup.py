@@ -4,6 +4,7 @@ settings. Runs in the child Blender of cycles_worker.py.
 """
 import bpy
 
+from . import compat
 from .helpers import nodespec
 
 _NODE_TYPES = {"GEOMETRY": "ShaderNodeNewGeometry", "SEPXYZ": "ShaderNodeSeparateXYZ", "MATH": "ShaderNodeMath",
@@ -49,8 +50,7 @@ def build_graph(tree, graph, x0=-1600.0, y0=-600.0):
 
 def add_true_displacement(material, graph):
     """Material output Displacement <- Displacement(height = graph, midlevel 0, scale 1, World)."""
-    material.use_nodes = True
-    tree = material.node_tree
+    tree = compat.node_tree(material, create=True)
     out = _active_output(tree)
     disp = tree.nodes.new("ShaderNodeDisplacement")
     disp.name = disp.label = "SDF Displacement"
@@ -63,7 +63,7 @@ def add_true_displacement(material, graph):
     for link in list(target.links):
         tree.links.remove(link)
     tree.links.new(disp.outputs["Displacement"], target)
-    material.cycles.displacement_method = "DISPLACEMENT"
+    compat.set_displacement_method(material, "DISPLACEMENT")
 
 
 TRUE_NORMAL_AOV = "SDFTrueNormal"
@@ -72,21 +72,19 @@ TRUE_NORMAL_AOV = "SDFTrueNormal"
 def add_true_normal_aov(material):
     """An AOV output of the Geometry node's True Normal: Cycles' Normal pass is the shading
     normal, the SDF side's Normal pass the geometric one."""
-    material.use_nodes = True
-    tree = material.node_tree
+    tree = compat.node_tree(material, create=True)
     if any(n.type == "OUTPUT_AOV" and n.name == TRUE_NORMAL_AOV for n in tree.nodes):
         return
     geo = tree.nodes.new("ShaderNodeNewGeometry")
     aov = tree.nodes.new("ShaderNodeOutputAOV")
-    aov.name = TRUE_NORMAL_AOV
+    compat.set_aov_name(aov, TRUE_NORMAL_AOV)
     tree.links.new(geo.outputs["True Normal"], aov.inputs["Color"])
 
 
 def default_material(name="SDF Default"):
     """The renderer's default material (base 0.8, roughness 0.5, metallic 0) as a Principled BSDF."""
     mat = bpy.data.materials.new(name)
-    mat.use_nodes = True
-    bsdf = next(n for n in mat.node_tree.nodes if n.type == "BSDF_PRINCIPLED")
+    bsdf = next(n for n in compat.node_tree(mat, create=True).nodes if n.type == "BSDF_PRINCIPLED")
     bsdf.inputs["Base Color"].default_value = (0.8, 0.8, 0.8, 1.0)
     bsdf.inputs["Roughness"].default_value = 0.5
     bsdf.inputs["Metallic"].default_value = 0.0
@@ -137,9 +135,6 @@ def displace_objects(scene, names, cfg):
     Surface modifier at cfg levels, last in the stack, or Cycles' adaptive subdivision)."""
     graph = nodespec.displacement_graph(**cfg["displacement"])
     adaptive = bool(cfg.get("adaptive"))
-    if adaptive:
-        scene.cycles.feature_set = "EXPERIMENTAL"
-        scene.cycles.dicing_rate = float(cfg.get("dicing_rate", 1.0))
     # Objects without materials get the renderer's default, displaced or not.
     for ob in scene.objects:
         if ob.type in {"MESH", "CURVE", "SURFACE", "FONT", "META"} and not any(s.material for s in ob.material_slots):
@@ -181,7 +176,7 @@ def displace_objects(scene, names, cfg):
         mod.render_levels = int(cfg.get("subdivision", 5))
         mod.quality = 3
         if adaptive:
-            ob.cycles.use_adaptive_subdivision = True
+            compat.use_adaptive_subdivision(scene, ob, mod, cfg.get("dicing_rate", 1.0))
     for ob in scene.objects:
         for slot in getattr(ob, "material_slots", ()):
             if slot.material is not None:

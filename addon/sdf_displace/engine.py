@@ -13,8 +13,9 @@ import traceback
 import bpy
 import numpy as np
 
-from . import export, properties
+from . import compat, export, properties
 from .helpers import locate, memory, units
+from .viewport import ViewportMixin
 
 _native = None
 # The last finished render: arrays top row first, for the Cycles comparison (comparison.py).
@@ -125,7 +126,7 @@ def _format_time(seconds):
     return "%02d:%05.2f" % (int(m), s)
 
 
-class SDFDisplaceRenderEngine(bpy.types.RenderEngine):
+class SDFDisplaceRenderEngine(ViewportMixin, bpy.types.RenderEngine):  # view_update/view_draw: viewport.py
     bl_idname = "SDF_DISPLACE"
     bl_label = "SDF Displace"
     bl_use_preview = False
@@ -205,7 +206,7 @@ class SDFDisplaceRenderEngine(bpy.types.RenderEngine):
         layer = result.layers[0]
         for name, pixels in (("Combined", film), ("Depth", depth[..., None]), ("Normal", normal)):
             if name in layer.passes:  # rect rows go bottom to top
-                layer.passes[name].rect.foreach_set(np.ascontiguousarray(pixels[::-1]).reshape(-1, pixels.shape[-1]))
+                compat.set_pass_pixels(layer.passes[name], pixels[::-1])
         stats = dict(img.stats)
         total = time.perf_counter() - t0
         self.update_stats("", "SDF Displace | %s triangles | %d samples | Time %s | %.2f Mrays/s"
@@ -219,8 +220,6 @@ class SDFDisplaceRenderEngine(bpy.types.RenderEngine):
 # Blender's panels that stay visible with this engine: those made for every engine
 # ('BLENDER_RENDER' compatible: output, light, camera, world colour) plus EEVEE's
 # material and world surface panels, which show the node inputs the engine reads.
-_EXTRA_PANELS = {"EEVEE_MATERIAL_PT_context_material", "EEVEE_MATERIAL_PT_surface", "EEVEE_WORLD_PT_surface",
-                 "DATA_PT_EEVEE_light"}
 _EXCLUDE_PANELS = {"VIEWLAYER_PT_filter", "VIEWLAYER_PT_layer_passes", "RENDER_PT_freestyle"}
 
 
@@ -229,7 +228,7 @@ def _compatible_panels():
         engines = getattr(panel, "COMPAT_ENGINES", None)
         if engines is None or panel.__name__ in _EXCLUDE_PANELS:
             continue
-        if "BLENDER_RENDER" in engines or panel.__name__ in _EXTRA_PANELS:
+        if "BLENDER_RENDER" in engines or panel.__name__ in compat.EXTRA_PANELS:
             yield panel
 
 

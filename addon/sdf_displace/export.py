@@ -21,6 +21,7 @@ import math
 import bpy
 import numpy as np
 
+from . import compat
 from .helpers import meshdata, units
 
 GEOMETRY_TYPES = {"MESH", "CURVE", "SURFACE", "FONT", "META"}
@@ -99,9 +100,10 @@ def material_values(mat, textures, warnings):
     out["base_color"] = tuple(float(c) for c in mat.diffuse_color[:3])
     out["roughness"] = float(mat.roughness)
     out["metallic"] = float(mat.metallic)
-    if not mat.use_nodes or mat.node_tree is None:
+    tree = compat.node_tree(mat)
+    if tree is None:
         return out
-    output = _active_output(mat.node_tree, "OUTPUT_MATERIAL")
+    output = _active_output(tree, "OUTPUT_MATERIAL")
     node = _linked_node(output.inputs["Surface"]) if output else None
     if node is None:
         return out
@@ -111,7 +113,7 @@ def material_values(mat, textures, warnings):
         out["roughness"] = float(ins["Roughness"].default_value)
         out["metallic"] = float(ins["Metallic"].default_value)
         strength = float(ins["Emission Strength"].default_value)
-        out["emission"] = tuple(strength * c for c in _color(ins["Emission"]))
+        out["emission"] = tuple(strength * c for c in _color(compat.principled_input(node, "emission")))
         tex = _image_texture(ins["Base Color"])
         if tex is not None:
             image, factor = tex
@@ -137,8 +139,9 @@ def world_environment(world):
     """{color, strength} of the World's Background (black without a World)."""
     if world is None:
         return {"color": (0.0, 0.0, 0.0), "strength": 0.0}
-    if world.use_nodes and world.node_tree is not None:
-        output = _active_output(world.node_tree, "OUTPUT_WORLD")
+    tree = compat.node_tree(world)
+    if tree is not None:
+        output = _active_output(tree, "OUTPUT_WORLD")
         node = _linked_node(output.inputs["Surface"]) if output else None
         if node is None:
             return {"color": (0.0, 0.0, 0.0), "strength": 0.0}
@@ -180,10 +183,7 @@ def _mesh_arrays(ob, need_uvs, need_normals):
             layer.data.foreach_get("uv", loop_uv)
             loop_uv = loop_uv.reshape(-1, 2)
         if need_normals:
-            me.calc_normals_split()
-            loop_normal = np.empty(nl * 3, dtype=np.float32)
-            me.loops.foreach_get("normal", loop_normal)
-            loop_normal = loop_normal.reshape(-1, 3)
+            loop_normal = compat.corner_normals(me)
         arrays = meshdata.build_vertices(co, loop_vertex, tri_loops, loop_uv, loop_normal)
         arrays["material_index"] = material_index
         return arrays
@@ -214,7 +214,7 @@ def light_values(light, m):
         v = -m[:3, 1] * hv  # cross(u, v) is then local -Z, the side Blender's area lights emit to
         area = 4.0 * float(np.linalg.norm(np.cross(u, v)))
         return {"type": "AREA", "position": pos, "u_axis": tuple(map(float, u)), "v_axis": tuple(map(float, v)),
-                "color": color, "intensity": units.area_radiance(light.energy, area), "area": area}
+                "color": color, "intensity": units.area_radiance(light.energy, area, compat.AREA_LIGHT_PI_NORMALIZED), "area": area}
     raise ExportError("light '%s': unsupported type %s" % (light.name, light.type))
 
 

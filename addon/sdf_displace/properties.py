@@ -45,6 +45,9 @@ class SDFDisplaceSceneSettings(bpy.types.PropertyGroup):
     # Sampling.
     samples: IntProperty(name="Samples", default=16, min=1, soft_max=1024, max=1 << 20,
                          description="Samples per pixel")
+    viewport_samples: IntProperty(name="Viewport Samples", default=32, min=1, soft_max=1024, max=1 << 20,
+                                  description="Samples per pixel of the Rendered viewport (the image refines "
+                                              "up to this many)")
     bounces: IntProperty(name="Bounces", default=4, min=0, max=64, description="Maximum path length")
     seed: IntProperty(name="Seed", default=0, min=0, description="Random seed of the sampler")
     time_limit: FloatProperty(name="Time Limit", default=0.0, min=0.0, unit="TIME_ABSOLUTE", subtype="TIME_ABSOLUTE",

@@ -70,6 +70,7 @@ class SDF_DISPLACE_PT_sampling(_EnginePanel, bpy.types.Panel):
         layout = self.split_layout()
         col = layout.column(align=True)
         col.prop(s, "samples")
+        col.prop(s, "viewport_samples")
         col.prop(s, "bounces")
         layout.prop(s, "seed")
         layout.prop(s, "time_limit")

@@ -93,3 +93,15 @@ def add_world(scene, color=(0.3, 0.3, 0.3), strength=1.0):
 def add_suzanne(scene, location=(0.0, 0.0, 0.0)):
     bpy.ops.mesh.primitive_monkey_add(location=location)
     return bpy.context.object
+
+
+def blender_command(script, args=(), blend=None):
+    """The command line that runs `script` in a fresh background Blender of the version running the
+    tests: the binary (`blender -b ... --python SCRIPT -- ARGS`), or, for Blender as a Python
+    module, this interpreter (`python SCRIPT -- ARGS`; the script opens `blend` itself)."""
+    if bpy.app.binary_path:
+        cmd = [bpy.app.binary_path, "-b", "--factory-startup"] + ([blend] if blend else [])
+        return cmd + ["--python-exit-code", "1", "--python", script, "--"] + list(args)
+    if blend:
+        raise ValueError("blender_command: as a module, the script opens %s itself" % blend)
+    return [sys.executable, script, "--"] + list(args)

@@ -7,11 +7,11 @@ import tempfile
 
 import bpy
 import pytest
-from conftest import CLONE, MODELS, add_suzanne
+from conftest import CLONE, MODELS, add_suzanne, blender_command
 
 import numpy as np
 
-from sdf_displace import comparison, engine
+from sdf_displace import comparison, compat, engine
 from sdf_displace.helpers import imageio, units
 
 
@@ -91,9 +91,9 @@ def test_headless_script_on_glb(tmp_path):
     glb = os.path.join(MODELS, "suzanne.glb")
     if not os.path.isfile(glb):
         pytest.skip("no %s" % glb)
-    cmd = [bpy.app.binary_path, "-b", "--factory-startup", "--python",
-           os.path.join(CLONE, "examples", "blender", "compare.py"), "--", glb, "--out", str(tmp_path),
-           "--scale", "0.02", "--freq", "8", "--subdivision", "3", "--size", "120x90", "--samples", "4"]
+    cmd = blender_command(os.path.join(CLONE, "examples", "blender", "compare.py"),
+                          [glb, "--out", str(tmp_path), "--scale", "0.02", "--freq", "8", "--subdivision", "3",
+                           "--size", "120x90", "--samples", "4"])
     env = dict(os.environ)
     env.pop("BLENDER_USER_SCRIPTS", None)  # the script finds the add-on in the clone by itself
     proc = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=240)
@@ -116,7 +116,7 @@ def test_cycles_graph_builds_for_every_operator(scene, op):
     graph = nodespec.displacement_graph(op, scale=0.02, freq=5.0, octaves=3, seed=2)
     cycles_setup.add_true_displacement(mat, graph)
     tree = mat.node_tree
-    assert mat.cycles.displacement_method == "DISPLACEMENT"
+    assert compat.displacement_method(mat) == "DISPLACEMENT"
     out = next(n for n in tree.nodes if n.type == "OUTPUT_MATERIAL")
     disp = out.inputs["Displacement"].links[0].from_node
     assert disp.type == "DISPLACEMENT" and disp.space == "WORLD"

@@ -9,6 +9,7 @@ import pytest
 from conftest import add_camera, add_light, add_suzanne, add_world
 
 import sdf_displace.engine as engine
+from sdf_displace import compat
 from sdf_displace.helpers import imageio
 
 
@@ -31,8 +32,7 @@ def _saved_passes(scene):
     """The Render Result as Blender writes it (File > Save / save_render), read back."""
     path = os.path.join(tempfile.mkdtemp(), "result.exr")
     settings = scene.render.image_settings
-    settings.file_format = "OPEN_EXR_MULTILAYER"
-    settings.color_depth = "32"
+    compat.set_multilayer_exr(settings)
     bpy.data.images["Render Result"].save_render(path, scene=scene)
     return imageio.read_exr(path)
 
@@ -44,7 +44,7 @@ def _channel(exr, suffix):
 
 
 def test_engine_is_registered_with_its_panels(scene):
-    assert "SDF_DISPLACE" in {e.bl_idname for e in bpy.types.RenderEngine.__subclasses__()}
+    assert "SDF_DISPLACE" in {getattr(e, "bl_idname", None) for e in bpy.types.RenderEngine.__subclasses__()}
     assert scene.render.engine == "SDF_DISPLACE"
     assert "SDF_DISPLACE" in bpy.types.RENDER_PT_format.COMPAT_ENGINES  # Output > Format stays visible
     assert "SDF_DISPLACE" in bpy.types.DATA_PT_light.COMPAT_ENGINES
@@ -228,6 +228,6 @@ def test_animation_frames(scene):
     scene.frame_start, scene.frame_end = 1, 2
     out = tempfile.mkdtemp()
     scene.render.filepath = os.path.join(out, "frame_")
-    scene.render.image_settings.file_format = "PNG"
+    compat.set_file_format(scene.render.image_settings, "PNG")
     bpy.ops.render.render(animation=True)
     assert sorted(os.listdir(out)) == ["frame_0001.png", "frame_0002.png"]

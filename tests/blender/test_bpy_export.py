@@ -7,7 +7,7 @@ import pytest
 from conftest import add_camera, add_light, add_world
 
 import sdf_displace.engine as engine
-from sdf_displace import export
+from sdf_displace import compat, export
 
 
 @pytest.fixture
@@ -56,7 +56,7 @@ def _textured_material(name, w=8, h=4):
     tree.links.new(tex.outputs["Color"], bsdf.inputs["Base Color"])
     bsdf.inputs["Roughness"].default_value = 0.3
     bsdf.inputs["Metallic"].default_value = 0.25
-    bsdf.inputs["Emission"].default_value = (1.0, 0.5, 0.0, 1.0)
+    compat.principled_input(bsdf, "emission").default_value = (1.0, 0.5, 0.0, 1.0)
     bsdf.inputs["Emission Strength"].default_value = 2.0
     return mat, px
 

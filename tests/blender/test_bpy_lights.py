@@ -10,6 +10,7 @@ import pytest
 from conftest import add_camera, add_light
 
 import sdf_displace.engine as engine
+from sdf_displace import compat
 from sdf_displace.helpers import imageio
 
 TOLERANCE = 0.04  # relative; the BRDFs differ slightly (Lambert vs Principled v1's diffuse)
@@ -41,7 +42,7 @@ def _centre_mean(scene, engine_name):
         rgb = engine.LAST_RENDER["color"]
     else:
         path = os.path.join(tempfile.mkdtemp(), "cycles.exr")
-        scene.render.image_settings.file_format = "OPEN_EXR"
+        compat.set_file_format(scene.render.image_settings, "OPEN_EXR")
         scene.render.image_settings.color_depth = "32"
         bpy.data.images["Render Result"].save_render(path, scene=scene)
         exr = imageio.read_exr(path)

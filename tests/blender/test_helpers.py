@@ -8,7 +8,7 @@ import pytest
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "addon"))
 
-from sdf_displace.helpers import imageio, locate, meshdata, metrics, nodespec, sidebyside, units  # noqa: E402
+from sdf_displace.helpers import imageio, locate, meshdata, metrics, nodespec, sidebyside, statsline, units  # noqa: E402
 
 
 # --- units ---------------------------------------------------------------------------------
@@ -20,6 +20,7 @@ def test_light_units():
     # Cycles 3.4: L = P / (4 A) (measured; see units.py).
     assert units.area_radiance(4.0 * 2.0 * 3.0, 2.0) == pytest.approx(3.0)
     assert units.area_radiance(10.0, 0.0) == 0.0
+    assert units.area_radiance(math.pi * 2.0 * 3.0, 2.0, pi_normalized=True) == pytest.approx(3.0)
 
 
 def test_spot_cones():
@@ -321,3 +322,13 @@ def test_locate_prefers_env_then_bundled_then_build(tmp_path):
     assert locate.clone_root(str(addon)) == str(clone)
     assert "sdfdisplace" in locate.describe_search(str(addon))
     assert locate.candidate_dirs(str(tmp_path / "nowhere" / "a" / "b"), {}) == []
+
+
+def test_device_peak_from_stats_texts():
+    peak = statsline.DevicePeak()
+    peak(None)  # Blender 3.4 passes no text
+    assert peak.peak_mb is None
+    for text in ("Remaining: 00:00.00 | Mem: 2M | Sample 1/2", "Mem: 1.5G | Sample 2/2",
+                 "Mem: 300M | Finished", "Synchronizing object | Suzanne"):
+        peak(text, None)
+    assert peak.peak_mb == pytest.approx(1536.0)

@@ -44,23 +44,22 @@ def _unzip_block(data, expected):
     return out.tobytes()
 
 
-def read_exr(path):
-    """{channel name: (H, W) float32 array}, row 0 at the top, from a scanline EXR."""
-    with open(path, "rb") as f:
-        buf = f.read()
-    magic, version = struct.unpack_from("<ii", buf, 0)
-    if magic != _EXR_MAGIC:
-        raise ValueError("%s: not an OpenEXR file" % path)
-    if version & 0x200 or version & 0x1000:
-        raise ValueError("%s: tiled or multi-part EXR files are not supported" % path)
-    pos, attrs = 8, {}
+def _read_header(buf, pos):
+    """(attributes {name: raw bytes}, position after the header's terminating null)."""
+    attrs = {}
     while buf[pos:pos + 1] != b"\0":
         name, pos = _read_cstr(buf, pos)
         _type, pos = _read_cstr(buf, pos)
         (size,) = struct.unpack_from("<i", buf, pos)
         attrs[name] = buf[pos + 4:pos + 4 + size]
         pos += 4 + size
-    pos += 1
+    return attrs, pos + 1
+
+
+def _read_part(buf, attrs, offsets, multipart, path):
+    """{channel: (H, W) float32} of one scanline part whose chunks start at `offsets`."""
+    if attrs.get("type", b"scanlineimage\0").rstrip(b"\0") != b"scanlineimage":
+        raise ValueError("%s: tiled or deep EXR parts are not supported" % path)
     channels = _parse_channels(attrs["channels"])
     compression = attrs["compression"][0]
     if compression not in _LINES_PER_BLOCK:
@@ -68,10 +67,9 @@ def read_exr(path):
     xmin, ymin, xmax, ymax = struct.unpack("<iiii", attrs["dataWindow"])
     width, height = xmax - xmin + 1, ymax - ymin + 1
     lines = _LINES_PER_BLOCK[compression]
-    nblocks = (height + lines - 1) // lines
-    offsets = struct.unpack_from("<%dQ" % nblocks, buf, pos)
     out = {name: np.empty((height, width), dtype=np.float32) for name, _ in channels}
     for off in offsets:
+        off += 4 if multipart else 0  # a multi-part chunk starts with its part number
         y, size = struct.unpack_from("<ii", buf, off)
         data = buf[off + 8:off + 8 + size]
         row0 = y - ymin
@@ -86,6 +84,39 @@ def read_exr(path):
                 n = dt.itemsize * width
                 out[name][row0 + r] = np.frombuffer(data, dtype=dt, count=width, offset=p)
                 p += n
+    return out
+
+
+def read_exr(path):
+    """{channel name: (H, W) float32 array}, row 0 at the top, from a scanline EXR, single or
+    multi-part (Blender 5 writes multilayer files as one part per layer: a channel of part P
+    named C is returned as "P.C")."""
+    with open(path, "rb") as f:
+        buf = f.read()
+    magic, version = struct.unpack_from("<ii", buf, 0)
+    if magic != _EXR_MAGIC:
+        raise ValueError("%s: not an OpenEXR file" % path)
+    if version & 0x200 or version & 0x800:
+        raise ValueError("%s: tiled or deep EXR files are not supported" % path)
+    multipart = bool(version & 0x1000)
+    headers, pos = [], 8
+    while True:
+        attrs, pos = _read_header(buf, pos)
+        headers.append(attrs)
+        if not multipart or buf[pos:pos + 1] == b"\0":
+            break
+    pos += 1 if multipart else 0
+    out = {}
+    for attrs in headers:
+        ymin, ymax = struct.unpack("<iiii", attrs["dataWindow"])[1::2]
+        lines = _LINES_PER_BLOCK.get(attrs["compression"][0], 1)
+        nblocks = (ymax - ymin + lines) // lines
+        offsets = struct.unpack_from("<%dQ" % nblocks, buf, pos)
+        pos += 8 * nblocks
+        part = _read_part(buf, attrs, offsets, multipart, path)
+        prefix = attrs["name"].rstrip(b"\0").decode("latin-1") + "." if multipart and "name" in attrs else ""
+        for name, array in part.items():
+            out[name if "." in name or not prefix else prefix + name] = array
     return out
 
 

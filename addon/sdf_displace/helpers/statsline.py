@@ -38,3 +38,19 @@ def last_stats(text):
                 parsed["line"] = line.strip()
                 return parsed
     return {}
+
+
+class DevicePeak:
+    """A render_stats handler: the largest device memory ('Mem: 60.3M', Cycles' own figure) in
+    the stats texts Blender passes it. Blender 5.x passes the text (without a peak figure and
+    without printing a 'Fra:' line when it runs as a Python module); 3.4 passes none, and its
+    log's 'Fra:' lines serve instead (last_stats)."""
+
+    def __init__(self):
+        self.peak_mb = None
+
+    def __call__(self, text=None, *_):
+        m = re.search(r"(?:^|\|)\s*Mem:\s*([\d.]+[KMG])", text) if isinstance(text, str) else None
+        if m:
+            mb = _megabytes(m.group(1))
+            self.peak_mb = mb if self.peak_mb is None else max(self.peak_mb, mb)

@@ -1,16 +1,16 @@
 """Blender units and conventions -> SDF Displace units, without bpy.
 
-Lights follow Cycles (Blender 3.4), measured against Cycles renders of a diffuse plane
-(tests/blender/test_lights.py):
+Lights follow Cycles, measured against Cycles renders of a diffuse plane in Blender 3.4 and
+5.0 (tests/blender/test_bpy_lights.py):
 - point and spot of power P watts: radiant intensity I = P / (4 pi) W/sr; a spot
   has the intensity of a point light of the same power (not renormalised by its
   cone). Cycles 3.4 also multiplies a spot by cos(angle to its axis), which a glTF
   spot cannot express: off-axis, Cycles' spot is darker by that cosine;
 - sun strength S: irradiance S W/m^2 on a surface facing it;
 - area light of power P and area A: radiance L = P / (4 A), emitted from one side.
-  (Not P / (pi A): Cycles 3.4 evaluates area lights with 1 / (4 A), so a Lambertian
-  emitter radiates pi/4 of its nominal power. Measured to 0.3 % on square, rectangle
-  and disk lights; P / (pi A) was 27 % too bright.)
+  in Cycles 3.4, which evaluates area lights with 1 / (4 A), so a Lambertian emitter
+  radiates pi/4 of its nominal power (measured to 0.3 % on square, rectangle and disk
+  lights); L = P / (pi A) from Blender 4.0 on, which fixed that.
 The camera follows Blender's sensor fit and lens shift rules
 (BKE_camera_params_compute_viewplane).
 """
@@ -31,11 +31,14 @@ def sun_irradiance(strength):
     return float(strength)
 
 
-def area_radiance(power_w, area):
-    """Radiance of a Blender (Cycles 3.4) area light of `power_w` watts and area `area`."""
+def area_radiance(power_w, area, pi_normalized=False):
+    """Radiance of a Blender area light of `power_w` watts and area `area`.
+
+    Cycles before 4.0 divided the power by 4 A; 4.0 made it the physical P / (pi A)
+    (a Lambertian emitter of that power), 4 / pi brighter."""
     if not area > 0.0:
         return 0.0
-    return float(power_w) / (4.0 * float(area))
+    return float(power_w) / ((math.pi if pi_normalized else 4.0) * float(area))
 
 
 def spot_cones(spot_size, spot_blend):
