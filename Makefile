@@ -8,8 +8,13 @@ CMAKE_FLAGS ?= -G Ninja -DCMAKE_BUILD_TYPE=Release -DPython_EXECUTABLE=/usr/bin/
 deps:
 	scripts/install-deps.sh
 
+# The tests also run inside Blender 5 as a Python module, from a virtual environment cached
+# outside the clone (scripts/bpy-venv.sh).
+BPY_PYTHON ?= $(shell scripts/bpy-venv.sh --path)
+
 deps-test:
 	scripts/install-deps.sh --with-blender --with-valgrind
+	scripts/bpy-venv.sh
 
 configure:
 	cmake -S . -B $(BUILD) $(CMAKE_FLAGS)
@@ -25,7 +30,7 @@ demo: deps
 # Installs, builds and runs every test (C++, Python, Blender), then the
 # sanitizer pass (test-asan).
 test: deps-test
-	$(MAKE) build
+	$(MAKE) build CMAKE_FLAGS='$(CMAKE_FLAGS) -DSDF_BPY_PYTHON=$(BPY_PYTHON)'
 	ctest --test-dir $(BUILD) --output-on-failure -j 1
 	$(MAKE) test-asan
 

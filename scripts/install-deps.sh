@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages SDF Displace needs, only those missing.
-# Usage: scripts/install-deps.sh [--with-blender] [--with-valgrind] [--with-fuzz]
+# Usage: scripts/install-deps.sh [--with-blender] [--with-bpy] [--with-valgrind] [--with-fuzz]
 set -euo pipefail
 
 packages=(cmake ninja-build g++ pkg-config
@@ -10,6 +10,10 @@ packages=(cmake ninja-build g++ pkg-config
 for arg in "$@"; do
   case "$arg" in
     --with-blender) packages+=(blender) ;;
+    # Blender 5 as a Python module (scripts/bpy-venv.sh): venv, and the X11 / GL client
+    # libraries its wheel links (no display needed).
+    --with-bpy) packages+=(python3-venv libgl1 libsm6 libice6 libx11-6 libxext6 libxfixes3 libxi6
+                           libxkbcommon0 libxrender1 libxt6) ;;
     --with-valgrind) packages+=(valgrind) ;;  # the leak test (ctest -L leak)
     --with-fuzz) packages+=(clang libclang-rt-14-dev) ;;
     *) echo "install-deps.sh: unknown option '$arg'" >&2; exit 2 ;;

@@ -1,8 +1,12 @@
 # The Blender add-on's tests (addon/sdf_displace).
 #   blender.helpers          plain pytest: the helpers that need neither bpy nor the module
-#   blender.engine/export/lights/compare/zip/bad_input   pytest inside headless Blender (run_in_blender.py)
+#   blender.<name>           pytest inside Debian's headless Blender 3.4 (run_in_blender.py)
+#   bpy5.<name>              the same tests inside Blender 5 as a Python module (SDF_BPY_PYTHON:
+#                            the interpreter of scripts/bpy-venv.sh's environment)
 #     with the add-on enabled from the clone (BLENDER_USER_SCRIPTS=<clone>/addon, whose
 #     addons/sdf_displace links to the add-on) and the module from this build tree.
+set(SDF_BPY_PYTHON "" CACHE FILEPATH "Python of a virtual environment with the bpy module (scripts/bpy-venv.sh)")
+set(sdf_blender_tests engine export lights compare zip bad_input)
 if(DEFINED SDF_PYTHON_EXECUTABLE)
   set(sdf_blender_python ${SDF_PYTHON_EXECUTABLE})
 else()
@@ -21,11 +25,22 @@ if(NOT SDF_BLENDER_EXECUTABLE)
 elseif(NOT TARGET sdfdisplace_native)
   message(WARNING "the Python module is not built (SDF_BUILD_PYTHON=OFF): the Blender tests are not registered")
 else()
-  foreach(name engine export lights compare zip bad_input)
+  foreach(name ${sdf_blender_tests})
     add_test(NAME blender.${name}
       COMMAND ${SDF_BLENDER_EXECUTABLE} -b --factory-startup --python-exit-code 1 --addons sdf_displace
               --python ${here}/run_in_blender.py -- ${here}/test_bpy_${name}.py)
     set_tests_properties(blender.${name} PROPERTIES LABELS blender TIMEOUT 300
       ENVIRONMENT "BLENDER_USER_SCRIPTS=${CMAKE_SOURCE_DIR}/addon;SDF_DISPLACE_MODULE_DIR=${SDF_PYTHON_BUILD_DIR}")
   endforeach()
+endif()
+
+if(SDF_BPY_PYTHON AND TARGET sdfdisplace_native)
+  foreach(name ${sdf_blender_tests})
+    add_test(NAME bpy5.${name}
+      COMMAND ${SDF_BPY_PYTHON} ${here}/run_in_blender.py -- ${here}/test_bpy_${name}.py)
+    set_tests_properties(bpy5.${name} PROPERTIES LABELS "blender;bpy5" TIMEOUT 300
+      ENVIRONMENT "BLENDER_USER_SCRIPTS=${CMAKE_SOURCE_DIR}/addon;SDF_DISPLACE_MODULE_DIR=${SDF_PYTHON_BUILD_DIR}")
+  endforeach()
+elseif(NOT SDF_BPY_PYTHON)
+  message(STATUS "SDF_BPY_PYTHON not set: the Blender 5 (bpy module) tests are not registered (make test sets it)")
 endif()

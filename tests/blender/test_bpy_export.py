@@ -190,7 +190,8 @@ def test_camera_lights_world_resolution(scene, captured):
     assert np.allclose(lights["SUN"]["direction"], (0, 0, -1), atol=1e-6)
     a = lights["AREA"]
     assert a["area"] == pytest.approx(2.0 * 1.0)  # 2 x 0.5, with the object's Y scale 2
-    assert a["intensity"] == pytest.approx(80.0 / (4.0 * 2.0))
+    # Cycles' convention (measured in test_bpy_lights.py): P / (4 A) before Blender 4.0, P / (pi A) since.
+    assert a["intensity"] == pytest.approx(80.0 / ((math.pi if bpy.app.version >= (4, 0, 0) else 4.0) * 2.0))
     assert np.allclose(np.cross(a["u_axis"], a["v_axis"]) / np.linalg.norm(np.cross(a["u_axis"], a["v_axis"])),
                        (0, 0, -1), atol=1e-6)  # emits downwards, as Blender's area light
     assert desc["environment"]["color"] == pytest.approx((0.1, 0.2, 0.3))
