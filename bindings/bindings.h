@@ -138,12 +138,25 @@ const char* mode_name(RenderMode mode);
 const char* strategy_name(Strategy strategy);
 std::string de_name(int de);
 
+// render.cpp / renderer.cpp: an Image as a Python sdfdisplace.Image (owning
+// it; the arrays view its buffers), and the Python callables of render() and
+// Renderer as the C++ callbacks (each re-acquires the GIL; progress takes
+// (fraction) or (fraction, phase) by the callable's signature; Ctrl-C
+// cancels). TypeError / ValueError naming the argument for bad values.
+py::object image_to_python(Image&& image);
+RenderCallbacks python_callbacks(const py::object& progress, const py::object& preview, double preview_interval,
+                                 bool keep_partial);
+const RenderSettings& settings_from(const py::object& obj, std::optional<RenderSettings>& fallback);
+const PyDisplacement& displacement_from(const py::object& obj, std::optional<PyDisplacement>& fallback);
+
 // --- init functions, one per binding file ------------------------------------
 void init_scene(py::module_& m);
 void init_scene_objects(py::module_& m);
+void init_camera(py::module_& m);  // called by init_scene_objects
 void init_displacement(py::module_& m);
 void init_render(py::module_& m);
 void init_intersect(py::module_& m);
+void init_renderer(py::module_& m);
 
 }  // namespace sdf::python
 
@@ -180,6 +193,10 @@ SDF_LOOSE_ARG(OptMatrixArg, "numpy.ndarray[4, 4] | None")
 SDF_LOOSE_ARG(TextureArg, "str | os.PathLike | numpy.ndarray | None")
 SDF_LOOSE_ARG(OptPathArg, "str | os.PathLike | None")
 SDF_LOOSE_ARG(CallableArg, "Callable[[float], bool | None] | None")
+SDF_LOOSE_ARG(ProgressArg, "Callable[[float], bool | None] | Callable[[float, str], bool | None] | None")
+SDF_LOOSE_ARG(PreviewArg, "Callable[[Image], None] | None")
+SDF_LOOSE_ARG(RegionArg, "tuple[float, float, float, float] | None")
+SDF_LOOSE_ARG(PixelRegionArg, "tuple[int, int, int, int] | None")
 SDF_LOOSE_ARG(MaterialArg, "Material | None")
 SDF_LOOSE_ARG(MaterialListArg, "list[Material] | None")
 SDF_LOOSE_ARG(LightArg, "Light")

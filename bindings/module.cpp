@@ -38,7 +38,7 @@ PYBIND11_MODULE(_native, m) {
       "                      sd.Displacement('sinxyz', scale=0.01, freq=40))\n"
       "    image.save('out.png')\n\n"
       "Classes: Scene, Material, PointLight, SpotLight, SunLight, AreaLight, Camera, Displacement,\n"
-      "RenderSettings, Image, Tracer. Functions: render, intersect. Exception: Cancelled.\n"
+      "RenderSettings, Image, Tracer, Renderer. Functions: render, intersect. Exception: Cancelled.\n"
       "Units are world units; colours linear RGB; glTF and the loader are Y-up.";
   translate_exceptions();
   init_scene_objects(m);
@@ -46,6 +46,7 @@ PYBIND11_MODULE(_native, m) {
   init_displacement(m);
   init_render(m);
   init_intersect(m);
+  init_renderer(m);
   m.attr("__version__") = SDF_VERSION_STRING;
   m.def("_conversion_count", [] { return conversion_count.load(); },
         "Testing aid: how many input arrays have been converted (copied to another dtype or layout)\n"

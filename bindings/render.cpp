@@ -5,6 +5,8 @@
 #include <filesystem>
 
 #include "bindings.h"
+#include "device/cpu/render_region.h"
+#include "device/cpu/render_session.h"
 #include "device/cpu/settings_check.h"
 #include "io/image_output.h"
 
@@ -49,6 +51,8 @@ py::dict stats_dict(const RenderStats& s) {
   d["bvh_bytes"] = s.bvh_bytes;
   d["samples_done"] = s.samples_done;
   d["time_limited"] = s.time_limited;
+  d["cancelled"] = s.cancelled;
+  d["build_seconds"] = s.build_seconds;
   d["warnings"] = py::cast(s.warnings);
   return d;
 }
@@ -107,9 +111,66 @@ void def_int(py::class_<RenderSettings>& c, const char* name, T RenderSettings::
       doc);
 }
 
+// None or four numbers; the range checks are check_crop_window's.
+std::optional<CropWindow> to_region(const py::object& obj) {
+  if (obj.is_none()) return std::nullopt;
+  if (!py::isinstance<py::sequence>(obj) || py::isinstance<py::str>(obj))
+    throw py::type_error("region: expected (x0, x1, y0, y1) fractions or None, got " + repr_str(obj));
+  py::sequence seq = obj;
+  if (seq.size() != 4)
+    throw py::value_error("region: expected 4 values (x0, x1, y0, y1), got " + std::to_string(seq.size()));
+  double v[4];
+  for (size_t i = 0; i < 4; ++i) {
+    if (!py::isinstance<py::float_>(seq[i]) && !py::isinstance<py::int_>(seq[i]) &&
+        !py::hasattr(seq[i], "__float__"))
+      throw py::type_error("region: expected numbers, got " + repr_str(obj));
+    v[i] = seq[i].cast<double>();
+  }
+  CropWindow c{v[0], v[1], v[2], v[3]};
+  check_crop_window(c);
+  return c;
+}
+
+// None or four integers (x0, y0, x1, y1), ends exclusive; checked against
+// the image size when rendering (render_rect).
+std::optional<PixelRect> to_pixel_region(const py::object& obj) {
+  if (obj.is_none()) return std::nullopt;
+  if (!py::isinstance<py::sequence>(obj) || py::isinstance<py::str>(obj))
+    throw py::type_error("pixel_region: expected (x0, y0, x1, y1) integer pixels or None, got " + repr_str(obj));
+  py::sequence seq = obj;
+  if (seq.size() != 4)
+    throw py::value_error("pixel_region: expected 4 integers (x0, y0, x1, y1), got " + std::to_string(seq.size()));
+  int v[4];
+  for (size_t i = 0; i < 4; ++i) {
+    py::object item = seq[i];
+    if (py::isinstance<py::bool_>(item) || !py::hasattr(item, "__index__"))
+      throw py::type_error("pixel_region: expected integers, got " + repr_str(obj));
+    int64_t x = py::reinterpret_steal<py::object>(PyNumber_Index(item.ptr())).cast<int64_t>();
+    check_range("pixel_region", double(x), 0.0, 16384.0);
+    v[i] = int(x);
+  }
+  PixelRect r{v[0], v[1], v[2], v[3]};
+  if (!(r.x0 < r.x1 && r.y0 < r.y1))
+    throw py::value_error("pixel_region " + repr_str(obj) + ": needs x0 < x1 and y0 < y1 (x0, y0, x1, y1; ends "
+                          "exclusive)");
+  return r;
+}
+
+py::object region_tuple(const RenderSettings& s) {
+  if (!s.region) return py::none();
+  return py::make_tuple(s.region->x0, s.region->x1, s.region->y0, s.region->y1);
+}
+
+py::object pixel_region_tuple(const RenderSettings& s) {
+  if (!s.pixel_region) return py::none();
+  const PixelRect& r = *s.pixel_region;
+  return py::make_tuple(r.x0, r.y0, r.x1, r.y1);
+}
+
 RenderSettings make_settings(int64_t width, int64_t height, int64_t spp, int64_t bounces, const std::string& mode,
                              const std::string& de, int64_t seed, int64_t threads, const StrategyArg& strategy,
-                             bool smooth_shading, float max_edge, double time_limit, bool transparent_background) {
+                             bool smooth_shading, float max_edge, double time_limit, bool transparent_background,
+                             const RegionArg& region, const PixelRegionArg& pixel_region) {
   RenderSettings s;
   s.width = narrow("width", width);
   s.height = narrow("height", height);
@@ -125,7 +186,11 @@ RenderSettings make_settings(int64_t width, int64_t height, int64_t spp, int64_t
   s.max_edge = max_edge;
   s.time_limit = time_limit;
   s.transparent_background = transparent_background;
+  s.region = to_region(region.obj);
+  s.pixel_region = to_pixel_region(pixel_region.obj);
+  if (s.region && s.pixel_region) throw py::value_error("region and pixel_region: give one, not both");
   check_render_settings(s);
+  if (s.region || s.pixel_region) render_rect(s);  // fits this size
   return s;
 }
 
@@ -138,39 +203,38 @@ const T& arg_or(const py::object& obj, const char* name, const char* type, std::
   return obj.cast<const T&>();
 }
 
-PyImage render_py(PyScene& scene, const SettingsArg& settings_arg, const DisplacementArg& disp_arg,
-                  const CallableArg& progress) {
-  const py::object &settings_obj = settings_arg.obj, &disp_obj = disp_arg.obj;
+// One code path with Renderer: a RenderSession built and rendered once.
+py::object render_py(PyScene& scene, const SettingsArg& settings_arg, const DisplacementArg& disp_arg,
+                     const ProgressArg& progress, const PreviewArg& preview, double preview_interval,
+                     bool keep_partial) {
   std::optional<RenderSettings> default_settings;
   std::optional<PyDisplacement> default_disp;
-  const RenderSettings& settings = arg_or(settings_obj, "settings", "RenderSettings", default_settings);
-  const PyDisplacement& disp = disp_obj.is_none() ? default_disp.emplace(default_displacement())
-                                                  : arg_or(disp_obj, "displacement", "Displacement", default_disp);
-  const py::object& cb = progress.obj;
-  if (!cb.is_none() && !PyCallable_Check(cb.ptr()))
-    throw py::type_error("progress: expected a callable or None, got " + repr_str(cb));
-  // Runs on this thread, GIL re-acquired: Ctrl-C (and any exception the
-  // callback raises) cancels the render and propagates from render().
-  ProgressCallback poll = [&cb](float fraction) -> bool {
-    py::gil_scoped_acquire gil;
-    if (PyErr_CheckSignals() != 0) throw py::error_already_set();
-    if (cb.is_none()) return true;
-    py::object r = cb(fraction);
-    if (r.is_none()) return true;
-    int truth = PyObject_IsTrue(r.ptr());
-    if (truth < 0) throw py::error_already_set();
-    return truth == 1;
-  };
+  const RenderSettings& settings = settings_from(settings_arg.obj, default_settings);
+  const PyDisplacement& disp = displacement_from(disp_arg.obj, default_disp);
+  RenderCallbacks callbacks = python_callbacks(progress.obj, preview.obj, preview_interval, keep_partial);
+  render_rect(settings);  // a bad region fails before the build
   BusyScope busy(scene);
   Image img;
   {
     py::gil_scoped_release release;
-    img = render(scene.scene, settings, disp.params, poll);
+    RenderSession session(scene.scene, settings, disp.params, callbacks);
+    img = session.render(settings, callbacks);
   }
-  return wrap(std::move(img));
+  return image_to_python(std::move(img));
 }
 
 }  // namespace
+
+py::object image_to_python(Image&& image) { return py::cast(wrap(std::move(image))); }
+
+const RenderSettings& settings_from(const py::object& obj, std::optional<RenderSettings>& fallback) {
+  return arg_or(obj, "settings", "RenderSettings", fallback);
+}
+
+const PyDisplacement& displacement_from(const py::object& obj, std::optional<PyDisplacement>& fallback) {
+  if (obj.is_none()) return fallback.emplace(default_displacement());
+  return arg_or(obj, "displacement", "Displacement", fallback);
+}
 
 void init_render(py::module_& m) {
   py::register_exception<Cancelled>(m, "Cancelled", PyExc_RuntimeError);
@@ -185,9 +249,10 @@ void init_render(py::module_& m) {
          py::arg("bounces") = 4, py::arg("mode") = "sdf", py::arg("de") = "triangle", py::arg("seed") = 0,
          py::arg("threads") = 0, py::arg("strategy") = py::none(), py::arg("smooth_shading") = true,
          py::arg("max_edge") = 0.0f, py::arg("time_limit") = 0.0, py::arg("transparent_background") = false,
+         py::arg("region") = py::none(), py::arg("pixel_region") = py::none(),
          "RenderSettings(width=640, height=480, spp=4, bounces=4, mode='sdf', de='triangle', seed=0,\n"
          "               threads=0, strategy=None, smooth_shading=True, max_edge=0.0, time_limit=0.0,\n"
-         "               transparent_background=False)\n\n"
+         "               transparent_background=False, region=None, pixel_region=None)\n\n"
          "width, height: image size in pixels, each in [1, 16384].\n"
          "spp: samples per pixel, in [1, 65536].\n"
          "bounces: maximum path bounces, in [0, 64].\n"
@@ -203,7 +268,16 @@ void init_render(py::module_& m) {
          "time_limit: seconds (0 = none); the render stops cleanly with the samples finished so far\n"
          "    (Image.stats['samples_done'], ['time_limited']).\n"
          "transparent_background: alpha 0 where the camera sees the environment (coverage alpha);\n"
-         "    False: alpha 1 everywhere.");
+         "    False: alpha 1 everywhere.\n"
+         "region: None (the whole image) or a crop window (x0, x1, y0, y1) of fractions in [0, 1],\n"
+         "    x0 < x1, y0 < y1, x left to right and y TOP to bottom (pbrt's --cropwindow). It covers the\n"
+         "    pixels x from ceil(width*x0) to ceil(width*x1)-1 and y likewise with height, so windows\n"
+         "    that partition [0, 1] partition the pixels.\n"
+         "pixel_region: None or (x0, y0, x1, y1) in integer pixels, ends exclusive, y from the top\n"
+         "    (0 <= x0 < x1 <= width, 0 <= y0 < y1 <= height). Setting either clears the other.\n"
+         "    Only those pixels are traced, each with exactly the samples of the full render, so\n"
+         "    tiles of a frame reassemble bit-identically; the Image holds just the region\n"
+         "    (Image.data_window, Image.full_size).");
   def_int(rs, "width", &RenderSettings::width, "Image width in pixels, [1, 16384].");
   def_int(rs, "height", &RenderSettings::height, "Image height in pixels, [1, 16384].");
   def_int(rs, "spp", &RenderSettings::spp, "Samples per pixel, [1, 65536].");
@@ -232,12 +306,28 @@ void init_render(py::module_& m) {
       .def_property("time_limit", [](const RenderSettings& s) { return s.time_limit; },
                     [](RenderSettings& s, double v) { update(s, [&](RenderSettings& t) { t.time_limit = v; }); },
                     "Seconds, 0 = none.")
+      .def_property("region", &region_tuple,
+                    [](RenderSettings& s, const RegionArg& v) {
+                      s.region = to_region(v.obj);
+                      if (s.region) s.pixel_region.reset();
+                    },
+                    "None or the crop window (x0, x1, y0, y1): fractions in [0, 1], y from the top;\n"
+                    "pixels x from ceil(width*x0) to ceil(width*x1)-1, y likewise. Setting it clears\n"
+                    "pixel_region.")
+      .def_property("pixel_region", &pixel_region_tuple,
+                    [](RenderSettings& s, const PixelRegionArg& v) {
+                      s.pixel_region = to_pixel_region(v.obj);
+                      if (s.pixel_region) s.region.reset();
+                    },
+                    "None or (x0, y0, x1, y1): integer pixels, ends exclusive, y from the top (checked\n"
+                    "against width and height when rendering). Setting it clears region.")
       .def("__repr__", [](const RenderSettings& s) {
         return py::str("RenderSettings(width={}, height={}, spp={}, bounces={}, mode={!r}, de={!r}, seed={}, "
-                       "threads={}, strategy={!r}, smooth_shading={}, max_edge={}, time_limit={}, transparent_background={})")
+                       "threads={}, strategy={!r}, smooth_shading={}, max_edge={}, time_limit={}, "
+                       "transparent_background={}, region={!r}, pixel_region={!r})")
             .format(s.width, s.height, s.spp, s.bounces, mode_name(s.mode), de_name(s.de), s.seed, s.threads,
                     strategy_name(s.strategy), s.smooth_shading, nice(s.max_edge), s.time_limit,
-                    s.transparent_background);
+                    s.transparent_background, region_tuple(s), pixel_region_tuple(s));
       });
 
   py::class_<PyImage>(m, "Image",
@@ -250,6 +340,24 @@ void init_render(py::module_& m) {
                   "saving composed images.")
       .def_property_readonly("width", [](const PyImage& i) { return i.image->width; }, "Width in pixels.")
       .def_property_readonly("height", [](const PyImage& i) { return i.image->height; }, "Height in pixels.")
+      .def_property_readonly("x_offset", [](const PyImage& i) { return i.image->x_offset; },
+                             "Column of the full image where the arrays' first column lies (0 unless a region).")
+      .def_property_readonly("y_offset", [](const PyImage& i) { return i.image->y_offset; },
+                             "Row of the full image (from the top) where the arrays' first row lies.")
+      .def_property_readonly("full_width", [](const PyImage& i) {
+        return i.image->full_width > 0 ? i.image->full_width : i.image->width;
+      }, "Width of the full image the region belongs to (= width unless a region).")
+      .def_property_readonly("full_height", [](const PyImage& i) {
+        return i.image->full_height > 0 ? i.image->full_height : i.image->height;
+      }, "Height of the full image the region belongs to (= height unless a region).")
+      .def_property_readonly("data_window", [](const PyImage& i) {
+        const Image& m = *i.image;
+        return py::make_tuple(m.x_offset, m.y_offset, m.x_offset + m.width, m.y_offset + m.height);
+      }, "(x0, y0, x1, y1): the pixels the arrays hold, ends exclusive, y from the top.")
+      .def_property_readonly("full_size", [](const PyImage& i) {
+        const Image& m = *i.image;
+        return py::make_tuple(m.full_width > 0 ? m.full_width : m.width, m.full_height > 0 ? m.full_height : m.height);
+      }, "(W, H): the size of the full image.")
       .def_property_readonly("color", [](const PyImage& i) { return i.color; },
                              "(H, W, 4) float32: linear RGB radiance and alpha (coverage).")
       .def_property_readonly("depth", [](const PyImage& i) { return i.depth; },
@@ -262,29 +370,45 @@ void init_render(py::module_& m) {
                              "(H, W) int32: packed primitive index of the first hit, -1 where nothing was hit.")
       .def_property_readonly("stats", [](const PyImage& i) { return stats_dict(i.image->stats); },
                              "dict: seconds, rays, rays_per_second, march_steps, intersect_calls,\n"
-                             "primitive_bytes, bvh_bytes, samples_done, time_limited, warnings (list of str).")
+                             "primitive_bytes, bvh_bytes, samples_done (the fewest samples of any pixel),\n"
+                             "time_limited, cancelled (stopped with keep_partial), build_seconds (packing and\n"
+                             "BVH), warnings (list of str).")
       .def("save", &save, py::arg("path"),
            "save(path)\n\nWrites the image: .exr holds every layer (32-bit float, linear: R,G,B,A, Z, N.X/Y/Z,\n"
-           "albedo.R/G/B, prim_id); .png is 8-bit sRGB RGBA. ValueError for another extension,\n"
+           "albedo.R/G/B, prim_id) with the data window of a region render in its full display\n"
+           "window; .png is 8-bit sRGB RGBA of just the pixels held. ValueError for another extension,\n"
            "FileNotFoundError for a missing directory, OSError when the write fails.")
       .def("__repr__", [](const PyImage& i) {
         return py::str("Image({}x{}, {:.3f} s)").format(i.image->width, i.image->height, i.image->stats.seconds);
       });
 
   m.def("render", &render_py, py::arg("scene"), py::arg("settings") = py::none(),
-        py::arg("displacement") = py::none(), py::arg("progress") = py::none(),
-        "render(scene, settings=None, displacement=None, progress=None) -> Image\n\n"
-        "Path traces the scene with the displacement added at trace time.\n\n"
+        py::arg("displacement") = py::none(), py::arg("progress") = py::none(), py::arg("preview") = py::none(),
+        py::arg("preview_interval") = 2.0, py::arg("keep_partial") = false,
+        "render(scene, settings=None, displacement=None, progress=None, preview=None,\n"
+        "       preview_interval=2.0, keep_partial=False) -> Image\n\n"
+        "Path traces the scene with the displacement added at trace time: the same as\n"
+        "Renderer(scene, displacement, settings).render(settings, ...).\n\n"
         "scene: a Scene.\n"
         "settings: a RenderSettings (None: the defaults).\n"
         "displacement: a Displacement (None: Displacement(), sinxyz 0.01 at frequency 40).\n"
-        "progress: None or a callable progress(fraction) with fraction in [0, 1], called from this\n"
-        "    thread about every 50 ms while the samples run (and once with 1.0 at the end). Returning\n"
-        "    False (or any false value other than None) cancels within about a second and render()\n"
-        "    raises sdfdisplace.Cancelled; an exception raised by the callback cancels and propagates.\n\n"
+        "progress: None or a callable progress(fraction) or progress(fraction, phase), called from\n"
+        "    this thread about every 50 ms from the start of the scene build (and once with 1.0 at\n"
+        "    the end). fraction: the finished share of the samples in [0, 1] (0 while building);\n"
+        "    phase: 'packing', 'shell_pieces', 'bvh' or 'rendering' (given when the callable takes\n"
+        "    two positional arguments). Returning False (or any false value other than None)\n"
+        "    cancels within about a second, during the build too, and render() raises\n"
+        "    sdfdisplace.Cancelled; an exception raised by the callback cancels and propagates.\n"
+        "preview: None or a callable preview(image) called from this thread, at most every\n"
+        "    preview_interval seconds, after a whole sample pass, with an Image of the samples done\n"
+        "    so far (all layers; every pixel has stats['samples_done'] samples). Not called after\n"
+        "    the last pass.\n"
+        "keep_partial: when cancelled during the samples, return the Image of the samples done\n"
+        "    (stats['cancelled'] True, stats['samples_done'] the fewest samples of any pixel;\n"
+        "    pixels with none are 0) instead of raising Cancelled. A cancel during the build raises.\n\n"
         "The GIL is released while rendering, so other Python threads run; Ctrl-C (KeyboardInterrupt)\n"
         "cancels too. The scene must not be changed meanwhile (its methods raise RuntimeError).\n"
-        "Raises ValueError for an empty scene.");
+        "Raises ValueError for an empty scene or a bad region.");
 }
 
 }  // namespace sdf::python

@@ -10,5 +10,6 @@ namespace sdf {
 void register_render_command(CLI::App& app, std::function<int()>& action);
 void register_bench_command(CLI::App& app, std::function<int()>& action);
 void register_scaling_command(CLI::App& app, std::function<int()>& action);
+void register_assemble_command(CLI::App& app, std::function<int()>& action);
 
 }  // namespace sdf

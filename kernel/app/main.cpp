@@ -14,6 +14,7 @@ int main(int argc, char** argv) {
   sdf::register_render_command(app, action);
   sdf::register_bench_command(app, action);
   sdf::register_scaling_command(app, action);
+  sdf::register_assemble_command(app, action);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

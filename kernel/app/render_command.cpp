@@ -3,10 +3,12 @@
 #include <cstdio>
 #include <string>
 #include <iostream>
+#include <sstream>
 #include <stdexcept>
 
 #include "app/cli_options.h"
 #include "app/commands.h"
+#include "device/cpu/render_region.h"
 #include "io/image_output.h"
 #include "scene/default_scene.h"
 #include "scene/gltf_loader.h"
@@ -29,7 +31,26 @@ struct RenderOptions {
   bool fov_set = false;
   int subdivide = 0;
   bool flat_shading = false;
+  std::string region;  // "x0,x1,y0,y1", empty: the whole image
 };
+
+// --region x0,x1,y0,y1: four comma-separated fractions (pbrt's crop window).
+CropWindow parse_region(const std::string& text) {
+  std::istringstream in(text);
+  double v[4];
+  char comma = 0, extra = 0;
+  bool ok = bool(in >> v[0]);
+  for (int i = 1; ok && i < 4; ++i) ok = bool(in >> comma >> v[i]) && comma == ',';
+  if (!ok || (in >> extra))
+    throw std::invalid_argument("--region: '" + text + "' is not x0,x1,y0,y1 (four fractions in [0, 1])");
+  CropWindow c{v[0], v[1], v[2], v[3]};
+  try {
+    check_crop_window(c);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(std::string("--") + e.what());
+  }
+  return c;
+}
 
 float3 to_f3(const std::vector<float>& v) { return make_f3(v[0], v[1], v[2]); }
 
@@ -40,6 +61,10 @@ int run_render(const RenderOptions& o) {
   s.de = parse_de_name(o.de);
   s.strategy = parse_strategy(o.strategy);
   s.smooth_shading = !o.flat_shading;
+  if (!o.region.empty()) {
+    s.region = parse_region(o.region);
+    render_rect(s);  // covers at least one pixel at this size
+  }
   DisplacementParams d = make_displacement_params(o.displacement);
   if (o.subdivide < 0 || o.subdivide > 8)
     throw std::invalid_argument("--subdivide = " + std::to_string(o.subdivide) + " is out of range [0, 8]");
@@ -69,6 +94,9 @@ int run_render(const RenderOptions& o) {
   for (const std::string& w : img.stats.warnings) std::cerr << "warning: " << w << "\n";
   write_image(img, o.out);
   const RenderStats& st = img.stats;
+  if (img.width != s.width || img.height != s.height)
+    std::printf("%s: region %dx%d at (%d, %d) of the frame\n", o.out.c_str(), img.width, img.height, img.x_offset,
+                img.y_offset);
   std::printf("%s: %dx%d, %d spp, %.3f s, %.2f Mrays/s, primitives %s, BVH %s%s\n", o.out.c_str(), s.width,
               s.height, st.samples_done, st.seconds, st.rays_per_second * 1e-6,
               format_bytes(st.primitive_bytes).c_str(), format_bytes(st.bvh_bytes).c_str(),
@@ -106,6 +134,9 @@ void register_render_command(CLI::App& app, std::function<int()>& action) {
   cmd->add_option("--fov", o->fov, "Vertical field of view in degrees, in (0, 180)")
       ->each([o](const std::string&) { o->fov_set = true; });
   cmd->add_flag("--flat", o->flat_shading, "Flat shading: ignore vertex normals");
+  cmd->add_option("--region", o->region,
+                  "Render only the crop window x0,x1,y0,y1 (fractions, y from the top; pixels x from ceil(W*x0) "
+                  "to ceil(W*x1)-1, y likewise): EXR keeps the data window, PNG holds just the region");
   cmd->callback([o, &action] { action = [o] { return run_render(*o); }; });
 }
 

@@ -65,22 +65,43 @@ void write_exr(const Image& image, const std::string& path) {
   const bool has_normal = layer_present(image.normal.size(), n, 3, "normal", path);
   const bool has_albedo = layer_present(image.albedo.size(), n, 3, "albedo", path);
   const bool has_prim = layer_present(image.prim_id.size(), n, 1, "prim_id", path);
+  const bool has_position = layer_present(image.position.size(), n, 3, "position", path);
+  const bool has_shading = layer_present(image.shading_normal.size(), n, 3, "shading_normal", path);
+  const bool has_emission = layer_present(image.emission.size(), n, 3, "emission", path);
+  const bool has_object = layer_present(image.object_index.size(), n, 1, "object_index", path);
+  const bool has_material = layer_present(image.material_index.size(), n, 1, "material_index", path);
+  const bool has_mist = layer_present(image.mist.size(), n, 1, "mist", path);
 
   std::vector<std::string> names = {"R", "G", "B", "A"};
   if (has_depth) names.push_back("Z");
   if (has_normal) names.insert(names.end(), {"N.X", "N.Y", "N.Z"});
   if (has_albedo) names.insert(names.end(), {"albedo.R", "albedo.G", "albedo.B"});
+  // prim_id last among these: its UINT format is set by position below.
+  if (has_position) names.insert(names.end(), {"position.X", "position.Y", "position.Z"});
+  if (has_shading) names.insert(names.end(), {"shading_normal.X", "shading_normal.Y", "shading_normal.Z"});
+  if (has_emission) names.insert(names.end(), {"emission.R", "emission.G", "emission.B"});
+  if (has_object) names.push_back("object_index");
+  if (has_material) names.push_back("material_index");
+  if (has_mist) names.push_back("mist");
+  const int prim_channel = has_prim ? int(names.size()) : -1;
   if (has_prim) names.push_back("prim_id");
   const int nch = int(names.size());
 
   OIIO::ImageSpec spec(image.width, image.height, nch, OIIO::TypeDesc::FLOAT);
+  // The data window: a region render's pixels within the full display window.
+  spec.x = image.x_offset;
+  spec.y = image.y_offset;
+  spec.full_x = 0;
+  spec.full_y = 0;
+  spec.full_width = image.full_width > 0 ? image.full_width : image.width;
+  spec.full_height = image.full_height > 0 ? image.full_height : image.height;
   spec.channelnames = names;
   spec.alpha_channel = 3;
   spec.z_channel = has_depth ? 4 : -1;
   // Per-channel formats: floats everywhere, prim_id as UINT so ids above 2^24
   // stay exact. Every channel is 4 bytes, so one uint32 buffer holds them all.
   spec.channelformats.assign(size_t(nch), OIIO::TypeDesc::FLOAT);
-  if (has_prim) spec.channelformats.back() = OIIO::TypeDesc::UINT;
+  if (has_prim) spec.channelformats[size_t(prim_channel)] = OIIO::TypeDesc::UINT;
   spec.attribute("compression", "zip");
 
   std::vector<uint32_t> buffer(n * size_t(nch));
@@ -94,6 +115,16 @@ void write_exr(const Image& image, const std::string& path) {
       for (int k = 0; k < 3; ++k) put(image.normal[i * 3 + size_t(k)]);
     if (has_albedo)
       for (int k = 0; k < 3; ++k) put(image.albedo[i * 3 + size_t(k)]);
+    if (has_position)
+      for (int k = 0; k < 3; ++k) put(image.position[i * 3 + size_t(k)]);
+    if (has_shading)
+      for (int k = 0; k < 3; ++k) put(image.shading_normal[i * 3 + size_t(k)]);
+    if (has_emission)
+      for (int k = 0; k < 3; ++k) put(image.emission[i * 3 + size_t(k)]);
+    // Index passes as floats, as Blender's IndexOB / IndexMA (exact below 2^24).
+    if (has_object) put(float(image.object_index[i]));
+    if (has_material) put(float(image.material_index[i]));
+    if (has_mist) put(image.mist[i]);
     if (has_prim) std::memcpy(&px[c++], &image.prim_id[i], 4);  // int32 bit pattern as uint32
   }
   // TypeUnknown: the buffer is in the per-channel formats of the spec.

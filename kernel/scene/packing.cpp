@@ -47,6 +47,11 @@ void store(float* dst, float3 p) {
 
 float3 rgb(float4 c) { return make_f3(c.x, c.y, c.z); }
 
+uint32_t visibility_flags(const Mesh& m) {
+  return (m.visible_camera ? 0u : SDF_PRIM_HIDDEN_CAMERA) | (m.visible_shadow ? 0u : SDF_PRIM_NO_SHADOW) |
+         (m.holdout ? SDF_PRIM_HOLDOUT : 0u);
+}
+
 }  // namespace
 
 PackedScene pack_scene(const Scene& scene, const PackOptions& options) {
@@ -76,6 +81,7 @@ PackedScene pack_scene(const Scene& scene, const PackOptions& options) {
   std::vector<MeshJob> jobs(scene.meshes.size());
   size_t total = 0;
   for (size_t i = 0; i < scene.meshes.size(); ++i) {
+    throw_if_cancelled(options.monitor);
     MeshJob& job = jobs[i];
     job.mesh = &scene.meshes[i];
     if (options.max_edge > 0.0f) {
@@ -94,6 +100,10 @@ PackedScene pack_scene(const Scene& scene, const PackOptions& options) {
   if (scene.meshes.size() > 0x1000000u)
     out.warnings.push_back("more than 2^24 meshes: object indices wrap around");
   out.prims.resize(total);
+  bool any_pass_index = false;
+  for (const Mesh& m : scene.meshes) any_pass_index = any_pass_index || m.pass_index != 0;
+  for (const Material& m : scene.materials) any_pass_index = any_pass_index || m.pass_index != 0;
+  if (any_pass_index) out.pass_indices.assign(total * 2, 0);
 
   for (const MeshJob& job : jobs) {
     const Mesh& mesh = *job.mesh;
@@ -102,11 +112,13 @@ PackedScene pack_scene(const Scene& scene, const PackOptions& options) {
     const bool has_ids = !mesh.material_ids.empty();
     if (has_ids && mesh.material_ids.size() != mesh.triangle_count()) bad_material = true;
     const uint32_t base_flags = (job.object << 8) | (mesh.displaced ? SDF_PRIM_DISPLACED : 0u) |
-                                (has_normals ? SDF_PRIM_HAS_NORMALS : 0u);
+                                (has_normals ? SDF_PRIM_HAS_NORMALS : 0u) | visibility_flags(mesh);
+    out.visibility_flags |= visibility_flags(mesh);
 
     tbb::parallel_for(
         tbb::blocked_range<size_t>(0, job.triangles.size(), 1024),
         [&](const tbb::blocked_range<size_t>& range) {
+          if (build_cancelled(options.monitor)) return;  // thrown after the loop
           for (size_t k = range.begin(); k != range.end(); ++k) {
             const size_t t = job.triangles[k];
             const uint32_t i0 = mesh.indices[3 * t], i1 = mesh.indices[3 * t + 1],
@@ -153,8 +165,13 @@ PackedScene pack_scene(const Scene& scene, const PackOptions& options) {
             prim.rough_metal = float_to_unorm16(roughness) | (float_to_unorm16(metallic) << 16);
             prim.emission = encode_rgb9e5(emission);
             prim.flags = base_flags;
+            if (!out.pass_indices.empty()) {
+              out.pass_indices[2 * (job.first_prim + k)] = mesh.pass_index;
+              out.pass_indices[2 * (job.first_prim + k) + 1] = mat->m.pass_index;
+            }
           }
         });
+    throw_if_cancelled(options.monitor);
   }
 
   for (size_t i = 0; i < out.prims.size(); ++i) {

@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "core/primitive.h"
+#include "scene/build_monitor.h"
 #include "scene/scene.h"
 
 namespace sdf {
@@ -11,11 +12,18 @@ namespace sdf {
 struct PackOptions {
   float max_edge = 0.0f;       // > 0: split triangles with longer edges first
   bool smooth_shading = true;  // store vertex normals where the mesh has them
+  // Polled per mesh and per chunk of triangles: pack_scene throws Cancelled
+  // once it is set (null: not cancellable).
+  const BuildMonitor* monitor = nullptr;
 };
 
 struct PackedScene {
   std::vector<PackedPrimitive> prims;
   std::vector<uint32_t> emissive_prims;  // indices of prims with non-zero emission
+  // Per prim (object, material) pass indices, 2 per prim; empty when every
+  // mesh and material has pass index 0.
+  std::vector<int32_t> pass_indices;
+  uint32_t visibility_flags = 0;  // union of the prims' SDF_PRIM_HIDDEN_CAMERA | NO_SHADOW | HOLDOUT bits
   Bounds bounds;
   size_t dropped_degenerate = 0;  // zero-area or non-finite triangles left out
   std::vector<std::string> warnings;  // e.g. material ids out of range (each kind once)

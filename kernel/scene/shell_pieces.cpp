@@ -79,8 +79,9 @@ class PieceWriter {
   // Cuts every layered piece to its zero band (zero_band), in parallel: the
   // bound of h over each box is most of the build's time for the noise
   // operators.
-  void finish_bands() {
+  void finish_bands(const BuildMonitor* monitor) {
     tbb::parallel_for(tbb::blocked_range<size_t>(0, layered_.size(), 256), [&](const tbb::blocked_range<size_t>& r) {
+      if (build_cancelled(monitor)) return;  // the caller throws
       for (size_t i = r.begin(); i != r.end(); ++i) {
         float lo = 0.0f, hi = d_.offset + d_.bound;  // the rho every cone was built with
         zero_band(layered_[i], lo, hi);
@@ -425,9 +426,12 @@ void sort_spatially(ShellPieces& s) {
 }  // namespace
 
 ShellPieces build_shell_pieces(const std::vector<PackedPrimitive>& prims, const std::vector<uint32_t>& prim_ids,
-                               const DisplacementParams& d, float margin) {
+                               const DisplacementParams& d, float margin, const BuildMonitor* monitor) {
+  // Serial loops poll the flag every kPoll features: a few ms of work.
+  constexpr size_t kPoll = 4096;
   ShellPieces out;
   Topology t = weld(prims, prim_ids);
+  throw_if_cancelled(monitor);
   PieceWriter writer(out, d, margin);
   float rho = d.offset + d.bound;
   size_t tris = t.owners.size();
@@ -440,6 +444,7 @@ ShellPieces build_shell_pieces(const std::vector<PackedPrimitive>& prims, const 
   std::vector<std::vector<float3>> vertex_edges(t.verts.size());
   std::vector<uint32_t> vertex_owner(t.verts.size(), UINT32_MAX), vertex_kind(t.verts.size(), 0);
   for (size_t tri = 0; tri < tris; ++tri) {
+    if (tri % kPoll == 0) throw_if_cancelled(monitor);
     const uint32_t* id = &t.tri_verts[tri * 3];
     bool planar = triangle_is_planar(t.verts[id[0]], t.verts[id[1]], t.verts[id[2]]);
     add_face_pieces(t, tri, rho, planar, writer);
@@ -461,15 +466,20 @@ ShellPieces build_shell_pieces(const std::vector<PackedPrimitive>& prims, const 
       }
     }
   }
-  for (const EdgeInfo& e : edges) {
+  for (size_t k = 0; k < edges.size(); ++k) {
+    if (k % kPoll == 0) throw_if_cancelled(monitor);
+    const EdgeInfo& e = edges[k];
     vertex_edges[e.a].push_back(t.verts[e.b] - t.verts[e.a]);
     vertex_edges[e.b].push_back(t.verts[e.a] - t.verts[e.b]);
     add_edge_piece(t.verts[e.a], t.verts[e.b], e.inward, e.owner, e.kind, rho, writer);
   }
-  for (size_t v = 0; v < t.verts.size(); ++v)
+  for (size_t v = 0; v < t.verts.size(); ++v) {
+    if (v % kPoll == 0) throw_if_cancelled(monitor);
     if (vertex_owner[v] != UINT32_MAX)
       add_vertex_piece(t.verts[v], vertex_edges[v], vertex_owner[v], vertex_kind[v], rho, writer);
-  writer.finish_bands();
+  }
+  writer.finish_bands(monitor);
+  throw_if_cancelled(monitor);
   sort_spatially(out);
   return out;
 }

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "core/shell_piece.h"
+#include "scene/build_monitor.h"
 
 namespace sdf {
 
@@ -21,8 +22,10 @@ struct ShellPieces {
 // prim_ids: the packed primitives that are marched; every zero of the
 // displacement d lies within rho = r + H of the mesh, and each piece is cut
 // to the heights where h over its box allows one; margin grows every piece so
-// neighbours overlap by float round-off.
+// neighbours overlap by float round-off. monitor (may be null) is polled
+// every few thousand features and per chunk of the parallel band pass:
+// throws Cancelled once it is set.
 ShellPieces build_shell_pieces(const std::vector<PackedPrimitive>& prims, const std::vector<uint32_t>& prim_ids,
-                               const DisplacementParams& d, float margin);
+                               const DisplacementParams& d, float margin, const BuildMonitor* monitor = nullptr);
 
 }  // namespace sdf

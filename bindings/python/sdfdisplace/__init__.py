@@ -2,6 +2,8 @@
 
 Everything lives in the native extension ``sdfdisplace._native``; this package re-exports it.
 See ``help(sdfdisplace.render)``, ``help(sdfdisplace.Scene)`` and the other classes.
+``sdfdisplace.Renderer`` builds a scene once and renders it many times (another camera, region,
+sample count or updated shading) without rebuilding; ``render()`` is one Renderer used once.
 """
 from . import _native
 from ._native import (
@@ -13,6 +15,7 @@ from ._native import (
     Light,
     Material,
     PointLight,
+    Renderer,
     RenderSettings,
     Scene,
     SpotLight,
@@ -34,6 +37,7 @@ __all__ = [
     "Light",
     "Material",
     "PointLight",
+    "Renderer",
     "RenderSettings",
     "Scene",
     "SpotLight",

@@ -15,7 +15,26 @@ struct TraceContext {
   float cone_width, cone_spread;
   TraceCounters* counters;
   RayHSample known;  // the last value of h a piece measured on this ray
+  uint32_t skip_flags;  // Ray::skip_flags: prims with these flags are not there for this ray
 };
+
+// The packed prim behind an Embree primID of geometry g.
+uint32_t owner_prim(const EmbreeAccel::GeometryData* g, unsigned prim_id) {
+  return g->pieces ? g->pieces->pieces[prim_id].owner : g->prim_index[prim_id];
+}
+
+bool skipped(const EmbreeAccel::GeometryData* g, unsigned prim_id, uint32_t skip_flags) {
+  return skip_flags != 0u && (g->prims[owner_prim(g, prim_id)].flags & skip_flags) != 0u;
+}
+
+// Native triangles: the intersection filter drops hits on skipped prims.
+void visibility_filter(const RTCFilterFunctionNArguments* args) {
+  auto* g = static_cast<const EmbreeAccel::GeometryData*>(args->geometryUserPtr);
+  auto* tc = reinterpret_cast<const TraceContext*>(args->context);
+  for (unsigned i = 0; i < args->N; ++i)
+    if (args->valid[i] == -1 && skipped(g, RTCHitN_primID(args->hit, args->N, i), tc->skip_flags))
+      args->valid[i] = 0;
+}
 
 Ray ray_from_embree(const RTCRay& r, const TraceContext* tc) {
   Ray ray = make_ray(make_f3(r.org_x, r.org_y, r.org_z), make_f3(r.dir_x, r.dir_y, r.dir_z), r.tnear, r.tfar);
@@ -76,6 +95,7 @@ void intersect_callback(const RTCIntersectFunctionNArguments* args) {
   if (args->N != 1 || !args->valid[0]) return;  // only rtcIntersect1 is used
   auto* g = static_cast<const EmbreeAccel::GeometryData*>(args->geometryUserPtr);
   auto* tc = reinterpret_cast<TraceContext*>(args->context);
+  if (skipped(g, args->primID, tc->skip_flags)) return;
   RTCRayHit* rh = reinterpret_cast<RTCRayHit*>(args->rayhit);
   MarchResult r = March(g, args->primID, ray_from_embree(rh->ray, tc), false, tc->known);
   tc->counters->intersect_calls++;
@@ -98,12 +118,16 @@ void occluded_callback(const RTCOccludedFunctionNArguments* args) {
   if (args->N != 1 || !args->valid[0]) return;
   auto* g = static_cast<const EmbreeAccel::GeometryData*>(args->geometryUserPtr);
   auto* tc = reinterpret_cast<TraceContext*>(args->context);
+  if (skipped(g, args->primID, tc->skip_flags)) return;
   RTCRay* rr = reinterpret_cast<RTCRay*>(args->ray);
   MarchResult r = March(g, args->primID, ray_from_embree(*rr, tc), true, tc->known);
   tc->counters->intersect_calls++;
   tc->counters->march_steps += uint64_t(r.steps);
   if (r.hit) rr->tfar = -std::numeric_limits<float>::infinity();
 }
+
+// Embree polls this during rtcCommitScene; false aborts the build.
+bool build_progress(void* user, double /*fraction*/) { return !static_cast<const BuildMonitor*>(user)->cancelled(); }
 
 bool memory_monitor(void* user, ssize_t bytes, bool /*post*/) {
   static_cast<std::atomic<int64_t>*>(user)->fetch_add(int64_t(bytes));
@@ -118,6 +142,7 @@ void init_context(TraceContext& tc, const Ray& ray, TraceCounters* counters) {
   tc.known.t = 0.0f;
   tc.known.h = 0.0f;
   tc.known.valid = 0;
+  tc.skip_flags = ray.skip_flags;
 }
 
 void init_embree_ray(RTCRay& r, const Ray& ray) {
@@ -150,12 +175,30 @@ MarchSettings default_march_settings(const Bounds& bounds, const DisplacementPar
   return ms;
 }
 
-EmbreeAccel::EmbreeAccel(const PackedScene& packed, RenderMode mode, const IntersectParams& params)
-    : packed_(packed), mode_(mode), params_(params), octaves_(make_octave_table(params.disp)) {
+EmbreeAccel::EmbreeAccel(const PackedScene& packed, RenderMode mode, const IntersectParams& params,
+                         BuildMonitor* monitor)
+    : packed_(packed), mode_(mode), params_(params), monitor_(monitor), octaves_(make_octave_table(params.disp)) {
   device_ = rtcNewDevice(nullptr);
   if (!device_) throw std::runtime_error("Embree: cannot create a device (error " +
                                          std::to_string(int(rtcGetDeviceError(nullptr))) + ")");
   rtcSetDeviceMemoryMonitorFunction(device_, memory_monitor, &device_bytes_);
+  // A throwing constructor runs no destructor: a cancelled or failed build
+  // releases the Embree objects here.
+  try {
+    build(monitor);
+  } catch (...) {
+    if (scene_) rtcReleaseScene(scene_);
+    rtcReleaseDevice(device_);
+    scene_ = nullptr;
+    device_ = nullptr;
+    throw;
+  }
+}
+
+void EmbreeAccel::build(BuildMonitor* monitor) {
+  const PackedScene& packed = packed_;
+  const IntersectParams& params = params_;
+  RenderMode mode = mode_;
   scene_ = rtcNewScene(device_);
   rtcSetSceneBuildQuality(scene_, RTC_BUILD_QUALITY_HIGH);
 
@@ -174,9 +217,13 @@ EmbreeAccel::EmbreeAccel(const PackedScene& packed, RenderMode mode, const Inter
     else add_user_geometry(displaced);
   }
   if (!plain.empty()) add_triangle_geometry(plain);
+  throw_if_cancelled(monitor);
+  enter_phase(monitor, RenderPhase::Bvh);
+  if (monitor) rtcSetSceneProgressMonitorFunction(scene_, build_progress, monitor);
   int64_t before_commit = device_bytes_.load();
   rtcCommitScene(scene_);
   RTCError err = rtcGetDeviceError(device_);
+  if (err == RTC_ERROR_CANCELLED || build_cancelled(monitor)) throw Cancelled();
   if (err != RTC_ERROR_NONE) throw std::runtime_error("Embree: scene build failed (error " +
                                                       std::to_string(int(err)) + ")");
   bvh_bytes_ = size_t(std::max<int64_t>(0, device_bytes_.load() - before_commit));
@@ -209,7 +256,8 @@ void EmbreeAccel::add_user_geometry(const std::vector<uint32_t>& prim_ids) {
 }
 
 void EmbreeAccel::add_piece_geometry(const std::vector<uint32_t>& prim_ids) {
-  pieces_ = build_shell_pieces(packed_.prims, prim_ids, params_.disp, shell_piece_margin(params_.march));
+  enter_phase(monitor_, RenderPhase::ShellPieces);
+  pieces_ = build_shell_pieces(packed_.prims, prim_ids, params_.disp, shell_piece_margin(params_.march), monitor_);
   GeometryData data;
   data.prims = packed_.prims.data();
   data.params = &params_;
@@ -239,6 +287,15 @@ void EmbreeAccel::add_triangle_geometry(const std::vector<uint32_t>& prim_ids) {
                              3 * sizeof(float), prim_ids.size() * 3);
   rtcSetSharedGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, triangle_indices_.data(), 0,
                              3 * sizeof(uint32_t), prim_ids.size());
+  // Filters only where some prim can be skipped: they cost a call per candidate hit.
+  bool any_hidden = false;
+  for (uint32_t id : prim_ids)
+    any_hidden = any_hidden || (packed_.prims[id].flags & (SDF_PRIM_HIDDEN_CAMERA | SDF_PRIM_NO_SHADOW)) != 0u;
+  if (any_hidden) {
+    rtcSetGeometryUserData(geom, &geometries_.back());
+    rtcSetGeometryIntersectFilterFunction(geom, visibility_filter);
+    rtcSetGeometryOccludedFilterFunction(geom, visibility_filter);
+  }
   rtcCommitGeometry(geom);
   rtcAttachGeometryByID(scene_, geom, unsigned(geometries_.size() - 1));
   rtcReleaseGeometry(geom);

@@ -29,8 +29,11 @@ struct TraceCounters {
 
 class EmbreeAccel {
  public:
-  // packed must outlive the accel. threads <= 0: all cores.
-  EmbreeAccel(const PackedScene& packed, RenderMode mode, const IntersectParams& params);
+  // packed must outlive the accel. monitor (may be null): the build enters
+  // the ShellPieces and Bvh phases and throws Cancelled once it is set (the
+  // BVH build polls it through Embree's progress monitor).
+  EmbreeAccel(const PackedScene& packed, RenderMode mode, const IntersectParams& params,
+              BuildMonitor* monitor = nullptr);
   ~EmbreeAccel();
   EmbreeAccel(const EmbreeAccel&) = delete;
   EmbreeAccel& operator=(const EmbreeAccel&) = delete;
@@ -54,6 +57,7 @@ class EmbreeAccel {
   };
 
  private:
+  void build(BuildMonitor* monitor);
   void add_user_geometry(const std::vector<uint32_t>& prim_ids);
   void add_triangle_geometry(const std::vector<uint32_t>& prim_ids);
   void add_piece_geometry(const std::vector<uint32_t>& prim_ids);
@@ -70,6 +74,7 @@ class EmbreeAccel {
   std::vector<bool> geometry_displaced_;
   std::vector<float> triangle_vertices_;  // all native-triangle vertices, xyz + padding
   std::vector<uint32_t> triangle_indices_;
+  BuildMonitor* monitor_ = nullptr;
   ShellPieces pieces_;
   OctaveTable octaves_;
   std::atomic<int64_t> device_bytes_{0};

@@ -3,12 +3,14 @@
 #pragma once
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "core/displacement.h"
 #include "core/distance.h"
+#include "scene/build_monitor.h"  // Cancelled, RenderPhase
 #include "scene/scene.h"
 
 namespace sdf {
@@ -16,6 +18,24 @@ namespace sdf {
 enum class RenderMode { Sdf, Triangles };
 // Fast: the clipped, ordered marcher. Reference: the seed technique (march the whole box).
 enum class Strategy { Fast, Reference };
+enum class PixelFilter { Box, Gaussian };
+// Blender's mist falloffs: the ramp squared, as is, or its square root.
+enum class MistFalloff { Quadratic, Linear, InverseQuadratic };
+
+// A crop window as fractions of the image, pbrt's --cropwindow convention: x
+// left to right, y top to bottom, 0 <= x0 < x1 <= 1, 0 <= y0 < y1 <= 1. It
+// covers pixels x in [ceil(W * x0), ceil(W * x1)) and y in [ceil(H * y0),
+// ceil(H * y1)) (render_region.h).
+struct CropWindow {
+  double x0 = 0.0, x1 = 1.0, y0 = 0.0, y1 = 1.0;
+};
+// Pixels [x0, x1) x [y0, y1) of the full image, y from the top.
+struct PixelRect {
+  int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+  int width() const { return x1 - x0; }
+  int height() const { return y1 - y0; }
+  bool operator==(const PixelRect& o) const { return x0 == o.x0 && y0 == o.y0 && x1 == o.x1 && y1 == o.y1; }
+};
 
 struct RenderSettings {
   int width = 640, height = 480;
@@ -34,6 +54,20 @@ struct RenderSettings {
   // below 1 (0: no offset) only serve the acne test's positive control; the
   // CLI and Python do not expose it.
   float ray_offset_scale = 1.0f;
+  // Film (kernel/core/film.h): the pixel filter by importance sampling of the
+  // jitter (box width 1 is the plain jitter of earlier releases), exposure in
+  // stops (radiance * 2^exposure) and Blender's mist pass mapping.
+  PixelFilter filter = PixelFilter::Box;
+  float filter_width = 1.0f;  // pixels, in [0.01, 16]
+  float exposure = 0.0f;      // stops, in [-32, 32]
+  float mist_start = 5.0f;    // camera distance where the mist starts (>= 0)
+  float mist_depth = 25.0f;   // distance over which it rises to 1 (> 0)
+  MistFalloff mist_falloff = MistFalloff::Quadratic;
+  // At most one of the two is set (the Python setters clear the other; both
+  // set is an error): only those pixels are traced, each with exactly the
+  // samples of the full render (the sampler hashes full-image coordinates).
+  std::optional<CropWindow> region;
+  std::optional<PixelRect> pixel_region;
 };
 
 struct RenderStats {
@@ -46,17 +80,32 @@ struct RenderStats {
   size_t bvh_bytes = 0;
   int samples_done = 0;
   bool time_limited = false;
+  bool cancelled = false;     // stopped by the progress callback with keep_partial
+  double build_seconds = 0.0; // packing, shell pieces and BVH of the RenderSession
   std::vector<std::string> warnings;  // packing and scene-proportion warnings, non-finite samples
 };
 
-// Linear float layers, row 0 at the top.
+// Linear float layers, row 0 at the top. The arrays hold the data window:
+// width x height pixels at (x_offset, y_offset) of a full_width x
+// full_height image (the whole image unless a region was rendered).
 struct Image {
   int width = 0, height = 0;
+  int x_offset = 0, y_offset = 0;
+  int full_width = 0, full_height = 0;  // 0: the same as width / height
   std::vector<float> color;     // RGBA
   std::vector<float> depth;     // ray distance of the first hit, +inf where nothing was hit
   std::vector<float> normal;    // world-space geometric normal of the first hit (XYZ)
-  std::vector<float> albedo;    // base colour of the first hit
+  std::vector<float> albedo;    // base colour of the first hit, averaged over the samples
   std::vector<int32_t> prim_id; // packed primitive index of the first hit, -1 for none
+  // The passes below follow Cycles: position and the indices come from each
+  // pixel's first sample (as depth, normal and prim_id), the others are
+  // averaged over its samples. Empty in an Image that did not render them.
+  std::vector<float> position;        // world position of the first hit (XYZ), 0 for none
+  std::vector<float> shading_normal;  // world shading normal of the first hit (the denoiser's), 0 for none
+  std::vector<float> emission;        // emitted radiance seen directly (RGB), exposure applied
+  std::vector<int32_t> object_index;  // the hit mesh's pass_index, 0 for none
+  std::vector<int32_t> material_index;  // the hit material's pass_index, 0 for none
+  std::vector<float> mist;            // Blender's mist: 0 near, 1 far and where nothing was hit
   RenderStats stats;
 };
 
@@ -64,12 +113,29 @@ struct Image {
 // with the finished fraction in [0, 1]. Returning false cancels.
 using ProgressCallback = std::function<bool(float fraction)>;
 
-struct Cancelled : std::runtime_error {
-  Cancelled() : std::runtime_error("render cancelled") {}
+// What a render reports to its caller, all on the caller's thread.
+struct RenderCallbacks {
+  // At least 4 times a second from the start of the build, with the
+  // finished fraction of the samples (0 while building) and the phase.
+  // Returning false cancels: the build stops within a second.
+  std::function<bool(float fraction, RenderPhase phase)> progress;
+  // With the samples finished so far (all layers, colour resolved by the
+  // per-pixel sample counts), at most every preview_interval seconds, after
+  // a whole sample pass (so every pixel has the same count); not after the
+  // last pass: the final image is the render's result.
+  std::function<void(const Image&)> preview;
+  double preview_interval = 2.0;
+  // A cancel during the sample passes returns the samples done
+  // (stats.cancelled) instead of throwing Cancelled; one during the build
+  // still throws.
+  bool keep_partial = false;
 };
 
 // Throws std::invalid_argument for bad settings, Cancelled when cancelled.
+// One RenderSession built and rendered once (render_session.h).
 Image render(const Scene& scene, const RenderSettings& settings, const DisplacementParams& displacement,
              const ProgressCallback& progress = {});
+Image render(const Scene& scene, const RenderSettings& settings, const DisplacementParams& displacement,
+             const RenderCallbacks& callbacks);
 
 }  // namespace sdf

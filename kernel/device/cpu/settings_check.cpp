@@ -4,6 +4,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "device/cpu/render_region.h"
 #include "scene/displacement_names.h"
 
 namespace sdf {
@@ -30,6 +31,11 @@ void check_render_settings(const RenderSettings& s) {
   check_range("max_edge", s.max_edge, 0.0f, 1e30f);
   check_range("time_limit", s.time_limit, 0.0, 1e9);
   check_range("ray_offset_scale", s.ray_offset_scale, 0.0f, 1e4f);
+  check_range("filter_width", s.filter_width, 0.01f, 16.0f);
+  check_range("exposure", s.exposure, -32.0f, 32.0f);
+  check_range("mist_start", s.mist_start, 0.0f, 1e30f);
+  check_range("mist_depth", s.mist_depth, 1e-30f, 1e30f);
+  if (s.region) check_crop_window(*s.region);  // its pixels depend on the size: render_rect()
 }
 
 void check_displacement(const DisplacementParams& d) {
