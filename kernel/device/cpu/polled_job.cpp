@@ -50,6 +50,10 @@ void run_polled(PollState& state, const RenderCallbacks& cb, const std::function
   }
   if (callback_error) std::rethrow_exception(callback_error);
   if (work_error) std::rethrow_exception(work_error);
+  // A preview the worker offered just before it ended is still served:
+  // with fast passes it may be the only one.
+  if (std::unique_ptr<Image> preview = state.take_preview(); preview && cb.preview && !state.monitor.cancelled())
+    cb.preview(*preview);
 }
 
 }  // namespace sdf

@@ -27,7 +27,8 @@ struct PollState {
 // about every 50 ms meanwhile. A false return from progress, or an exception
 // from either callback, sets state.monitor.cancel (the callbacks are not
 // called again). Afterwards rethrows the callbacks' exception, else the
-// work's (Cancelled from a cancelled build).
+// work's (Cancelled from a cancelled build). A preview still pending when
+// the work ends is served then.
 void run_polled(PollState& state, const RenderCallbacks& callbacks, const std::function<void()>& work);
 
 }  // namespace sdf
