@@ -153,6 +153,14 @@ const PyDisplacement& displacement_from(const py::object& obj, std::optional<PyD
 void init_scene(py::module_& m);
 void init_scene_objects(py::module_& m);
 void init_camera(py::module_& m);  // called by init_scene_objects
+
+// film.cpp: RenderSettings' filter, exposure and mist arguments (ValueError
+// for unknown names; ranges are checked with the other settings).
+extern const char* film_settings_doc;
+void apply_film_args(RenderSettings& s, const std::string& filter, float filter_width, float exposure,
+                     float mist_start, float mist_depth, const std::string& mist_falloff);
+void def_film_settings(py::class_<RenderSettings>& rs);
+std::string film_repr(const RenderSettings& s);
 void init_displacement(py::module_& m);
 void init_render(py::module_& m);
 void init_intersect(py::module_& m);

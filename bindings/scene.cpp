@@ -115,14 +115,19 @@ std::vector<int32_t> commit_materials(PyScene& s, const MaterialPlan& plan, size
 int add_mesh(PyScene& s, const ArrayArg& positions, const ArrayArg& indices, const OptArrayArg& uvs,
              const OptArrayArg& normals, const OptMatrixArg& transform, const MaterialArg& material,
              const OptArrayArg& material_ids, const MaterialListArg& materials, const std::string& name,
-             bool displaced) {
+             bool displaced, bool visible_camera, bool visible_shadow, bool holdout, int64_t pass_index) {
   s.check_not_busy("add_mesh");
+  check_range("pass_index", double(pass_index), 0.0, 16777216.0);
   auto pos = float_rows(positions.obj, "positions", 3);
   auto idx = index_rows(indices.obj, "indices", 3);
   const py::ssize_t n = pos.shape(0);
   Mesh mesh;
   mesh.name = name;
   mesh.displaced = displaced;
+  mesh.visible_camera = visible_camera;
+  mesh.visible_shadow = visible_shadow;
+  mesh.holdout = holdout;
+  mesh.pass_index = int(pass_index);
   mesh.positions = copy_rows<float3>(pos);
   mesh.indices.resize(size_t(idx.size()));
   if (!mesh.indices.empty()) std::memcpy(mesh.indices.data(), idx.data(), mesh.indices.size() * sizeof(uint32_t));
@@ -161,6 +166,81 @@ PyScene load(const std::string& path) {
     raise_os_error(path, e.what());
   }
   return s;
+}
+
+// The rotation argument of set_environment: a 3x3 proper rotation.
+void environment_rotation(const py::object& obj, Environment& env) {
+  py::array a = py::module_::import("numpy").attr("asarray")(obj, "float64");
+  if (a.ndim() != 2 || a.shape(0) != 3 || a.shape(1) != 3)
+    throw py::value_error("rotation: expected a 3x3 matrix, got shape " + repr_str(a.attr("shape")));
+  auto d = convert<double>(a, "rotation");
+  double r[3][3];
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) {
+      r[i][j] = d.at(i, j);
+      if (!std::isfinite(r[i][j])) throw py::value_error("rotation: matrix has non-finite entries");
+    }
+  // R R^T = I and det R = +1: the sampler maps directions back with R^T.
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) {
+      double dotp = r[i][0] * r[j][0] + r[i][1] * r[j][1] + r[i][2] * r[j][2];
+      if (std::fabs(dotp - (i == j ? 1.0 : 0.0)) > 1e-4)
+        throw py::value_error("rotation: not orthonormal (R @ R.T differs from the identity by " +
+                              std::to_string(std::fabs(dotp - (i == j ? 1.0 : 0.0))) + ")");
+    }
+  double det = r[0][0] * (r[1][1] * r[2][2] - r[1][2] * r[2][1]) - r[0][1] * (r[1][0] * r[2][2] - r[1][2] * r[2][0]) +
+               r[0][2] * (r[1][0] * r[2][1] - r[1][1] * r[2][0]);
+  if (det < 0.0) throw py::value_error("rotation: determinant is -1 (a reflection, not a rotation)");
+  env.has_rotation = true;
+  for (int i = 0; i < 9; ++i) env.rotation[i] = float(r[i / 3][i % 3]);
+}
+
+void set_environment(PyScene& s, const OptVec3Arg& color_arg, const OptPathArg& path_arg, float strength,
+                     const OptArrayArg& pixels_arg, const OptMatrixArg& rotation_arg) {
+  const py::object &color = color_arg.obj, &path = path_arg.obj, &pixels = pixels_arg.obj;
+  s.check_not_busy("set_environment");
+  if (color.is_none() && path.is_none() && pixels.is_none())
+    throw py::value_error("set_environment: give color, path, pixels or a combination");
+  if (!path.is_none() && !pixels.is_none()) throw py::value_error("set_environment: give path or pixels, not both");
+  check_range("strength", strength, 0.0, 1e30);
+  Environment env;
+  env.strength = strength;
+  env.color = color.is_none() ? make_f3(1.0f) : to_color(color, "color", 1e30f);
+  if (!rotation_arg.obj.is_none()) environment_rotation(rotation_arg.obj, env);
+  std::shared_ptr<const Texture> tex;
+  if (!path.is_none()) {
+    std::string p = py::str(py::module_::import("os").attr("fspath")(path)).cast<std::string>();
+    std::string ext = std::filesystem::path(p).extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(), ::tolower);
+    bool linear = ext == ".exr" || ext == ".hdr";
+    tex = texture_argument(path, "path", !linear);
+  } else if (!pixels.is_none()) {
+    py::array a = float_array(pixels, "pixels");
+    if (a.ndim() != 3 || (a.shape(2) != 3 && a.shape(2) != 4) || a.shape(0) < 1 || a.shape(1) < 1)
+      throw py::value_error("pixels: expected a float array of shape (H, W, 3) or (H, W, 4), got shape " +
+                            repr_str(a.attr("shape")));
+    auto t = std::make_shared<Texture>();
+    t->name = "environment pixels";
+    t->height = int(a.shape(0));
+    t->width = int(a.shape(1));
+    t->channels = int(a.shape(2));
+    const float* src = static_cast<const float*>(a.data());
+    t->pixels.assign(src, src + a.size());
+    for (float v : t->pixels)
+      if (!std::isfinite(v) || v < 0.0f)
+        throw py::value_error("pixels: values must be finite and >= 0 (linear radiance), found " + std::to_string(v));
+    tex = std::move(t);
+  }
+  if (tex) {
+    if (s.environment_texture < 0) {
+      s.scene.textures.emplace_back();
+      s.environment_texture = int(s.scene.textures.size()) - 1;
+    }
+    s.scene.textures[size_t(s.environment_texture)] = *tex;
+    env.texture = s.environment_texture;
+  }
+  s.scene.environment = env;
+  s.scene.has_environment = true;
 }
 
 }  // namespace
@@ -216,9 +296,11 @@ void init_scene(py::module_& m) {
       .def("add_mesh", &add_mesh, py::arg("positions"), py::arg("indices"), py::arg("uvs") = py::none(),
            py::arg("normals") = py::none(), py::arg("transform") = py::none(), py::arg("material") = py::none(),
            py::arg("material_ids") = py::none(), py::arg("materials") = py::none(), py::arg("name") = "",
-           py::arg("displaced") = true,
+           py::arg("displaced") = true, py::arg("visible_camera") = true, py::arg("visible_shadow") = true,
+           py::arg("holdout") = false, py::arg("pass_index") = 0,
            "add_mesh(positions, indices, uvs=None, normals=None, transform=None, material=None,\n"
-           "         material_ids=None, materials=None, name='', displaced=True) -> int\n\n"
+           "         material_ids=None, materials=None, name='', displaced=True, visible_camera=True,\n"
+           "         visible_shadow=True, holdout=False, pass_index=0) -> int\n\n"
            "Adds a triangle mesh and returns its index.\n\n"
            "positions: (N, 3) float32 vertex positions.\n"
            "indices: (M, 3) int32 or uint32 vertex indices, each in [0, N-1].\n"
@@ -231,7 +313,17 @@ void init_scene(py::module_& m) {
            "materials, material_ids: a list of Materials and an (M,) int32 array of indices into it, one per\n"
            "    triangle (material_ids may be left out when the list has one entry).\n"
            "name: a label.\n"
-           "displaced: False renders the mesh as plain triangles (a floor, say) even in sdf mode.\n\n"
+           "displaced: False renders the mesh as plain triangles (a floor, say) even in sdf mode.\n"
+           "visible_camera: False: camera rays pass through the mesh (it still shows in reflections,\n"
+           "    casts shadows and emits light), as Blender's Ray Visibility > Camera.\n"
+           "visible_shadow: False: the mesh casts no shadow (shadow rays pass through it).\n"
+           "holdout: True: the mesh is a hole in the film where the camera sees it directly: radiance 0\n"
+           "    and alpha 0 there (Blender's holdout; the alpha shows with\n"
+           "    RenderSettings(transparent_background=True), which is what gives alpha at all: without\n"
+           "    it alpha is 1 everywhere and the hole is black). Reflections and shadows see it as a\n"
+           "    normal mesh.\n"
+           "pass_index: the value of the object index pass (Image.object_index) where the mesh is seen,\n"
+           "    in [0, 2**24] (Blender's object pass_index; 0 is also the value where nothing was hit).\n\n"
            "The arrays are copied into the scene. float32 / int32 / uint32 C-contiguous arrays are read\n"
            "in place (no intermediate copy); other numeric dtypes or layouts are converted first.\n"
            "Raises TypeError for non-numeric arrays (or float indices), ValueError for wrong shapes or\n"
@@ -258,38 +350,26 @@ void init_scene(py::module_& m) {
                                return out;
                              },
                              "The lights, as a new list of copies.")
-      .def("set_environment",
-           [](PyScene& s, const OptVec3Arg& color_arg, const OptPathArg& path_arg, float strength) {
-             const py::object &color = color_arg.obj, &path = path_arg.obj;
-             s.check_not_busy("set_environment");
-             if (color.is_none() && path.is_none())
-               throw py::value_error("set_environment: give color, path or both");
-             check_range("strength", strength, 0.0, 1e30);
-             Environment env;
-             env.strength = strength;
-             env.color = color.is_none() ? make_f3(1.0f) : to_color(color, "color", 1e30f);
-             if (!path.is_none()) {
-               std::string p = py::str(py::module_::import("os").attr("fspath")(path)).cast<std::string>();
-               std::string ext = std::filesystem::path(p).extension().string();
-               std::transform(ext.begin(), ext.end(), ext.begin(), ::tolower);
-               bool linear = ext == ".exr" || ext == ".hdr";
-               auto tex = texture_argument(path, "path", !linear);
-               if (s.environment_texture < 0) {
-                 s.scene.textures.emplace_back();
-                 s.environment_texture = int(s.scene.textures.size()) - 1;
-               }
-               s.scene.textures[size_t(s.environment_texture)] = *tex;
-               env.texture = s.environment_texture;
-             }
-             s.scene.environment = env;
-             s.scene.has_environment = true;
-           },
-           py::arg("color") = py::none(), py::arg("path") = py::none(), py::arg("strength") = 1.0f,
-           "set_environment(color=None, path=None, strength=1.0)\n\n"
+      .def("set_environment", &set_environment, py::arg("color") = py::none(), py::arg("path") = py::none(),
+           py::arg("strength") = 1.0f, py::arg("pixels") = py::none(), py::arg("rotation") = py::none(),
+           "set_environment(color=None, path=None, strength=1.0, pixels=None, rotation=None)\n\n"
            "The light from infinitely far away (what rays that leave the scene see).\n"
-           "color: linear RGB radiance (>= 0); with a path it multiplies the map (default (1, 1, 1)).\n"
+           "color: linear RGB radiance (>= 0); with a map it multiplies the map (default (1, 1, 1)).\n"
            "path: an equirectangular image file; .exr / .hdr are linear, other formats sRGB-encoded.\n"
            "strength: multiplier (>= 0).\n"
+           "pixels: instead of path, an equirectangular map as an (H, W, 3) or (H, W, 4) float array of\n"
+           "    linear radiance, row 0 at the TOP (the zenith; Blender's Image.pixels are bottom row first:\n"
+           "    flip them); alpha is ignored. Copied.\n"
+           "rotation: None, or a 3x3 rotation matrix R (orthonormal, det +1) taking world directions to\n"
+           "    the map's frame: the map is looked up at R @ d for a world direction d. The map's own\n"
+           "    convention is Y up: direction (x, y, z) is at u = 0.5 + atan2(x, -z) / (2 pi) (u = 0 the\n"
+           "    left column), v = acos(y) / pi (v = 0 the top row).\n"
+           "    Blender's world (Z up; Cycles' Environment Texture, equirectangular: u = 0.5 -\n"
+           "    atan2(y, x) / (2 pi), v = 0.5 + atan2(z, hypot(x, y)) / pi with v = 1 the top row, so +X\n"
+           "    is the centre column and +Y a quarter to the left of it) maps with\n"
+           "        R = [[0, -1, 0], [0, 0, 1], [-1, 0, 0]]   (map (x, y, z) = (-y_b, z_b, -x_b))\n"
+           "    and the image's rows flipped to top-first. (A Mapping node's Z rotation by a before the\n"
+           "    texture is R @ Rz(-a).)\n"
            "A scene with an environment gets no default sky. Black: set_environment(color=(0, 0, 0)).")
       .def("set_camera",
            [](PyScene& s, const CameraArg& camera_arg) {

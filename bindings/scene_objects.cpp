@@ -116,9 +116,11 @@ void init_scene_objects(py::module_& m) {
   py::class_<PyMaterial>(m, "Material",
                          "A physically based surface (glTF metallic-roughness). Immutable; colours are linear RGB.")
       .def(py::init([](const Vec3Arg& base_color, float roughness, float metallic, const Vec3Arg& emission,
-                       const TextureArg& texture, const std::string& name) {
+                       const TextureArg& texture, const std::string& name, int64_t pass_index) {
              PyMaterial pm;
              pm.material.name = name;
+             check_range("pass_index", double(pass_index), 0.0, 16777216.0);
+             pm.material.pass_index = int(pass_index);
              pm.material.base_color = to_color(base_color.obj, "base_color", 1.0f);
              check_range("roughness", roughness, 0.0, 1.0);
              check_range("metallic", metallic, 0.0, 1.0);
@@ -131,9 +133,9 @@ void init_scene_objects(py::module_& m) {
            }),
            py::arg("base_color") = py::make_tuple(0.8, 0.8, 0.8), py::arg("roughness") = 0.5f,
            py::arg("metallic") = 0.0f, py::arg("emission") = py::make_tuple(0.0, 0.0, 0.0),
-           py::arg("base_color_texture") = py::none(), py::arg("name") = "",
+           py::arg("base_color_texture") = py::none(), py::arg("name") = "", py::arg("pass_index") = 0,
            "Material(base_color=(0.8, 0.8, 0.8), roughness=0.5, metallic=0.0, emission=(0, 0, 0),\n"
-           "         base_color_texture=None, name='')\n\n"
+           "         base_color_texture=None, name='', pass_index=0)\n\n"
            "base_color: linear RGB albedo, each in [0, 1].\n"
            "roughness: perceptual roughness in [0, 1].\n"
            "metallic: in [0, 1].\n"
@@ -143,8 +145,13 @@ void init_scene_objects(py::module_& m) {
            "    sRGB-encoded, float arrays linear. It multiplies base_color and is looked up at each\n"
            "    triangle's centroid UV (glTF convention: v = 0 is the top row; Blender callers pass 1 - v).\n"
            "    The pixels are copied when the Material is made.\n"
-           "name: a label.")
+           "name: a label.\n"
+           "pass_index: the value of the material index pass (Image.material_index) where this material\n"
+           "    is seen, in [0, 2**24] (Blender's material pass_index); 0 is also the value where nothing\n"
+           "    was hit.")
       .def_property_readonly("name", [](const PyMaterial& p) { return p.material.name; }, "The label given when made.")
+      .def_property_readonly("pass_index", [](const PyMaterial& p) { return p.material.pass_index; },
+                             "The material index pass's value for this material.")
       .def_property_readonly("base_color", [](const PyMaterial& p) { return tup(p.material.base_color); },
                              "Linear RGB base colour.")
       .def_property_readonly("roughness", [](const PyMaterial& p) { return nice(p.material.roughness); }, "Perceptual roughness in [0, 1].")
@@ -283,101 +290,7 @@ void init_scene_objects(py::module_& m) {
       .def_property_readonly("u_axis", [](const PyLight& l) { return tup(l.light.u_axis); }, "First half-extent vector of the rectangle.")
       .def_property_readonly("v_axis", [](const PyLight& l) { return tup(l.light.v_axis); }, "Second half-extent vector of the rectangle.");
 
-  // --- Camera ---
-  auto make_camera = [](float3 position, float3 look_at, float3 up, float fov, float shift_x, float shift_y,
-                        float clip_near, float clip_far) {
-    check_range("fov_y_deg", fov, 1e-3, 179.0);
-    check_range("clip_near", clip_near, 0.0, 1e30);
-    check_range("clip_far", clip_far, clip_near, std::numeric_limits<float>::infinity());
-    check_range("shift_x", shift_x, -10.0, 10.0);
-    check_range("shift_y", shift_y, -10.0, 10.0);
-    float3 f = look_at - position;
-    if (!(length(f) > 1e-20f)) throw py::value_error("look_at: must differ from position");
-    if (!(length(cross(normalize(f), normalize(up))) > 1e-6f))
-      throw py::value_error("up: must not be parallel to the viewing direction (look_at - position)");
-    Camera c;
-    c.position = position;
-    c.look_at = look_at;
-    c.up = up;
-    c.fov_y_deg = fov;
-    c.shift_x = shift_x;
-    c.shift_y = shift_y;
-    c.clip_near = clip_near;
-    c.clip_far = std::isinf(clip_far) ? SDF_FLT_MAX : clip_far;
-    return c;
-  };
-  py::class_<Camera>(m, "Camera",
-                     "A pinhole perspective camera. Immutable. The vertical field of view is fixed; the\n"
-                     "horizontal one follows the image aspect ratio. Y is up in glTF and the loader; Blender\n"
-                     "callers pass their Z-up explicitly (up=(0, 0, 1)) or use Camera.from_matrix.")
-      .def(py::init([make_camera](const Vec3Arg& position, const Vec3Arg& look_at, const Vec3Arg& up, float fov,
-                                  float shift_x, float shift_y, float clip_near, float clip_far) {
-             return make_camera(to_float3(position.obj, "position"), to_float3(look_at.obj, "look_at"),
-                                to_direction(up.obj, "up"), fov, shift_x, shift_y, clip_near, clip_far);
-           }),
-           py::arg("position"), py::arg("look_at"), py::arg("up") = py::make_tuple(0.0, 1.0, 0.0),
-           py::arg("fov_y_deg") = 40.0f, py::arg("shift_x") = 0.0f, py::arg("shift_y") = 0.0f,
-           py::arg("clip_near") = 1e-4f, py::arg("clip_far") = std::numeric_limits<float>::infinity(),
-           "Camera(position, look_at, up=(0, 1, 0), fov_y_deg=40.0, shift_x=0.0, shift_y=0.0,\n"
-           "       clip_near=1e-4, clip_far=inf)\n\n"
-           "position, look_at: world-space eye and target points (different).\n"
-           "up: the world direction that appears upwards (not parallel to look_at - position).\n"
-           "fov_y_deg: vertical field of view in degrees, in [0.001, 179].\n"
-           "shift_x, shift_y: lens shift in units of the image height, in [-10, 10].\n"
-           "clip_near, clip_far: ray distance range, 0 <= clip_near <= clip_far.")
-      .def_static("from_matrix",
-                  [make_camera](const MatrixArg& matrix, float fov, float shift_x, float shift_y, float clip_near,
-                                float clip_far) {
-                    Matrix4 mm = to_matrix4(matrix.obj, "matrix");
-                    if (mm.m[3][0] != 0.0f || mm.m[3][1] != 0.0f || mm.m[3][2] != 0.0f || mm.m[3][3] != 1.0f)
-                      throw py::value_error("matrix: the last row must be (0, 0, 0, 1)");
-                    float3 pos = make_f3(mm.m[0][3], mm.m[1][3], mm.m[2][3]);
-                    float3 y = make_f3(mm.m[0][1], mm.m[1][1], mm.m[2][1]);
-                    float3 z = make_f3(mm.m[0][2], mm.m[1][2], mm.m[2][2]);
-                    if (!(length(z) > 1e-20f) || !(length(y) > 1e-20f))
-                      throw py::value_error("matrix: the rotation part is singular");
-                    return make_camera(pos, pos - normalize(z), normalize(y), fov, shift_x, shift_y, clip_near,
-                                       clip_far);
-                  },
-                  py::arg("matrix"), py::arg("fov_y_deg") = 40.0f, py::arg("shift_x") = 0.0f,
-                  py::arg("shift_y") = 0.0f, py::arg("clip_near") = 1e-4f,
-                  py::arg("clip_far") = std::numeric_limits<float>::infinity(),
-                  "Camera.from_matrix(matrix, fov_y_deg=40.0, ...) -> Camera\n\n"
-                  "matrix: 4x4 camera-to-world matrix, row-major, applied to column vectors (numpy\n"
-                  "    M @ [x, y, z, 1]; Blender's numpy.array(camera.matrix_world)). The camera looks down\n"
-                  "    its local -Z axis with local +Y up (glTF and Blender convention); scale is ignored.\n"
-                  "fov_y_deg, shift_x, shift_y, clip_near, clip_far: as for Camera().")
-      .def("matrix",
-           [](const Camera& c) {
-             float3 f = normalize(c.look_at - c.position);
-             float3 r = normalize(cross(f, c.up));
-             float3 u = cross(r, f);
-             py::array_t<double> a({4, 4});
-             auto w = a.mutable_unchecked<2>();
-             float3 cols[4] = {r, u, -f, c.position};
-             for (int j = 0; j < 4; ++j) {
-               w(0, j) = cols[j].x;
-               w(1, j) = cols[j].y;
-               w(2, j) = cols[j].z;
-               w(3, j) = j == 3 ? 1.0 : 0.0;
-             }
-             return a;
-           },
-           "The 4x4 camera-to-world matrix (float64; looks down -Z, +Y up), as from_matrix takes it.")
-      .def_property_readonly("position", [](const Camera& c) { return tup(c.position); }, "World-space eye position.")
-      .def_property_readonly("look_at", [](const Camera& c) { return tup(c.look_at); }, "World-space target point.")
-      .def_property_readonly("up", [](const Camera& c) { return tup(c.up); }, "World direction that appears upwards (unit).")
-      .def_property_readonly("fov_y_deg", [](const Camera& c) { return nice(c.fov_y_deg); }, "Vertical field of view in degrees.")
-      .def_property_readonly("shift_x", [](const Camera& c) { return nice(c.shift_x); }, "Horizontal lens shift in units of the image height.")
-      .def_property_readonly("shift_y", [](const Camera& c) { return nice(c.shift_y); }, "Vertical lens shift in units of the image height.")
-      .def_property_readonly("clip_near", [](const Camera& c) { return nice(c.clip_near); }, "Nearest ray distance.")
-      .def_property_readonly("clip_far", [](const Camera& c) {
-        return c.clip_far >= SDF_FLT_MAX ? std::numeric_limits<double>::infinity() : nice(c.clip_far);
-      }, "Farthest ray distance (inf: none).")
-      .def("__repr__", [](const Camera& c) {
-        return py::str("Camera(position={}, look_at={}, up={}, fov_y_deg={})")
-            .format(tup(c.position), tup(c.look_at), tup(c.up), nice(c.fov_y_deg));
-      });
+  init_camera(m);  // scene_camera.cpp
 }
 
 }  // namespace sdf::python

@@ -38,6 +38,13 @@
 // emitter they aim at. Rays carry the pixel cone: width + spread * t at each
 // hit, the spread unchanged (no curvature term).
 //
+// Visibility. Camera rays carry SDF_PRIM_HIDDEN_CAMERA and shadow rays
+// SDF_PRIM_NO_SHADOW in Ray::skip_flags (only when some prim has the flag:
+// kd.visibility_flags), and the tracer passes through prims with that flag;
+// bounce rays see every prim. A camera ray that hits a SDF_PRIM_HOLDOUT prim
+// ends there with radiance 0 and alpha 0 (its primary passes are written);
+// bounce rays shade holdout prims as any other.
+//
 // Emission is two-sided for prims (prim_emission is radiance on both faces,
 // glTF materials being usually double-sided for lights) and one-sided for area
 // lights. Output radiance is forced finite: a NaN or Inf sample becomes 0.
@@ -54,17 +61,28 @@
 #define SDF_RR_START_BOUNCE 3
 #define SDF_RR_MAX_SURVIVAL 0.95f
 // Random dimensions: 2 for the pixel jitter, then a fixed block per vertex.
+// The lens's 2 sit far beyond the last vertex's block (64 bounces use dims
+// below 600), so a thin lens leaves every other dimension's numbers as they are.
 #define SDF_RNG_DIM_PIXEL 0u
 #define SDF_RNG_DIM_VERTEX 2u
 #define SDF_RNG_DIMS_PER_VERTEX 8u
+#define SDF_RNG_DIM_LENS 0x10000u
 
+// One sample's radiance and its primary-hit passes. "none": the camera ray
+// hit nothing. Radiance and emission are scaled by the film's exposure.
 struct PathSample {
-  float3 radiance;  // this sample's estimate of the pixel's radiance
-  float alpha;      // 1 where the camera ray hit a surface, 0 where it saw the background
-  float depth;      // ray distance of the primary hit, +inf for none
-  float3 normal;    // geometric normal of the primary hit, facing the camera; 0 for none
-  float3 albedo;    // base colour of the primary hit; 0 for none
-  int32_t prim;     // primitive index of the primary hit, -1 for none
+  float3 radiance;        // this sample's estimate of the pixel's radiance
+  float alpha;            // 1 where the camera ray hit a surface, 0 where it saw the background or a holdout
+  float depth;            // ray distance of the primary hit, +inf for none
+  float3 normal;          // geometric normal of the primary hit, facing the camera; 0 for none
+  float3 albedo;          // base colour of the primary hit; 0 for none
+  int32_t prim;           // primitive index of the primary hit, -1 for none
+  float3 position;        // world position of the primary hit; 0 for none
+  float3 shading_normal;  // world shading normal there (the denoiser's normal), facing the camera; 0 for none
+  float3 emission;        // emitted radiance the camera ray sees directly (prims, area lights; not the environment)
+  int32_t object_index;   // the host's pass index of the hit prim's object; 0 for none
+  int32_t material_index; // the host's pass index of its material; 0 for none
+  float mist;             // film_mist of the camera distance of the hit; 1 for none
 };
 
 SDF_DEVICE bool is_finite3(float3 v) {
@@ -117,12 +135,29 @@ SDF_DEVICE float3 sample_direct(const SDF_GLOBAL KernelData& kd, const Tracer& t
   float tmax = ls.dist < SDF_FLT_MAX ? ls.dist * (1.0f - 1e-4f) - eps : SDF_FLT_MAX;
   if (!(tmax > 0.0f)) return make_f3(0.0f);
   Ray shadow = make_ray(p + ng * eps, ls.wi, 0.0f, tmax);
+  shadow.skip_flags = kd.visibility_flags & SDF_PRIM_NO_SHADOW;
   shadow.cone_width = cone.cone_width;
   shadow.cone_spread = cone.cone_spread;
   if (tracer.occluded(shadow)) return make_f3(0.0f);
   float p_select = 1.0f / float(n);
   float w = ls.nee_only ? 1.0f : power_heuristic(p_select * ls.pdf, bsdf_pdf(bp, ns, wo, ls.wi));
   return f * ls.weight * (w / p_select);
+}
+
+// The primary hit's position, shading normal, index and mist passes.
+SDF_DEVICE void write_primary_passes(const SDF_GLOBAL KernelData& kd, float3 p, float3 ns, uint32_t prim,
+                                     SDF_PRIVATE PathSample& out) {
+  out.position = p;
+  out.shading_normal = ns;
+  if (kd.pass_indices != 0) {
+    out.object_index = kd.pass_indices[2u * prim];
+    out.material_index = kd.pass_indices[2u * prim + 1u];
+  }
+  // Blender's mist distance: along the view axis for an orthographic camera,
+  // from the camera's centre otherwise (not from the lens point of a thin lens).
+  float3 to = p - cam_position(kd.camera);
+  float d = kd.camera.projection == SDF_CAMERA_ORTHOGRAPHIC ? dot(to, cam_forward(kd.camera)) : length(to);
+  out.mist = film_mist(kd.film, d);
 }
 
 template <class Tracer>
@@ -135,11 +170,24 @@ SDF_DEVICE PathSample integrate_sample(const SDF_GLOBAL KernelData& kd, const Tr
   out.normal = make_f3(0.0f);
   out.albedo = make_f3(0.0f);
   out.prim = -1;
+  out.position = make_f3(0.0f);
+  out.shading_normal = make_f3(0.0f);
+  out.emission = make_f3(0.0f);
+  out.object_index = 0;
+  out.material_index = 0;
+  out.mist = 1.0f;
 
   RngState rng = rng_init(uint32_t(py) * uint32_t(kd.width) + uint32_t(px), uint32_t(sample_index), kd.seed);
   rng_seek(rng, SDF_RNG_DIM_PIXEL);
-  float2 jitter = rng_next_float2(rng);
-  Ray ray = camera_generate_ray(kd.camera, px, py, kd.width, kd.height, jitter);
+  float2 jitter = film_filter_jitter(kd.film, rng_next_float2(rng));
+  float2 lens = make_f2(0.5f, 0.5f);
+  if (kd.camera.aperture_radius > 0.0f) {
+    rng_seek(rng, SDF_RNG_DIM_LENS);
+    lens = rng_next_float2(rng);
+  }
+  Ray ray = camera_generate_ray(kd.camera, px, py, kd.width, kd.height, jitter, lens);
+  ray.skip_flags = kd.visibility_flags & SDF_PRIM_HIDDEN_CAMERA;
+  float exposure = film_exposure_scale(kd.film);
 
   float3 radiance = make_f3(0.0f);
   float3 beta = make_f3(1.0f);  // path throughput
@@ -157,7 +205,11 @@ SDF_DEVICE PathSample integrate_sample(const SDF_GLOBAL KernelData& kd, const Tr
     if (found && (!(hit.t >= 0.0f && hit.t <= SDF_FLT_MAX) || hit.prim >= kd.prim_count))
       break;  // a broken hit (NaN distance, bad index): end the path rather than read garbage
     float t_end = found ? hit.t : ray.tmax;
-    if (kd.light_count > 0u) radiance += beta * area_lights_along(kd, ray, t_end, prev_pdf, p_select);
+    if (kd.light_count > 0u) {
+      float3 seen = area_lights_along(kd, ray, t_end, prev_pdf, p_select);
+      radiance += beta * seen;
+      if (s == 0) out.emission = seen;
+    }
 
     if (!found) {
       float w = prev_pdf > 0.0f ? power_heuristic(prev_pdf, p_select * env_pdf(kd.env, ray.dir)) : 1.0f;
@@ -174,15 +226,24 @@ SDF_DEVICE PathSample integrate_sample(const SDF_GLOBAL KernelData& kd, const Tr
     if (!(dot(ns, wo) > 0.0f) || !(fabsf(dot(ns, ns) - 1.0f) < 1e-2f)) ns = ng;
     BsdfParams bp = make_bsdf_params(prim_base_color(prim), prim_roughness(prim), prim_metallic(prim));
 
+    float3 le = prim_emission(prim);
     if (s == 0) {
       out.alpha = 1.0f;
       out.depth = hit.t;
       out.normal = ng;
       out.albedo = bp.base_color;
       out.prim = int32_t(hit.prim);
+      write_primary_passes(kd, p, ns, hit.prim, out);
+      if ((prim.flags & kd.visibility_flags & SDF_PRIM_HOLDOUT) != 0u) {
+        // A hole in the film: nothing of this path reaches the pixel.
+        out.alpha = 0.0f;
+        out.emission = make_f3(0.0f);
+        radiance = make_f3(0.0f);
+        break;
+      }
+      out.emission += le;
     }
 
-    float3 le = prim_emission(prim);
     if (max_component(le) > 0.0f) {
       float w = prev_pdf > 0.0f
                     ? power_heuristic(prev_pdf, p_select * emitter_pdf(kd.emitters, prim, hit.t, ray.dir))
@@ -218,6 +279,7 @@ SDF_DEVICE PathSample integrate_sample(const SDF_GLOBAL KernelData& kd, const Tr
     ray.cone_spread = cone.cone_spread;
   }
 
-  out.radiance = is_finite3(radiance) ? radiance : make_f3(0.0f);
+  out.radiance = is_finite3(radiance) ? radiance * exposure : make_f3(0.0f);
+  out.emission = is_finite3(out.emission) ? out.emission * exposure : make_f3(0.0f);
   return out;
 }

@@ -7,6 +7,7 @@
 // kernels by value or by reference; it must not outlive the arrays.
 #pragma once
 #include "camera.h"
+#include "film.h"
 #include "lights.h"
 #include "primitive.h"
 
@@ -26,6 +27,14 @@ struct KernelData {
   KernelEnvironment env;
 
   KernelCamera camera;
+  KernelFilm film;
+
+  // Per prim: the host's object and material pass indices (2 int32 per prim,
+  // object first) for the index passes; null: 0 for every prim.
+  const SDF_GLOBAL int32_t* pass_indices;
+  // The union of every prim's visibility flags (SDF_PRIM_HIDDEN_CAMERA |
+  // NO_SHADOW | HOLDOUT): 0 lets the integrator skip the checks.
+  uint32_t visibility_flags;
 
   int32_t bounces;        // max path segments after the primary hit (0: emission and background only)
   int32_t width, height;  // image size in pixels (the camera's aspect follows it)

@@ -245,7 +245,8 @@ SDF_DEVICE float emitter_pdf(const SDF_GLOBAL KernelEmitters& e, const SDF_GLOBA
 
 // --- environment -------------------------------------------------------------------
 
-// Equirectangular, Y up: direction (x, y, z) <-> u = 0.5 + atan2(x, -z) / (2 pi),
+// Equirectangular, Y up, in the map's frame (world directions are turned
+// into it by KernelEnvironment::rotation first): direction (x, y, z) <-> u = 0.5 + atan2(x, -z) / (2 pi),
 // v = acos(y) / pi; v = 0 is the top row (+y, the zenith) and u = 0.5 the
 // centre column, looking down -z; u grows towards +x. Texels are looked up
 // nearest (piecewise constant, like the sampling density, so the importance
@@ -259,7 +260,25 @@ struct KernelEnvironment {
   int32_t width, height;
   float inv_mean_weight;  // 1 / mean texel weight: pdf in (u, v) = weight * inv_mean_weight
   int32_t sampled;        // 1: NEE samples the map. 0 (constant colour, black map): BSDF rays only
+  // World to map directions, row-major 3x3 rotation (d_map = R d_world), so
+  // a map of any convention (Blender's Z-up one, a turned sky) can be used.
+  float rotation[9];
+  int32_t rotated;  // 0: the identity (rotation unread)
 };
+
+// World direction to the map's frame, and back (R is orthonormal: R^-1 = R^T).
+SDF_DEVICE float3 env_to_map(const SDF_GLOBAL KernelEnvironment& env, float3 d) {
+  if (env.rotated == 0) return d;
+  const SDF_GLOBAL float* r = env.rotation;
+  return make_f3(r[0] * d.x + r[1] * d.y + r[2] * d.z, r[3] * d.x + r[4] * d.y + r[5] * d.z,
+                 r[6] * d.x + r[7] * d.y + r[8] * d.z);
+}
+SDF_DEVICE float3 env_from_map(const SDF_GLOBAL KernelEnvironment& env, float3 d) {
+  if (env.rotated == 0) return d;
+  const SDF_GLOBAL float* r = env.rotation;
+  return make_f3(r[0] * d.x + r[3] * d.y + r[6] * d.z, r[1] * d.x + r[4] * d.y + r[7] * d.z,
+                 r[2] * d.x + r[5] * d.y + r[8] * d.z);
+}
 
 SDF_DEVICE float2 env_direction_to_uv(float3 d) {
   float u = 0.5f + atan2f(d.x, -d.z) * (0.5f * SDF_INV_PI);
@@ -291,7 +310,7 @@ SDF_DEVICE float env_texel_weight(const SDF_GLOBAL float* pixels, int32_t width,
 
 SDF_DEVICE float3 env_eval(const SDF_GLOBAL KernelEnvironment& env, float3 dir) {
   if (env.pixels == 0) return f3_load(env.color) * env.strength;
-  int32_t i = env_texel_index(env, env_direction_to_uv(dir));
+  int32_t i = env_texel_index(env, env_direction_to_uv(env_to_map(env, dir)));
   return f3_load(env.pixels + 3 * i) * env.strength;
 }
 
@@ -306,6 +325,7 @@ SDF_DEVICE float env_texel_pdf(const SDF_GLOBAL KernelEnvironment& env, int32_t 
 // Solid-angle pdf of env_sample, for MIS at BSDF rays that escape.
 SDF_DEVICE float env_pdf(const SDF_GLOBAL KernelEnvironment& env, float3 dir) {
   if (env.sampled == 0 || env.pixels == 0) return 0.0f;
+  dir = env_to_map(env, dir);
   int32_t i = env_texel_index(env, env_direction_to_uv(dir));
   return env_texel_pdf(env, i,
                        sqrtf(dir.x * dir.x + dir.z * dir.z));  // not sqrt(1 - y^2): cancels near the poles
@@ -321,7 +341,7 @@ SDF_DEVICE bool env_sample(const SDF_GLOBAL KernelEnvironment& env, float2 u, SD
   uint32_t y = sample_cdf(env.marginal, uint32_t(env.height), u.y, ry);
   uint32_t x = sample_cdf(env.conditional + y * uint32_t(env.width + 1), uint32_t(env.width), u.x, rx);
   float2 uv = make_f2((float(x) + rx) / float(env.width), (float(y) + ry) / float(env.height));
-  ls.wi = env_uv_to_direction(uv);
+  ls.wi = env_from_map(env, env_uv_to_direction(uv));
   int32_t index = int32_t(y) * env.width + int32_t(x);
   ls.pdf = env_texel_pdf(env, index, sinf(SDF_PI * uv.y));
   if (!(ls.pdf > 0.0f)) return false;

@@ -99,6 +99,7 @@ struct Ray {
   float tmax;
   float cone_width;   // footprint width at the origin (world units)
   float cone_spread;  // footprint growth per unit distance (radians)
+  uint32_t skip_flags;  // prims with any of these SDF_PRIM_* flags are invisible to this ray (0: none)
 };
 
 SDF_DEVICE Ray make_ray(float3 origin, float3 dir, float tmin, float tmax) {
@@ -109,6 +110,7 @@ SDF_DEVICE Ray make_ray(float3 origin, float3 dir, float tmin, float tmax) {
   r.tmax = tmax;
   r.cone_width = 0.0f;
   r.cone_spread = 0.0f;
+  r.skip_flags = 0u;
   return r;
 }
 

@@ -7,6 +7,11 @@
 // Flags in PackedPrimitive::flags.
 #define SDF_PRIM_HAS_NORMALS 1u  // n0..n2 hold vertex normals (smooth shading)
 #define SDF_PRIM_DISPLACED 2u    // marched with the displacement; else a plain triangle
+// Ray visibility (zero: visible to every ray, the default). A tracer skips a
+// prim whose flags share a bit with the ray's Ray::skip_flags.
+#define SDF_PRIM_HIDDEN_CAMERA 4u  // camera rays pass through it
+#define SDF_PRIM_NO_SHADOW 8u      // shadow rays pass through it (it casts no shadow)
+#define SDF_PRIM_HOLDOUT 16u       // camera rays that hit it see nothing: radiance 0, alpha 0
 
 struct PackedPrimitive {
   float v0[3], v1[3], v2[3];  // world-space vertex positions

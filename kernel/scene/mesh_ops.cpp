@@ -25,6 +25,10 @@ Mesh copy_vertices(const Mesh& mesh) {
   Mesh out;
   out.name = mesh.name;
   out.displaced = mesh.displaced;
+  out.visible_camera = mesh.visible_camera;
+  out.visible_shadow = mesh.visible_shadow;
+  out.holdout = mesh.holdout;
+  out.pass_index = mesh.pass_index;
   out.positions = mesh.positions;
   if (mesh.normals.size() == mesh.positions.size()) out.normals = mesh.normals;
   if (mesh.uvs.size() == mesh.positions.size()) out.uvs = mesh.uvs;

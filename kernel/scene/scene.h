@@ -28,6 +28,7 @@ struct Material {
   int base_color_texture = -1;          // index into Scene::textures; RGB(A) multiplied into base_color
   int metallic_roughness_texture = -1;  // glTF convention: G = roughness, B = metallic
   int emissive_texture = -1;
+  int pass_index = 0;  // the material index pass's value for this material (Blender's pass_index), >= 0
 };
 
 // A triangle mesh already transformed to world space.
@@ -39,6 +40,11 @@ struct Mesh {
   std::vector<uint32_t> indices;      // 3 per triangle
   std::vector<int32_t> material_ids;  // empty (material 0 / default), or one per triangle
   bool displaced = true;              // false: rendered as plain triangles in sdf mode
+  // Ray visibility (Blender's object visibility): camera rays pass through a
+  // mesh not visible to the camera, shadow rays through one that casts no
+  // shadow; a holdout mesh is a hole in the film (radiance 0, alpha 0).
+  bool visible_camera = true, visible_shadow = true, holdout = false;
+  int pass_index = 0;  // the object index pass's value for this mesh (Blender's object pass_index), >= 0
   size_t triangle_count() const { return indices.size() / 3; }
 };
 
@@ -59,19 +65,33 @@ struct Light {
   float3 v_axis = make_f3(0.0f, 0.0f, 1.0f);
 };
 
+enum class Projection { Perspective, Orthographic, Equirectangular };
+
 struct Camera {
   float3 position = make_f3(0.0f, 0.0f, 5.0f);
   float3 look_at = make_f3(0.0f);
   float3 up = make_f3(0.0f, 1.0f, 0.0f);
-  float fov_y_deg = 40.0f;
+  float fov_y_deg = 40.0f;               // perspective only
   float shift_x = 0.0f, shift_y = 0.0f;  // lens shift in units of the image height
   float clip_near = 1e-4f, clip_far = SDF_FLT_MAX;
+  Projection projection = Projection::Perspective;
+  float ortho_scale = 6.0f;  // orthographic: full width of the view in world units (> 0)
+  // Thin-lens depth of field (perspective and orthographic); radius 0 is a pinhole.
+  float aperture_radius = 0.0f;  // world units, >= 0
+  float focus_distance = 10.0f;  // along the viewing direction, > 0
+  int aperture_blades = 0;       // 0: round; >= 3: a regular polygon
+  float aperture_rotation = 0.0f;  // radians
+  float aperture_ratio = 1.0f;     // anamorphic: > 1 narrows the aperture horizontally (Cycles)
 };
 
 struct Environment {
   float3 color = make_f3(0.0f);
   float strength = 1.0f;
   int texture = -1;  // equirectangular map, index into Scene::textures
+  // World to map directions (row-major 3x3 rotation, d_map = R d_world), for
+  // maps in another convention than the kernel's Y-up one (lights.h).
+  bool has_rotation = false;
+  float rotation[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
 };
 
 struct Bounds {

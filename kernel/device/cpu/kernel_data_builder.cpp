@@ -3,6 +3,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <sstream>
+#include <stdexcept>
 
 namespace sdf {
 namespace {
@@ -31,10 +33,54 @@ void normalise_cdf(const double* acc, size_t n, float* cdf) {
 
 }  // namespace
 
+void check_camera(const Camera& c) {
+  auto fail = [](const char* field, double value, const char* range) {
+    std::ostringstream msg;
+    msg << "camera " << field << " = " << value << " is out of range " << range;
+    throw std::invalid_argument(msg.str());
+  };
+  if (c.projection == Projection::Orthographic && !(c.ortho_scale > 0.0f && c.ortho_scale <= 1e30f))
+    fail("ortho_scale", c.ortho_scale, "(0, 1e30]");
+  if (!(c.aperture_radius >= 0.0f && c.aperture_radius <= 1e30f))
+    fail("aperture_radius", c.aperture_radius, "[0, 1e30]");
+  if (!(c.focus_distance > 0.0f && c.focus_distance <= 1e30f))
+    fail("focus_distance", c.focus_distance, "(0, 1e30]");
+  if (!(c.aperture_blades == 0 || (c.aperture_blades >= 3 && c.aperture_blades <= 64)))
+    fail("aperture_blades", c.aperture_blades, "0 (round) or [3, 64]");
+  if (!(std::fabs(c.aperture_rotation) <= 1e4f)) fail("aperture_rotation", c.aperture_rotation, "[-1e4, 1e4]");
+  if (!(c.aperture_ratio >= 0.01f && c.aperture_ratio <= 100.0f))
+    fail("aperture_ratio", c.aperture_ratio, "[0.01, 100]");
+}
+
 KernelCamera make_kernel_camera(const Camera& c, int width, int height) {
+  check_camera(c);
   const float deg = SDF_PI / 180.0f;
-  return ::make_kernel_camera(c.position, c.look_at, c.up, c.fov_y_deg * deg, width, height, c.shift_x,
-                              c.shift_y, c.clip_near, c.clip_far);
+  KernelCamera k = ::make_kernel_camera(c.position, c.look_at, c.up, c.fov_y_deg * deg, width, height,
+                                        c.shift_x, c.shift_y, c.clip_near, c.clip_far);
+  switch (c.projection) {
+    case Projection::Perspective: k.projection = SDF_CAMERA_PERSPECTIVE; break;
+    case Projection::Orthographic: k.projection = SDF_CAMERA_ORTHOGRAPHIC; break;
+    case Projection::Equirectangular: k.projection = SDF_CAMERA_EQUIRECTANGULAR; break;
+  }
+  // ortho_scale spans the image width; the kernel's film unit is half the height.
+  k.ortho_half_height = 0.5f * c.ortho_scale / k.aspect;
+  k.aperture_radius = c.aperture_radius;
+  k.focus_distance = c.focus_distance;
+  k.aperture_blades = c.aperture_blades;
+  k.aperture_rotation = c.aperture_rotation;
+  k.inv_aperture_ratio = 1.0f / c.aperture_ratio;
+  return k;
+}
+
+KernelFilm make_kernel_film(const RenderSettings& s) {
+  KernelFilm f{};
+  f.filter_type = s.filter == PixelFilter::Gaussian ? SDF_FILTER_GAUSSIAN : SDF_FILTER_BOX;
+  f.filter_width = s.filter_width;
+  f.exposure_scale = float(std::exp2(double(s.exposure)));
+  f.mist_start = s.mist_start;
+  f.mist_inv_depth = s.mist_depth > 0.0f ? 1.0f / s.mist_depth : 0.0f;
+  f.mist_falloff = s.mist_falloff == MistFalloff::Quadratic ? 2.0f : s.mist_falloff == MistFalloff::Linear ? 1.0f : 0.5f;
+  return f;
 }
 
 bool convert_light(const Light& light, KernelLight& out) {
@@ -176,6 +222,11 @@ void build_kernel_data(const Scene& scene, const PackedScene& packed, const Came
     ke.conditional = out.env_conditional.data();
     ke.sampled = ke.inv_mean_weight > 0.0f && ke.strength > 0.0f ? 1 : 0;
   }
+  ke.rotated = env.has_rotation ? 1 : 0;
+  for (int i = 0; i < 9; ++i) ke.rotation[i] = env.has_rotation ? env.rotation[i] : (i % 4 == 0 ? 1.0f : 0.0f);
+
+  kd.pass_indices = packed.pass_indices.empty() ? nullptr : packed.pass_indices.data();
+  kd.visibility_flags = packed.visibility_flags;
 
   kd.camera = make_kernel_camera(camera, width, height);
   kd.bounces = std::max(bounces, 0);

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "core/kernel_data.h"
+#include "device/cpu/render.h"
 #include "scene/packing.h"
 #include "scene/scene.h"
 
@@ -54,7 +55,16 @@ void build_kernel_data(const Scene& scene, const PackedScene& packed, const Came
 
 // The pieces, exposed for tests and other backends.
 
+// Throws std::invalid_argument naming the field for a degenerate camera
+// (ortho_scale <= 0, negative aperture, focus distance <= 0, 1 or 2 blades).
+void check_camera(const Camera& camera);
+// The kernel's camera (checked first).
 KernelCamera make_kernel_camera(const Camera& camera, int width, int height);
+
+// The film of RenderSettings (filter, exposure, mist); the settings are
+// checked already (settings_check.h). exposure_scale is 2^exposure exactly
+// for whole stops.
+KernelFilm make_kernel_film(const RenderSettings& settings);
 
 // False (and nothing appended) for a light that emits nothing or is degenerate.
 bool convert_light(const Light& light, KernelLight& out);
