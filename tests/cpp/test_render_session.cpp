@@ -186,24 +186,39 @@ TEST(RenderSession, BuildOfAMillionTrianglesStopsWithinASecondOfACancel) {
   for (sdf::Mesh& m : scene.meshes) m = sdf::subdivide_flat(m, 5);
   ASSERT_GT(scene.triangle_count(), 900000u) << scene.triangle_count();
   sdf::RenderSettings s = settings();
-  for (sdf::RenderPhase target : {sdf::RenderPhase::Packing, sdf::RenderPhase::ShellPieces, sdf::RenderPhase::Bvh}) {
-    // Cancel 0.2 s into the target phase (at its first progress report).
-    Clock::time_point phase_start{}, requested{};
-    bool asked = false;
+  // 0.2 s into the build (packing or shell pieces), then 0.2 s into the
+  // shell pieces and into the BVH build (timed from their first report).
+  struct Case {
+    const char* name;
+    bool any_phase;
+    sdf::RenderPhase target;
+  };
+  for (Case c : {Case{"0.2 s into the build", true, sdf::RenderPhase::Packing},
+                 Case{"0.2 s into shell_pieces", false, sdf::RenderPhase::ShellPieces},
+                 Case{"0.2 s into bvh", false, sdf::RenderPhase::Bvh}}) {
+    Clock::time_point phase_start = Clock::now(), requested{};
+    bool started = c.any_phase, asked = false;
+    sdf::RenderPhase phase_at_request = sdf::RenderPhase::Packing;
     sdf::RenderCallbacks cb;
     cb.progress = [&](float, sdf::RenderPhase p) {
-      if (p != target) return true;
-      if (phase_start == Clock::time_point{}) phase_start = Clock::now();
+      if (!c.any_phase && p != c.target) return true;
+      if (!started) {
+        started = true;
+        phase_start = Clock::now();
+      }
       if (Clock::now() - phase_start < std::chrono::milliseconds(200)) return true;
-      if (!asked) requested = Clock::now();
+      EXPECT_FALSE(asked) << "progress called again after cancelling";
+      requested = Clock::now();
+      phase_at_request = p;
       asked = true;
       return false;
     };
-    EXPECT_THROW(sdf::RenderSession(scene, s, fbm(), cb), sdf::Cancelled) << sdf::phase_name(target);
-    ASSERT_TRUE(asked) << sdf::phase_name(target) << " never reached";
+    EXPECT_THROW(sdf::RenderSession(scene, s, fbm(), cb), sdf::Cancelled) << c.name;
+    ASSERT_TRUE(asked) << c.name << ": never reached";
     double latency = std::chrono::duration<double>(Clock::now() - requested).count();
-    std::printf("cancel in %s: stopped %.3f s after the request\n", sdf::phase_name(target), latency);
-    EXPECT_LT(latency, 1.0) << sdf::phase_name(target);
+    std::printf("cancel %s (in %s): stopped %.3f s after the request\n", c.name, sdf::phase_name(phase_at_request),
+                latency);
+    EXPECT_LT(latency, 1.0) << c.name;
   }
   // Still usable: a render right after works.
   sdf::Image img = sdf::render(suzanne(), s, fbm());

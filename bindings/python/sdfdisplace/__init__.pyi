@@ -10,6 +10,7 @@ __version__: str
 
 _Vec3 = tuple[float, float, float] | Sequence[float] | npt.ArrayLike
 _Path = str | os.PathLike[str]
+_Progress = Callable[[float], bool | None] | Callable[[float, str], bool | None]
 
 class Cancelled(RuntimeError): ...
 
@@ -231,6 +232,10 @@ class RenderSettings:
     max_edge: float
     time_limit: float
     transparent_background: bool
+    region: tuple[float, float, float, float] | None
+    """Crop window (x0, x1, y0, y1), fractions, y from the top; pixels ceil(W*x0) .. ceil(W*x1)-1."""
+    pixel_region: tuple[int, int, int, int] | None
+    """(x0, y0, x1, y1) integer pixels, ends exclusive, y from the top. Setting one clears the other."""
     def __init__(
         self,
         width: int = 640,
@@ -246,6 +251,8 @@ class RenderSettings:
         max_edge: float = 0.0,
         time_limit: float = 0.0,
         transparent_background: bool = False,
+        region: tuple[float, float, float, float] | None = None,
+        pixel_region: tuple[int, int, int, int] | None = None,
     ) -> None: ...
 
 class Image:
@@ -255,6 +262,24 @@ class Image:
     def width(self) -> int: ...
     @property
     def height(self) -> int: ...
+    @property
+    def x_offset(self) -> int:
+        """Column of the full image where the arrays start (0 unless a region was rendered)."""
+    @property
+    def y_offset(self) -> int:
+        """Row of the full image (from the top) where the arrays start."""
+    @property
+    def full_width(self) -> int:
+        """Width of the full image the data window belongs to."""
+    @property
+    def full_height(self) -> int:
+        """Height of the full image the data window belongs to."""
+    @property
+    def data_window(self) -> tuple[int, int, int, int]:
+        """(x0, y0, x1, y1): the pixels the arrays hold, ends exclusive."""
+    @property
+    def full_size(self) -> tuple[int, int]:
+        """(W, H) of the full image."""
     @property
     def color(self) -> npt.NDArray[np.float32]: ...
     @property
@@ -290,12 +315,49 @@ class Tracer:
     @property
     def warnings(self) -> list[str]: ...
 
+class Renderer:
+    """Build once, render many: the scene packed and its BVH built once, then frames with other
+    per-frame settings, a camera override or updated shading without a rebuild."""
+    def __init__(
+        self,
+        scene: Scene,
+        displacement: Displacement | None = None,
+        settings: RenderSettings | None = None,
+        progress: _Progress | None = None,
+    ) -> None:
+        """Packs the scene and builds the BVH (cancellable through progress: raises Cancelled)."""
+    def render(
+        self,
+        settings: RenderSettings | None = None,
+        progress: _Progress | None = None,
+        preview: Callable[[Image], None] | None = None,
+        preview_interval: float = 2.0,
+        keep_partial: bool = False,
+        camera: Camera | None = None,
+    ) -> Image:
+        """One frame; build fields of settings must equal the construction's (ValueError)."""
+    def update_shading(self, scene: Scene) -> None:
+        """New materials, lights, environment and camera from a scene with the same triangles."""
+    @property
+    def build_seconds(self) -> float:
+        """Seconds the construction took."""
+    @property
+    def prim_count(self) -> int:
+        """Packed primitives."""
+    @property
+    def warnings(self) -> list[str]:
+        """Packing and scene-proportion warnings."""
+
 def render(
     scene: Scene,
     settings: RenderSettings | None = None,
     displacement: Displacement | None = None,
-    progress: Callable[[float], bool | None] | None = None,
-) -> Image: ...
+    progress: _Progress | None = None,
+    preview: Callable[[Image], None] | None = None,
+    preview_interval: float = 2.0,
+    keep_partial: bool = False,
+) -> Image:
+    """Renderer(scene, displacement, settings).render(settings, progress, preview, ...)."""
 def intersect(
     scene: Scene,
     displacement: Displacement,

@@ -2,6 +2,7 @@
 
 #include <tbb/global_control.h>
 
+#include <algorithm>
 #include <cfloat>
 #include <chrono>
 #include <cmath>
@@ -153,10 +154,14 @@ void RenderSession::update_shading(const Scene& scene) {
     throw std::invalid_argument("geometry changed: build a new Renderer (update_shading takes a scene with the "
                                 "same meshes, triangle counts and positions)");
   // Positions and flags are equal, so the BVH, shell pieces and triangle
-  // buffers (all derived from positions) stay valid.
-  packed_->prims = std::move(fresh.prims);
-  packed_->emissive_prims = std::move(fresh.emissive_prims);
-  set_shading(scene, std::move(fresh.warnings));
+  // buffers (all derived from positions) stay valid. The prims are copied
+  // into the buffer the accel's geometries point to, which then moves back
+  // with every other field of the new packing (emitters, pass indices).
+  std::copy(fresh.prims.begin(), fresh.prims.end(), packed_->prims.begin());
+  fresh.prims = std::move(packed_->prims);
+  std::vector<std::string> warnings = fresh.warnings;
+  *packed_ = std::move(fresh);
+  set_shading(scene, std::move(warnings));
 }
 
 Image RenderSession::render(const RenderSettings& settings, const RenderCallbacks& callbacks, const Camera* camera) {
