@@ -16,6 +16,7 @@ namespace {
 struct PyImage {
   std::shared_ptr<Image> image;  // owns the buffers the arrays view
   py::object color, depth, normal, albedo, prim_id;  // numpy views, or None for an absent layer
+  py::object position, shading_normal, emission, object_index, material_index, mist;
 };
 
 // A numpy array viewing `data` (no copy), kept alive by `owner`.
@@ -37,6 +38,12 @@ PyImage wrap(Image&& img) {
   out.normal = view(im.normal, {h, w, 3}, owner);
   out.albedo = view(im.albedo, {h, w, 3}, owner);
   out.prim_id = view(im.prim_id, {h, w}, owner);
+  out.position = view(im.position, {h, w, 3}, owner);
+  out.shading_normal = view(im.shading_normal, {h, w, 3}, owner);
+  out.emission = view(im.emission, {h, w, 3}, owner);
+  out.object_index = view(im.object_index, {h, w}, owner);
+  out.material_index = view(im.material_index, {h, w}, owner);
+  out.mist = view(im.mist, {h, w}, owner);
   return out;
 }
 
@@ -170,8 +177,11 @@ py::object pixel_region_tuple(const RenderSettings& s) {
 RenderSettings make_settings(int64_t width, int64_t height, int64_t spp, int64_t bounces, const std::string& mode,
                              const std::string& de, int64_t seed, int64_t threads, const StrategyArg& strategy,
                              bool smooth_shading, float max_edge, double time_limit, bool transparent_background,
-                             const RegionArg& region, const PixelRegionArg& pixel_region) {
+                             const RegionArg& region, const PixelRegionArg& pixel_region, const std::string& filter,
+                             float filter_width, float exposure, float mist_start, float mist_depth,
+                             const std::string& mist_falloff) {
   RenderSettings s;
+  apply_film_args(s, filter, filter_width, exposure, mist_start, mist_depth, mist_falloff);
   s.width = narrow("width", width);
   s.height = narrow("height", height);
   s.spp = narrow("spp", spp);
@@ -249,10 +259,14 @@ void init_render(py::module_& m) {
          py::arg("bounces") = 4, py::arg("mode") = "sdf", py::arg("de") = "triangle", py::arg("seed") = 0,
          py::arg("threads") = 0, py::arg("strategy") = py::none(), py::arg("smooth_shading") = true,
          py::arg("max_edge") = 0.0f, py::arg("time_limit") = 0.0, py::arg("transparent_background") = false,
-         py::arg("region") = py::none(), py::arg("pixel_region") = py::none(),
-         "RenderSettings(width=640, height=480, spp=4, bounces=4, mode='sdf', de='triangle', seed=0,\n"
+         py::arg("region") = py::none(), py::arg("pixel_region") = py::none(), py::arg("filter") = "box",
+         py::arg("filter_width") = 1.0f, py::arg("exposure") = 0.0f, py::arg("mist_start") = 5.0f,
+         py::arg("mist_depth") = 25.0f, py::arg("mist_falloff") = "quadratic",
+         (std::string("RenderSettings(width=640, height=480, spp=4, bounces=4, mode='sdf', de='triangle', seed=0,\n"
          "               threads=0, strategy=None, smooth_shading=True, max_edge=0.0, time_limit=0.0,\n"
-         "               transparent_background=False, region=None, pixel_region=None)\n\n"
+         "               transparent_background=False, region=None, pixel_region=None, filter='box',\n"
+         "               filter_width=1.0, exposure=0.0, mist_start=5.0, mist_depth=25.0,\n"
+         "               mist_falloff='quadratic')\n\n"
          "width, height: image size in pixels, each in [1, 16384].\n"
          "spp: samples per pixel, in [1, 65536].\n"
          "bounces: maximum path bounces, in [0, 64].\n"
@@ -277,12 +291,15 @@ void init_render(py::module_& m) {
          "    (0 <= x0 < x1 <= width, 0 <= y0 < y1 <= height). Setting either clears the other.\n"
          "    Only those pixels are traced, each with exactly the samples of the full render, so\n"
          "    tiles of a frame reassemble bit-identically; the Image holds just the region\n"
-         "    (Image.data_window, Image.full_size).");
+         "    (Image.data_window, Image.full_size).\n") +
+          film_settings_doc)
+             .c_str());
   def_int(rs, "width", &RenderSettings::width, "Image width in pixels, [1, 16384].");
   def_int(rs, "height", &RenderSettings::height, "Image height in pixels, [1, 16384].");
   def_int(rs, "spp", &RenderSettings::spp, "Samples per pixel, [1, 65536].");
   def_int(rs, "bounces", &RenderSettings::bounces, "Maximum path bounces, [0, 64].");
   def_int(rs, "threads", &RenderSettings::threads, "Worker threads, [0, 1024]; 0 = all cores.");
+  def_film_settings(rs);  // film.cpp
   rs.def_property("seed", [](const RenderSettings& s) { return s.seed; },
                   [](RenderSettings& s, int64_t v) {
                     check_range("seed", double(v), 0.0, 4294967295.0);
@@ -324,10 +341,10 @@ void init_render(py::module_& m) {
       .def("__repr__", [](const RenderSettings& s) {
         return py::str("RenderSettings(width={}, height={}, spp={}, bounces={}, mode={!r}, de={!r}, seed={}, "
                        "threads={}, strategy={!r}, smooth_shading={}, max_edge={}, time_limit={}, "
-                       "transparent_background={}, region={!r}, pixel_region={!r})")
+                       "transparent_background={}, region={!r}, pixel_region={!r}, {})")
             .format(s.width, s.height, s.spp, s.bounces, mode_name(s.mode), de_name(s.de), s.seed, s.threads,
                     strategy_name(s.strategy), s.smooth_shading, nice(s.max_edge), s.time_limit,
-                    s.transparent_background, region_tuple(s), pixel_region_tuple(s));
+                    s.transparent_background, region_tuple(s), pixel_region_tuple(s), film_repr(s));
       });
 
   py::class_<PyImage>(m, "Image",
@@ -365,9 +382,26 @@ void init_render(py::module_& m) {
       .def_property_readonly("normal", [](const PyImage& i) { return i.normal; },
                              "(H, W, 3) float32: world-space geometric normal of the first hit (0 for none).")
       .def_property_readonly("albedo", [](const PyImage& i) { return i.albedo; },
-                             "(H, W, 3) float32: base colour of the first hit.")
+                             "(H, W, 3) float32: base colour of the first hit, averaged over the samples.")
       .def_property_readonly("prim_id", [](const PyImage& i) { return i.prim_id; },
                              "(H, W) int32: packed primitive index of the first hit, -1 where nothing was hit.")
+      .def_property_readonly("position", [](const PyImage& i) { return i.position; },
+                             "(H, W, 3) float32: world position of the first hit (first sample), 0 for none.")
+      .def_property_readonly("shading_normal", [](const PyImage& i) { return i.shading_normal; },
+                             "(H, W, 3) float32: world shading normal of the first hit, facing the camera\n"
+                             "(the denoiser's normal), averaged over the samples; 0 for none.")
+      .def_property_readonly("emission", [](const PyImage& i) { return i.emission; },
+                             "(H, W, 3) float32: emitted radiance the camera sees directly (emissive surfaces\n"
+                             "and area lights, not the environment), averaged, exposure applied.")
+      .def_property_readonly("object_index", [](const PyImage& i) { return i.object_index; },
+                             "(H, W) int32: pass_index of the mesh hit first (Scene.add_mesh), first sample;\n"
+                             "0 where nothing was hit.")
+      .def_property_readonly("material_index", [](const PyImage& i) { return i.material_index; },
+                             "(H, W) int32: pass_index of the material hit first (Material), first sample;\n"
+                             "0 where nothing was hit.")
+      .def_property_readonly("mist", [](const PyImage& i) { return i.mist; },
+                             "(H, W) float32: Blender's mist pass (RenderSettings.mist_*), averaged: 0 near,\n"
+                             "1 far and where nothing was hit.")
       .def_property_readonly("stats", [](const PyImage& i) { return stats_dict(i.image->stats); },
                              "dict: seconds, rays, rays_per_second, march_steps, intersect_calls,\n"
                              "primitive_bytes, bvh_bytes, samples_done (the fewest samples of any pixel),\n"
@@ -375,7 +409,8 @@ void init_render(py::module_& m) {
                              "BVH), warnings (list of str).")
       .def("save", &save, py::arg("path"),
            "save(path)\n\nWrites the image: .exr holds every layer (32-bit float, linear: R,G,B,A, Z, N.X/Y/Z,\n"
-           "albedo.R/G/B, prim_id) with the data window of a region render in its full display\n"
+           "albedo.R/G/B, position.X/Y/Z, shading_normal.X/Y/Z, emission.R/G/B, object_index,\n"
+           "material_index, mist, prim_id) with the data window of a region render in its full display\n"
            "window; .png is 8-bit sRGB RGBA of just the pixels held. ValueError for another extension,\n"
            "FileNotFoundError for a missing directory, OSError when the write fails.")
       .def("__repr__", [](const PyImage& i) {

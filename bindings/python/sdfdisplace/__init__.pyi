@@ -23,9 +23,12 @@ class Material:
         emission: _Vec3 = (0.0, 0.0, 0.0),
         base_color_texture: _Path | npt.ArrayLike | None = None,
         name: str = "",
+        pass_index: int = 0,
     ) -> None: ...
     @property
     def name(self) -> str: ...
+    @property
+    def pass_index(self) -> int: ...
     @property
     def base_color(self) -> tuple[float, float, float]: ...
     @property
@@ -112,6 +115,13 @@ class Camera:
         shift_y: float = 0.0,
         clip_near: float = 1e-4,
         clip_far: float = ...,
+        projection: str = "perspective",
+        ortho_scale: float = 6.0,
+        aperture_radius: float = 0.0,
+        focus_distance: float = 10.0,
+        aperture_blades: int = 0,
+        aperture_rotation: float = 0.0,
+        aperture_ratio: float = 1.0,
     ) -> None: ...
     @staticmethod
     def from_matrix(
@@ -121,6 +131,13 @@ class Camera:
         shift_y: float = 0.0,
         clip_near: float = 1e-4,
         clip_far: float = ...,
+        projection: str = "perspective",
+        ortho_scale: float = 6.0,
+        aperture_radius: float = 0.0,
+        focus_distance: float = 10.0,
+        aperture_blades: int = 0,
+        aperture_rotation: float = 0.0,
+        aperture_ratio: float = 1.0,
     ) -> Camera: ...
     def matrix(self) -> npt.NDArray[np.float64]: ...
     @property
@@ -139,6 +156,20 @@ class Camera:
     def clip_near(self) -> float: ...
     @property
     def clip_far(self) -> float: ...
+    @property
+    def projection(self) -> str: ...
+    @property
+    def ortho_scale(self) -> float: ...
+    @property
+    def aperture_radius(self) -> float: ...
+    @property
+    def focus_distance(self) -> float: ...
+    @property
+    def aperture_blades(self) -> int: ...
+    @property
+    def aperture_rotation(self) -> float: ...
+    @property
+    def aperture_ratio(self) -> float: ...
 
 class Scene:
     def __init__(self) -> None: ...
@@ -158,13 +189,22 @@ class Scene:
         materials: Sequence[Material] | None = None,
         name: str = "",
         displaced: bool = True,
+        visible_camera: bool = True,
+        visible_shadow: bool = True,
+        holdout: bool = False,
+        pass_index: int = 0,
     ) -> int: ...
     def add_light(self, light: Light) -> int: ...
     def clear_lights(self) -> None: ...
     @property
     def lights(self) -> list[Light]: ...
     def set_environment(
-        self, color: _Vec3 | None = None, path: _Path | None = None, strength: float = 1.0
+        self,
+        color: _Vec3 | None = None,
+        path: _Path | None = None,
+        strength: float = 1.0,
+        pixels: npt.ArrayLike | None = None,
+        rotation: npt.ArrayLike | None = None,
     ) -> None: ...
     def set_camera(self, camera: Camera | None) -> None: ...
     @property
@@ -236,6 +276,12 @@ class RenderSettings:
     """Crop window (x0, x1, y0, y1), fractions, y from the top; pixels ceil(W*x0) .. ceil(W*x1)-1."""
     pixel_region: tuple[int, int, int, int] | None
     """(x0, y0, x1, y1) integer pixels, ends exclusive, y from the top. Setting one clears the other."""
+    filter: str
+    filter_width: float
+    exposure: float
+    mist_start: float
+    mist_depth: float
+    mist_falloff: str
     def __init__(
         self,
         width: int = 640,
@@ -253,6 +299,12 @@ class RenderSettings:
         transparent_background: bool = False,
         region: tuple[float, float, float, float] | None = None,
         pixel_region: tuple[int, int, int, int] | None = None,
+        filter: str = "box",
+        filter_width: float = 1.0,
+        exposure: float = 0.0,
+        mist_start: float = 5.0,
+        mist_depth: float = 25.0,
+        mist_falloff: str = "quadratic",
     ) -> None: ...
 
 class Image:
@@ -290,6 +342,18 @@ class Image:
     def albedo(self) -> npt.NDArray[np.float32] | None: ...
     @property
     def prim_id(self) -> npt.NDArray[np.int32] | None: ...
+    @property
+    def position(self) -> npt.NDArray[np.float32] | None: ...
+    @property
+    def shading_normal(self) -> npt.NDArray[np.float32] | None: ...
+    @property
+    def emission(self) -> npt.NDArray[np.float32] | None: ...
+    @property
+    def object_index(self) -> npt.NDArray[np.int32] | None: ...
+    @property
+    def material_index(self) -> npt.NDArray[np.int32] | None: ...
+    @property
+    def mist(self) -> npt.NDArray[np.float32] | None: ...
     @property
     def stats(self) -> dict[str, float | int | bool]: ...
     def save(self, path: _Path) -> None: ...
