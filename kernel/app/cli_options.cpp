@@ -65,14 +65,16 @@ void parse_size(const std::string& text, int& width, int& height) {
 
 ProgressBar::ProgressBar(std::string label) : label_(std::move(label)), tty_(isatty(STDERR_FILENO) == 1) {}
 
-bool ProgressBar::update(float fraction) {
+bool ProgressBar::update(float fraction, const char* phase) {
   if (!tty_) return true;
   int percent = int(fraction * 100.0f);
-  if (percent == last_percent_) return true;
+  bool relabel = phase != nullptr && label_ != phase;
+  if (relabel) label_ = phase;
+  if (percent == last_percent_ && !relabel) return true;
   last_percent_ = percent;
   const int width = 40;
   int filled = percent * width / 100;
-  std::fprintf(stderr, "\r%s [%.*s%*s] %3d%%", label_.c_str(), filled, "========================================",
+  std::fprintf(stderr, "\r%-12s [%.*s%*s] %3d%%", label_.c_str(), filled, "========================================",
                width - filled, "", percent);
   std::fflush(stderr);
   return true;

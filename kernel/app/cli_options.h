@@ -37,7 +37,9 @@ void parse_size(const std::string& text, int& width, int& height);
 class ProgressBar {
  public:
   explicit ProgressBar(std::string label);
-  bool update(float fraction);
+  // phase (may be null) replaces the label: the scene build's phases show
+  // before the samples start.
+  bool update(float fraction, const char* phase = nullptr);
   void finish();
 
  private:

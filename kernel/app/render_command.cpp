@@ -89,7 +89,9 @@ int run_render(const RenderOptions& o) {
   }
 
   ProgressBar bar("rendering");
-  Image img = render(scene, s, d, [&](float f) { return bar.update(f); });
+  RenderCallbacks callbacks;
+  callbacks.progress = [&](float f, RenderPhase phase) { return bar.update(f, phase_name(phase)); };
+  Image img = render(scene, s, d, callbacks);
   bar.finish();
   for (const std::string& w : img.stats.warnings) std::cerr << "warning: " << w << "\n";
   write_image(img, o.out);

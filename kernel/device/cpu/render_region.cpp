@@ -25,9 +25,12 @@ void check_crop_window(const CropWindow& c) {
   const double v[4] = {c.x0, c.x1, c.y0, c.y1};
   const char* names[4] = {"x0", "x1", "y0", "y1"};
   for (int i = 0; i < 4; ++i)
-    if (!(v[i] >= 0.0 && v[i] <= 1.0))
-      throw std::invalid_argument("region " + crop_text(c) + ": " + names[i] + " = " + std::to_string(v[i]) +
-                                  " is out of range [0, 1] (region is (x0, x1, y0, y1))");
+    if (!(v[i] >= 0.0 && v[i] <= 1.0)) {
+      std::ostringstream m;
+      m << "region " << crop_text(c) << ": " << names[i] << " = " << v[i]
+        << " is out of range [0, 1] (region is (x0, x1, y0, y1))";
+      throw std::invalid_argument(m.str());
+    }
   if (!(c.x0 < c.x1)) throw std::invalid_argument("region " + crop_text(c) + ": x0 must be less than x1");
   if (!(c.y0 < c.y1)) throw std::invalid_argument("region " + crop_text(c) + ": y0 must be less than y1");
 }
