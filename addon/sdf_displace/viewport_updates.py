@@ -71,17 +71,20 @@ def classify_update(update):
     id_ = update.id
     name = "%s '%s'" % (type(id_).__name__, id_.name)
     if isinstance(id_, bpy.types.Object):
+        # Only geometry or transform counts: selection, material slots (objects_key sees those)
+        # and, in 5.x, a Scene tag report the objects with shading alone.
+        if not (update.is_updated_geometry or update.is_updated_transform):
+            return NONE, name
+        name += " geometry" if update.is_updated_geometry else " transform"
         if id_.type in export.GEOMETRY_TYPES:
-            if update.is_updated_geometry or update.is_updated_transform:
-                return REBUILD, name + (" geometry" if update.is_updated_geometry else " transform")
-            return NONE, name  # selection, or material slots (objects_key sees those)
+            return REBUILD, name
         if id_.type == "LIGHT":
             return SHADING, name
         if id_.type == "CAMERA":
             return RESTART, name
         return NONE, name  # empties and the like: the objects they move report their own updates
-    if isinstance(id_, _GEOMETRY_DATA):
-        return REBUILD, name
+    if isinstance(id_, _GEOMETRY_DATA):  # 5.x also reports the mesh of an object whose material changed
+        return (REBUILD, name + " geometry") if update.is_updated_geometry else (NONE, name)
     if isinstance(id_, _SHADING_DATA):
         return SHADING, name
     if isinstance(id_, bpy.types.Camera):

@@ -245,7 +245,7 @@ def test_schedule():
 
 def test_accumulate_is_the_mean_of_all_samples():
     rng = np.random.default_rng(1)
-    batches = [(rng.random((4, 5, 4), dtype=np.float32), n) for n in (1, 1, 2, 4)]
+    batches = [(rng.random((4, 5, 4), dtype=np.float32), n) for n in (1, 2, 3, 5)]  # not only doubling (w = 1/2)
     mean, count = None, 0
     for image, n in batches:
         mean = viewplan.accumulate(mean, count, image, n)
