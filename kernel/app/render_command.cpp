@@ -6,6 +6,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "app/camera_film_options.h"
 #include "app/cli_options.h"
 #include "app/commands.h"
 #include "device/cpu/render_region.h"
@@ -32,6 +33,7 @@ struct RenderOptions {
   int subdivide = 0;
   bool flat_shading = false;
   std::string region;  // "x0,x1,y0,y1", empty: the whole image
+  CameraFilmOptions camera_film;
 };
 
 // --region x0,x1,y0,y1: four comma-separated fractions (pbrt's crop window).
@@ -61,6 +63,7 @@ int run_render(const RenderOptions& o) {
   s.de = parse_de_name(o.de);
   s.strategy = parse_strategy(o.strategy);
   s.smooth_shading = !o.flat_shading;
+  apply_film_options(o.camera_film, s);
   if (!o.region.empty()) {
     s.region = parse_region(o.region);
     render_rect(s);  // covers at least one pixel at this size
@@ -80,11 +83,12 @@ int run_render(const RenderOptions& o) {
   for (const std::string& w : scene.warnings) std::cerr << "warning: " << w << "\n";
   if (o.subdivide > 0)
     for (Mesh& m : scene.meshes) m = subdivide_flat(m, o.subdivide);
-  if (!o.camera_pos.empty() || !o.look_at.empty() || o.fov_set) {
+  if (!o.camera_pos.empty() || !o.look_at.empty() || o.fov_set || camera_options_given(o.camera_film)) {
     Camera cam = scene.camera ? *scene.camera : auto_camera(scene.bounds(), float(s.width) / float(s.height));
     if (!o.camera_pos.empty()) cam.position = to_f3(o.camera_pos);
     if (!o.look_at.empty()) cam.look_at = to_f3(o.look_at);
     if (o.fov_set) cam.fov_y_deg = o.fov;
+    apply_camera_options(o.camera_film, cam);
     scene.camera = cam;
   }
 
@@ -136,6 +140,7 @@ void register_render_command(CLI::App& app, std::function<int()>& action) {
   cmd->add_option("--fov", o->fov, "Vertical field of view in degrees, in (0, 180)")
       ->each([o](const std::string&) { o->fov_set = true; });
   cmd->add_flag("--flat", o->flat_shading, "Flat shading: ignore vertex normals");
+  add_camera_film_options(*cmd, o->camera_film, o->settings);
   cmd->add_option("--region", o->region,
                   "Render only the crop window x0,x1,y0,y1 (fractions, y from the top; pixels x from ceil(W*x0) "
                   "to ceil(W*x1)-1, y likewise): EXR keeps the data window, PNG holds just the region");

@@ -239,3 +239,60 @@ def test_environment_argument_errors():
         scene.set_environment(pixels=np.full((2, 4, 3), np.nan, np.float32))
     with pytest.raises(ValueError, match="path or pixels"):
         scene.set_environment(path="x.exr", pixels=np.zeros((2, 4, 3), np.float32))
+
+
+# --- command line ---------------------------------------------------------------
+
+
+def _cli():
+    import os
+    import pathlib
+
+    env = os.environ.get("SDF_CLI")
+    cli = pathlib.Path(env) if env else pathlib.Path(sd.__file__).resolve().parent.parent.parent / "sdfdisplace"
+    if not cli.is_file():
+        pytest.skip(f"sdfdisplace program not found at {cli}")
+    return str(cli)
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--projection", "orthographic", "--ortho-scale", "-1"], "--ortho-scale = -1 is out of range"),
+        (["--aperture", "-0.5"], "--aperture = -0.5 is out of range"),
+        (["--focus-distance", "0"], "--focus-distance = 0 is out of range"),
+        (["--projection", "fisheye"], "--projection: unknown projection 'fisheye'"),
+        (["--filter", "lanczos"], "--filter: unknown pixel filter 'lanczos'"),
+        (["--mist-falloff", "cubic"], "--mist-falloff: unknown falloff 'cubic'"),
+    ],
+)
+def test_cli_camera_and_film_errors(tmp_path, args, message):
+    import subprocess
+
+    r = subprocess.run([_cli(), "render", "--size", "16x12", "--spp", "1", *args, "-o", str(tmp_path / "x.png")],
+                       capture_output=True, text=True)
+    assert r.returncode == 2 and message in r.stderr, r.stderr
+
+
+def test_cli_exposure_doubles_the_exr(tmp_path):
+    import shutil
+    import subprocess
+
+    oiiotool, idiff = shutil.which("oiiotool"), shutil.which("idiff")
+    if oiiotool is None or idiff is None:
+        pytest.skip("oiiotool / idiff (OpenImageIO tools) not found")
+    common = [_cli(), "render", "--size", "24x18", "--spp", "1", "--mode", "triangles"]
+    subprocess.run([*common, "-o", str(tmp_path / "a.exr")], check=True, capture_output=True)
+    subprocess.run([*common, "--exposure", "1", "-o", str(tmp_path / "b.exr")], check=True, capture_output=True)
+    for name, extra in [("a", []), ("b", ["--mulc", "0.5"])]:
+        subprocess.run([oiiotool, str(tmp_path / f"{name}.exr"), "--ch", "R,G,B", *extra, "-o",
+                        str(tmp_path / f"{name}_rgb.exr")], check=True, capture_output=True)
+    r = subprocess.run([idiff, "-fail", "0", "-warn", "0", str(tmp_path / "a_rgb.exr"), str(tmp_path / "b_rgb.exr")],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stdout  # half of the +1 stop image is the image, exactly
+    subprocess.run([*common, "--exposure", "1.5", "-o", str(tmp_path / "c.exr")], check=True, capture_output=True)
+    subprocess.run([oiiotool, str(tmp_path / "c.exr"), "--ch", "R,G,B", "--mulc", "0.5", "-o",
+                    str(tmp_path / "c_rgb.exr")], check=True, capture_output=True)
+    r = subprocess.run([idiff, "-fail", "0", "-warn", "0", str(tmp_path / "a_rgb.exr"), str(tmp_path / "c_rgb.exr")],
+                       capture_output=True, text=True)
+    assert r.returncode != 0  # the comparison can fail
