@@ -159,7 +159,6 @@ def run(args, out):
     final = [e for e in entries_after(t_last) if e["finished"]][0]
     out["final_image_s"] = final["time"] - t_last
     out["final_samples"] = final["samples"]
-    yield 0.5  # let the region draw the final texture
     centre = location_3d_to_region_2d(region, rv3d, suzanne.matrix_world.translation)
     out["centre_px"] = [float(centre.x), float(centre.y)]
     pixels = final["pixels"]  # top row first, scene-linear RGBA
@@ -168,10 +167,18 @@ def run(args, out):
     out["rendered_corner"] = [float(v) for v in pixels[2, 2, :4]]
     out["rendered_differs_fraction"] = float((abs(pixels[..., :3] - WORLD).max(axis=-1) > 0.02).mean())
     os.makedirs(args.out, exist_ok=True)
-    shot = os.path.join(args.out, "viewport_rendered.png")
-    screenshot(win, area, shot)
-    out["screen_centre"] = screen_pixel(shot, area, region, centre.x, centre.y)
-    out["screen_corner"] = screen_pixel(shot, area, region, 4, 4)
+    # The displayed pixels, overlays off (the origin dot, the 3D cursor and the text sit on top).
+    space.overlay.show_overlays = False
+    yield 0.5
+    check = os.path.join(args.out, "viewport_check.png")
+    screenshot(win, area, check)
+    out["screen_centre"] = screen_pixel(check, area, region, centre.x, centre.y)
+    out["screen_corner"] = screen_pixel(check, area, region, 4, 4)
+    out["draws_before_overlays"] = len(viewport.draw_log)
+    space.overlay.show_overlays = True
+    yield 0.5
+    out["overlay_restarted"] = len(viewport.draw_log) != out["draws_before_overlays"]
+    screenshot(win, area, os.path.join(args.out, "viewport_rendered.png"))
     props = next(a for a in win.screen.areas if a.type == "PROPERTIES")
     screenshot(win, props, os.path.join(args.out, "render_properties.png"))
     if args.docs:

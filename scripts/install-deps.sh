@@ -9,7 +9,7 @@ packages=(cmake ninja-build g++ pkg-config
   pybind11-dev python3-dev python3-numpy python3-pytest)
 for arg in "$@"; do
   case "$arg" in
-    --with-blender) packages+=(blender) ;;
+    --with-blender) packages+=(blender xvfb xauth libgl1-mesa-dri) ;;  # Xvfb + llvmpipe: blender.viewport_gui
     # Blender 5 as a Python module (scripts/bpy-venv.sh): venv, and the X11 / GL client
     # libraries its wheel links (no display needed).
     --with-bpy) packages+=(python3-venv libgl1 libsm6 libice6 libx11-6 libxext6 libxfixes3 libxi6

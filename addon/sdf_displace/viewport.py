@@ -38,7 +38,11 @@ def _engine_module():
     return engine
 
 
-def pixel_divisor(scene):
+def pixel_divisor(engine, scene):
+    """Render > Performance > Viewport > Pixel Size, AUTO resolved by Blender where it can."""
+    get = getattr(engine, "get_preview_pixel_size", None)
+    if get is not None:
+        return max(int(get(scene)), 1)
     size = getattr(scene.render, "preview_pixel_size", "AUTO")
     return int(size) if size.isdigit() else 1
 
@@ -219,7 +223,7 @@ class Session:
 
     def draw(self, engine, context, depsgraph):
         region, rv3d, scene = context.region, context.region_data, depsgraph.scene
-        div = pixel_divisor(scene)
+        div = pixel_divisor(engine, scene)
         width, height = max(region.width // div, 1), max(region.height // div, 1)
         key = (tuple(map(tuple, rv3d.view_matrix)), tuple(map(tuple, rv3d.window_matrix)), width, height,
                rv3d.view_perspective)
