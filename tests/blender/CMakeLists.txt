@@ -6,7 +6,7 @@
 #     with the add-on enabled from the clone (BLENDER_USER_SCRIPTS=<clone>/addon, whose
 #     addons/sdf_displace links to the add-on) and the module from this build tree.
 set(SDF_BPY_PYTHON "" CACHE FILEPATH "Python of a virtual environment with the bpy module (scripts/bpy-venv.sh)")
-set(sdf_blender_tests engine export lights compare zip bad_input)
+set(sdf_blender_tests engine export lights compare zip bad_input viewport)
 if(DEFINED SDF_PYTHON_EXECUTABLE)
   set(sdf_blender_python ${SDF_PYTHON_EXECUTABLE})
 else()
@@ -32,6 +32,18 @@ else()
     set_tests_properties(blender.${name} PROPERTIES LABELS blender TIMEOUT 300
       ENVIRONMENT "BLENDER_USER_SCRIPTS=${CMAKE_SOURCE_DIR}/addon;SDF_DISPLACE_MODULE_DIR=${SDF_PYTHON_BUILD_DIR}")
   endforeach()
+endif()
+
+# The Rendered viewport in a real window: Blender under xvfb-run (llvmpipe GL) runs
+# scripts/blender_gui_probe.py; plain pytest checks what it drew and timed.
+find_program(SDF_XVFB_RUN xvfb-run)
+if(SDF_BLENDER_EXECUTABLE AND SDF_XVFB_RUN AND TARGET sdfdisplace_native)
+  add_test(NAME blender.viewport_gui
+    COMMAND ${sdf_blender_python} -m pytest -q -p no:cacheprovider ${here}/test_gui_viewport.py)
+  set_tests_properties(blender.viewport_gui PROPERTIES LABELS blender TIMEOUT 120
+    ENVIRONMENT "BLENDER_USER_SCRIPTS=${CMAKE_SOURCE_DIR}/addon;SDF_DISPLACE_MODULE_DIR=${SDF_PYTHON_BUILD_DIR}")
+elseif(SDF_BLENDER_EXECUTABLE)
+  message(STATUS "xvfb-run not found: blender.viewport_gui is not registered (scripts/install-deps.sh --with-blender)")
 endif()
 
 if(SDF_BPY_PYTHON AND TARGET sdfdisplace_native)
