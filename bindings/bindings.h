@@ -215,3 +215,9 @@ SDF_LOOSE_ARG(TmaxArg, "float | numpy.ndarray")
 SDF_LOOSE_ARG(OffsetArg, "float | None")
 SDF_LOOSE_ARG(StrategyArg, "str | None")
 #undef SDF_LOOSE_ARG
+
+namespace sdf::python {
+// Scene.set_environment (scene_environment.cpp).
+void set_environment(PyScene& s, const OptVec3Arg& color, const OptPathArg& path, float strength,
+                     const OptArrayArg& pixels, const OptMatrixArg& rotation);
+}  // namespace sdf::python

@@ -12,7 +12,9 @@
 //   gaussian  width w: an isotropic Gaussian of standard deviation w / 4 per
 //             axis, cut off at radius 1.5 w (6 sigma), as Cycles' Gaussian
 //             of the same filter_width (Cycles builds its table over
-//             [-1.5 w, 1.5 w] with exp(-8 x^2 / w^2))
+//             [-1.5 w, 1.5 w] with exp(-8 x^2 / w^2)). Cycles' Blackman-Harris of
+//             width w (support [-w, w]) has standard deviation 0.277 w: the
+//             Gaussian of the same spread has width 1.108 w.
 //
 // A zeroed KernelFilm means box, width 1, exposure scale 1: the images of
 // every KernelData that predates it.
