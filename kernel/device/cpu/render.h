@@ -48,7 +48,8 @@ struct RenderSettings {
   Strategy strategy = Strategy::Fast;
   bool smooth_shading = true;  // interpolated vertex normals where the mesh has them
   float max_edge = 0.0f;       // > 0: split longer triangle edges before packing
-  double time_limit = 0.0;     // seconds, 0: none; stops with the samples finished so far
+  double time_limit = 0.0;     // seconds of sample passes (the build is not counted), 0: none; stops with
+                               // the samples finished so far
   bool transparent_background = false;  // alpha 0 where the camera sees the environment
   // Scales the offset secondary and shadow rays start at, in [0, 1e4]. Values
   // below 1 (0: no offset) only serve the acne test's positive control; the
