@@ -19,10 +19,12 @@ import json
 import os
 import statistics
 import sys
+import threading
 import time
 import traceback
 
 import bpy
+import numpy as np
 
 WORLD = 0.05  # linear grey: the Standard view transform shows it as sRGB 63/255
 
@@ -53,7 +55,7 @@ def setup(samples):
     scene.camera = cam
     sun = bpy.data.objects.new("Sun", bpy.data.lights.new("Sun", "SUN"))
     sun.data.energy = 3.0
-    sun.rotation_euler = (0.6, 0.3, 0.4)
+    sun.rotation_euler = (0.9, 0.0, 0.5)  # from the front, above and to the left: the face lit
     scene.collection.objects.link(sun)
     world = scene.world or bpy.data.worlds.new("World")
     scene.world = world
@@ -65,6 +67,35 @@ def setup(samples):
     scene.view_settings.view_transform = "Standard"
     scene.sdf_displace.viewport_samples = samples
     return suzanne
+
+
+def patch_differs(pixels, x, y, r=20):
+    """The fraction of the pixels within r of region pixel (x, y) (from the bottom-left) that
+    are not the world colour: the object seen there."""
+    h = pixels.shape[0]
+    row, col = h - 1 - int(y), int(x)
+    patch = pixels[max(row - r, 0):row + r + 1, max(col - r, 0):col + r + 1, :3]
+    return float((abs(patch - WORLD).max(axis=-1) > 0.02).mean())
+
+
+def rendered_box(pixels):
+    """(x0, y0, x1, y1), pixels from the top-left, of everything that is not the world colour."""
+    ys, xs = (abs(pixels[..., :3] - WORLD).max(axis=-1) > 0.02).nonzero()
+    return [int(xs.min()), int(ys.min()), int(xs.max()) + 1, int(ys.max()) + 1] if len(xs) else None
+
+
+def projected_box(region, rv3d, ob):
+    """The same box from Blender's own projection of the evaluated mesh's vertices."""
+    from bpy_extras.view3d_utils import location_3d_to_region_2d
+
+    ev = ob.evaluated_get(bpy.context.evaluated_depsgraph_get())
+    me = ev.to_mesh()
+    try:
+        pts = [location_3d_to_region_2d(region, rv3d, ev.matrix_world @ v.co) for v in me.vertices]
+    finally:
+        ev.to_mesh_clear()
+    xs, ys = [p.x for p in pts if p is not None], [region.height - p.y for p in pts if p is not None]
+    return [min(xs), min(ys), max(xs), max(ys)]
 
 
 def view3d():
@@ -153,6 +184,30 @@ def run(args, out):
         out["median_first_image_s_" + kind] = statistics.median(vals)
         out["median_full_image_s_" + kind] = statistics.median(fulls)
     out["steps"].append("edits")
+    # The views, as plain triangles (Geometry: Plain Triangles) so that the silhouette is the
+    # mesh's: the free perspective view, through the scene camera, and orthographic (drawn in
+    # perspective, with a warning, where the module has no orthographic camera).
+    t_edit_mode = time.perf_counter()
+    scene.sdf_displace.mode = "triangles"
+    scene.update_tag()
+    area.tag_redraw()
+    for mode in ("PERSP", "CAMERA", "ORTHO"):
+        t_view = time.perf_counter() if mode != "PERSP" else t_edit_mode
+        rv3d.view_perspective = mode
+        yield from wait(lambda: any(e["width"] == region.width for e in entries_after(t_view)), mode + " view")
+        full = next(e for e in entries_after(t_view) if e["width"] == region.width)
+        c = location_3d_to_region_2d(region, rv3d, suzanne.matrix_world.translation)
+        px = full["pixels"]
+        out["view_" + mode.lower()] = {"first_full_s": full["time"] - t_view,
+                                       "centre_differs": patch_differs(full["pixels"], c.x, c.y),
+                                       "rendered_box": rendered_box(full["pixels"]),
+                                       "projected_box": projected_box(region, rv3d, suzanne)}
+        yield 0.3
+        screenshot(win, area, os.path.join(args.out, "viewport_%s.png" % mode.lower()))
+    rv3d.view_perspective = "PERSP"
+    scene.sdf_displace.mode = "sdf"
+    scene.update_tag()
+    out["steps"].append("views")
     t_last = time.perf_counter()
     rv3d.view_distance = 6.5  # one more restart, then let it finish
     yield from wait(lambda: any(e["finished"] for e in entries_after(t_last)), "the final image", 180.0)
@@ -164,6 +219,12 @@ def run(args, out):
     pixels = final["pixels"]  # top row first, scene-linear RGBA
     h, w = pixels.shape[:2]
     out["rendered_centre"] = [float(v) for v in pixels[h - 1 - int(centre.y), int(centre.x), :4]]
+    out["rendered_centre_differs"] = patch_differs(pixels, centre.x, centre.y)
+    try:
+        viewport._engine_module().native().Camera.from_matrix(np.eye(4), projection="orthographic", ortho_scale=1.0)
+        out["native_ortho"] = True
+    except TypeError:
+        out["native_ortho"] = False
     out["rendered_corner"] = [float(v) for v in pixels[2, 2, :4]]
     out["rendered_differs_fraction"] = float((abs(pixels[..., :3] - WORLD).max(axis=-1) > 0.02).mean())
     os.makedirs(args.out, exist_ok=True)
@@ -187,6 +248,12 @@ def run(args, out):
         for name in ("viewport_rendered.png", "render_properties.png"):
             shutil.copy(os.path.join(args.out, name), os.path.join(args.docs, name))
     out["steps"].append("screenshots")
+    # Leaving Rendered shading frees the engine: its render thread must end.
+    space.shading.type = "SOLID"
+    t_solid = time.perf_counter()
+    yield from wait(lambda: not any(t.name == "sdf_displace viewport" for t in threading.enumerate()),
+                    "the render thread to end", 5.0)
+    out["thread_ended_s"] = time.perf_counter() - t_solid
     out["ok"] = True
 
 

@@ -50,6 +50,7 @@ def test_view_draw_shows_the_object(probe):
     assert probe["final_samples"] == SAMPLES
     centre, corner = probe["rendered_centre"], probe["rendered_corner"]
     assert max(abs(c - world) for c in centre[:3]) > 0.05, centre
+    assert probe["rendered_centre_differs"] > 0.8
     assert all(abs(c - world) < 1e-3 for c in corner[:3]), corner
     assert 0.02 < probe["rendered_differs_fraction"] < 0.9
     # On screen: the corner is the world through the Standard view transform, once.
@@ -69,3 +70,16 @@ def test_edits_restart_the_render(probe):
         assert e["first_pixels"] == width // 4  # the coarse pass comes first
         assert 0.0 < e["first_image_s"] < 10.0 and e["first_image_s"] <= e["full_image_s"]
     assert not probe["overlay_restarted"]  # a redraw without an edit does not restart
+
+
+def test_camera_and_ortho_views_and_leaving_rendered_mode(probe):
+    for mode in ("persp", "camera", "ortho"):  # Suzanne around where Blender projects her centre in that view
+        assert probe["view_" + mode]["centre_differs"] > 0.8, (mode, probe["view_" + mode])
+    # Rendered as plain triangles, her silhouette is Blender's projection of her vertices: the
+    # pixels it touches, to a pixel (a 3 % error in the field of view moves the edges 5 pixels).
+    views = ["persp", "camera"] + (["ortho"] if probe["native_ortho"] else [])
+    for mode in views:
+        b = probe["view_" + mode]
+        (r0, r1, r2, r3), (p0, p1, p2, p3) = b["rendered_box"], b["projected_box"]
+        assert all(abs(d) < 1.5 for d in (r0 - p0, r1 - p1, r2 - p2, r3 - p3)), (mode, b)
+    assert probe["thread_ended_s"] < 3.0  # Solid shading frees the engine, and its thread ends
