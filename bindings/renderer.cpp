@@ -119,10 +119,9 @@ RenderCallbacks python_callbacks(const py::object& progress, const py::object& p
     return keep_going(with_phase ? progress(fraction, phase_name(phase)) : progress(fraction));
   };
   if (!preview.is_none()) {
-    cb.preview = [preview](const Image& image) {
+    cb.preview = [preview](Image&& image) {
       py::gil_scoped_acquire gil;
-      Image copy = image;  // the callee may keep it
-      preview(image_to_python(std::move(copy)));
+      preview(image_to_python(std::move(image)));  // the worker's snapshot, handed over without a copy
     };
   }
   return cb;

@@ -28,7 +28,7 @@ void run_polled(PollState& state, const RenderCallbacks& cb, const std::function
     if (state.monitor.cancelled()) continue;
     if (std::unique_ptr<Image> preview = state.take_preview(); preview && cb.preview) {
       try {
-        cb.preview(*preview);
+        cb.preview(std::move(*preview));
       } catch (...) {
         fail();
         continue;
@@ -53,7 +53,7 @@ void run_polled(PollState& state, const RenderCallbacks& cb, const std::function
   // A preview the worker offered just before it ended is still served:
   // with fast passes it may be the only one.
   if (std::unique_ptr<Image> preview = state.take_preview(); preview && cb.preview && !state.monitor.cancelled())
-    cb.preview(*preview);
+    cb.preview(std::move(*preview));
 }
 
 }  // namespace sdf

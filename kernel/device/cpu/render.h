@@ -124,7 +124,8 @@ struct RenderCallbacks {
   // per-pixel sample counts), at most every preview_interval seconds, after
   // a whole sample pass (so every pixel has the same count); not after the
   // last pass: the final image is the render's result.
-  std::function<void(const Image&)> preview;
+  // The image is the callee's to keep (move from it): no copy is made.
+  std::function<void(Image&& image)> preview;
   double preview_interval = 2.0;
   // A cancel during the sample passes returns the samples done
   // (stats.cancelled) instead of throwing Cancelled; one during the build
