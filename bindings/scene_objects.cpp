@@ -263,8 +263,10 @@ void init_scene_objects(py::module_& m) {
 
   py::class_<PyAreaLight, PyLight>(m, "AreaLight", "A rectangular area light, emitting from one side.")
       .def(py::init([](const Vec3Arg& position, const Vec3Arg& u_axis, const Vec3Arg& v_axis, const Vec3Arg& color,
-                       float intensity) {
+                       float intensity, float spread) {
              PyAreaLight p;
+             check_range("spread", spread, 1e-4, SDF_PI);
+             p.light.spread = spread;
              p.light.type = LightType::Area;
              p.light.position = to_float3(position.obj, "position");
              p.light.u_axis = to_float3(u_axis.obj, "u_axis");
@@ -278,17 +280,24 @@ void init_scene_objects(py::module_& m) {
            }),
            py::arg("position"), py::arg("u_axis"), py::arg("v_axis"),
            py::arg("color") = py::make_tuple(1.0, 1.0, 1.0), py::arg("intensity") = 1.0f,
-           "AreaLight(position, u_axis, v_axis, color=(1, 1, 1), intensity=1.0)\n\n"
+           py::arg("spread") = SDF_PI,
+           "AreaLight(position, u_axis, v_axis, color=(1, 1, 1), intensity=1.0, spread=pi)\n\n"
            "position: centre of the rectangle.\n"
            "u_axis, v_axis: HALF-extent vectors: the corners are position +- u_axis +- v_axis; they must\n"
            "    not be parallel. The light emits towards cross(u_axis, v_axis).\n"
            "color: linear RGB.\n"
-           "intensity: emitted radiance (>= 0).")
+           "intensity: emitted radiance (>= 0).\n"
+           "spread: Blender's Spread in radians, in [1e-4, pi]: pi is a Lambertian emitter; smaller\n"
+           "    values focus the light like a soft-box grid, the radiance at angle theta off the normal\n"
+           "    scaled by max(tan(s/2) - tan(theta), 0) / (tan(s/2) - s/2) (as Cycles), which keeps the\n"
+           "    emitted power.")
       .def_property_readonly("position", [](const PyLight& l) { return tup(l.light.position); }, "World-space position (the centre, for an area light).")
       .def_property_readonly("direction", [](const PyLight& l) { return tup(l.light.direction); },
                              "The emitting side: normalize(cross(u_axis, v_axis)).")
       .def_property_readonly("u_axis", [](const PyLight& l) { return tup(l.light.u_axis); }, "First half-extent vector of the rectangle.")
-      .def_property_readonly("v_axis", [](const PyLight& l) { return tup(l.light.v_axis); }, "Second half-extent vector of the rectangle.");
+      .def_property_readonly("v_axis", [](const PyLight& l) { return tup(l.light.v_axis); }, "Second half-extent vector of the rectangle.")
+      .def_property_readonly("spread", [](const PyLight& l) { return nice(l.light.spread); },
+                             "Spread of the emission in radians (pi: Lambertian).");
 
   init_camera(m);  // scene_camera.cpp
 }

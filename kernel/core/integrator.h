@@ -100,7 +100,7 @@ SDF_DEVICE float3 area_lights_along(const SDF_GLOBAL KernelData& kd, Ray ray, fl
     float t, cos_l;
     if (!area_light_intersect(l, ray, t_end, t, cos_l)) continue;
     float w = bsdf_pdf > 0.0f ? power_heuristic(bsdf_pdf, p_select * area_light_pdf(l, t, cos_l)) : 1.0f;
-    sum += light_emission(l) * w;
+    sum += light_emission(l) * (area_light_spread(l, cos_l) * w);
   }
   return sum;
 }

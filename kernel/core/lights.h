@@ -48,7 +48,20 @@ struct KernelLight {
   float u_axis[3];          // area: half-extent vectors (the rectangle is centre +- u +- v)
   float v_axis[3];
   float area;  // area: 4 |u x v|
+  // Area: Blender's spread (a soft-box grid): radiance times
+  // max(tan(h) - tan(theta), 0) * spread_norm at angle theta off the normal,
+  // h = spread / 2; spread_norm = 1 / (tan h - h) keeps the emitted power.
+  // spread_norm 0 (spread pi, the default) is the plain Lambertian emitter.
+  float spread_tan_half;
+  float spread_norm;
 };
+
+// The spread's factor for light leaving an area light at emitter cosine cos_l.
+SDF_DEVICE float area_light_spread(const SDF_GLOBAL KernelLight& l, float cos_l) {
+  if (!(l.spread_norm > 0.0f)) return 1.0f;
+  float tan_a = sqrtf(fmaxf(0.0f, 1.0f - cos_l * cos_l)) / fmaxf(cos_l, 1e-30f);
+  return fmaxf((l.spread_tan_half - tan_a) * l.spread_norm, 0.0f);
+}
 
 struct LightSample {
   float3 wi;      // unit, from the shading point towards the light
@@ -135,7 +148,8 @@ SDF_DEVICE bool sample_area_light(const SDF_GLOBAL KernelLight& l, float3 p, flo
   if (!(cos_l > 1e-7f)) return false;  // behind the emitting side
   ls.dist = d;
   ls.pdf = d2 / (l.area * cos_l);
-  ls.weight = light_emission(l) / ls.pdf;
+  ls.weight = l.spread_norm > 0.0f ? light_emission(l) * (area_light_spread(l, cos_l) / ls.pdf)
+                                   : light_emission(l) / ls.pdf;
   ls.nee_only = false;
   return true;
 }

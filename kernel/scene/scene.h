@@ -63,6 +63,7 @@ struct Light {
   float radius = 0.0f;             // point/spot soft radius; sun: angular radius in radians
   float3 u_axis = make_f3(1.0f, 0.0f, 0.0f);  // area: half-extent vectors of the rectangle
   float3 v_axis = make_f3(0.0f, 0.0f, 1.0f);
+  float spread = SDF_PI;  // area: Blender's spread in radians, (0, pi]; pi is Lambertian
 };
 
 enum class Projection { Perspective, Orthographic, Equirectangular };

@@ -296,3 +296,12 @@ def test_cli_exposure_doubles_the_exr(tmp_path):
     r = subprocess.run([idiff, "-fail", "0", "-warn", "0", str(tmp_path / "a_rgb.exr"), str(tmp_path / "c_rgb.exr")],
                        capture_output=True, text=True)
     assert r.returncode != 0  # the comparison can fail
+
+
+def test_area_light_spread_argument():
+    light = sd.AreaLight((0, 2, 0), (0.5, 0, 0), (0, 0, 0.5), spread=0.5)
+    assert light.spread == 0.5
+    assert sd.AreaLight((0, 2, 0), (0.5, 0, 0), (0, 0, 0.5)).spread == pytest.approx(math.pi)
+    for bad in (0.0, -1.0, 4.0):
+        with pytest.raises(ValueError, match="spread"):
+            sd.AreaLight((0, 2, 0), (0.5, 0, 0), (0, 0, 0.5), spread=bad)

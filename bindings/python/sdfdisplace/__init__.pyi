@@ -94,6 +94,7 @@ class AreaLight(Light):
         v_axis: _Vec3,
         color: _Vec3 = (1.0, 1.0, 1.0),
         intensity: float = 1.0,
+        spread: float = 3.14159265,
     ) -> None: ...
     @property
     def position(self) -> tuple[float, float, float]: ...
@@ -103,6 +104,8 @@ class AreaLight(Light):
     def u_axis(self) -> tuple[float, float, float]: ...
     @property
     def v_axis(self) -> tuple[float, float, float]: ...
+    @property
+    def spread(self) -> float: ...
 
 class Camera:
     def __init__(

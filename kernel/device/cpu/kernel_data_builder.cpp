@@ -118,6 +118,14 @@ bool convert_light(const Light& light, KernelLight& out) {
       store3(out.u_axis, light.u_axis);
       store3(out.v_axis, light.v_axis);
       out.area = 4.0f * a;
+      // Blender's spread: the normalisation keeps the emitted power (the
+      // integral of the factor times cos over the hemisphere is pi); below
+      // h = 0.05 its Taylor form avoids the cancellation in tan h - h.
+      if (light.spread < SDF_PI && light.spread > 0.0f) {
+        double h = 0.5 * double(light.spread);
+        out.spread_tan_half = float(std::tan(h));
+        out.spread_norm = float(h > 0.05 ? 1.0 / (std::tan(h) - h) : 3.0 / (h * h * h));
+      }
       return true;
     }
   }
