@@ -149,6 +149,14 @@ RenderCallbacks python_callbacks(const py::object& progress, const py::object& p
 const RenderSettings& settings_from(const py::object& obj, std::optional<RenderSettings>& fallback);
 const PyDisplacement& displacement_from(const py::object& obj, std::optional<PyDisplacement>& fallback);
 
+// region_args.cpp: RenderSettings.region (x0, x1, y0, y1 fractions) and
+// pixel_region (x0, y0, x1, y1 pixels) from None or four values (TypeError /
+// ValueError naming the argument), and back as tuples or None.
+std::optional<CropWindow> to_region(const py::object& obj);
+std::optional<PixelRect> to_pixel_region(const py::object& obj);
+py::object region_tuple(const RenderSettings& s);
+py::object pixel_region_tuple(const RenderSettings& s);
+
 // --- init functions, one per binding file ------------------------------------
 void init_scene(py::module_& m);
 void init_scene_objects(py::module_& m);
