@@ -90,8 +90,10 @@ PackedScene pack_scene(const Scene& scene, const PackOptions& options) {
     }
     const size_t n = job.mesh->triangle_count();
     job.triangles.reserve(n);
-    for (size_t t = 0; t < n; ++t)
+    for (size_t t = 0; t < n; ++t) {
+      if ((t & 0xffff) == 0) throw_if_cancelled(options.monitor);  // ~1 ms of validation
       if (triangle_is_valid(*job.mesh, t)) job.triangles.push_back(uint32_t(t));
+    }
     out.dropped_degenerate += n - job.triangles.size();
     job.first_prim = total;
     job.object = uint32_t(i) & 0xffffffu;  // 24 bits above the flag byte

@@ -205,11 +205,13 @@ struct Topology {
   std::vector<uint32_t> owners;     // packed prim per marched triangle
 };
 
-Topology weld(const std::vector<PackedPrimitive>& prims, const std::vector<uint32_t>& prim_ids) {
+Topology weld(const std::vector<PackedPrimitive>& prims, const std::vector<uint32_t>& prim_ids,
+              const BuildMonitor* monitor) {
   Topology t;
   std::unordered_map<PositionKey, uint32_t, PositionHash> ids;
   ids.reserve(prim_ids.size() * 2);
   for (uint32_t pid : prim_ids) {
+    if ((t.owners.size() & 0x3fff) == 0) throw_if_cancelled(monitor);  // a few ms of hashing
     const PackedPrimitive& p = prims[pid];
     const float* v[3] = {p.v0, p.v1, p.v2};
     for (int k = 0; k < 3; ++k) {
@@ -430,7 +432,7 @@ ShellPieces build_shell_pieces(const std::vector<PackedPrimitive>& prims, const 
   // Serial loops poll the flag every kPoll features: a few ms of work.
   constexpr size_t kPoll = 4096;
   ShellPieces out;
-  Topology t = weld(prims, prim_ids);
+  Topology t = weld(prims, prim_ids, monitor);
   throw_if_cancelled(monitor);
   PieceWriter writer(out, d, margin);
   float rho = d.offset + d.bound;

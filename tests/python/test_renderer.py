@@ -164,32 +164,52 @@ def grid(n):
     return p, i
 
 
-def test_cancel_a_million_triangle_build_within_a_second(quad_scene):
+def subdivided_suzanne(models, levels):
+    """Suzanne's triangles, each split into 4 by its edge midpoints `levels` times (unwelded:
+    shared edges get bit-identical midpoints, (a + b) / 2 being symmetric)."""
+    tris = sd.Tracer(sd.Scene.load(models / "suzanne.glb"), DISP, mode="triangles").triangles()
+    for _ in range(levels):
+        a, b, c = tris[:, 0], tris[:, 1], tris[:, 2]
+        ab, bc, ca = (a + b) * np.float32(0.5), (b + c) * np.float32(0.5), (c + a) * np.float32(0.5)
+        tris = np.stack([np.stack(t, 1) for t in ((a, ab, ca), (ab, b, bc), (ca, bc, c), (ab, bc, ca))], 1)
+        tris = tris.reshape(-1, 3, 3)
     scene = sd.Scene()
-    scene.add_mesh(*grid(708))  # 999,698 triangles
-    scene.set_camera(sd.Camera(position=(0, 0, 3), look_at=(0, 0, 0)))
-    assert scene.triangle_count > 990_000
-    requested = []
-    phases = set()
+    scene.add_mesh(tris.reshape(-1, 3), np.arange(tris.shape[0] * 3, dtype=np.int32).reshape(-1, 3))
+    return scene
 
-    def progress(fraction, phase):
-        phases.add(phase)
-        if time.perf_counter() - start > 0.2:
+
+def test_cancel_a_million_triangle_build_within_a_second(quad_scene, models):
+    scene = subdivided_suzanne(models, 5)
+    assert scene.triangle_count > 990_000
+
+    def cancel_after(delay, phase_wanted, make):
+        """Cancels `delay` s after the first report of phase_wanted (None: after the start);
+        returns the seconds from the request to the raise and the phases seen."""
+        requested, phases, began = [], [], [None if phase_wanted else time.perf_counter()]
+
+        def progress(fraction, phase):
+            phases.append(phase)
+            if phase_wanted and phase != phase_wanted:
+                return True
+            began[0] = began[0] or time.perf_counter()
+            if time.perf_counter() - began[0] < delay:
+                return True
             requested.append(time.perf_counter())
             return False
-        return True
 
-    for make in (lambda: sd.render(scene, settings(), DISP, progress),
-                 lambda: sd.Renderer(scene, DISP, settings(), progress)):
-        requested.clear()
-        start = time.perf_counter()
         with pytest.raises(sd.Cancelled):
-            make()
-        latency = time.perf_counter() - requested[0]
-        print(f"cancelled {latency:.3f} s after the request, phases seen {sorted(phases)}")
-        assert latency < 1.0
+            make(progress)
         assert len(requested) == 1  # not called again after cancelling
-        assert "rendering" not in phases
+        return time.perf_counter() - requested[0], sorted(set(phases))
+
+    for what, phase, make in [
+        ("render() 0.2 s in", None, lambda p: sd.render(scene, settings(), DISP, p)),
+        ("Renderer() 0.2 s in", None, lambda p: sd.Renderer(scene, DISP, settings(), p)),
+        ("Renderer() 0.2 s into the shell pieces", "shell_pieces", lambda p: sd.Renderer(scene, DISP, settings(), p)),
+    ]:
+        latency, phases = cancel_after(0.2, phase, make)
+        print(f"{what}: cancelled {latency:.3f} s after the request, phases seen {phases}")
+        assert latency < 1.0 and "rendering" not in phases
     # Still usable.
     assert sd.render(quad_scene, settings(), DISP).stats["samples_done"] == 2
 
@@ -219,3 +239,27 @@ def test_renderer_refuses_a_second_thread(quad_scene):
         r.render(long, progress=progress)
     t.join()
     assert errors and "another thread" in errors[0]
+
+
+class Stop(Exception):
+    pass
+
+
+def test_exceptions_from_callbacks_propagate(quad_scene):
+    s = sd.RenderSettings(width=64, height=48, spp=64, bounces=1)
+
+    def preview(img):
+        raise Stop("from preview")
+
+    with pytest.raises(Stop, match="from preview"):
+        sd.render(quad_scene, s, DISP, preview=preview, preview_interval=0.0)
+
+    def progress(fraction, phase):
+        if phase != "rendering":
+            raise Stop(phase)
+
+    scene = sd.Scene()
+    scene.add_mesh(*grid(400))  # long enough for a report during the build
+    with pytest.raises(Stop):
+        sd.Renderer(scene, DISP, settings(), progress)
+    assert sd.render(quad_scene, settings(), DISP).stats["samples_done"] == 2
