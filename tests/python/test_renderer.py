@@ -185,10 +185,11 @@ def test_cancel_a_million_triangle_build_within_a_second(quad_scene, models):
     def cancel_after(delay, phase_wanted, make):
         """Cancels `delay` s after the first report of phase_wanted (None: after the start);
         returns the seconds from the request to the raise and the phases seen."""
-        requested, phases, began = [], [], [None if phase_wanted else time.perf_counter()]
+        requested, phases, times, began = [], [], [], [None if phase_wanted else time.perf_counter()]
 
         def progress(fraction, phase):
             phases.append(phase)
+            times.append(time.perf_counter())
             if phase_wanted and phase != phase_wanted:
                 return True
             began[0] = began[0] or time.perf_counter()
@@ -200,6 +201,8 @@ def test_cancel_a_million_triangle_build_within_a_second(quad_scene, models):
         with pytest.raises(sd.Cancelled):
             make(progress)
         assert len(requested) == 1  # not called again after cancelling
+        # Reported at least 4 times a second while building.
+        assert len(times) >= 3 and max(np.diff(times)) < 0.25
         return time.perf_counter() - requested[0], sorted(set(phases))
 
     for what, phase, make in [
