@@ -20,9 +20,9 @@ _modules = ()
 
 def register():
     global _modules
-    from . import engine, operators, properties, ui
+    from . import engine, operators, passes, properties, ui
 
-    _modules = (properties, engine, operators, ui)
+    _modules = (properties, passes, engine, operators, ui)
     for m in _modules:
         m.register()
 

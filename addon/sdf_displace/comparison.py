@@ -178,6 +178,7 @@ class Comparison:
             "objects": displaced_objects(scene),
             "displacement": properties.displacement_kwargs(s) if s.mode == "sdf" else {"op": "none", "scale": 0.0},
             "samples": s.cycles_samples or s.samples, "seed": s.seed, "bounces": s.bounces,
+            "exposure": s.exposure,
             "subdivision": s.cycles_subdivision, "subdivision_type": s.cycles_subdivision_type,
             "adaptive": s.cycles_adaptive, "dicing_rate": s.cycles_dicing_rate,
             "addon_parent": os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
@@ -190,7 +191,15 @@ class Comparison:
         if self.scene.render.engine != engine.SDFDisplaceRenderEngine.bl_idname:
             raise ComparisonError("select SDF Displace as the render engine first")
         engine.LAST_RENDER = None
-        bpy.ops.render.render(scene=self.scene.name)
+        # Both sides use a one-pixel box filter (cycles_setup.configure_render): the geometry is
+        # compared pixel by pixel, and the two renderers' wider filters are not the same shape.
+        s = self.scene.sdf_displace
+        film = s.filter_type, s.filter_width
+        s.filter_type, s.filter_width = "BOX", 1.0
+        try:
+            bpy.ops.render.render(scene=self.scene.name)
+        finally:
+            s.filter_type, s.filter_width = film
         if engine.LAST_RENDER is None:
             raise ComparisonError("the SDF Displace render did not finish")
         self.sdf = engine.LAST_RENDER

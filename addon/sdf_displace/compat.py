@@ -7,6 +7,8 @@ Everything else in the add-on calls these helpers instead of testing bpy.app.ver
   and moved Cycles' displacement method from material.cycles to the material itself;
 - 5.0 deprecates Material.use_nodes / World.use_nodes (node trees are always used);
 """
+import math
+
 import bpy
 import numpy as np
 
@@ -91,28 +93,31 @@ def use_adaptive_subdivision(scene, ob, modifier, dicing_rate):
 
 
 def child_blender_command(blend, script, script_args, threads=0):
-    """The command line of a background Blender that opens `blend` and runs `script`.
+    """The command line of a background Blender that opens `blend` (None: none) and runs `script`.
 
     Blender itself: `blender -b --factory-startup FILE --python SCRIPT -- ARGS`. Blender as a
     Python module (the `bpy` package, where bpy.app.binary_path is empty): this Python runs
     SCRIPT, which opens FILE itself (the script reads it from `--open FILE` before the `--`)."""
     if bpy.app.binary_path:
-        cmd = [bpy.app.binary_path, "-b", "--factory-startup", blend, "--python-exit-code", "1", "--python", script]
+        cmd = [bpy.app.binary_path, "-b", "--factory-startup"] + ([blend] if blend else [])
+        cmd += ["--python-exit-code", "1", "--python", script]
         if threads:
             cmd[1:1] = ["-t", str(int(threads))]
         return cmd + ["--"] + list(script_args)
     import sys
 
-    return [sys.executable, script, "--open", blend, "--threads", str(int(threads)), "--"] + list(script_args)
+    opened = ["--open", blend] if blend else []
+    return [sys.executable, script] + opened + ["--threads", str(int(threads)), "--"] + list(script_args)
 
 
 def open_from_child_arguments(argv):
     """In a child started by child_blender_command as a Python module: open its file and set its
     thread count (a Blender binary did both from its own command line)."""
     own = argv[:argv.index("--")] if "--" in argv else argv
-    if "--open" not in own:
-        return
-    bpy.ops.wm.open_mainfile(filepath=own[own.index("--open") + 1])
+    if "--threads" not in own:
+        return  # started by a Blender binary, which did both
+    if "--open" in own:
+        bpy.ops.wm.open_mainfile(filepath=own[own.index("--open") + 1])
     threads = int(own[own.index("--threads") + 1])
     for scene in bpy.data.scenes:
         scene.render.threads_mode = "FIXED" if threads else "AUTO"
@@ -160,3 +165,17 @@ def set_aov_name(aov_node, name):
     aov_node.name = name
     if VERSION >= (4, 0, 0):
         aov_node.aov_name = name
+
+
+def panorama(camera):
+    """(panorama type, whether it covers the whole sphere) of a panoramic camera: Cycles'
+    settings in camera.cycles before 4.0, the camera's own from 4.0 on."""
+    p = camera if VERSION >= (4, 0, 0) else camera.cycles
+    full = (abs(p.latitude_min + 0.5 * math.pi) < 1e-4 and abs(p.latitude_max - 0.5 * math.pi) < 1e-4
+            and abs(p.longitude_min + math.pi) < 1e-4 and abs(p.longitude_max - math.pi) < 1e-4)
+    return p.panorama_type, full
+
+
+def set_panorama(camera, panorama_type):
+    """A panoramic camera's type (in camera.cycles before 4.0)."""
+    (camera if VERSION >= (4, 0, 0) else camera.cycles).panorama_type = panorama_type

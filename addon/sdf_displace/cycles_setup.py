@@ -94,7 +94,7 @@ def default_material(name="SDF Default"):
 def configure_render(scene, cfg):
     """Cycles on the CPU with the SDF side's samples, seed and path length; no denoiser (not
     built into Debian's Blender), no clamping or glossy filter (the path tracer has neither),
-    a box pixel filter, a transparent film (the alpha is the pixel coverage) and the Standard
+    a box pixel filter (the SDF side renders with one too), the SDF side's exposure, a transparent film (the alpha is the pixel coverage) and the Standard
     view transform."""
     scene.render.engine = "CYCLES"
     c = scene.cycles
@@ -112,6 +112,7 @@ def configure_render(scene, cfg):
     c.blur_glossy = 0.0
     c.pixel_filter_type = "BOX"
     c.filter_width = 1.0
+    c.film_exposure = 2.0 ** float(cfg.get("exposure", 0.0))  # Cycles' exposure is a factor, ours stops
     scene.render.film_transparent = True
     scene.render.use_motion_blur = False
     scene.view_settings.view_transform = "Standard"

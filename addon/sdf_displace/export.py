@@ -1,17 +1,19 @@
 """The render depsgraph as plain data (numpy arrays and dicts), without the native module.
 
-export_scene(depsgraph) returns a SceneDescription dict that engine.py turns into an
+export_scene(depsgraph) returns a SceneDescription dict that scene_build.py turns into an
 sdfdisplace.Scene:
 
     meshes:      [{name, object, positions (N,3) f32 world, indices (M,3) i32,
                    normals (N,3) | None, uvs (N,2) glTF convention | None,
                    material_ids (M,) i32, materials [material key], displaced, matrix (4,4)}]
-    materials:   {key: {base_color, roughness, metallic, emission, texture | None}}
+                   pass_index, visibility {camera, shadow, holdout}}]
+    materials:   {key: {base_color, roughness, metallic, emission, texture | None, pass_index}}
                  texture: {name, pixels (H,W,C) top row first: uint8 sRGB-encoded or float32 linear}
     lights:      [{type POINT|SPOT|SUN|AREA, ... in the renderer's units (helpers/units.py)}]
-    environment: {color, strength} (black when the scene has no World)
-    camera:      {matrix (4,4) no scale, fov_y_deg, tan_half_fov_y, shift_x, shift_y,
-                  clip_near, clip_far}
+    environment: export_world.py (colour or equirectangular map; black without a World),
+                 transparent (Film > Transparent)
+    camera:      export_camera.py (matrix (4,4) no scale, projection, fov_y_deg,
+                 tan_half_fov_y, shift_x, shift_y, clip_near, clip_far, ortho_scale, lens)
     width, height, warnings [str]
 
 Blender's frame is kept: Z up, metres, watts; UVs flipped to v = 0 at the top.
@@ -21,7 +23,8 @@ import math
 import bpy
 import numpy as np
 
-from . import compat
+from . import compat, export_camera, export_world
+from .nodes import active_output, color, linked_node
 from .helpers import meshdata, units
 
 GEOMETRY_TYPES = {"MESH", "CURVE", "SURFACE", "FONT", "META"}
@@ -35,33 +38,10 @@ class ExportError(Exception):
 
 # --- node trees ------------------------------------------------------------------------
 
-def _active_output(tree, node_type):
-    outs = [n for n in tree.nodes if n.type == node_type and getattr(n, "target", "ALL") in ("ALL", "CYCLES")]
-    active = [n for n in outs if n.is_active_output]
-    return (active or outs or [None])[0]
-
-
-def _linked_node(socket):
-    """The node feeding `socket`, through reroutes (None if unlinked)."""
-    while socket is not None and socket.is_linked:
-        link = socket.links[0]
-        if not link.is_valid or link.is_muted:
-            return None
-        node = link.from_node
-        if node.type != "REROUTE":
-            return node
-        socket = node.inputs[0]
-    return None
-
-
-def _color(socket):
-    return tuple(float(c) for c in socket.default_value[:3])
-
-
 def _image_texture(socket):
     """(image, factor rgb) of an Image Texture feeding `socket`, directly or through a
     Multiply mix with a constant colour (as Blender's glTF importer builds it); else None."""
-    node = _linked_node(socket)
+    node = linked_node(socket)
     if node is None:
         return None
     if node.type == "TEX_IMAGE" and node.image is not None:
@@ -71,9 +51,9 @@ def _image_texture(socket):
         fac = node.inputs[0]
         if len(colors) == 2 and not fac.is_linked and abs(fac.default_value - 1.0) < 1e-6:
             for a, b in ((colors[0], colors[1]), (colors[1], colors[0])):
-                inner = _linked_node(a)
+                inner = linked_node(a)
                 if inner is not None and inner.type == "TEX_IMAGE" and inner.image is not None and not b.is_linked:
-                    return inner.image, _color(b)
+                    return inner.image, color(b)
     return None
 
 
@@ -83,7 +63,7 @@ def texture_pixels(image):
     w, h = image.size
     c = image.channels
     if w == 0 or h == 0:
-        raise ExportError("image '%s' has no pixels (missing file?)" % image.name)
+        raise ExportError("image '%s' has no pixels (missing file '%s'?)" % (image.name, image.filepath))
     px = np.empty(w * h * c, dtype=np.float32)
     image.pixels.foreach_get(px)
     px = px.reshape(h, w, c)[::-1]
@@ -97,23 +77,24 @@ def material_values(mat, textures, warnings):
     out = dict(DEFAULT_MATERIAL)
     if mat is None:
         return out
+    out["pass_index"] = int(mat.pass_index)
     out["base_color"] = tuple(float(c) for c in mat.diffuse_color[:3])
     out["roughness"] = float(mat.roughness)
     out["metallic"] = float(mat.metallic)
     tree = compat.node_tree(mat)
     if tree is None:
         return out
-    output = _active_output(tree, "OUTPUT_MATERIAL")
-    node = _linked_node(output.inputs["Surface"]) if output else None
+    output = active_output(tree, "OUTPUT_MATERIAL")
+    node = linked_node(output.inputs["Surface"]) if output else None
     if node is None:
         return out
     if node.type == "BSDF_PRINCIPLED":
         ins = node.inputs
-        out["base_color"] = _color(ins["Base Color"])
+        out["base_color"] = color(ins["Base Color"])
         out["roughness"] = float(ins["Roughness"].default_value)
         out["metallic"] = float(ins["Metallic"].default_value)
         strength = float(ins["Emission Strength"].default_value)
-        out["emission"] = tuple(strength * c for c in _color(compat.principled_input(node, "emission")))
+        out["emission"] = tuple(strength * c for c in color(compat.principled_input(node, "emission")))
         tex = _image_texture(ins["Base Color"])
         if tex is not None:
             image, factor = tex
@@ -121,38 +102,19 @@ def material_values(mat, textures, warnings):
                 textures[image.name] = {"name": image.name, "pixels": texture_pixels(image)}
             out["texture"] = textures[image.name]
             out["base_color"] = factor
-        elif ins["Base Color"].is_linked:
-            warnings.append("material '%s': Base Color is driven by nodes other than an Image Texture; "
-                            "its default value is used" % mat.name)
+        elif linked_node(ins["Base Color"]) is not None:
+            src = linked_node(ins["Base Color"])
+            warnings.append("material '%s': Base Color comes from node '%s' (%s), which SDF Displace does not "
+                            "read (Image Texture only): its default value is used" % (mat.name, src.name, src.bl_idname))
     elif node.type == "BSDF_DIFFUSE":
-        out.update(base_color=_color(node.inputs["Color"]), roughness=1.0, metallic=0.0)
+        out.update(base_color=color(node.inputs["Color"]), roughness=1.0, metallic=0.0)
     elif node.type == "EMISSION":
         s = float(node.inputs["Strength"].default_value)
-        out.update(base_color=(0.0, 0.0, 0.0), emission=tuple(s * c for c in _color(node.inputs["Color"])))
+        out.update(base_color=(0.0, 0.0, 0.0), emission=tuple(s * c for c in color(node.inputs["Color"])))
     else:
-        warnings.append("material '%s': surface shader %s is not a Principled BSDF; its viewport colour "
-                        "is used" % (mat.name, node.bl_idname))
+        warnings.append("material '%s': surface shader '%s' (%s) is not a Principled, Diffuse or Emission "
+                        "shader: its viewport colour is used" % (mat.name, node.name, node.bl_idname))
     return out
-
-
-def world_environment(world):
-    """{color, strength} of the World's Background (black without a World)."""
-    if world is None:
-        return {"color": (0.0, 0.0, 0.0), "strength": 0.0}
-    tree = compat.node_tree(world)
-    if tree is not None:
-        output = _active_output(tree, "OUTPUT_WORLD")
-        node = _linked_node(output.inputs["Surface"]) if output else None
-        if node is None:
-            return {"color": (0.0, 0.0, 0.0), "strength": 0.0}
-        if node.type == "BACKGROUND":
-            env = {"color": _color(node.inputs["Color"]), "strength": float(node.inputs["Strength"].default_value)}
-            if node.inputs["Color"].is_linked:
-                env["warning"] = ("World '%s': the Background colour is driven by nodes (an environment "
-                                  "texture?); its default colour is used" % world.name)
-            return env
-        return {"color": tuple(float(c) for c in world.color[:3]), "strength": 1.0}
-    return {"color": tuple(float(c) for c in world.color[:3]), "strength": 1.0}
 
 
 # --- objects ---------------------------------------------------------------------------
@@ -191,12 +153,33 @@ def _mesh_arrays(ob, need_uvs, need_normals):
         ob.to_mesh_clear()
 
 
-def light_values(light, m):
+def light_emission(light, warnings):
+    """(colour, strength factor) of a light's node tree, as Cycles multiplies them into the light's
+    own colour and power: an Emission node at the Light Output; (1, 1, 1), 1 without nodes."""
+    tree = compat.node_tree(light)
+    output = active_output(tree, "OUTPUT_LIGHT") if tree is not None else None
+    node = linked_node(output.inputs["Surface"]) if output is not None else None
+    if node is None:
+        return (1.0, 1.0, 1.0), 1.0 if output is None else 0.0
+    if node.type != "EMISSION":
+        warnings.append("light '%s': node '%s' (%s) at the Light Output is not an Emission shader: ignored"
+                        % (light.name, node.name, node.bl_idname))
+        return (1.0, 1.0, 1.0), 1.0
+    for name in ("Color", "Strength"):
+        src = linked_node(node.inputs[name])
+        if src is not None:
+            warnings.append("light '%s': the Emission %s comes from node '%s' (%s), which SDF Displace does not "
+                            "read: its own value is used" % (light.name, name, src.name, src.bl_idname))
+    return color(node.inputs["Color"]), float(node.inputs["Strength"].default_value)
+
+
+def light_values(light, m, warnings):
     """A light dict in the renderer's units from Blender light data and its world matrix."""
     pos = tuple(float(v) for v in m[:3, 3])
     z = m[:3, 2]
     direction = tuple(float(v) for v in -z / max(np.linalg.norm(z), 1e-30))
-    color = tuple(float(c) for c in light.color[:3])
+    node_color, node_strength = light_emission(light, warnings)
+    color = tuple(float(c) * n * node_strength for c, n in zip(light.color[:3], node_color))
     if light.type == "POINT":
         return {"type": "POINT", "position": pos, "color": color,
                 "intensity": units.point_intensity(light.energy), "radius": float(light.shadow_soft_size)}
@@ -218,38 +201,39 @@ def light_values(light, m):
     raise ExportError("light '%s': unsupported type %s" % (light.name, light.type))
 
 
-def camera_values(cam_ob, width, height):
-    cam = cam_ob.data
-    if cam.type != "PERSP":
-        raise ExportError("camera '%s' is %s: SDF Displace renders perspective cameras only"
-                          % (cam_ob.name, cam.type.lower()))
-    loc, rot, _scale = cam_ob.matrix_world.decompose()
-    m = np.array(rot.to_matrix().to_4x4(), dtype=np.float64)
-    m[:3, 3] = tuple(loc)
-    tan_y = units.camera_tan_half_fov_y(cam.lens, cam.sensor_width, cam.sensor_height, cam.sensor_fit, width, height)
-    sx, sy = units.camera_shift(cam.shift_x, cam.shift_y, cam.sensor_fit, width, height)
-    return {"name": cam_ob.name, "matrix": m, "tan_half_fov_y": tan_y,
-            "fov_y_deg": math.degrees(2.0 * math.atan(tan_y)), "shift_x": sx, "shift_y": sy,
-            "clip_near": float(cam.clip_start), "clip_far": float(cam.clip_end)}
+class Stopped(Exception):
+    """should_stop() said stop (Esc) during the export."""
 
 
-def export_scene(depsgraph, smooth_shading=True):
-    """The SceneDescription of an evaluated depsgraph (see the module doc)."""
+def _visibility(ob):
+    """Ray visibility (Object > Visibility): camera and shadow rays, holdout."""
+    return {"camera": bool(ob.visible_camera), "shadow": bool(ob.visible_shadow), "holdout": bool(ob.is_holdout)}
+
+
+def export_scene(depsgraph, smooth_shading=True, should_stop=None):
+    """The SceneDescription of an evaluated depsgraph (see the module doc). should_stop() is
+    asked between objects; True raises Stopped."""
     scene = depsgraph.scene
     width, height = units.render_size(scene.render.resolution_x, scene.render.resolution_y,
                                       scene.render.resolution_percentage)
     if scene.camera is None:
         raise ExportError("the scene has no camera")
-    desc = {"meshes": [], "materials": {}, "lights": [], "width": width, "height": height, "warnings": [],
-            "camera": camera_values(scene.camera.evaluated_get(depsgraph), width, height),
-            "environment": world_environment(scene.world)}
-    if "warning" in desc["environment"]:
-        desc["warnings"].append(desc["environment"].pop("warning"))
+    warnings = []
+    try:
+        camera = export_camera.camera_values(scene.camera.evaluated_get(depsgraph), width, height)
+        environment = export_world.world_environment(scene.world, should_stop)
+    except ValueError as e:
+        raise ExportError(str(e)) from None
+    environment["transparent"] = bool(scene.render.film_transparent)
+    desc = {"meshes": [], "materials": {}, "lights": [], "width": width, "height": height, "warnings": warnings,
+            "camera": camera, "environment": environment}
     textures, cache = {}, {}
     for inst in depsgraph.object_instances:
+        if should_stop is not None and should_stop():
+            raise Stopped()
         ob = inst.object
         if ob.type == "LIGHT":
-            desc["lights"].append(light_values(ob.data, np.array(inst.matrix_world, dtype=np.float64)))
+            desc["lights"].append(light_values(ob.data, np.array(inst.matrix_world, dtype=np.float64), warnings))
             continue
         if ob.type not in GEOMETRY_TYPES or not inst.show_self:
             continue
@@ -258,9 +242,9 @@ def export_scene(depsgraph, smooth_shading=True):
         for mat in mats or [None]:
             key = mat.name_full if mat is not None else ""
             if key not in desc["materials"]:
-                desc["materials"][key] = material_values(mat, textures, desc["warnings"])
+                desc["materials"][key] = material_values(mat, textures, warnings)
             keys.append(key)
-        displaced = bool(ob.original.sdf_displace.displace)
+        original = ob.original
         need_uvs = any(desc["materials"][k]["texture"] is not None for k in keys)
         data_key = (ob.type, ob.data.as_pointer() if ob.data else ob.as_pointer(), tuple(keys), need_uvs)
         if data_key not in cache:
@@ -273,12 +257,13 @@ def export_scene(depsgraph, smooth_shading=True):
             continue
         normals = arrays["normals"]
         desc["meshes"].append({
-            "name": ob.name, "object": ob.original.name, "is_instance": bool(inst.is_instance), "matrix": m,
+            "name": ob.name, "object": original.name, "is_instance": bool(inst.is_instance), "matrix": m,
             "positions": meshdata.transform_points(m, arrays["positions"]),
             "normals": meshdata.transform_normals(m, normals) if normals is not None else None,
             "uvs": arrays["uvs"], "indices": arrays["indices"],
             "material_ids": np.clip(arrays["material_index"], 0, len(keys) - 1).astype(np.int32),
-            "materials": keys, "displaced": displaced,
+            "materials": keys, "displaced": bool(original.sdf_displace.displace),
+            "pass_index": int(original.pass_index), "visibility": _visibility(original),
         })
     return desc
 

@@ -52,6 +52,15 @@ class SDFDisplaceSceneSettings(bpy.types.PropertyGroup):
     seed: IntProperty(name="Seed", default=0, min=0, description="Random seed of the sampler")
     time_limit: FloatProperty(name="Time Limit", default=0.0, min=0.0, unit="TIME_ABSOLUTE", subtype="TIME_ABSOLUTE",
                               description="Stop after this many seconds with the samples finished (0: none)")
+    # Film (Film > Transparent is Blender's own scene.render.film_transparent).
+    filter_type: EnumProperty(name="Pixel Filter", default="GAUSSIAN", description="Pixel filter: how samples "
+                              "spread around each pixel's centre",
+                              items=[("BOX", "Box", "Samples uniform over a square of the filter width"),
+                                     ("GAUSSIAN", "Gaussian", "Samples from a Gaussian of the filter width")])
+    filter_width: FloatProperty(name="Width", default=1.5, min=0.01, max=10.0, subtype="PIXEL",
+                                description="Pixel filter width in pixels")
+    exposure: FloatProperty(name="Exposure", default=0.0, soft_min=-10.0, soft_max=10.0, min=-32.0, max=32.0,
+                            description="Image brightness in stops: radiance times 2^exposure")
     # Performance (threads come from Blender's own Render > Performance > Threads setting).
     strategy: EnumProperty(name="Strategy", default="fast", description="Marching strategy",
                            items=[("fast", "Fast", "Clipped, ordered marching"),

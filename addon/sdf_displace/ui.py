@@ -76,6 +76,60 @@ class SDF_DISPLACE_PT_sampling(_EnginePanel, bpy.types.Panel):
         layout.prop(s, "time_limit")
 
 
+class SDF_DISPLACE_PT_film(_EnginePanel, bpy.types.Panel):
+    bl_label = "Film"
+    bl_options = {"DEFAULT_CLOSED"}
+
+    def draw(self, context):
+        s = context.scene.sdf_displace
+        layout = self.split_layout()
+        layout.prop(s, "exposure")
+        col = layout.column(align=True)
+        col.prop(s, "filter_type")
+        col.prop(s, "filter_width")
+        layout.prop(context.scene.render, "film_transparent", text="Transparent")
+
+
+class SDF_DISPLACE_PT_passes(_EnginePanel, bpy.types.Panel):
+    """View Layer > Passes: the passes the renderer's kernel computes, with Cycles' names."""
+    bl_label = "Passes"
+    bl_context = "view_layer"
+
+    def draw(self, context):
+        vl = context.view_layer
+        layout = self.split_layout()
+        col = layout.column(heading="Data", align=True)
+        col.prop(vl, "use_pass_combined")
+        col.prop(vl, "use_pass_z")
+        col.prop(vl, "use_pass_mist")
+        col.prop(vl, "use_pass_position")
+        col.prop(vl, "use_pass_normal")
+        col = layout.column(heading="Indexes", align=True)
+        col.prop(vl, "use_pass_object_index")
+        col.prop(vl, "use_pass_material_index")
+        col = layout.column(heading="Light", align=True)
+        col.prop(vl, "use_pass_emit", text="Emission")
+        layout.prop(vl.sdf_displace, "use_denoising_passes")
+
+
+class SDF_DISPLACE_PT_mist(_EnginePanel, bpy.types.Panel):
+    """World > Mist Pass: where the Mist pass goes from 0 to 1 (shown while the pass is on)."""
+    bl_label = "Mist Pass"
+    bl_context = "world"
+
+    @classmethod
+    def poll(cls, context):
+        return super().poll(context) and context.world is not None and context.view_layer.use_pass_mist
+
+    def draw(self, context):
+        mist = context.world.mist_settings
+        layout = self.split_layout()
+        col = layout.column(align=True)
+        col.prop(mist, "start")
+        col.prop(mist, "depth")
+        layout.prop(mist, "falloff")
+
+
 class SDF_DISPLACE_PT_performance(_EnginePanel, bpy.types.Panel):
     bl_label = "Performance"
     bl_options = {"DEFAULT_CLOSED"}
@@ -124,6 +178,7 @@ class SDF_DISPLACE_PT_object(_EnginePanel, bpy.types.Panel):
 
 
 classes = (SDF_DISPLACE_PT_displacement, SDF_DISPLACE_PT_primitives, SDF_DISPLACE_PT_sampling,
-           SDF_DISPLACE_PT_performance, SDF_DISPLACE_PT_compare, SDF_DISPLACE_PT_object)
+           SDF_DISPLACE_PT_film, SDF_DISPLACE_PT_passes, SDF_DISPLACE_PT_mist, SDF_DISPLACE_PT_performance,
+           SDF_DISPLACE_PT_compare, SDF_DISPLACE_PT_object)
 
 register, unregister = bpy.utils.register_classes_factory(classes)

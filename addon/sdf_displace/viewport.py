@@ -269,7 +269,8 @@ class Session:
             draw_log.append({"time": time.perf_counter(), "submitted": frame.submitted, "generation": frame.generation,
                              "pass": frame.pass_index, "samples": frame.samples, "width": frame.width,
                              "height": frame.height, "finished": frame.finished, "ready": frame.time,
-                             "render_seconds": frame.render_seconds,
+                             "render_seconds": frame.render_seconds, "started": frame.started,
+                             "build_seconds": frame.build_seconds,
                              "pixels": frame.pixels if frame.pass_index <= 1 or frame.finished else None})
 
     def _status(self, engine, frame):

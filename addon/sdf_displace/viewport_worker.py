@@ -35,6 +35,7 @@ class Job:
         full = passes[-1][:2]
         self.max_samples = sum(p[2] for p in passes if p[:2] == full)
         self.submitted = time.perf_counter()
+        self.started = self.build_seconds = 0.0
         self.generation = 0
 
 
@@ -49,6 +50,7 @@ class Frame:
         self.render_seconds = render_seconds  # the native call of this pass
         self.max_samples = job.max_samples
         self.time = time.perf_counter()
+        self.started, self.build_seconds = job.started, job.build_seconds  # when the thread took the job
 
 
 class Worker:
@@ -136,6 +138,7 @@ class Worker:
 
     def _render(self, job):
         sd = self._sd
+        job.started = time.perf_counter()
 
         def progress(_fraction):
             return self._alive(job)
@@ -147,6 +150,7 @@ class Worker:
                 self._renderer = sd.Renderer(job.scene, job.displacement, settings=job.make_settings(w, h, spp, 0),
                                              progress=progress)
                 self._built, self._shaded = job.geometry, job.shading
+                job.build_seconds = time.perf_counter() - job.started
             elif self._shaded != job.shading:
                 self._renderer.update_shading(job.scene)
                 self._shaded = job.shading

@@ -6,7 +6,7 @@
 #     with the add-on enabled from the clone (BLENDER_USER_SCRIPTS=<clone>/addon, whose
 #     addons/sdf_displace links to the add-on) and the module from this build tree.
 set(SDF_BPY_PYTHON "" CACHE FILEPATH "Python of a virtual environment with the bpy module (scripts/bpy-venv.sh)")
-set(sdf_blender_tests engine export lights compare zip bad_input viewport)
+set(sdf_blender_tests engine final_render export lights compare zip bad_input viewport)
 if(DEFINED SDF_PYTHON_EXECUTABLE)
   set(sdf_blender_python ${SDF_PYTHON_EXECUTABLE})
 else()
@@ -55,4 +55,12 @@ if(SDF_BPY_PYTHON AND TARGET sdfdisplace_native)
   endforeach()
 elseif(NOT SDF_BPY_PYTHON)
   message(STATUS "SDF_BPY_PYTHON not set: the Blender 5 (bpy module) tests are not registered (make test sets it)")
+endif()
+
+find_program(SDF_OIIOTOOL oiiotool)
+if(SDF_BLENDER_EXECUTABLE AND SDF_OIIOTOOL AND TARGET sdfdisplace_native)
+  add_test(NAME blender.flamenco
+    COMMAND ${sdf_blender_python} -m pytest -q -p no:cacheprovider ${here}/test_flamenco.py)
+  set_tests_properties(blender.flamenco PROPERTIES LABELS blender TIMEOUT 600
+    ENVIRONMENT "SDF_DISPLACE_MODULE_DIR=${SDF_PYTHON_BUILD_DIR}")
 endif()

@@ -29,10 +29,20 @@ def clear_data():
     scene.render.engine = "SDF_DISPLACE"
     scene.render.resolution_x, scene.render.resolution_y, scene.render.resolution_percentage = 160, 120, 100
     scene.render.film_transparent = False
+    scene.render.use_border = scene.render.use_crop_to_border = False
+    while len(scene.view_layers) > 1:
+        scene.view_layers.remove(scene.view_layers[-1])
+    layer = scene.view_layers[0]
+    layer.use_pass_z = layer.use_pass_normal = True  # the passes the tests read back
+    for flag in ("use_pass_mist", "use_pass_position", "use_pass_object_index", "use_pass_material_index",
+                 "use_pass_emit"):
+        setattr(layer, flag, False)
+    layer.sdf_displace.use_denoising_passes = False
     scene.render.threads_mode = "AUTO"
     s = scene.sdf_displace
     for prop in ("op", "scale", "freq", "use_auto_offset", "samples", "bounces", "mode", "seed", "cycles_subdivision",
-                 "cycles_samples", "cycles_adaptive", "smooth_shading", "time_limit"):
+                 "cycles_samples", "cycles_adaptive", "smooth_shading", "time_limit", "filter_type", "filter_width",
+                 "exposure"):
         s.property_unset(prop)
     s.samples = 4
     return scene

@@ -139,3 +139,88 @@ def test_many_failures_in_a_row_then_a_render(small):
         _refused(small, "freq")
     s.property_unset("freq")
     _valid_render(small)
+
+
+def _missing_image(tmp_path):
+    """An image datablock whose file does not exist (as after moving a .blend's textures)."""
+    img = bpy.data.images.new("Gone", 4, 4)
+    img.source = "FILE"
+    img.filepath = str(tmp_path / "gone.png")  # no such file
+    img.reload()
+    return img
+
+
+def test_missing_texture_file_is_named(small, tmp_path):
+    mat = bpy.data.materials.new("Textured")
+    from sdf_displace import compat
+
+    tree = compat.node_tree(mat, create=True)
+    tex = tree.nodes.new("ShaderNodeTexImage")
+    tex.image = _missing_image(tmp_path)
+    tree.links.new(tex.outputs["Color"], tree.nodes["Principled BSDF"].inputs["Base Color"])
+    small.objects["Suzanne"].data.materials.append(mat)
+    _refused(small, "image 'Gone'", "gone.png")
+    small.objects["Suzanne"].data.materials.clear()
+    _valid_render(small)
+
+
+def test_missing_environment_file_is_named(small, tmp_path):
+    from conftest import add_world
+    from sdf_displace import compat
+
+    world = add_world(small)
+    tree = compat.node_tree(world, create=True)
+    env = tree.nodes.new("ShaderNodeTexEnvironment")
+    env.image = _missing_image(tmp_path)
+    tree.links.new(env.outputs["Color"], tree.nodes["Background"].inputs["Color"])
+    _refused(small, "image 'Gone'", "gone.png")
+    small.world = None
+    _valid_render(small)
+
+
+def test_unsupported_camera_is_named(small):
+    from sdf_displace import compat
+
+    cam = small.camera.data
+    cam.type = "PANO"
+    compat.set_panorama(cam, "FISHEYE_EQUIDISTANT")
+    _refused(small, "camera 'Camera'", "fisheye_equidistant panorama")
+    cam.type = "PERSP"
+    _valid_render(small)
+
+
+def test_depth_of_field_without_focus_is_named(small):
+    cam = small.camera.data
+    cam.dof.use_dof, cam.dof.focus_distance = True, 0.0
+    _refused(small, "camera 'Camera'", "focus distance")
+    cam.dof.use_dof = False
+    _valid_render(small)
+
+
+def test_unsupported_shader_is_reported_once_by_name(small):
+    mat = bpy.data.materials.new("Glassy")
+    from sdf_displace import compat
+
+    tree = compat.node_tree(mat, create=True)
+    glass = tree.nodes.new("ShaderNodeBsdfGlass")
+    glass.name = "My Glass"
+    out = next(n for n in tree.nodes if n.type == "OUTPUT_MATERIAL")
+    tree.links.new(glass.outputs[0], out.inputs["Surface"])
+    small.objects["Suzanne"].data.materials.append(mat)
+    small.objects["Suzanne"].modifiers.new("Array", "ARRAY").count = 3  # the material on three instances
+    from sdf_displace import final_render
+
+    reports = []
+    original = final_render.FinalRender.warn
+
+    def record(self, text):
+        reports.append(text)
+        return original(self, text)
+
+    final_render.FinalRender.warn = record
+    try:
+        _valid_render(small)
+    finally:
+        final_render.FinalRender.warn = original
+    glass_reports = [t for t in reports if "My Glass" in t]
+    assert len(glass_reports) == 1 and "ShaderNodeBsdfGlass" in glass_reports[0], reports

@@ -88,7 +88,9 @@ def test_panels_draw(scene, op):
 
     scene.sdf_displace.op = op
     add_suzanne(scene)
-    context = SimpleNamespace(scene=scene, object=scene.objects["Suzanne"], engine="SDF_DISPLACE")
+    add_world(scene)
+    context = SimpleNamespace(scene=scene, object=scene.objects["Suzanne"], engine="SDF_DISPLACE",
+                              view_layer=scene.view_layers[0], world=scene.world)
     drawn = []
     for panel in ui.classes:
         calls = []
@@ -97,6 +99,7 @@ def test_panels_draw(scene, op):
         assert calls, panel.__name__
         drawn += calls
     assert "sdf_displace.compare_cycles" in drawn and "displace" in drawn and "samples" in drawn
+    assert {"filter_type", "filter_width", "exposure", "use_pass_mist", "use_denoising_passes", "depth"} <= set(drawn)
     assert ("octaves" in drawn) == (op == "fbm")
 
 
@@ -141,6 +144,9 @@ def test_row_order_and_depth_of_a_plane(scene):
     add_camera(scene, (0.0, -5.0, 0.0), (0.0, 0.0, 0.0), lens=35.0)
     add_world(scene, (0.5, 0.5, 0.5))
     scene.render.resolution_x = scene.render.resolution_y = 64
+    # A box filter one pixel wide: each sample stays inside its pixel, so the pixel centre's
+    # angle converts its depth (wider filters reach into the neighbours).
+    scene.sdf_displace.filter_type, scene.sdf_displace.filter_width = "BOX", 1.0
     r = _render(scene)
     cover = r["color"][..., 3]
     assert cover[:28].min() == 1.0 and cover[36:].max() == 0.0  # row 0 is the top
@@ -175,7 +181,8 @@ def test_cancel_within_a_second(scene):
     ended = time.perf_counter()
     assert pressed, "the progress callback never ran"
     assert ended - pressed[0] < 1.0, "cancel took %.2f s" % (ended - pressed[0])
-    assert engine.LAST_RENDER is None
+    kept = engine.LAST_RENDER  # Esc keeps the samples done as the image
+    assert kept["stats"]["cancelled"] and 1 <= kept["stats"]["samples_done"] < 4096
     # Blender survives and renders again.
     engine.test_break_hook = None
     scene.render.resolution_x, scene.render.resolution_y = 40, 30
@@ -184,19 +191,17 @@ def test_cancel_within_a_second(scene):
 
 
 def test_errors_are_reported_and_blender_survives(scene):
-    # No mesh at all.
     add_camera(scene, (0.0, -5.0, 0.0), (0.0, 0.0, 0.0))
-    with pytest.raises(RuntimeError, match="nothing to render"):
-        bpy.ops.render.render()
     # A parameter the native module rejects: its ValueError reaches the caller.
     add_suzanne(scene)
     scene.sdf_displace.freq = 5.0e6
     with pytest.raises(RuntimeError, match="freq"):
         bpy.ops.render.render()
     scene.sdf_displace.freq = 10.0
-    # A camera type the renderer does not have.
-    scene.camera.data.type = "ORTHO"
-    with pytest.raises(RuntimeError, match="perspective"):
+    # A camera the renderer does not have (a fisheye lens).
+    scene.camera.data.type = "PANO"
+    compat.set_panorama(scene.camera.data, "FISHEYE_EQUISOLID")
+    with pytest.raises(RuntimeError, match="fisheye_equisolid panorama"):
         bpy.ops.render.render()
     scene.camera.data.type = "PERSP"
     assert _render(scene)["color"].shape == (120, 160, 4)

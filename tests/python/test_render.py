@@ -173,3 +173,15 @@ def test_suzanne_render(models):
     s = sd.Scene.load(models / "suzanne.glb")
     img = sd.render(s, sd.RenderSettings(width=48, height=36, spp=1), sd.Displacement(scale=0.02, freq=30))
     assert (img.prim_id >= 0).mean() > 0.1 and math.isfinite(float(img.color.sum()))
+
+
+def test_empty_scene_with_a_camera_renders_its_environment():
+    # An animation frame where every object is hidden: the environment, as Cycles renders it.
+    s = sd.Scene()
+    s.set_camera(sd.Camera((0.0, 0.0, 5.0), (0.0, 0.0, 0.0)))
+    s.set_environment(color=(0.25, 0.5, 0.75), strength=2.0)
+    img = sd.render(s, sd.RenderSettings(width=12, height=8, spp=2))
+    assert np.allclose(img.color[..., :3], (0.5, 1.0, 1.5), rtol=1e-6)
+    assert np.all(np.isinf(img.depth)) and np.all(img.prim_id == -1)
+    with pytest.raises(ValueError, match="no triangles"):  # nothing to frame without a camera
+        sd.render(sd.Scene(), sd.RenderSettings(width=12, height=8, spp=1))

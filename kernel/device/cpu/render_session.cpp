@@ -92,7 +92,10 @@ RenderSession::RenderSession(const Scene& scene, const RenderSettings& settings,
       throw std::invalid_argument("scene has no triangles to render: all " +
                                   std::to_string(packed->dropped_degenerate) +
                                   " triangles have non-finite vertices or zero area");
-    if (packed->prims.empty()) throw std::invalid_argument("scene has no triangles to render");
+    // A scene without triangles renders its environment (an animation's empty
+    // frame, as Cycles does), but only through a camera: there is nothing to frame.
+    if (packed->prims.empty() && !scene.camera)
+      throw std::invalid_argument("scene has no triangles to render (and no camera to render its environment)");
     int strategy = settings.strategy == Strategy::Reference ? SDF_STRATEGY_REFERENCE : SDF_STRATEGY_FAST;
     IntersectParams ip;
     ip.de_kind = settings.de;
