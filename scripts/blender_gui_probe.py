@@ -24,6 +24,7 @@ import time
 import traceback
 
 import bpy
+import mathutils
 import numpy as np
 
 WORLD = 0.05  # linear grey: the Standard view transform shows it as sRGB 63/255
@@ -111,6 +112,24 @@ def screenshot(win, area, path):
         bpy.ops.screen.screenshot_area(filepath=path)
 
 
+def crop_png(path, width, height):
+    """Keep the top-left width x height pixels of a PNG (Blender's images: rows bottom first)."""
+    img = bpy.data.images.load(path, check_existing=False)
+    try:
+        w, h = img.size
+        width, height = min(width, w), min(height, h)
+        px = np.empty(w * h * 4, dtype=np.float32)
+        img.pixels.foreach_get(px)
+        top = px.reshape(h, w, 4)[h - height:, :width]
+        out = bpy.data.images.new("crop", width, height, alpha=True)
+        out.pixels.foreach_set(np.ascontiguousarray(top).reshape(-1))
+        out.filepath_raw, out.file_format = path, "PNG"
+        out.save()
+        bpy.data.images.remove(out)
+    finally:
+        bpy.data.images.remove(img)
+
+
 def screen_pixel(path, area, region, x, y):
     """The displayed sRGB colour (0..1) at region pixel (x, y), read from an area screenshot."""
     img = bpy.data.images.load(path, check_existing=False)
@@ -175,7 +194,8 @@ def run(args, out):
         edits.append({"kind": kind, "first_image_s": new[0]["time"] - t_edit, "first_pixels": new[0]["width"],
                       "full_image_s": full["time"] - t_edit, "generation": new[0]["generation"],
                       "job_start_s": new[0]["submitted"] - t_edit, "first_ready_s": new[0]["ready"] - t_edit,
-                      "first_render_s": new[0]["render_seconds"], "full_render_s": full["render_seconds"]})
+                      "first_render_s": new[0]["render_seconds"], "full_render_s": full["render_seconds"],
+                      "thread_took_s": new[0]["started"] - t_edit, "build_s": new[0]["build_seconds"]})
         yield 0.3  # the next edit cancels the samples now accumulating
     out["edits"] = edits
     for kind in ("move", "scale"):
@@ -209,7 +229,11 @@ def run(args, out):
     scene.update_tag()
     out["steps"].append("views")
     t_last = time.perf_counter()
-    rv3d.view_distance = 6.5  # one more restart, then let it finish
+    # One more restart, then let it finish: a three-quarter view, and a wider Properties editor
+    # (its labels are cut at the factory width) for the screenshots.
+    rv3d.view_rotation = mathutils.Euler((1.3, 0.0, 0.35)).to_quaternion()
+    rv3d.view_location, rv3d.view_distance = (0.0, 0.0, 0.0), 7.0
+    props = next(a for a in win.screen.areas if a.type == "PROPERTIES")
     yield from wait(lambda: any(e["finished"] for e in entries_after(t_last)), "the final image", 180.0)
     final = [e for e in entries_after(t_last) if e["finished"]][0]
     out["final_image_s"] = final["time"] - t_last
@@ -240,13 +264,10 @@ def run(args, out):
     yield 0.5
     out["overlay_restarted"] = len(viewport.draw_log) != out["draws_before_overlays"]
     screenshot(win, area, os.path.join(args.out, "viewport_rendered.png"))
-    props = next(a for a in win.screen.areas if a.type == "PROPERTIES")
-    screenshot(win, props, os.path.join(args.out, "render_properties.png"))
     if args.docs:
         import shutil
 
-        for name in ("viewport_rendered.png", "render_properties.png"):
-            shutil.copy(os.path.join(args.out, name), os.path.join(args.docs, name))
+        shutil.copy(os.path.join(args.out, "viewport_rendered.png"), os.path.join(args.docs, "viewport_rendered.png"))
     out["steps"].append("screenshots")
     # Leaving Rendered shading frees the engine: its render thread must end.
     space.shading.type = "SOLID"
@@ -254,6 +275,18 @@ def run(args, out):
     yield from wait(lambda: not any(t.name == "sdf_displace viewport" for t in threading.enumerate()),
                     "the render thread to end", 5.0)
     out["thread_ended_s"] = time.perf_counter() - t_solid
+    # The Render Properties, maximised (its labels are cut at the factory width), the top 700 rows.
+    with bpy.context.temp_override(window=win, area=props):
+        bpy.ops.screen.screen_full_area()
+    yield 0.5
+    props = next(a for a in win.screen.areas if a.type == "PROPERTIES")
+    path = os.path.join(args.out, "render_properties.png")
+    screenshot(win, props, path)
+    crop_png(path, 100000, 700)
+    if args.docs:
+        import shutil
+
+        shutil.copy(path, os.path.join(args.docs, "render_properties.png"))
     out["ok"] = True
 
 
