@@ -173,6 +173,17 @@ TEST(RenderRegion, ExrTilesAssembleIntoTheFullFrame) {
   ASSERT_EQ(assembled.size(), full.size());
   EXPECT_EQ(0, std::memcmp(assembled.data(), full.data(), full.size()));
 
+  // PNG holds just the region's pixels (no data window in PNG).
+  std::string png = (dir / "tile3.png").string();
+  sdf::RenderSettings t3 = s;
+  t3.region = sdf::CropWindow{cuts[1], cuts[2], cuts[1], cuts[2]};
+  sdf::write_image(sdf::render(scene, t3, fbm()), png);
+  auto png_in = OIIO::ImageInput::open(png);
+  ASSERT_TRUE(png_in);
+  EXPECT_EQ(png_in->spec().width, tile_spec.width);
+  EXPECT_EQ(png_in->spec().height, tile_spec.height);
+  EXPECT_EQ(png_in->spec().x, 0);
+
   // A tile of another frame size is refused, naming the file.
   sdf::RenderSettings other = s;
   other.width = 60;
