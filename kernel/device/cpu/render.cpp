@@ -56,27 +56,25 @@ struct RenderJob {
   tbb::enumerable_thread_specific<TraceCounters> counters;
 };
 
-// Running mean of an averaged pass over a pixel's samples (they arrive in
-// order, so after sample s the value is the mean of samples 0..s; sample 0
-// is stored exactly).
-float average_in(float old, float v, int sample) {
-  return sample == 0 ? v : old + (v - old) / float(sample + 1);
-}
-void average_in(float* dst, float3 v, int sample) {
-  dst[0] = average_in(dst[0], v.x, sample);
-  dst[1] = average_in(dst[1], v.y, sample);
-  dst[2] = average_in(dst[2], v.z, sample);
-}
-
 void store3(float* dst, float3 v) {
   dst[0] = v.x;
   dst[1] = v.y;
   dst[2] = v.z;
 }
 
-// One sample's passes into pixel i: the first sample's values for depth,
-// normal, prim id, position and the indices (Cycles writes those once), the
-// running mean for albedo, shading normal, emission and mist.
+// Running mean of an averaged pass over a pixel's samples: they arrive in
+// order, so after sample s (weight w = 1 / (s + 1)) it is the mean of 0..s.
+float blend(float old, float v, float w) { return old + (v - old) * w; }
+void blend3(float* dst, float3 v, float w) {
+  dst[0] = blend(dst[0], v.x, w);
+  dst[1] = blend(dst[1], v.y, w);
+  dst[2] = blend(dst[2], v.z, w);
+}
+
+// One sample's passes into pixel i. Sample 0 stores every pass (depth,
+// normal, prim id, position and the indices only come from it, as Cycles
+// writes those once); later samples blend into the averaged ones (albedo,
+// shading normal, emission, mist).
 void write_passes(Image& img, size_t i, int sample, const PathSample& ps) {
   if (sample == 0) {
     img.depth[i] = ps.depth;
@@ -85,11 +83,17 @@ void write_passes(Image& img, size_t i, int sample, const PathSample& ps) {
     store3(&img.position[i * 3], ps.position);
     img.object_index[i] = ps.object_index;
     img.material_index[i] = ps.material_index;
+    store3(&img.albedo[i * 3], ps.albedo);
+    store3(&img.shading_normal[i * 3], ps.shading_normal);
+    store3(&img.emission[i * 3], ps.emission);
+    img.mist[i] = ps.mist;
+    return;
   }
-  average_in(&img.albedo[i * 3], ps.albedo, sample);
-  average_in(&img.shading_normal[i * 3], ps.shading_normal, sample);
-  average_in(&img.emission[i * 3], ps.emission, sample);
-  img.mist[i] = average_in(img.mist[i], ps.mist, sample);
+  float w = 1.0f / float(sample + 1);
+  blend3(&img.albedo[i * 3], ps.albedo, w);
+  blend3(&img.shading_normal[i * 3], ps.shading_normal, w);
+  blend3(&img.emission[i * 3], ps.emission, w);
+  img.mist[i] = blend(img.mist[i], ps.mist, w);
 }
 
 void render_tile(RenderJob& job, Accumulator& acc, int tile, int sample) {
