@@ -76,6 +76,10 @@ def test_update_shading_equals_a_fresh_render_of_the_changed_scene():
     assert same(after, sd.render(changed, settings(), DISP))
     assert not np.array_equal(after.color, before.color)
     # The scene the Renderer was built from may change or go: it keeps its own copy.
+    scene.clear_lights()
+    scene.add_light(sd.PointLight(position=(0, 0, 1), intensity=50.0))
+    scene.set_camera(sd.Camera(position=(1, 1, 3), look_at=(0, 0, 0)))
+    assert same(r.render(settings()), after)
     del scene
     assert same(r.render(settings()), after)
 
