@@ -44,7 +44,8 @@ struct PyRenderer {
 class UseScope {
  public:
   explicit UseScope(PyRenderer& r) : r_(r) {
-    if (r_.busy.exchange(true)) throw py::value_error("Renderer: already rendering in another thread");
+    // RuntimeError, as a Scene that is being rendered refuses changes.
+    if (r_.busy.exchange(true)) throw std::runtime_error("Renderer: already rendering in another thread");
   }
   ~UseScope() { r_.busy = false; }
 
@@ -132,7 +133,8 @@ void init_renderer(py::module_& m) {
                          "Build once, render many: packs the scene and builds its acceleration structure once,\n"
                          "then renders frames with other per-frame settings, another camera or updated\n"
                          "shading without a rebuild (the viewport's case). render() is one Renderer used once.\n"
-                         "Use it from one thread at a time; render() releases the GIL.")
+                         "Use it from one thread at a time (a call from another thread meanwhile raises\n"
+                         "RuntimeError); render() releases the GIL.")
       .def(py::init(&make_renderer), py::arg("scene"), py::arg("displacement") = py::none(),
            py::arg("settings") = py::none(), py::arg("progress") = py::none(),
            "Renderer(scene, displacement=None, settings=None, progress=None)\n\n"

@@ -231,7 +231,7 @@ def test_renderer_refuses_a_second_thread(quad_scene):
         go.wait()
         try:
             r.render(settings())
-        except ValueError as e:
+        except RuntimeError as e:
             errors.append(str(e))
 
     t = threading.Thread(target=other)
