@@ -305,3 +305,16 @@ def test_area_light_spread_argument():
     for bad in (0.0, -1.0, 4.0):
         with pytest.raises(ValueError, match="spread"):
             sd.AreaLight((0, 2, 0), (0.5, 0, 0), (0, 0, 0.5), spread=bad)
+
+
+def test_lens_filter_and_passes_are_bit_identical_across_thread_counts(quad_scene):
+    quad_scene.set_camera(sd.Camera((0.3, 0.2, 3), (0, 0, 0), aperture_radius=0.1, focus_distance=2.5,
+                                    aperture_blades=5))
+    s = sd.RenderSettings(width=40, height=30, spp=3, bounces=2, filter="gaussian", filter_width=2.0, exposure=0.7)
+    s.threads = 1
+    one = sd.render(quad_scene, s)
+    s.threads = 2
+    two = sd.render(quad_scene, s)
+    for name in ("color", "depth", "albedo", "position", "shading_normal", "emission", "object_index",
+                 "material_index", "mist"):
+        assert np.array_equal(getattr(one, name), getattr(two, name), equal_nan=True), name
