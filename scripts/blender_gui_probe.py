@@ -79,9 +79,17 @@ def patch_differs(pixels, x, y, r=20):
     return float((abs(patch - WORLD).max(axis=-1) > 0.02).mean())
 
 
+def patch_covered(pixels, x, y, r=20):
+    """The mean coverage (alpha) within r of region pixel (x, y) (from the bottom-left)."""
+    h = pixels.shape[0]
+    row, col = h - 1 - int(y), int(x)
+    return float(pixels[max(row - r, 0):row + r + 1, max(col - r, 0):col + r + 1, 3].mean())
+
+
 def rendered_box(pixels):
-    """(x0, y0, x1, y1), pixels from the top-left, of everything that is not the world colour."""
-    ys, xs = (abs(pixels[..., :3] - WORLD).max(axis=-1) > 0.02).nonzero()
+    """(x0, y0, x1, y1), pixels from the top-left, of what the object covers (alpha: Film >
+    Transparent is on for this)."""
+    ys, xs = (pixels[..., 3] > 0.0).nonzero()
     return [int(xs.min()), int(ys.min()), int(xs.max()) + 1, int(ys.max()) + 1] if len(xs) else None
 
 
@@ -209,23 +217,30 @@ def run(args, out):
     # perspective, with a warning, where the module has no orthographic camera).
     t_edit_mode = time.perf_counter()
     scene.sdf_displace.mode = "triangles"
+    scene.render.film_transparent = True  # alpha: the coverage, whatever the shading
     scene.update_tag()
     area.tag_redraw()
     for mode in ("PERSP", "CAMERA", "ORTHO"):
         t_view = time.perf_counter() if mode != "PERSP" else t_edit_mode
         rv3d.view_perspective = mode
         yield from wait(lambda: any(e["width"] == region.width for e in entries_after(t_view)), mode + " view")
-        full = next(e for e in entries_after(t_view) if e["width"] == region.width)
+        yield 0.5  # Blender may still settle the view (a second restart): take the newest job's pass
+        last_gen = viewport.draw_log[-1]["generation"]
+        yield from wait(lambda: any(e["width"] == region.width and e["generation"] == last_gen
+                                    for e in viewport.draw_log), mode + " view, settled")
+        full = next(e for e in viewport.draw_log if e["width"] == region.width and e["generation"] == last_gen)
+        out.setdefault("view_generations", {})[mode] = [e["generation"] for e in entries_after(t_view)]
         c = location_3d_to_region_2d(region, rv3d, suzanne.matrix_world.translation)
         px = full["pixels"]
         out["view_" + mode.lower()] = {"first_full_s": full["time"] - t_view,
-                                       "centre_differs": patch_differs(full["pixels"], c.x, c.y),
+                                       "centre_covered": patch_covered(full["pixels"], c.x, c.y),
                                        "rendered_box": rendered_box(full["pixels"]),
                                        "projected_box": projected_box(region, rv3d, suzanne)}
         yield 0.3
         screenshot(win, area, os.path.join(args.out, "viewport_%s.png" % mode.lower()))
     rv3d.view_perspective = "PERSP"
     scene.sdf_displace.mode = "sdf"
+    scene.render.film_transparent = False
     scene.update_tag()
     out["steps"].append("views")
     t_last = time.perf_counter()

@@ -187,12 +187,19 @@ def test_view_camera_matches_blender_projection(scene, kind):
         assert ray_miss(zc, px, py, p) < 1e-6
 
 
-def test_native_camera_sees_points_where_blender_projects_them(scene):
+@pytest.mark.parametrize("kind", ["PERSP", "ORTHO"])
+def test_native_camera_sees_points_where_blender_projects_them(scene, kind):
     """An emissive square at each point, rendered through native_camera(): its pixels'
     centroid is where Blender's projection puts the point."""
     w, h = 96, 64
     cam = add_camera(scene, (1.0, -6.0, 1.5), (0.0, 0.0, 0.0), lens=35.0)
     cam.data.shift_x, cam.data.shift_y = 0.3, -0.2
+    cam.data.type, cam.data.ortho_scale = kind, 7.0
+    if kind == "ORTHO":
+        try:
+            engine.native().Camera.from_matrix(np.eye(4), projection="orthographic", ortho_scale=1.0)
+        except TypeError:
+            pytest.skip("this sdfdisplace module has no orthographic camera")
     mat = bpy.data.materials.new("Glow")
     mat.use_nodes = True
     bsdf = mat.node_tree.nodes["Principled BSDF"]
@@ -216,7 +223,8 @@ def test_native_camera_sees_points_where_blender_projects_them(scene):
         plane.data.materials.append(mat)
         dg = bpy.context.evaluated_depsgraph_get()
         sd_scene = engine.build_scene(sd, export.export_scene(dg))
-        camera, _ = viewport.native_camera(sd, viewplan.view_camera(view, proj, w, h))
+        camera, warning = viewport.native_camera(sd, viewplan.view_camera(view, proj, w, h))
+        assert warning is None
         sd_scene.set_camera(camera)
         img = sd.render(sd_scene, sd.RenderSettings(width=w, height=h, spp=4, bounces=0, mode="triangles"),
                         sd.Displacement(op="none"))

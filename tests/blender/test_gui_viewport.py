@@ -74,9 +74,10 @@ def test_edits_restart_the_render(probe):
 
 def test_camera_and_ortho_views_and_leaving_rendered_mode(probe):
     for mode in ("persp", "camera", "ortho"):  # Suzanne around where Blender projects her centre in that view
-        assert probe["view_" + mode]["centre_differs"] > 0.8, (mode, probe["view_" + mode])
-    # Rendered as plain triangles, her silhouette is Blender's projection of her vertices: the
-    # pixels it touches, to a pixel (a 3 % error in the field of view moves the edges 5 pixels).
+        assert probe["view_" + mode]["centre_covered"] > 0.95, (mode, probe["view_" + mode])
+    # Rendered as plain triangles, her silhouette (the coverage) is Blender's projection of her
+    # vertices: the pixels it touches, to a pixel (a 3 % error in the field of view moves the
+    # edges 5 pixels).
     views = ["persp", "camera"] + (["ortho"] if probe["native_ortho"] else [])
     for mode in views:
         b = probe["view_" + mode]
