@@ -5,10 +5,11 @@ other world baked to such a map by Cycles (world_bake.py).
     {color, strength, pixels (H, W, 3) float32 linear top row first | None,
      rotation (3, 3) world -> the renderer's map frame | None, baked?}
 
-Blender looks an equirectangular map up at direction d (Z up) as u = atan2(d.y, -d.x) / 2pi
-+ 1/2 and v = atan2(d.z, |d.xy|) / pi + 1/2 (v = 1 at the zenith); the renderer's map frame is
-Y up with u = atan2(e.x, -e.z) / 2pi + 1/2 and the zenith on the top row
-(kernel/core/lights.h). The two agree for e = (d.y, d.z, d.x): BLENDER_TO_MAP.
+Blender looks an equirectangular map up at direction d (Z up) as u = 1/2 - atan2(d.y, d.x) / 2pi
+(+X at the centre column) and v = 1/2 + atan2(d.z, |d.xy|) / pi (v = 1 at the zenith); the
+renderer's map frame is Y up with u = 1/2 + atan2(e.x, -e.z) / 2pi and the zenith on the top
+row (kernel/core/lights.h, Scene.set_environment). The two agree for e = (-d.y, d.z, -d.x):
+BLENDER_TO_MAP (checked against Cycles renders of the same world in test_bpy_world.py).
 """
 import numpy as np
 
@@ -16,7 +17,7 @@ from . import compat
 from .nodes import active_output, color, linked_node
 from .helpers import units
 
-BLENDER_TO_MAP = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]])
+BLENDER_TO_MAP = np.array([[0.0, -1.0, 0.0], [0.0, 0.0, 1.0], [-1.0, 0.0, 0.0]])
 BLACK = {"color": (0.0, 0.0, 0.0), "strength": 0.0, "pixels": None, "rotation": None}
 
 
