@@ -155,6 +155,7 @@ def run(args, out):
     from bpy_extras.view3d_utils import location_3d_to_region_2d
     from sdf_displace import viewport
 
+    viewport.KEEP_PIXELS = True
     suzanne = setup(args.samples)
     win, area, region = view3d()
     space = area.spaces.active

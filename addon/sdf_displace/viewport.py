@@ -13,6 +13,7 @@ are coming: the worker thread never calls into Blender.
 Nothing escapes view_update / view_draw: an error is shown in the viewport and printed once.
 """
 import atexit
+import collections
 import time
 import traceback
 import weakref
@@ -27,9 +28,12 @@ from .viewport_worker import Job, Worker
 
 POLL_SECONDS = 0.05
 _sessions = weakref.WeakSet()  # every live Session, for atexit
-# Tests and the GUI probe: one entry per pass drawn for the first time (plain dicts).
-draw_log = []
-DRAW_LOG_LIMIT = 1000
+# Tests and the GUI probe: one entry per pass drawn for the first time (plain dicts), the
+# newest DRAW_LOG_LIMIT; with KEEP_PIXELS the first two and the last pass of each job keep
+# their pixels (the probe's checks; tens of MB each at full size).
+DRAW_LOG_LIMIT = 200
+draw_log = collections.deque(maxlen=DRAW_LOG_LIMIT)
+KEEP_PIXELS = False
 
 
 def _engine_module():
@@ -84,21 +88,21 @@ def film(rgba, environment, transparent):
     return out
 
 
-def native_camera(sd, view, dof=None):
-    """(sdfdisplace.Camera, warning or None) for a viewplan.view_camera() dict. An
-    orthographic view needs the module's projection='orthographic'; without it the view is
-    drawn in perspective from view['fallback_distance'] away, with a warning."""
+def native_camera(sd, view, lens=None):
+    """(sdfdisplace.Camera, warning or None) for a viewplan.view_camera() dict and optional
+    thin-lens arguments. An orthographic view needs the module's projection='orthographic';
+    without it the view is drawn in perspective from view['fallback_distance'] away, with a
+    warning. A module without the thin lens draws a pinhole."""
     m = view["matrix"]
     clip = dict(clip_near=view["clip_near"], clip_far=view["clip_far"])
-    lens = {}
-    if dof is not None:
-        lens = dict(aperture_radius=dof[0], focus_distance=dof[1])
+    lens = dict(lens or {})
     if not view["perspective"]:
-        try:
-            return sd.Camera.from_matrix(m, projection="orthographic", ortho_scale=view["ortho_scale"], **lens,
-                                         **clip), None
-        except TypeError:
-            pass
+        for extra in (lens, {}):
+            try:
+                return sd.Camera.from_matrix(m, projection="orthographic", ortho_scale=view["ortho_scale"], **extra,
+                                             **clip), None
+            except TypeError:
+                pass
         d = view.get("fallback_distance") or view["ortho_scale"]
         half_h = 0.5 * view["ortho_scale"] * view["height"] / view["width"]
         p = m.copy()
@@ -116,21 +120,20 @@ def native_camera(sd, view, dof=None):
     return sd.Camera.from_matrix(m, **kw), None
 
 
-def camera_dof(scene, rv3d):
-    """(aperture radius, focus distance) of the scene camera's depth of field when the view
-    looks through it, else None."""
+def camera_lens(scene, depsgraph, rv3d, width, height):
+    """The scene camera's depth of field (export_camera.py's native Camera arguments) when the
+    view looks through it, else {} (a pinhole)."""
     cam_ob = scene.camera
     if rv3d.view_perspective != "CAMERA" or cam_ob is None or cam_ob.type != "CAMERA":
-        return None
-    dof = cam_ob.data.dof
-    if not dof.use_dof or dof.aperture_fstop <= 0.0:
-        return None
-    radius = cam_ob.data.lens / 1000.0 / (2.0 * dof.aperture_fstop) / max(scene.unit_settings.scale_length, 1e-9)
-    focus = dof.focus_distance
-    if dof.focus_object is not None:
-        axis = cam_ob.matrix_world.col[2].xyz.normalized()
-        focus = abs((dof.focus_object.matrix_world.translation - cam_ob.matrix_world.translation).dot(axis))
-    return float(radius), float(focus)
+        return {}
+    try:
+        from . import export_camera
+    except ImportError:  # an add-on without it: no depth of field in the viewport
+        return {}
+    try:
+        return export_camera.camera_values(cam_ob.evaluated_get(depsgraph), width, height).get("lens") or {}
+    except ValueError:  # a camera the renderer cannot reproduce: the view is drawn as a pinhole
+        return {}
 
 
 class Session:
@@ -188,8 +191,6 @@ class Session:
         self.message = None
         try:
             desc = export.export_scene(depsgraph, smooth_shading=s.smooth_shading)
-            if not desc["meshes"]:
-                raise export.ExportError("nothing to render: the scene has no visible mesh objects")
             scene = engine.build_scene(self.sd, desc)
             displacement = self.sd.Displacement(**properties.displacement_kwargs(s)) if rebuild else None
         except Exception as e:  # shown in the viewport until an edit makes the scene renderable
@@ -231,7 +232,7 @@ class Session:
             self.update(depsgraph)  # a draw before any view_update
         self.check_settings(depsgraph)
         if (self.pending or key != self.view_key) and self.scene is not None and self.settings is not None:
-            self._start(scene, context, rv3d, width, height)
+            self._start(scene, depsgraph, rv3d, width, height)
             self.view_key, self.pending = key, False
         frame = self.worker.latest()
         if frame is not None and (frame.generation, frame.pass_index) != self.uploaded:
@@ -241,7 +242,7 @@ class Session:
         self._status(engine, frame)
         self._ensure_timer()
 
-    def _start(self, scene, context, rv3d, width, height):
+    def _start(self, scene, depsgraph, rv3d, width, height):
         view = viewplan.view_camera(rv3d.view_matrix, rv3d.window_matrix, width, height)
         if not view["perspective"]:
             loc = np.array(rv3d.view_location, dtype=np.float64)
@@ -249,7 +250,7 @@ class Session:
             focus = float(np.dot(loc - view["matrix"][:3, 3], forward))
             view["fallback_focus"] = focus if focus > 0.0 else view["ortho_scale"]
             view["fallback_distance"] = max(float(rv3d.view_distance), 1e-3)
-        camera, warning = native_camera(self.sd, view, camera_dof(scene, rv3d))
+        camera, warning = native_camera(self.sd, view, camera_lens(scene, depsgraph, rv3d, width, height))
         if warning:
             self.print_once("SDF Displace: " + warning)
         env, transparent = self.environment, self.film_transparent
@@ -265,13 +266,13 @@ class Session:
         buf = gpu.types.Buffer("FLOAT", flat.size, flat)
         self.texture = gpu.types.GPUTexture((frame.width, frame.height), format="RGBA16F", data=buf)
         self.uploaded = (frame.generation, frame.pass_index)
-        if len(draw_log) < DRAW_LOG_LIMIT:
-            draw_log.append({"time": time.perf_counter(), "submitted": frame.submitted, "generation": frame.generation,
-                             "pass": frame.pass_index, "samples": frame.samples, "width": frame.width,
-                             "height": frame.height, "finished": frame.finished, "ready": frame.time,
-                             "render_seconds": frame.render_seconds, "started": frame.started,
-                             "build_seconds": frame.build_seconds,
-                             "pixels": frame.pixels if frame.pass_index <= 1 or frame.finished else None})
+        keep = KEEP_PIXELS and (frame.pass_index <= 1 or frame.finished)
+        draw_log.append({"time": time.perf_counter(), "submitted": frame.submitted, "generation": frame.generation,
+                         "pass": frame.pass_index, "samples": frame.samples, "width": frame.width,
+                         "height": frame.height, "finished": frame.finished, "ready": frame.time,
+                         "render_seconds": frame.render_seconds, "started": frame.started,
+                         "build_seconds": frame.build_seconds,
+                         "pixels": frame.pixels if keep else None})
 
     def _status(self, engine, frame):
         error = self.message or self.worker.error()
