@@ -150,7 +150,7 @@ class Session:
         self.pending = True
         self.view_key = None
         self.texture = self.uploaded = None
-        self.message = None  # an error from the export, shown instead of the samples
+        self.export_error = self.settings_error = None  # shown instead of the samples until mended
         self.printed = set()
         self.timer = None
         self.updates_seen = []  # (action, reasons) per view_update, newest last (tests)
@@ -188,15 +188,15 @@ class Session:
     def _export(self, depsgraph, rebuild):
         engine = _engine_module()
         s = depsgraph.scene.sdf_displace
-        self.message = None
+        self.export_error = None
         try:
             desc = export.export_scene(depsgraph, smooth_shading=s.smooth_shading)
             scene = engine.build_scene(self.sd, desc)
             displacement = self.sd.Displacement(**properties.displacement_kwargs(s)) if rebuild else None
         except Exception as e:  # shown in the viewport until an edit makes the scene renderable
-            self.message = "SDF Displace: %s" % engine.explain(e)
+            self.export_error = "SDF Displace: %s" % engine.explain(e)
             self.scene = None
-            self.print_once(self.message, e)
+            self.print_once(self.export_error, e)
             return
         for w in desc["warnings"][:5]:
             self.print_once("SDF Displace: %s" % w)
@@ -210,11 +210,11 @@ class Session:
         """The RenderSettings for the next Job (the worker sets each pass's size, samples and
         seed on it), read here on the main thread."""
         try:
-            self.settings = base_settings(self.sd, scene, view_layer)
+            self.settings, self.settings_error = base_settings(self.sd, scene, view_layer), None
         except Exception as e:  # a setting the module rejects: shown until it is changed
             self.settings = None
-            self.message = "SDF Displace: %s" % _engine_module().explain(e)
-            self.print_once(self.message, e)
+            self.settings_error = "SDF Displace: %s" % _engine_module().explain(e)
+            self.print_once(self.settings_error, e)
             return
         self.seed = int(scene.sdf_displace.seed)
         self.film_transparent = bool(scene.render.film_transparent)
@@ -275,7 +275,7 @@ class Session:
                          "pixels": frame.pixels if keep else None})
 
     def _status(self, engine, frame):
-        error = self.message or self.worker.error()
+        error = self.export_error or self.settings_error or self.worker.error()
         if error:
             engine.update_stats("", error)
             self.print_once(error)

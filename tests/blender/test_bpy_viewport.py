@@ -121,7 +121,7 @@ def test_session_rebuilds_only_for_geometry(watch):
         def versions(edit):
             edit()
             bpy.context.view_layer.update()
-            assert session.message is None
+            assert session.export_error is None and session.settings_error is None
             return session.geometry, session.shading, session.pending
 
         session.update(bpy.context.evaluated_depsgraph_get())
@@ -140,6 +140,24 @@ def test_session_rebuilds_only_for_geometry(watch):
         assert session.displacement.scale == pytest.approx(0.07)
     finally:
         bpy.app.handlers.depsgraph_update_post.remove(handler)
+        session.close()
+
+
+def test_export_errors_are_kept_until_mended(watch):
+    """A scene the export refuses (no camera) leaves the session without a scene and with the
+    message to show; the next edit that mends it brings the scene back."""
+    w, ob, mat = watch
+    scene = bpy.context.scene
+    session = viewport.Session(engine.native())
+    try:
+        cam = scene.camera
+        scene.camera = None
+        session.update(bpy.context.evaluated_depsgraph_get())
+        assert session.scene is None and "camera" in session.export_error
+        scene.camera = cam
+        session.update(bpy.context.evaluated_depsgraph_get())
+        assert session.scene is not None and session.export_error is None and session.pending
+    finally:
         session.close()
 
 
