@@ -32,8 +32,8 @@ def probe(tmp_path_factory):
     env = dict(os.environ)
     env.setdefault("BLENDER_USER_SCRIPTS", os.path.join(CLONE, "addon"))
     cmd = [xvfb, "-a", "-s", "-screen 0 1280x800x24", blender, "--factory-startup", "--addons", "sdf_displace",
-           "--python", PROBE, "--", "--out", out, "--repeats", "1", "--samples", str(SAMPLES), "--timeout", "100"]
-    proc = subprocess.run(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, timeout=150)
+           "--python", PROBE, "--", "--out", out, "--repeats", "1", "--samples", str(SAMPLES), "--timeout", "90"]
+    proc = subprocess.run(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, timeout=110)
     log = proc.stdout.decode(errors="replace")
     path = os.path.join(out, "viewport.json")
     assert os.path.exists(path), log[-3000:]
