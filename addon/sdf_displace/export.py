@@ -197,7 +197,8 @@ def light_values(light, m, warnings):
         v = -m[:3, 1] * hv  # cross(u, v) is then local -Z, the side Blender's area lights emit to
         area = 4.0 * float(np.linalg.norm(np.cross(u, v)))
         return {"type": "AREA", "position": pos, "u_axis": tuple(map(float, u)), "v_axis": tuple(map(float, v)),
-                "color": color, "intensity": units.area_radiance(light.energy, area, compat.AREA_LIGHT_PI_NORMALIZED), "area": area}
+                "color": color, "intensity": units.area_radiance(light.energy, area, compat.AREA_LIGHT_PI_NORMALIZED),
+                "area": area, "spread": float(min(max(light.spread, 1e-4), math.pi))}
     raise ExportError("light '%s': unsupported type %s" % (light.name, light.type))
 
 

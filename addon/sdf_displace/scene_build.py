@@ -4,6 +4,8 @@ Shared by the final render (final_render.py) and the viewport (viewport.py). Val
 clamped to the ranges the renderer accepts where Blender allows more (a colour above 1, a
 negative emission); settings the renderer rejects raise with the setting's name (explain()).
 """
+import math
+
 import numpy as np
 
 
@@ -29,7 +31,8 @@ def _add_light(sd, scene, light):
     elif kind == "SUN":
         scene.add_light(sd.SunLight(light["direction"], light["color"], intensity, light["angle"]))
     elif kind == "AREA" and light["area"] > 0.0:
-        scene.add_light(sd.AreaLight(light["position"], light["u_axis"], light["v_axis"], light["color"], intensity))
+        scene.add_light(sd.AreaLight(light["position"], light["u_axis"], light["v_axis"], light["color"], intensity,
+                                     light.get("spread", math.pi)))
 
 
 def camera(sd, cam):

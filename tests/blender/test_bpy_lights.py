@@ -57,6 +57,8 @@ LIGHTS = {
     "sun": ("SUN", (0, 0, 5), 3.0, (1.0, 0.5, -2.0), {"angle": 0.0}),
     "area": ("AREA", (0, 0, 2), 100.0, (0, 0, 0), {"shape": "SQUARE", "size": 1.0}),
     "disk": ("AREA", (0, 0, 1.5), 50.0, (0, 0, 0), {"shape": "DISK", "size": 1.0}),
+    "area_spread": ("AREA", (0, 0, 2), 100.0, (0, 0, 0), {"shape": "SQUARE", "size": 1.0,
+                                                          "spread": math.radians(60.0)}),
 }
 
 
