@@ -18,6 +18,7 @@ sdfdisplace.Scene:
 
 Blender's frame is kept: Z up, metres, watts; UVs flipped to v = 0 at the top.
 """
+import concurrent.futures
 import math
 
 import bpy
@@ -30,6 +31,10 @@ from .helpers import meshdata, units
 GEOMETRY_TYPES = {"MESH", "CURVE", "SURFACE", "FONT", "META"}
 DEFAULT_MATERIAL = {"base_color": (0.8, 0.8, 0.8), "roughness": 0.5, "metallic": 0.0,
                     "emission": (0.0, 0.0, 0.0), "texture": None}
+
+
+class Stopped(Exception):
+    """should_stop() said stop (Esc) during the export."""
 
 
 class ExportError(Exception):
@@ -119,8 +124,30 @@ def material_values(mat, textures, warnings):
 
 # --- objects ---------------------------------------------------------------------------
 
-def _mesh_arrays(ob, need_uvs, need_normals):
-    """Indexed arrays of an evaluated object's render mesh, in object space (None if empty)."""
+def _polled(work, should_stop, poll_seconds=0.02):
+    """work() on a helper thread (numpy releases the GIL while it sorts), while this thread asks
+    should_stop() every poll_seconds: Esc is answered at once, and the abandoned work ends by
+    itself (a second at most for a million triangles)."""
+    if should_stop is None:
+        return work()
+    pool = concurrent.futures.ThreadPoolExecutor(max_workers=1)
+    try:
+        future = pool.submit(work)
+        while True:
+            try:
+                return future.result(timeout=poll_seconds)
+            except concurrent.futures.TimeoutError:
+                if should_stop():
+                    raise Stopped() from None
+    finally:
+        pool.shutdown(wait=False)
+
+
+def _mesh_arrays(ob, need_uvs, need_normals, should_stop=None):
+    """Indexed arrays of an evaluated object's render mesh, in object space (None if empty).
+    should_stop() is asked between the reads (each a fraction of a second for a million
+    triangles) and while the corners are merged."""
+    stop = should_stop or (lambda: False)
     me = ob.to_mesh()
     try:
         if me is None:
@@ -134,6 +161,8 @@ def _mesh_arrays(ob, need_uvs, need_normals):
         me.vertices.foreach_get("co", co)
         loop_vertex = np.empty(nl, dtype=np.int32)
         me.loops.foreach_get("vertex_index", loop_vertex)
+        if stop():
+            raise Stopped()
         tri_loops = np.empty(nt * 3, dtype=np.int32)
         me.loop_triangles.foreach_get("loops", tri_loops)
         material_index = np.empty(nt, dtype=np.int32)
@@ -145,12 +174,16 @@ def _mesh_arrays(ob, need_uvs, need_normals):
             layer.data.foreach_get("uv", loop_uv)
             loop_uv = loop_uv.reshape(-1, 2)
         if need_normals:
+            if stop():
+                raise Stopped()
             loop_normal = compat.corner_normals(me)
-        arrays = meshdata.build_vertices(co, loop_vertex, tri_loops, loop_uv, loop_normal)
-        arrays["material_index"] = material_index
-        return arrays
+        if stop():
+            raise Stopped()
     finally:
         ob.to_mesh_clear()
+    arrays = _polled(lambda: meshdata.build_vertices(co, loop_vertex, tri_loops, loop_uv, loop_normal), should_stop)
+    arrays["material_index"] = material_index
+    return arrays
 
 
 def light_emission(light, warnings):
@@ -202,10 +235,6 @@ def light_values(light, m, warnings):
     raise ExportError("light '%s': unsupported type %s" % (light.name, light.type))
 
 
-class Stopped(Exception):
-    """should_stop() said stop (Esc) during the export."""
-
-
 def _visibility(ob):
     """Ray visibility (Object > Visibility): camera and shadow rays, holdout."""
     return {"camera": bool(ob.visible_camera), "shadow": bool(ob.visible_shadow), "holdout": bool(ob.is_holdout)}
@@ -249,7 +278,7 @@ def export_scene(depsgraph, smooth_shading=True, should_stop=None):
         need_uvs = any(desc["materials"][k]["texture"] is not None for k in keys)
         data_key = (ob.type, ob.data.as_pointer() if ob.data else ob.as_pointer(), tuple(keys), need_uvs)
         if data_key not in cache:
-            cache[data_key] = _mesh_arrays(ob, need_uvs, smooth_shading)
+            cache[data_key] = _mesh_arrays(ob, need_uvs, smooth_shading, should_stop)
         arrays = cache[data_key]
         if arrays is None:
             continue

@@ -104,7 +104,8 @@ def test_progressive_display_and_esc_keeps_the_samples_done(scene, monkeypatch):
     assert np.abs(_render(scene)["color"] - partial["color"]).mean() < 0.01
 
 
-def test_esc_during_the_bvh_build_stops_within_a_second(scene):
+@pytest.mark.parametrize("during", ["Exporting", "Building"])
+def test_esc_during_the_export_or_the_bvh_build_stops_within_a_second(scene, during):
     _scene(scene, samples=1)
     ob = scene.objects["Suzanne"]
     mod = ob.modifiers.new("Subdivision", "SUBSURF")
@@ -112,11 +113,15 @@ def test_esc_during_the_bvh_build_stops_within_a_second(scene):
     phases = []
     stats = final_render.FinalRender.stats
     pressed = []
+    since = {}
 
     def esc():
-        building = phases and phases[-1].startswith(("Building", "Packing"))
-        if building and not pressed:
-            pressed.append(time.perf_counter())
+        if phases and phases[-1].startswith(during):
+            since.setdefault(phases[-1], time.perf_counter())
+            # The export of this mesh takes about 1.3 s here: press 0.6 s into it, when its
+            # corners are merged (0.9 s of numpy sorting, polled from this thread).
+            if not pressed and time.perf_counter() - since[phases[-1]] > (0.6 if during == "Exporting" else 0.0):
+                pressed.append(time.perf_counter())
         return bool(pressed)
 
     def record(self, text):
@@ -133,7 +138,10 @@ def test_esc_during_the_bvh_build_stops_within_a_second(scene):
         final_render.FinalRender.stats = stats
         engine.test_break_hook = None
     assert pressed, "no build phase was reported: %s" % sorted(set(phases))
-    assert ended - pressed[0] < 1.0, "cancel took %.2f s" % (ended - pressed[0])
+    # Within 1 s as promised; the export answers faster still, as its reads are short and
+    # the merge is polled (unpolled, the merge alone would take the rest of its 0.9 s).
+    limit = 0.4 if during == "Exporting" else 1.0
+    assert ended - pressed[0] < limit, "cancel took %.2f s" % (ended - pressed[0])
     assert engine.LAST_RENDER is None  # nothing sampled: nothing kept
     mod.render_levels = 0
     assert _render(scene)["color"].shape == (72, 96, 4)  # and Blender renders again
