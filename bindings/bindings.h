@@ -206,6 +206,7 @@ SDF_LOOSE_ARG(ArrayArg, "numpy.ndarray")
 SDF_LOOSE_ARG(OptArrayArg, "numpy.ndarray | None")
 SDF_LOOSE_ARG(MatrixArg, "numpy.ndarray[4, 4]")
 SDF_LOOSE_ARG(OptMatrixArg, "numpy.ndarray[4, 4] | None")
+SDF_LOOSE_ARG(OptMatrix3Arg, "numpy.ndarray[3, 3] | None")
 SDF_LOOSE_ARG(TextureArg, "str | os.PathLike | numpy.ndarray | None")
 SDF_LOOSE_ARG(OptPathArg, "str | os.PathLike | None")
 SDF_LOOSE_ARG(CallableArg, "Callable[[float], bool | None] | None")
@@ -227,5 +228,5 @@ SDF_LOOSE_ARG(StrategyArg, "str | None")
 namespace sdf::python {
 // Scene.set_environment (scene_environment.cpp).
 void set_environment(PyScene& s, const OptVec3Arg& color, const OptPathArg& path, float strength,
-                     const OptArrayArg& pixels, const OptMatrixArg& rotation);
+                     const OptArrayArg& pixels, const OptMatrix3Arg& rotation);
 }  // namespace sdf::python

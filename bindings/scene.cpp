@@ -293,8 +293,9 @@ void init_scene(py::module_& m) {
            "    atan2(y, x) / (2 pi), v = 0.5 + atan2(z, hypot(x, y)) / pi with v = 1 the top row, so +X\n"
            "    is the centre column and +Y a quarter to the left of it) maps with\n"
            "        R = [[0, -1, 0], [0, 0, 1], [-1, 0, 0]]   (map (x, y, z) = (-y_b, z_b, -x_b))\n"
-           "    and the image's rows flipped to top-first. (A Mapping node's Z rotation by a before the\n"
-           "    texture is R @ Rz(-a).)\n"
+           "    and the image's rows flipped to top-first. A Mapping node in front of the texture that\n"
+           "    rotates by a about Z makes it R @ Rz(a) for its Point type (it turns the lookup vector)\n"
+           "    and R @ Rz(-a) for Texture (the inverse), Rz(a) the counter-clockwise rotation.\n"
            "A scene with an environment gets no default sky. Black: set_environment(color=(0, 0, 0)).")
       .def("set_camera",
            [](PyScene& s, const CameraArg& camera_arg) {

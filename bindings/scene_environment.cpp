@@ -40,7 +40,7 @@ void environment_rotation(const py::object& obj, Environment& env) {
 }  // namespace
 
 void set_environment(PyScene& s, const OptVec3Arg& color_arg, const OptPathArg& path_arg, float strength,
-                     const OptArrayArg& pixels_arg, const OptMatrixArg& rotation_arg) {
+                     const OptArrayArg& pixels_arg, const OptMatrix3Arg& rotation_arg) {
   const py::object &color = color_arg.obj, &path = path_arg.obj, &pixels = pixels_arg.obj;
   s.check_not_busy("set_environment");
   if (color.is_none() && path.is_none() && pixels.is_none())
