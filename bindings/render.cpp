@@ -123,8 +123,9 @@ RenderSettings make_settings(int64_t width, int64_t height, int64_t spp, int64_t
                              bool smooth_shading, float max_edge, double time_limit, bool transparent_background,
                              const RegionArg& region, const PixelRegionArg& pixel_region, const std::string& filter,
                              float filter_width, float exposure, float mist_start, float mist_depth,
-                             const std::string& mist_falloff) {
+                             const std::string& mist_falloff, bool film_transparent) {
   RenderSettings s;
+  s.film_transparent = film_transparent;
   apply_film_args(s, filter, filter_width, exposure, mist_start, mist_depth, mist_falloff);
   s.width = narrow("width", width);
   s.height = narrow("height", height);
@@ -205,12 +206,12 @@ void init_render(py::module_& m) {
          py::arg("max_edge") = 0.0f, py::arg("time_limit") = 0.0, py::arg("transparent_background") = false,
          py::arg("region") = py::none(), py::arg("pixel_region") = py::none(), py::arg("filter") = "box",
          py::arg("filter_width") = 1.0f, py::arg("exposure") = 0.0f, py::arg("mist_start") = 5.0f,
-         py::arg("mist_depth") = 25.0f, py::arg("mist_falloff") = "quadratic",
+         py::arg("mist_depth") = 25.0f, py::arg("mist_falloff") = "quadratic", py::arg("film_transparent") = false,
          (std::string("RenderSettings(width=640, height=480, spp=4, bounces=4, mode='sdf', de='triangle', seed=0,\n"
          "               threads=0, strategy=None, smooth_shading=True, max_edge=0.0, time_limit=0.0,\n"
          "               transparent_background=False, region=None, pixel_region=None, filter='box',\n"
          "               filter_width=1.0, exposure=0.0, mist_start=5.0, mist_depth=25.0,\n"
-         "               mist_falloff='quadratic')\n\n"
+         "               mist_falloff='quadratic', film_transparent=False)\n\n"
          "width, height: image size in pixels, each in [1, 16384].\n"
          "spp: samples per pixel, in [1, 65536].\n"
          "bounces: maximum path bounces, in [0, 64].\n"
@@ -228,6 +229,9 @@ void init_render(py::module_& m) {
          "    ['time_limited']).\n"
          "transparent_background: alpha 0 where the camera sees the environment (coverage alpha);\n"
          "    False: alpha 1 everywhere.\n"
+         "film_transparent: camera rays that miss add no environment: colour 0 there, so with\n"
+         "    transparent_background the image is premultiplied by its alpha (Blender's Film >\n"
+         "    Transparent). The environment still lights the scene and shows in reflections.\n"
          "region: None (the whole image) or a crop window (x0, x1, y0, y1) of fractions in [0, 1],\n"
          "    x0 < x1, y0 < y1, x left to right and y TOP to bottom (pbrt's --cropwindow). It covers the\n"
          "    pixels x from ceil(width*x0) to ceil(width*x1)-1 and y likewise with height, so windows\n"
@@ -262,6 +266,8 @@ void init_render(py::module_& m) {
       .def_readwrite("smooth_shading", &RenderSettings::smooth_shading, "Interpolate vertex normals.")
       .def_readwrite("transparent_background", &RenderSettings::transparent_background,
                      "Alpha 0 where the camera sees the environment (else alpha 1 everywhere).")
+      .def_readwrite("film_transparent", &RenderSettings::film_transparent,
+                     "Camera rays that miss add no environment (Film > Transparent).")
       .def_property("max_edge", [](const RenderSettings& s) { return nice(s.max_edge); },
                     [](RenderSettings& s, float v) { update(s, [&](RenderSettings& t) { t.max_edge = v; }); },
                     "Split longer triangle edges before packing (0 = off).")
@@ -286,10 +292,11 @@ void init_render(py::module_& m) {
       .def("__repr__", [](const RenderSettings& s) {
         return py::str("RenderSettings(width={}, height={}, spp={}, bounces={}, mode={!r}, de={!r}, seed={}, "
                        "threads={}, strategy={!r}, smooth_shading={}, max_edge={}, time_limit={}, "
-                       "transparent_background={}, region={!r}, pixel_region={!r}, {})")
+                       "transparent_background={}, film_transparent={}, region={!r}, pixel_region={!r}, {})")
             .format(s.width, s.height, s.spp, s.bounces, mode_name(s.mode), de_name(s.de), s.seed, s.threads,
                     strategy_name(s.strategy), s.smooth_shading, nice(s.max_edge), s.time_limit,
-                    s.transparent_background, region_tuple(s), pixel_region_tuple(s), film_repr(s));
+                    s.transparent_background, s.film_transparent, region_tuple(s), pixel_region_tuple(s),
+                    film_repr(s));
       });
 
   py::class_<PyImage>(m, "Image",

@@ -10,8 +10,7 @@ sdfdisplace.Scene:
     materials:   {key: {base_color, roughness, metallic, emission, texture | None, pass_index}}
                  texture: {name, pixels (H,W,C) top row first: uint8 sRGB-encoded or float32 linear}
     lights:      [{type POINT|SPOT|SUN|AREA, ... in the renderer's units (helpers/units.py)}]
-    environment: export_world.py (colour or equirectangular map; black without a World),
-                 transparent (Film > Transparent)
+    environment: export_world.py (colour or equirectangular map; black without a World)
     camera:      export_camera.py (matrix (4,4) no scale, projection, fov_y_deg,
                  tan_half_fov_y, shift_x, shift_y, clip_near, clip_far, ortho_scale, lens)
     width, height, warnings [str]
@@ -254,7 +253,6 @@ def export_scene(depsgraph, smooth_shading=True, should_stop=None):
         environment = export_world.world_environment(scene.world, should_stop)
     except ValueError as e:
         raise ExportError(str(e)) from None
-    environment["transparent"] = bool(scene.render.film_transparent)
     desc = {"meshes": [], "materials": {}, "lights": [], "width": width, "height": height, "warnings": warnings,
             "camera": camera, "environment": environment}
     textures, cache = {}, {}

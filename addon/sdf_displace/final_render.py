@@ -92,7 +92,7 @@ class FinalRender:
             layer = result.layers[0]
 
             def preview(image):
-                passes.write_passes(layer, scene_build.film_pixels(image, desc["environment"], rs), image, frame)
+                passes.write_passes(layer, scene_build.film_pixels(image, rs), image, frame)
                 self.engine.update_result(result)
 
             t1 = time.perf_counter()
@@ -102,7 +102,7 @@ class FinalRender:
             except sd.Cancelled:  # Esc during the packing or the BVH build: no sample to keep
                 raise export.Stopped() from None
             t_render = time.perf_counter() - t1
-            combined = scene_build.film_pixels(image, desc["environment"], rs)
+            combined = scene_build.film_pixels(image, rs)
             passes.write_passes(layer, combined, image, frame)
         finally:
             self.engine.end_result(result)

@@ -71,7 +71,8 @@ def build_scene(sd, desc):
 
 def render_settings(sd, scene, frame, view_layer, samples=None):
     """The RenderSettings of a scene's SDF Displace settings for `frame` (helpers/frame.py).
-    The alpha is always the coverage: Film > Transparent is applied by film_pixels."""
+    The alpha is always the coverage; Film > Transparent leaves the background out in the
+    kernel (film_transparent), film_pixels makes an opaque film's alpha 1."""
     s = scene.sdf_displace
     rd = scene.render
     mist = scene.world.mist_settings if scene.world is not None else None
@@ -79,6 +80,7 @@ def render_settings(sd, scene, frame, view_layer, samples=None):
               bounces=s.bounces, mode=s.mode, de=s.de, seed=s.seed,
               threads=rd.threads if rd.threads_mode == "FIXED" else 0, strategy=s.strategy,
               smooth_shading=s.smooth_shading, time_limit=s.time_limit, transparent_background=True,
+              film_transparent=bool(rd.film_transparent),
               filter=s.filter_type.lower(), filter_width=s.filter_width, exposure=s.exposure)
     if mist is not None:
         kw.update(mist_start=mist.start, mist_depth=mist.depth, mist_falloff=mist.falloff.lower())
@@ -87,17 +89,11 @@ def render_settings(sd, scene, frame, view_layer, samples=None):
     return sd.RenderSettings(**kw)
 
 
-def film_pixels(image, environment, settings):
-    """The Combined pass from the renderer's RGBA (alpha = coverage): opaque, or with the
-    directly seen background taken out for Film > Transparent (exact for the constant
-    environments; an environment map is left in, see environment())."""
-    color = np.asarray(image.color, dtype=np.float32)
-    out = color.copy()
-    if environment.get("transparent"):
-        bg = np.asarray(environment["color"], dtype=np.float32) * np.float32(environment["strength"])
-        if environment.get("pixels") is None:
-            out[..., :3] = np.maximum(color[..., :3] - (1.0 - color[..., 3:4]) * bg, 0.0)
-    else:
+def film_pixels(image, settings):
+    """The Combined pass from the renderer's RGBA (alpha = coverage): as it is for Film >
+    Transparent (premultiplied, the background left out by the kernel), else with alpha 1."""
+    out = np.array(image.color, dtype=np.float32)
+    if not settings.film_transparent:
         out[..., 3] = 1.0
     return out
 

@@ -53,13 +53,10 @@ def pixel_divisor(engine, scene):
 
 def base_settings(sd, scene, view_layer):
     """The final render's RenderSettings (as the engine builds them) with no time limit."""
-    try:
-        from . import scene_build
-        from .helpers import frame as framing
-    except ImportError:  # the engine's own helper before scene_build.py existed
-        rs = _engine_module().render_settings(sd, scene, 64, 64)[0]
-    else:
-        rs = scene_build.render_settings(sd, scene, framing.Frame(64, 64, 100), view_layer)
+    from . import scene_build
+    from .helpers import frame as framing
+
+    rs = scene_build.render_settings(sd, scene, framing.Frame(64, 64, 100), view_layer)
     rs.time_limit = 0.0
     return rs
 
@@ -76,14 +73,11 @@ def pass_settings(settings, seed):
     return make_settings
 
 
-def film(rgba, environment, transparent):
-    """The pixels to draw from the renderer's RGBA (alpha = coverage): opaque, or with the
-    directly seen constant background taken out for Film > Transparent."""
+def film(rgba, transparent):
+    """The pixels to draw from the renderer's RGBA (alpha = coverage): opaque, or as they are
+    for Film > Transparent (the kernel leaves the background out: RenderSettings.film_transparent)."""
     out = np.array(rgba, dtype=np.float32, copy=True)
-    if transparent and environment.get("pixels") is None:
-        bg = np.asarray(environment["color"], dtype=np.float32) * np.float32(environment["strength"])
-        out[..., :3] = np.maximum(out[..., :3] - (1.0 - out[..., 3:4]) * bg, 0.0)
-    elif not transparent:
+    if not transparent:
         out[..., 3] = 1.0
     return out
 
@@ -144,7 +138,7 @@ class Session:
         self.worker = Worker(sd)
         self.snapshot = None
         self.geometry = self.shading = 0
-        self.scene = self.displacement = self.environment = None
+        self.scene = self.displacement = None
         self.settings = None
         self.seed, self.film_transparent, self.max_samples = 0, False, 1
         self.pending = True
@@ -200,7 +194,7 @@ class Session:
             return
         for w in desc["warnings"][:5]:
             self.print_once("SDF Displace: %s" % w)
-        self.scene, self.environment = scene, desc["environment"]
+        self.scene = scene
         if rebuild:
             self.displacement = displacement
             self.geometry += 1
@@ -253,10 +247,10 @@ class Session:
         camera, warning = native_camera(self.sd, view, camera_lens(scene, depsgraph, rv3d, width, height))
         if warning:
             self.print_once("SDF Displace: " + warning)
-        env, transparent = self.environment, self.film_transparent
+        transparent = self.film_transparent
         passes = viewplan.schedule(self.max_samples, width, height)
         job = Job(self.scene, self.displacement, camera, self.geometry, self.shading, passes,
-                  pass_settings(self.settings, self.seed), lambda rgba: film(rgba, env, transparent))
+                  pass_settings(self.settings, self.seed), lambda rgba: film(rgba, transparent))
         self.worker.submit(job)
 
     def _upload(self, frame):

@@ -31,6 +31,7 @@ struct KernelFilm {
   float mist_start;      // camera distance where the mist pass starts to rise from 0
   float mist_inv_depth;  // 1 / the distance over which it reaches 1
   float mist_falloff;    // exponent of the ramp: 2 quadratic, 1 linear, 0.5 inverse quadratic
+  int32_t transparent;   // 1: camera rays that miss add no environment (Film > Transparent)
 };
 
 // The sub-pixel position (0.5, 0.5 = the centre) of a sample with the two

@@ -212,6 +212,7 @@ SDF_DEVICE PathSample integrate_sample(const SDF_GLOBAL KernelData& kd, const Tr
     }
 
     if (!found) {
+      if (s == 0 && kd.film.transparent != 0) break;  // the film shows no background
       float w = prev_pdf > 0.0f ? power_heuristic(prev_pdf, p_select * env_pdf(kd.env, ray.dir)) : 1.0f;
       radiance += beta * env_eval(kd.env, ray.dir) * w;
       break;

@@ -293,11 +293,10 @@ def make_job(scene, width, height, samples):
     proj = np.array(bpy.context.scene.camera.calc_matrix_camera(dg, x=width, y=height))
     vc = viewplan.view_camera(view, proj, width, height)
     camera, _ = viewport.native_camera(sd, vc)
-    env = desc["environment"]
     job = Job(engine.build_scene(sd, desc), sd.Displacement(**properties.displacement_kwargs(scene.sdf_displace)),
               camera, 1, 1, viewplan.schedule(samples, width, height),
               viewport.pass_settings(viewport.base_settings(sd, scene, dg.view_layer), 0),
-              lambda rgba: viewport.film(rgba, env, False))
+              lambda rgba: viewport.film(rgba, False))
     return job, projected(proj, view, (0.0, 0.0, 0.0), width, height)
 
 

@@ -128,3 +128,24 @@ def test_sky_texture_is_baked_by_cycles_and_cached(sky_view, monkeypatch):
     with pytest.raises(BakedAgain):
         world_bake.bake(world)
     print("SKY first render with bake %.2f s" % first)
+
+
+def test_transparent_film_leaves_out_the_environment_map(sky_view):
+    image = _gradient_image()
+
+    def build(tree, bg):
+        env = tree.nodes.new("ShaderNodeTexEnvironment")
+        env.image = image
+        tree.links.new(env.outputs["Color"], bg.inputs["Color"])
+
+    _world(sky_view, build)
+    sky_view.render.film_transparent = True
+    engine.LAST_RENDER = None
+    bpy.ops.render.render()
+    path = os.path.join(tempfile.mkdtemp(), "film.exr")
+    compat.set_multilayer_exr(sky_view.render.image_settings)
+    bpy.data.images["Render Result"].save_render(path, scene=sky_view)
+    exr = imageio.read_exr(path)
+    combined = np.stack([exr[n] for c in "RGBA" for n in exr if n.endswith("Combined." + c)], axis=-1)
+    assert np.all(combined == 0.0)  # nothing but the map in view: an empty, transparent film
+    assert engine.LAST_RENDER["color"][..., :3].max() == 0.0

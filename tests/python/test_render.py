@@ -185,3 +185,22 @@ def test_empty_scene_with_a_camera_renders_its_environment():
     assert np.all(np.isinf(img.depth)) and np.all(img.prim_id == -1)
     with pytest.raises(ValueError, match="no triangles"):  # nothing to frame without a camera
         sd.render(sd.Scene(), sd.RenderSettings(width=12, height=8, spp=1))
+
+
+def test_film_transparent_leaves_out_only_the_background_seen_directly(quad_scene):
+    # An environment map (not a constant) behind a lit quad: with film_transparent the pixels
+    # that see it are 0 (premultiplied film, as Blender's Film > Transparent), the quad's own
+    # pixels are the same as without (the map still lights it).
+    env = np.zeros((8, 16, 3), np.float32)
+    env[:, :8] = (0.2, 0.4, 0.8)
+    env[:, 8:] = (1.0, 0.5, 0.25)
+    quad_scene.set_environment(pixels=env, strength=2.0)
+    base = dict(width=32, height=24, spp=4, transparent_background=True)
+    opaque = sd.render(quad_scene, sd.RenderSettings(**base))
+    film = sd.render(quad_scene, sd.RenderSettings(film_transparent=True, **base))
+    hit, miss = opaque.color[..., 3] == 1.0, opaque.color[..., 3] == 0.0  # every sample hit / missed
+    assert hit.any() and miss.any()
+    assert np.all(film.color[miss] == 0.0) and opaque.color[miss][:, :3].max() > 0.1
+    assert np.array_equal(film.color[hit], opaque.color[hit])
+    edge = ~hit & ~miss  # partly covered: the covered part only
+    assert np.all(film.color[edge][:, :3] <= opaque.color[edge][:, :3])

@@ -275,6 +275,7 @@ class RenderSettings:
     max_edge: float
     time_limit: float
     transparent_background: bool
+    film_transparent: bool
     region: tuple[float, float, float, float] | None
     """Crop window (x0, x1, y0, y1), fractions, y from the top; pixels ceil(W*x0) .. ceil(W*x1)-1."""
     pixel_region: tuple[int, int, int, int] | None
@@ -308,6 +309,7 @@ class RenderSettings:
         mist_start: float = 5.0,
         mist_depth: float = 25.0,
         mist_falloff: str = "quadratic",
+        film_transparent: bool = False,
     ) -> None: ...
 
 class Image:

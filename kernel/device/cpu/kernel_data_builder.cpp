@@ -80,6 +80,7 @@ KernelFilm make_kernel_film(const RenderSettings& s) {
   f.mist_start = s.mist_start;
   f.mist_inv_depth = s.mist_depth > 0.0f ? 1.0f / s.mist_depth : 0.0f;
   f.mist_falloff = s.mist_falloff == MistFalloff::Quadratic ? 2.0f : s.mist_falloff == MistFalloff::Linear ? 1.0f : 0.5f;
+  f.transparent = s.film_transparent ? 1 : 0;
   return f;
 }
 

@@ -51,6 +51,9 @@ struct RenderSettings {
   double time_limit = 0.0;     // seconds of sample passes (the build is not counted), 0: none; stops with
                                // the samples finished so far
   bool transparent_background = false;  // alpha 0 where the camera sees the environment
+  // Film > Transparent: camera rays that miss add no environment (colour 0 there,
+  // premultiplied as Cycles' film); the environment still lights the scene.
+  bool film_transparent = false;
   // Scales the offset secondary and shadow rays start at, in [0, 1e4]. Values
   // below 1 (0: no offset) only serve the acne test's positive control; the
   // CLI and Python do not expose it.
