@@ -16,6 +16,7 @@
 
 #include "core/displacement.h"
 #include "device/cpu/render.h"
+#include "device/cpu/settings_check.h"
 #include "scene/scene.h"
 
 namespace py = pybind11;
@@ -161,6 +162,16 @@ py::object pixel_region_tuple(const RenderSettings& s);
 void init_scene(py::module_& m);
 void init_scene_objects(py::module_& m);
 void init_camera(py::module_& m);  // called by init_scene_objects
+
+// Sets one RenderSettings field through a copy, so a rejected value (settings_check.h's
+// ValueError) leaves the settings as they were.
+template <class F>
+void update_settings(RenderSettings& s, F&& set) {
+  RenderSettings t = s;
+  set(t);
+  check_render_settings(t);
+  s = t;
+}
 
 // film.cpp: RenderSettings' filter, exposure and mist arguments (ValueError
 // for unknown names; ranges are checked with the other settings).

@@ -33,15 +33,6 @@ const char* falloff_name(MistFalloff f) {
   return "quadratic";
 }
 
-// Sets one field through a copy, so a rejected value leaves the settings as they were.
-template <class F>
-void update(RenderSettings& s, F&& set) {
-  RenderSettings t = s;
-  set(t);
-  check_render_settings(t);
-  s = t;
-}
-
 }  // namespace
 
 const char* film_settings_doc =
@@ -83,16 +74,16 @@ void def_film_settings(py::class_<RenderSettings>& rs) {
                   [](RenderSettings& s, const std::string& v) { s.filter = parse_filter(v); },
                   "Pixel filter: 'box' or 'gaussian'.")
       .def_property("filter_width", [](const RenderSettings& s) { return nice(s.filter_width); },
-                    [](RenderSettings& s, float v) { update(s, [&](RenderSettings& t) { t.filter_width = v; }); },
+                    [](RenderSettings& s, float v) { update_settings(s, [&](RenderSettings& t) { t.filter_width = v; }); },
                     "Pixel filter width in pixels, [0.01, 16] (gaussian: standard deviation width / 4).")
       .def_property("exposure", [](const RenderSettings& s) { return nice(s.exposure); },
-                    [](RenderSettings& s, float v) { update(s, [&](RenderSettings& t) { t.exposure = v; }); },
+                    [](RenderSettings& s, float v) { update_settings(s, [&](RenderSettings& t) { t.exposure = v; }); },
                     "Film exposure in stops, [-32, 32]: radiance * 2**exposure.")
       .def_property("mist_start", [](const RenderSettings& s) { return nice(s.mist_start); },
-                    [](RenderSettings& s, float v) { update(s, [&](RenderSettings& t) { t.mist_start = v; }); },
+                    [](RenderSettings& s, float v) { update_settings(s, [&](RenderSettings& t) { t.mist_start = v; }); },
                     "Camera distance where the mist pass starts rising from 0 (>= 0).")
       .def_property("mist_depth", [](const RenderSettings& s) { return nice(s.mist_depth); },
-                    [](RenderSettings& s, float v) { update(s, [&](RenderSettings& t) { t.mist_depth = v; }); },
+                    [](RenderSettings& s, float v) { update_settings(s, [&](RenderSettings& t) { t.mist_depth = v; }); },
                     "Distance over which the mist pass rises to 1 (> 0).")
       .def_property("mist_falloff", [](const RenderSettings& s) { return falloff_name(s.mist_falloff); },
                     [](RenderSettings& s, const std::string& v) { s.mist_falloff = parse_falloff(v); },

@@ -101,20 +101,11 @@ int narrow(const char* name, int64_t v) {
   return int(v);
 }
 
-// Sets one field through a copy, so a rejected value leaves the settings as they were.
-template <class F>
-void update(RenderSettings& s, F&& set) {
-  RenderSettings t = s;
-  set(t);
-  check_render_settings(t);
-  s = t;
-}
-
 template <class T>
 void def_int(py::class_<RenderSettings>& c, const char* name, T RenderSettings::*field, const char* doc) {
   c.def_property(
       name, [field](const RenderSettings& s) { return s.*field; },
-      [field, name](RenderSettings& s, int64_t v) { update(s, [&](RenderSettings& t) { t.*field = T(narrow(name, v)); }); },
+      [field, name](RenderSettings& s, int64_t v) { update_settings(s, [&](RenderSettings& t) { t.*field = T(narrow(name, v)); }); },
       doc);
 }
 
@@ -269,10 +260,10 @@ void init_render(py::module_& m) {
       .def_readwrite("film_transparent", &RenderSettings::film_transparent,
                      "Camera rays that miss add no environment (Film > Transparent).")
       .def_property("max_edge", [](const RenderSettings& s) { return nice(s.max_edge); },
-                    [](RenderSettings& s, float v) { update(s, [&](RenderSettings& t) { t.max_edge = v; }); },
+                    [](RenderSettings& s, float v) { update_settings(s, [&](RenderSettings& t) { t.max_edge = v; }); },
                     "Split longer triangle edges before packing (0 = off).")
       .def_property("time_limit", [](const RenderSettings& s) { return s.time_limit; },
-                    [](RenderSettings& s, double v) { update(s, [&](RenderSettings& t) { t.time_limit = v; }); },
+                    [](RenderSettings& s, double v) { update_settings(s, [&](RenderSettings& t) { t.time_limit = v; }); },
                     "Seconds, 0 = none.")
       .def_property("region", &region_tuple,
                     [](RenderSettings& s, const RegionArg& v) {

@@ -20,7 +20,6 @@ Blender's frame is kept: Z up, metres, watts; UVs flipped to v = 0 at the top.
 import concurrent.futures
 import math
 
-import bpy
 import numpy as np
 
 from . import compat, export_camera, export_world

@@ -115,3 +115,27 @@ def blender_command(script, args=(), blend=None):
     if blend:
         raise ValueError("blender_command: as a module, the script opens %s itself" % blend)
     return [sys.executable, script, "--"] + list(args)
+
+
+def render(scene):
+    """bpy.ops.render.render() of `scene`; the engine's arrays of it (engine.LAST_RENDER)."""
+    import sdf_displace.engine as engine
+
+    engine.LAST_RENDER = None
+    bpy.ops.render.render(scene=scene.name)
+    assert engine.LAST_RENDER is not None
+    return engine.LAST_RENDER
+
+
+def saved_result(scene):
+    """The Render Result as Blender writes it (File > Save, save_render) to a multilayer EXR,
+    read back: {"<layer>.<pass>.<channel>": (H, W) array}."""
+    import tempfile
+
+    from sdf_displace import compat
+    from sdf_displace.helpers import imageio
+
+    path = os.path.join(tempfile.mkdtemp(), "result.exr")
+    compat.set_multilayer_exr(scene.render.image_settings)
+    bpy.data.images["Render Result"].save_render(path, scene=scene)
+    return imageio.read_exr(path)

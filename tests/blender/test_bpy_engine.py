@@ -7,10 +7,11 @@ import bpy
 import numpy as np
 import pytest
 from conftest import add_camera, add_light, add_suzanne, add_world
+from conftest import render as _render
+from conftest import saved_result as _saved_passes
 
 import sdf_displace.engine as engine
 from sdf_displace import compat
-from sdf_displace.helpers import imageio
 
 
 def _suzanne_scene(scene):
@@ -19,22 +20,6 @@ def _suzanne_scene(scene):
     add_light(scene, "SUN", (0, 0, 5), energy=3.0, target=(0.3, 0.6, -1.0))
     add_world(scene, (0.2, 0.22, 0.25))
     return scene
-
-
-def _render(scene):
-    engine.LAST_RENDER = None
-    bpy.ops.render.render()
-    assert engine.LAST_RENDER is not None
-    return engine.LAST_RENDER
-
-
-def _saved_passes(scene):
-    """The Render Result as Blender writes it (File > Save / save_render), read back."""
-    path = os.path.join(tempfile.mkdtemp(), "result.exr")
-    settings = scene.render.image_settings
-    compat.set_multilayer_exr(settings)
-    bpy.data.images["Render Result"].save_render(path, scene=scene)
-    return imageio.read_exr(path)
 
 
 def _channel(exr, suffix):

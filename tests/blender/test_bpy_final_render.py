@@ -11,6 +11,7 @@ import bpy
 import numpy as np
 import pytest
 from conftest import add_camera, add_light, add_suzanne, add_world
+from conftest import render as _render
 
 import sdf_displace.engine as engine
 from sdf_displace import compat, final_render, passes
@@ -25,13 +26,6 @@ def _scene(scene, samples=3):
     scene.sdf_displace.samples = samples
     scene.render.resolution_x, scene.render.resolution_y = 96, 72
     return scene
-
-
-def _render(scene):
-    engine.LAST_RENDER = None
-    bpy.ops.render.render()
-    assert engine.LAST_RENDER is not None
-    return engine.LAST_RENDER
 
 
 def _blender_region(w, h, min_x, max_x, min_y, max_y):

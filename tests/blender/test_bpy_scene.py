@@ -2,32 +2,15 @@
 File Output see them), orthographic and depth-of-field cameras, light node strength, object
 ray visibility and holdout. Expectations are analytic (a plane at a known place) or ratios
 between renders of the same scene."""
-import math
-import os
-import tempfile
 
 import bpy
 import numpy as np
 import pytest
 from conftest import add_camera, add_light, add_world
+from conftest import render as _render
+from conftest import saved_result as _saved
 
-import sdf_displace.engine as engine
 from sdf_displace import compat
-from sdf_displace.helpers import imageio
-
-
-def _render(scene):
-    engine.LAST_RENDER = None
-    bpy.ops.render.render()
-    assert engine.LAST_RENDER is not None
-    return engine.LAST_RENDER
-
-
-def _saved(scene):
-    path = os.path.join(tempfile.mkdtemp(), "passes.exr")
-    compat.set_multilayer_exr(scene.render.image_settings)
-    bpy.data.images["Render Result"].save_render(path, scene=scene)
-    return imageio.read_exr(path)
 
 
 def _pass(exr, name, channels):
@@ -116,8 +99,7 @@ def _edge_width(row):
 
 
 def test_depth_of_field_blurs_what_is_out_of_focus(scene):
-    plane = _plane(scene, size=4.0, location=(1.0, 0.0, 0.0), material=_principled("White", emission=(1, 1, 1),
-                                                                                    strength=1.0))
+    _plane(scene, size=4.0, location=(1.0, 0.0, 0.0), material=_principled("White", emission=(1, 1, 1), strength=1.0))
     cam = add_camera(scene, (0.0, 0.0, 5.0), (0.0, 0.0, 0.0), lens=50.0)
     add_world(scene, (0.0, 0.0, 0.0))
     scene.render.resolution_x, scene.render.resolution_y = 96, 16
