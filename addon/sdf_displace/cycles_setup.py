@@ -94,8 +94,8 @@ def default_material(name="SDF Default"):
 def configure_render(scene, cfg):
     """Cycles on the CPU with the SDF side's samples, seed and path length; no denoiser (not
     built into Debian's Blender), no clamping or glossy filter (the path tracer has neither),
-    a box pixel filter (the SDF side renders with one too), the SDF side's exposure, a transparent film (the alpha is the pixel coverage) and the Standard
-    view transform."""
+    a one-pixel box filter (the SDF side renders with one too), the SDF side's exposure, a
+    transparent film (the alpha is the pixel coverage) and the Standard view transform."""
     scene.render.engine = "CYCLES"
     c = scene.cycles
     c.device = "CPU"

@@ -108,7 +108,8 @@ def material_values(mat, textures, warnings):
         elif linked_node(ins["Base Color"]) is not None:
             src = linked_node(ins["Base Color"])
             warnings.append("material '%s': Base Color comes from node '%s' (%s), which SDF Displace does not "
-                            "read (Image Texture only): its default value is used" % (mat.name, src.name, src.bl_idname))
+                            "read (Image Texture only): its default value is used"
+                            % (mat.name, src.name, src.bl_idname))
     elif node.type == "BSDF_DIFFUSE":
         out.update(base_color=color(node.inputs["Color"]), roughness=1.0, metallic=0.0)
     elif node.type == "EMISSION":
