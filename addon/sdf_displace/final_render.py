@@ -13,7 +13,7 @@ import numpy as np
 
 from . import export, passes, properties, scene_build
 from .helpers import frame as framing
-from .helpers import memory
+from .helpers import memory, units
 
 PREVIEW_SECONDS = 2.0
 _PHASES = {"packing": "Packing triangles", "shell_pieces": "Building shell pieces", "bvh": "Building BVH"}
@@ -113,7 +113,7 @@ class FinalRender:
         self.stats("%s triangles | %s | Time %s | %.2f Mrays/s" % (f"{self.triangles:,}", state, _format_time(total),
                                                                   stats.get("rays_per_second", 0.0) / 1e6))
         color = np.asarray(image.color, dtype=np.float32)
-        return {"color": color, "depth": passes.PASSES[0].pixels(image, frame)[..., 0],
+        return {"color": color, "depth": units.planar_depth(image.depth, frame.pixel_cosines()),
                 "normal": np.asarray(image.normal, dtype=np.float32), "width": width, "height": height,
                 "region": frame.region, "full_size": (frame.width, frame.height), "stats": stats,
                 "export_seconds": t_export, "render_seconds": t_render, "total_seconds": total,
