@@ -9,6 +9,7 @@ import sys
 import traceback
 
 import bpy
+import numpy as np
 
 from . import compat, export, final_render, passes, scene_build
 from .helpers import locate
@@ -22,10 +23,14 @@ test_break_hook = None
 
 
 def native():
-    """The sdfdisplace module, found as helpers/locate.py documents (ImportError if missing)."""
+    """The sdfdisplace module, found as helpers/locate.py documents (ImportError if missing,
+    or if this Blender's numpy is one the module cannot exchange arrays with)."""
     global _native
     if _native is not None:
         return _native
+    problem = locate.numpy_problem(np.__version__)
+    if problem:
+        raise ImportError(problem)
     try:
         _native = importlib.import_module(locate.MODULE)
         return _native

@@ -332,3 +332,8 @@ def test_device_peak_from_stats_texts():
                  "Mem: 300M | Finished", "Synchronizing object | Suzanne"):
         peak(text, None)
     assert peak.peak_mb == pytest.approx(1536.0)
+
+
+def test_numpy_2_is_refused_by_name():
+    assert locate.numpy_problem("1.26.4") is None and locate.numpy_problem("1.24.2") is None
+    assert "numpy 2.4.6" in locate.numpy_problem("2.4.6")

@@ -52,3 +52,14 @@ def describe_search(addon_path=None):
         places.append(os.path.join(root, "build*", "python"))
     return ("the native module 'sdfdisplace' was not found (looked in: %s). Build the project "
             "(make build) or install the add-on zip that contains it" % ", ".join(places))
+
+
+def numpy_problem(version):
+    """Why the native module cannot work with numpy `version`, or None. It is built with
+    Debian's pybind11 2.10, whose array type checks predate numpy 2 (seen with Blender 4.2's
+    bpy under numpy 2.4: 'expected a uint8 ... array, got dtype('uint8')')."""
+    major = int(str(version).split(".")[0])
+    if major >= 2:
+        return ("this Blender's Python has numpy %s; the native module 'sdfdisplace' (pybind11 2.10) "
+                "exchanges arrays with numpy 1.x only (as Debian's Blender 3.4 and the bpy 5.0.1 wheel have)" % version)
+    return None
