@@ -48,16 +48,54 @@ set_target_properties(OpenImageIO::OpenImageIO PROPERTIES
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 
-# Device-agnostic kernel core: plain headers only.
+# The layers, each a target that links only the ones below it (the arrows
+# run down; scripts/check_layers.py, run by ctest, checks the includes):
+#   core (header-only, every device) <- scene <- host <- io
+#                                               host <- device_cpu, device_cuda <- session
 add_library(sdf_core INTERFACE)
 target_include_directories(sdf_core INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/kernel)
 
-# Host library: scene loading, image output, CPU backend (Embree + TBB).
-file(GLOB SDF_KERNEL_SOURCES CONFIGURE_DEPENDS
-  kernel/scene/*.cpp kernel/io/*.cpp kernel/device/cpu/*.cpp)
-add_library(sdf_kernel STATIC ${SDF_KERNEL_SOURCES})
-target_link_libraries(sdf_kernel PUBLIC sdf_core embree TBB::tbb TinyGLTF::TinyGLTF
-  OpenImageIO::OpenImageIO nlohmann_json::nlohmann_json)
+# Scene description, loading and packing into the kernel's primitives.
+file(GLOB SDF_SCENE_SOURCES CONFIGURE_DEPENDS kernel/scene/*.cpp)
+add_library(sdf_scene STATIC ${SDF_SCENE_SOURCES})
+target_link_libraries(sdf_scene PUBLIC sdf_core TBB::tbb TinyGLTF::TinyGLTF OpenImageIO::OpenImageIO
+  nlohmann_json::nlohmann_json)
+
+# Host orchestration: render settings and results, the kernel contract's
+# arrays (kernel data, geometry, the portable BVH built with Embree's builder).
+file(GLOB SDF_HOST_SOURCES CONFIGURE_DEPENDS kernel/host/*.cpp)
+add_library(sdf_host STATIC ${SDF_HOST_SOURCES})
+target_link_libraries(sdf_host PUBLIC sdf_scene embree TBB::tbb)
+
+# Image files of rendered results.
+file(GLOB SDF_IO_SOURCES CONFIGURE_DEPENDS kernel/io/*.cpp)
+add_library(sdf_io STATIC ${SDF_IO_SOURCES})
+target_link_libraries(sdf_io PUBLIC sdf_host OpenImageIO::OpenImageIO)
+
+# CPU devices: Embree (the default) and the portable BVH traversal.
+file(GLOB SDF_DEVICE_CPU_SOURCES CONFIGURE_DEPENDS kernel/device/cpu/*.cpp)
+add_library(sdf_device_cpu STATIC ${SDF_DEVICE_CPU_SOURCES})
+target_link_libraries(sdf_device_cpu PUBLIC sdf_host embree TBB::tbb)
+
+include(cmake/cuda.cmake)  # SDF_CUDA: the sdf_device_cuda target
+include(cmake/metal.cmake) # SDF_METAL (Apple only): the sdf_device_metal target
+
+# Sessions: build once, render many, on the device the settings name.
+file(GLOB SDF_SESSION_SOURCES CONFIGURE_DEPENDS kernel/session/*.cpp)
+add_library(sdf_session STATIC ${SDF_SESSION_SOURCES})
+target_link_libraries(sdf_session PUBLIC sdf_device_cpu)
+if(SDF_CUDA)
+  target_link_libraries(sdf_session PUBLIC sdf_device_cuda)
+  target_compile_definitions(sdf_session PRIVATE SDF_HAVE_CUDA=1)
+endif()
+if(SDF_METAL)
+  target_link_libraries(sdf_session PUBLIC sdf_device_metal)
+  target_compile_definitions(sdf_session PRIVATE SDF_HAVE_METAL=1)
+endif()
+
+# Everything a program links: the CLI, the Python module and the tests.
+add_library(sdf_kernel INTERFACE)
+target_link_libraries(sdf_kernel INTERFACE sdf_session sdf_io)
 
 # Command-line program.
 file(GLOB SDF_APP_SOURCES CONFIGURE_DEPENDS kernel/app/*.cpp bench/*.cpp)

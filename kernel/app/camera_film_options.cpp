@@ -2,7 +2,7 @@
 
 #include <stdexcept>
 
-#include "device/cpu/kernel_data_builder.h"
+#include "host/kernel_data_builder.h"
 
 namespace sdf {
 

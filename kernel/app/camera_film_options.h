@@ -5,7 +5,7 @@
 
 #include <string>
 
-#include "device/cpu/render.h"
+#include "host/render.h"
 #include "scene/scene.h"
 
 namespace sdf {

@@ -6,7 +6,7 @@
 #include <vector>
 
 #include "core/displacement.h"
-#include "device/cpu/render.h"
+#include "host/render.h"
 
 namespace sdf {
 

@@ -4,7 +4,7 @@
 #include <stdexcept>
 
 #include "app/commands.h"
-#include "device/cpu/render.h"
+#include "host/render.h"
 #include "scene/gltf_loader.h"
 
 int main(int argc, char** argv) {

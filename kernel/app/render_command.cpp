@@ -9,7 +9,7 @@
 #include "app/camera_film_options.h"
 #include "app/cli_options.h"
 #include "app/commands.h"
-#include "device/cpu/render_region.h"
+#include "host/render_region.h"
 #include "io/image_output.h"
 #include "scene/default_scene.h"
 #include "scene/gltf_loader.h"

@@ -2,7 +2,7 @@
 #pragma once
 #include <string>
 
-#include "device/cpu/render.h"
+#include "host/render.h"
 
 namespace sdf {
 

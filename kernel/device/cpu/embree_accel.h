@@ -10,7 +10,7 @@
 
 #include "core/primitive_intersect.h"
 #include "core/surface_hit.h"
-#include "device/cpu/render.h"
+#include "host/render.h"
 #include "scene/packing.h"
 #include "scene/shell_pieces.h"
 

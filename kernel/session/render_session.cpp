@@ -1,4 +1,4 @@
-#include "device/cpu/render_session.h"
+#include "session/render_session.h"
 
 #include <tbb/global_control.h>
 
@@ -10,11 +10,11 @@
 #include <cstring>
 #include <stdexcept>
 
-#include "device/cpu/kernel_data_builder.h"
-#include "device/cpu/polled_job.h"
-#include "device/cpu/render_loop.h"
-#include "device/cpu/render_region.h"
-#include "device/cpu/settings_check.h"
+#include "host/kernel_data_builder.h"
+#include "host/polled_job.h"
+#include "host/device.h"
+#include "host/render_region.h"
+#include "host/settings_check.h"
 
 namespace sdf {
 namespace {

@@ -6,7 +6,7 @@
 #include <memory>
 #include <mutex>
 
-#include "device/cpu/render.h"
+#include "host/render.h"
 
 namespace sdf {
 

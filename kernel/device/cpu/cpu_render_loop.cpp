@@ -1,7 +1,7 @@
 // The CPU render loop: sample passes over 16x16 tiles of the traced rectangle
 // in parallel (oneTBB), run on a worker thread while the calling thread
 // serves progress, previews and cancellation (polled_job.h).
-#include "device/cpu/render.h"
+#include "host/render.h"
 
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
@@ -15,10 +15,9 @@
 
 #include "core/integrator.h"
 #include "device/cpu/embree_accel.h"
-#include "device/cpu/polled_job.h"
-#include "device/cpu/render_loop.h"
-#include "device/cpu/render_region.h"
-#include "device/cpu/render_session.h"
+#include "host/polled_job.h"
+#include "host/device.h"
+#include "host/render_region.h"
 
 namespace sdf {
 namespace {
@@ -228,20 +227,6 @@ Image render_frame(const FrameInputs& in, const RenderCallbacks& callbacks) {
   if (const int64_t n = job.nonfinite_samples.load(); n > 0)
     img.stats.warnings.push_back(std::to_string(n) + " non-finite samples discarded");
   return img;
-}
-
-Image render(const Scene& scene, const RenderSettings& settings, const DisplacementParams& displacement,
-             const RenderCallbacks& callbacks) {
-  render_rect(settings);  // a bad region fails before the build, not after
-  RenderSession session(scene, settings, displacement, callbacks);
-  return session.render(settings, callbacks);
-}
-
-Image render(const Scene& scene, const RenderSettings& settings, const DisplacementParams& displacement,
-             const ProgressCallback& progress) {
-  RenderCallbacks callbacks;
-  if (progress) callbacks.progress = [&progress](float fraction, RenderPhase) { return progress(fraction); };
-  return render(scene, settings, displacement, callbacks);
 }
 
 }  // namespace sdf

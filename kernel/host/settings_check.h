@@ -2,7 +2,7 @@
 // the command line, the Python module and the add-on (through the module).
 #pragma once
 #include "core/displacement.h"
-#include "device/cpu/render.h"
+#include "host/render.h"
 
 namespace sdf {
 

@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "device/cpu/embree_accel.h"
-#include "device/cpu/render.h"
+#include "host/render.h"
 #include "scene/packing.h"
 
 namespace sdf {

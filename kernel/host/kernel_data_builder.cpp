@@ -1,5 +1,5 @@
 // Scene -> KernelData conversion for the CPU backend (see the header).
-#include "device/cpu/kernel_data_builder.h"
+#include "host/kernel_data_builder.h"
 
 #include <algorithm>
 #include <cmath>

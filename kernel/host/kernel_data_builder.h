@@ -12,7 +12,7 @@
 #include <vector>
 
 #include "core/kernel_data.h"
-#include "device/cpu/render.h"
+#include "host/render.h"
 #include "scene/packing.h"
 #include "scene/scene.h"
 

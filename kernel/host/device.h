@@ -3,7 +3,7 @@
 #pragma once
 #include "core/kernel_data.h"
 #include "device/cpu/embree_accel.h"
-#include "device/cpu/render.h"
+#include "host/render.h"
 
 namespace sdf {
 

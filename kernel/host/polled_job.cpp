@@ -1,4 +1,4 @@
-#include "device/cpu/polled_job.h"
+#include "host/polled_job.h"
 
 #include <algorithm>
 #include <chrono>

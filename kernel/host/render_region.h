@@ -1,7 +1,7 @@
 // The pixels a render traces: the whole image, a crop window (fractions,
 // pbrt's rule) or a pixel rectangle.
 #pragma once
-#include "device/cpu/render.h"
+#include "host/render.h"
 
 namespace sdf {
 

@@ -1,10 +1,10 @@
-#include "device/cpu/settings_check.h"
+#include "host/settings_check.h"
 
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
 
-#include "device/cpu/render_region.h"
+#include "host/render_region.h"
 #include "scene/displacement_names.h"
 
 namespace sdf {

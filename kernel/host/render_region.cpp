@@ -1,4 +1,4 @@
-#include "device/cpu/render_region.h"
+#include "host/render_region.h"
 
 #include <cmath>
 #include <sstream>
