@@ -15,8 +15,8 @@
 #include <string>
 
 #include "core/displacement.h"
-#include "device/cpu/render.h"
-#include "device/cpu/settings_check.h"
+#include "host/render.h"
+#include "host/settings_check.h"
 #include "scene/scene.h"
 
 namespace py = pybind11;

@@ -3,7 +3,7 @@
 #include <cmath>
 
 #include "bindings.h"
-#include "device/cpu/settings_check.h"
+#include "host/settings_check.h"
 
 namespace sdf::python {
 namespace {

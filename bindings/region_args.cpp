@@ -1,7 +1,7 @@
 // RenderSettings.region and .pixel_region from and to Python: None or four
 // values, checked with errors that name the argument.
 #include "bindings.h"
-#include "device/cpu/render_region.h"
+#include "host/render_region.h"
 
 namespace sdf::python {
 

@@ -5,9 +5,9 @@
 #include <filesystem>
 
 #include "bindings.h"
-#include "device/cpu/render_region.h"
-#include "device/cpu/render_session.h"
-#include "device/cpu/settings_check.h"
+#include "host/render_region.h"
+#include "session/render_session.h"
+#include "host/settings_check.h"
 #include "io/image_output.h"
 
 namespace sdf::python {

@@ -4,8 +4,8 @@
 #include <memory>
 
 #include "bindings.h"
-#include "device/cpu/render_region.h"
-#include "device/cpu/render_session.h"
+#include "host/render_region.h"
+#include "session/render_session.h"
 
 namespace sdf::python {
 namespace {

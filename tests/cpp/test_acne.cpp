@@ -14,7 +14,7 @@
 #include <string>
 #include <vector>
 
-#include "device/cpu/render.h"
+#include "host/render.h"
 
 namespace {
 

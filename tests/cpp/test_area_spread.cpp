@@ -7,8 +7,8 @@
 #include <cmath>
 
 #include "core/lights.h"
-#include "device/cpu/kernel_data_builder.h"
-#include "device/cpu/render.h"
+#include "host/kernel_data_builder.h"
+#include "host/render.h"
 #include "scene_builder.h"
 
 namespace {

@@ -14,7 +14,7 @@
 #include "core/camera.h"
 #include "core/film.h"
 #include "core/sampling.h"
-#include "device/cpu/kernel_data_builder.h"
+#include "host/kernel_data_builder.h"
 
 namespace {
 

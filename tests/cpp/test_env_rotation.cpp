@@ -11,7 +11,7 @@
 
 #include "core/lights.h"
 #include "core/sampling.h"
-#include "device/cpu/kernel_data_builder.h"
+#include "host/kernel_data_builder.h"
 
 namespace {
 

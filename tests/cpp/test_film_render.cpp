@@ -8,7 +8,7 @@
 #include <cmath>
 #include <vector>
 
-#include "device/cpu/render.h"
+#include "host/render.h"
 #include "scene/gltf_loader.h"
 #include "scene_builder.h"
 

@@ -16,7 +16,7 @@
 #include <vector>
 
 #include "core/integrator.h"
-#include "device/cpu/kernel_data_builder.h"
+#include "host/kernel_data_builder.h"
 
 namespace {
 

@@ -6,7 +6,7 @@
 #include <cmath>
 #include <cstring>
 
-#include "device/cpu/render.h"
+#include "host/render.h"
 #include "scene/gltf_loader.h"
 
 namespace {

@@ -10,8 +10,8 @@
 #include <filesystem>
 #include <limits>
 
-#include "device/cpu/render.h"
-#include "device/cpu/render_region.h"
+#include "host/render.h"
+#include "host/render_region.h"
 #include "io/image_output.h"
 #include "io/tile_assemble.h"
 #include "scene/gltf_loader.h"

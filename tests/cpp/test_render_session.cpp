@@ -8,8 +8,8 @@
 #include <chrono>
 #include <cstring>
 
-#include "device/cpu/render.h"
-#include "device/cpu/render_session.h"
+#include "host/render.h"
+#include "session/render_session.h"
 #include "scene/gltf_loader.h"
 #include "scene/mesh_ops.h"
 

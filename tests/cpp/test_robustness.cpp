@@ -8,7 +8,7 @@
 #include <limits>
 #include <string>
 
-#include "device/cpu/render.h"
+#include "host/render.h"
 #include "scene/default_scene.h"
 
 namespace {

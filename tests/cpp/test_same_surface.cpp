@@ -5,7 +5,7 @@
 
 #include <cmath>
 
-#include "device/cpu/render.h"
+#include "host/render.h"
 #include "scene/displacement_names.h"
 #include "scene/gltf_loader.h"
 #include "scene/mesh_ops.h"

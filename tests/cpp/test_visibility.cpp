@@ -8,7 +8,7 @@
 
 #include <cmath>
 
-#include "device/cpu/render.h"
+#include "host/render.h"
 #include "scene_builder.h"
 
 namespace {
