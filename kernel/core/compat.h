@@ -1,6 +1,13 @@
 // Qualifier macros so the core headers compile unchanged as C++17, CUDA and
-// Metal Shading Language, and the bit casts each spells differently.
-// Algorithms never use #ifdef; only this file does.
+// Metal Shading Language, the bit casts each spells differently, and the
+// libm names mapped onto Metal's. Algorithms never use #ifdef; only this file
+// (and the type definitions of math.h and lanes.h) does.
+//
+// Address spaces: every reference or pointer a core function takes or a core
+// struct holds names one: SDF_PRIVATE (thread: locals and by-value copies),
+// SDF_GLOBAL (device: the kernel contract's buffers), SDF_CONSTANT (constant:
+// the core's own tables). MSL rejects a reference without one, and binding a
+// device object to a thread reference; tests/portability/msl checks both.
 #pragma once
 
 #if defined(__METAL_VERSION__)
@@ -11,10 +18,30 @@ using namespace metal;
 #  define SDF_CONSTANT constant
 #  define SDF_PRIVATE thread
 #  define SDF_KERNEL_GPU 1
+#  define SDF_KERNEL_METAL 1
 typedef uint uint32_t;
 typedef int int32_t;
 inline uint32_t float_as_uint(float f) { return as_type<uint32_t>(f); }
 inline float uint_as_float(uint32_t u) { return as_type<float>(u); }
+// libm: MSL has no C names, its overloaded metal:: functions take their place
+// (with fast math off, as the Metal host compiles the kernels, they keep the
+// IEEE results the bounds' proofs assume for +-, *, / and sqrt).
+#  define fabsf metal::fabs
+#  define fminf metal::fmin
+#  define fmaxf metal::fmax
+#  define sqrtf metal::sqrt
+#  define sinf metal::sin
+#  define cosf metal::cos
+#  define tanf metal::tan
+#  define acosf metal::acos
+#  define atan2f metal::atan2
+#  define floorf metal::floor
+#  define ceilf metal::ceil
+#  define expf metal::exp
+#  define exp2f metal::exp2
+#  define logf metal::log
+#  define log2f metal::log2
+#  define powf metal::pow
 #elif defined(__CUDACC__)
 #  define SDF_DEVICE __host__ __device__ inline
 #  define SDF_GLOBAL
@@ -52,3 +79,7 @@ SDF_DEVICE float uint_as_float(uint32_t u) {
   return f;
 }
 #endif
+
+// Byte offset of a member, for the layout asserts (layout.h); the builtin
+// is the same in GCC, Clang, nvcc and Apple's Metal compiler.
+#define SDF_OFFSETOF(type, member) __builtin_offsetof(type, member)

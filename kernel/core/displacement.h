@@ -54,8 +54,10 @@ SDF_DEVICE float3 octave_shift(uint32_t seed, int k) {
 
 // The per-octave constants, made once per render so that an evaluation
 // hashes only the noise cells' corners. count = 0: not made, computed on the fly.
+// Part of the kernel contract (a device buffer), so the shifts are float
+// triples, not float3 (16 bytes in MSL: core/layout.h).
 struct OctaveTable {
-  float3 shift[SDF_MAX_OCTAVES];
+  float shift[SDF_MAX_OCTAVES][3];
   uint32_t seed_hash[SDF_MAX_OCTAVES];
   int count;
 };
@@ -64,7 +66,10 @@ SDF_DEVICE OctaveTable make_octave_table(const SDF_PRIVATE DisplacementParams& d
   OctaveTable t;
   t.count = displacement_octaves(d);
   for (int k = 0; k < SDF_MAX_OCTAVES; ++k) {
-    t.shift[k] = octave_shift(d.seed, k);
+    float3 shift = octave_shift(d.seed, k);
+    t.shift[k][0] = shift.x;
+    t.shift[k][1] = shift.y;
+    t.shift[k][2] = shift.z;
     t.seed_hash[k] = noise_seed_hash(octave_seed(d.seed, k));
   }
   return t;
@@ -82,7 +87,7 @@ SDF_DEVICE void octave_lanes(const SDF_PRIVATE DisplacementParams& d, const SDF_
   hs = lanes_splat(0u);
   for (int j = 0; j < 4 && k0 + j < n; ++j) {
     int k = k0 + j;
-    float3 q = p * f + (table ? table->shift[k] : octave_shift(d.seed, k));
+    float3 q = p * f + (table ? f3_load(table->shift[k]) : octave_shift(d.seed, k));
     x[j] = q.x;
     y[j] = q.y;
     z[j] = q.z;
@@ -377,7 +382,7 @@ SDF_DEVICE void displacement_range_with(const SDF_PRIVATE DisplacementParams& d,
       bool table = octaves != 0 && octaves->count == n;
       float w = 1.0f, f = d.freq, w_sum = 0.0f;
       for (int k = 0; k < n; ++k) {
-        float3 shift = table ? octaves->shift[k] : octave_shift(d.seed, k);
+        float3 shift = table ? f3_load(octaves->shift[k]) : octave_shift(d.seed, k);
         uint32_t hs = table ? octaves->seed_hash[k] : noise_seed_hash(octave_seed(d.seed, k));
         float arg_err = range_arg_error(fabsf(f) * (cmag + R) + 64.0f);
         float e = SDF_NOISE_LIPSCHITZ * (fabsf(f) * R + arg_err);

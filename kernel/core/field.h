@@ -5,8 +5,8 @@
 #include "distance.h"
 #include "primitive.h"
 
-SDF_DEVICE float field_eval(int de_kind, const SDF_GLOBAL PackedPrimitive& prim, const DisplacementParams& d,
-                            float3 p) {
+SDF_DEVICE float field_eval(int de_kind, const SDF_GLOBAL PackedPrimitive& prim,
+                            const SDF_PRIVATE DisplacementParams& d, float3 p) {
   float de = de_eval(de_kind, prim_v0(prim), prim_v1(prim), prim_v2(prim), p);
   return de - d.offset + displacement_eval(d, p);
 }
@@ -15,8 +15,9 @@ SDF_DEVICE float field_eval(int de_kind, const SDF_GLOBAL PackedPrimitive& prim,
 // vanishes (r = 0 and h = 0 on the triangle itself) the face normal serves.
 // grad_h: the displacement's part of it, which the shading normal needs too
 // (evaluating it twice was an eighth of an fbm render).
-SDF_DEVICE float3 field_normal(int de_kind, const SDF_GLOBAL PackedPrimitive& prim, const DisplacementParams& d,
-                               float3 p, SDF_PRIVATE float3& grad_h) {
+SDF_DEVICE float3 field_normal(int de_kind, const SDF_GLOBAL PackedPrimitive& prim,
+                               const SDF_PRIVATE DisplacementParams& d, float3 p,
+                               SDF_PRIVATE float3& grad_h) {
   float3 g_de;
   de_eval_grad(de_kind, prim_v0(prim), prim_v1(prim), prim_v2(prim), p, g_de);
   displacement_eval_grad(d, p, grad_h);

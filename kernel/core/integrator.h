@@ -109,7 +109,7 @@ SDF_DEVICE float3 area_lights_along(const SDF_GLOBAL KernelData& kd, Ray ray, fl
 // the shadow ray and returns its MIS-weighted contribution (not yet times the
 // path throughput).
 template <class Tracer>
-SDF_DEVICE float3 sample_direct(const SDF_GLOBAL KernelData& kd, const Tracer& tracer,
+SDF_DEVICE float3 sample_direct(const SDF_GLOBAL KernelData& kd, const SDF_PRIVATE Tracer& tracer,
                                 const SDF_PRIVATE BsdfParams& bp, float3 p, float3 ng, float3 ns, float3 wo,
                                 float eps, Ray cone, SDF_PRIVATE RngState& rng) {
   float u_select = rng_next_float(rng);
@@ -161,8 +161,8 @@ SDF_DEVICE void write_primary_passes(const SDF_GLOBAL KernelData& kd, float3 p, 
 }
 
 template <class Tracer>
-SDF_DEVICE PathSample integrate_sample(const SDF_GLOBAL KernelData& kd, const Tracer& tracer, int px, int py,
-                                       int sample_index) {
+SDF_DEVICE PathSample integrate_sample(const SDF_GLOBAL KernelData& kd, const SDF_PRIVATE Tracer& tracer,
+                                       int px, int py, int sample_index) {
   PathSample out;
   out.radiance = make_f3(0.0f);
   out.alpha = 0.0f;

@@ -35,7 +35,7 @@ SDF_DEVICE MarchResult march_miss(float tmax) {
   return miss;
 }
 
-SDF_DEVICE float march_tolerance(Ray ray, const MarchSettings& ms, float t) {
+SDF_DEVICE float march_tolerance(Ray ray, const SDF_PRIVATE MarchSettings& ms, float t) {
   return max_f(ms.abs_eps, ms.cone_fraction * (ray.cone_width + ray.cone_spread * t));
 }
 
@@ -44,7 +44,7 @@ SDF_DEVICE float march_tolerance(Ray ray, const MarchSettings& ms, float t) {
 // footprint (a tenth of the tolerance), never coarser than the footprint
 // allows nor finer than abs_eps.
 SDF_DEVICE void march_refine(const SDF_PRIVATE RayField& rf, Ray ray, float s, float ta, float fa, float tb,
-                             float fb, const MarchSettings& ms, SDF_PRIVATE MarchResult& result) {
+                             float fb, const SDF_PRIVATE MarchSettings& ms, SDF_PRIVATE MarchResult& result) {
   float precision = max_f(ms.abs_eps, 0.1f * march_tolerance(ray, ms, ta));
   for (int i = 0; i < 40 && tb - ta > precision && !ms.any_hit; ++i) {
     // Regula falsi guarded towards the middle, so each step shrinks the bracket.
@@ -90,8 +90,8 @@ struct MarchSample {
 // there. Depth-first, left first: the pending right halves are contiguous, so
 // only their right ends are kept.
 SDF_DEVICE bool march_find_dip(const SDF_PRIVATE RayField& rf, Ray ray, const SDF_PRIVATE StepRates& rates,
-                               MarchSample a, MarchSample b, MarchSample c, const MarchSettings& ms,
-                               SDF_PRIVATE MarchResult& result) {
+                               MarchSample a, MarchSample b, MarchSample c,
+                               const SDF_PRIVATE MarchSettings& ms, SDF_PRIVATE MarchResult& result) {
   float s = rates.s;
   MarchSample stack[SDF_DIP_DEPTH];
   int depth = 0;
@@ -131,7 +131,7 @@ SDF_DEVICE bool march_find_dip(const SDF_PRIVATE RayField& rf, Ray ray, const SD
 // First zero of the field in [t0, t1]. The caller clips [t0, t1] to the
 // region that holds the primitive's zero set and to the ray's closest hit.
 SDF_DEVICE MarchResult march_ray_field(const SDF_PRIVATE RayField& rf, Ray ray, float t0, float t1,
-                                       const MarchSettings& ms) {
+                                       const SDF_PRIVATE MarchSettings& ms) {
   MarchResult result;
   result.t = t1;
   result.t_err = 0.0f;
@@ -215,8 +215,8 @@ SDF_DEVICE MarchResult march_ray_field(const SDF_PRIVATE RayField& rf, Ray ray, 
 // The whole primitive's field (no core): the reference strategy, the sphere
 // and box estimators, and the tests.
 SDF_DEVICE MarchResult march_primitive(int de_kind, const SDF_GLOBAL PackedPrimitive& prim,
-                                       const DisplacementParams& d, Ray ray, float t0, float t1,
-                                       const MarchSettings& ms) {
+                                       const SDF_PRIVATE DisplacementParams& d, Ray ray, float t0, float t1,
+                                       const SDF_PRIVATE MarchSettings& ms) {
   RayField rf = make_ray_field(de_kind, &prim, d);
   return march_ray_field(rf, ray, t0, t1, ms);
 }

@@ -58,22 +58,40 @@ SDF_DEVICE float3 abs(float3 a) { return make_f3(fabsf(a.x), fabsf(a.y), fabsf(a
 SDF_DEVICE float clamp(float x, float lo, float hi) { return x > lo ? (x < hi ? x : hi) : lo; }
 SDF_DEVICE float mix(float a, float b, float t) { return a + (b - a) * t; }
 SDF_DEVICE float3 mix(float3 a, float3 b, float t) { return a + (b - a) * t; }
+SDF_DEVICE float saturate(float x) { return clamp(x, 0.0f, 1.0f); }
 #else
-SDF_DEVICE float2 make_f2(float x, float y) { return float2(x, y); }
-SDF_DEVICE float3 make_f3(float x, float y, float z) { return float3(x, y, z); }
-SDF_DEVICE float3 make_f3(float s) { return float3(s); }
-SDF_DEVICE float4 make_f4(float x, float y, float z, float w) { return float4(x, y, z, w); }
-#define fminf metal::fmin
-#define fmaxf metal::fmax
-#define sqrtf metal::sqrt
-#define fabsf metal::fabs
+// Metal's vectors, operators and geometric functions (dot, cross, length,
+// normalize, min, max, abs, clamp, mix, saturate) are built in. Members are
+// assigned one by one: the same code whether the vector types are Apple's
+// or the ext_vector_type stand-ins of tests/portability/msl.
+SDF_DEVICE float2 make_f2(float x, float y) {
+  float2 r;
+  r.x = x;
+  r.y = y;
+  return r;
+}
+SDF_DEVICE float3 make_f3(float x, float y, float z) {
+  float3 r;
+  r.x = x;
+  r.y = y;
+  r.z = z;
+  return r;
+}
+SDF_DEVICE float3 make_f3(float s) { return make_f3(s, s, s); }
+SDF_DEVICE float4 make_f4(float x, float y, float z, float w) {
+  float4 r;
+  r.x = x;
+  r.y = y;
+  r.z = z;
+  r.w = w;
+  return r;
+}
 #endif
 
 // For operands that are never NaN (the march's hot path): one instruction on
 // every backend, where GCC keeps fminf / fmaxf as libm calls for their NaN rule.
 SDF_DEVICE float min_f(float a, float b) { return a < b ? a : b; }
 SDF_DEVICE float max_f(float a, float b) { return a > b ? a : b; }
-SDF_DEVICE float saturate(float x) { return clamp(x, 0.0f, 1.0f); }
 SDF_DEVICE float sqr(float x) { return x * x; }
 SDF_DEVICE float dot2(float3 a) { return dot(a, a); }
 SDF_DEVICE float max_component(float3 a) { return fmaxf(a.x, fmaxf(a.y, a.z)); }

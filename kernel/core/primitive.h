@@ -22,9 +22,7 @@ struct PackedPrimitive {
   uint32_t flags;             // SDF_PRIM_* bits | object index << 8
 };
 
-#if !defined(__METAL_VERSION__)
-static_assert(sizeof(PackedPrimitive) == 64, "PackedPrimitive must stay 64 bytes");
-#endif
+// 64 bytes in every language: asserted with the contract's other layouts in layout.h.
 
 // --- encodings -------------------------------------------------------------
 

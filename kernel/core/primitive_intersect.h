@@ -35,12 +35,12 @@ SDF_DEVICE float intersect_triangle(Ray ray, float3 a, float3 b, float3 c) {
 
 // True where F_i is the plain unsigned triangle distance: its zero set is
 // the triangle itself, touched but never crossed, so it needs the closed form.
-SDF_DEVICE bool field_is_bare_triangle(const IntersectParams& ip) {
+SDF_DEVICE bool field_is_bare_triangle(const SDF_PRIVATE IntersectParams& ip) {
   return ip.de_kind == SDF_DE_TRIANGLE && ip.disp.offset == 0.0f && ip.disp.bound == 0.0f;
 }
 
 // First surface point of primitive prim on ray within (ray.tmin, ray.tmax).
-SDF_DEVICE MarchResult intersect_displaced_primitive(const IntersectParams& ip,
+SDF_DEVICE MarchResult intersect_displaced_primitive(const SDF_PRIVATE IntersectParams& ip,
                                                      const SDF_GLOBAL PackedPrimitive& prim, Ray ray) {
   MarchResult miss = march_miss(ray.tmax);
   float3 a = prim_v0(prim), b = prim_v1(prim), c = prim_v2(prim);
@@ -71,8 +71,9 @@ SDF_DEVICE MarchResult intersect_displaced_primitive(const IntersectParams& ip,
 
 // Geometric normal at a hit: the field gradient, or the face normal for the
 // bare triangle; grad_h as field_normal's (0 for the bare triangle).
-SDF_DEVICE float3 displaced_hit_normal(const IntersectParams& ip, const SDF_GLOBAL PackedPrimitive& prim,
-                                       float3 p, SDF_PRIVATE float3& grad_h) {
+SDF_DEVICE float3 displaced_hit_normal(const SDF_PRIVATE IntersectParams& ip,
+                                       const SDF_GLOBAL PackedPrimitive& prim, float3 p,
+                                       SDF_PRIVATE float3& grad_h) {
   grad_h = make_f3(0.0f);
   if (field_is_bare_triangle(ip)) return prim_face_normal(prim);
   return field_normal(ip.de_kind, prim, ip.disp, p, grad_h);

@@ -56,7 +56,7 @@ SDF_DEVICE float4 piece_plane(const SDF_GLOBAL ShellPiece& piece, const SDF_GLOB
 
 // How far every piece is grown beyond its cone, so neighbours overlap by
 // more than float round-off.
-SDF_DEVICE float shell_piece_margin(const MarchSettings& ms) { return 4.0f * ms.abs_eps; }
+SDF_DEVICE float shell_piece_margin(const SDF_PRIVATE MarchSettings& ms) { return 4.0f * ms.abs_eps; }
 
 // Clips [t0, t1] to the piece's half-spaces and [c0, c1] to them moved in by
 // `shrink`; false when the first is empty. Four planes per step in lanes
@@ -106,9 +106,10 @@ SDF_DEVICE bool clip_ray_planes(Ray ray, const SDF_GLOBAL ShellPiece& piece, con
 // its core: the ray interval inside every half-space by a margin, where the
 // owner's closest point is on the feature (shell_piece proof above: the
 // half-spaces are the feature's normal cone).
-SDF_DEVICE RayField shell_piece_ray_field(int de_kind, const DisplacementParams& d,
-                                          const SDF_GLOBAL PackedPrimitive& prim, const SDF_GLOBAL ShellPiece& piece,
-                                          float margin, Ray ray, float c0, float c1) {
+SDF_DEVICE RayField shell_piece_ray_field(int de_kind, const SDF_PRIVATE DisplacementParams& d,
+                                          const SDF_GLOBAL PackedPrimitive& prim,
+                                          const SDF_GLOBAL ShellPiece& piece, float margin, Ray ray, float c0,
+                                          float c1) {
   RayField rf = make_ray_field(de_kind, &prim, d);
   uint32_t kind = piece.kind & SDF_PIECE_KIND_MASK;
   if (de_kind != SDF_DE_TRIANGLE || (piece.kind & SDF_PIECE_NO_CORE) != 0u) return rf;
@@ -158,8 +159,8 @@ struct RayHSample {
 // on [t0, t1]. (Starting the march where b first reaches zero saved another
 // 5% of the steps but moved the march's sample grid, and a grazing sliver of
 // ridged large was then missed: not done.)
-SDF_DEVICE bool piece_may_hold_zero(Ray ray, float3 n, float w, float offset, float lip_h, const RayHSample& known,
-                                    float abs_eps, float t0, float t1) {
+SDF_DEVICE bool piece_may_hold_zero(Ray ray, float3 n, float w, float offset, float lip_h,
+                                    const SDF_PRIVATE RayHSample& known, float abs_eps, float t0, float t1) {
   float dn = dot(n, ray.dir);
   float mid = dot(n, ray.origin) + dn * 0.5f * (t0 + t1) - w;
   if (mid < 0.0f) {  // the orientation that is positive mid-interval
@@ -173,11 +174,13 @@ SDF_DEVICE bool piece_may_hold_zero(Ray ray, float3 n, float w, float offset, fl
   return !(b0 > 0.0f && b1 > 0.0f);
 }
 
-SDF_DEVICE MarchResult intersect_shell_piece(int de_kind, const DisplacementParams& d,
-                                             const SDF_GLOBAL OctaveTable* octaves, const MarchSettings& ms,
+SDF_DEVICE MarchResult intersect_shell_piece(int de_kind, const SDF_PRIVATE DisplacementParams& d,
+                                             const SDF_GLOBAL OctaveTable* octaves,
+                                             const SDF_PRIVATE MarchSettings& ms,
                                              const SDF_GLOBAL PackedPrimitive* prims,
-                                             const SDF_GLOBAL ShellPiece& piece, const SDF_GLOBAL float4* more,
-                                             Ray ray, SDF_PRIVATE RayHSample& known) {
+                                             const SDF_GLOBAL ShellPiece& piece,
+                                             const SDF_GLOBAL float4* more, Ray ray,
+                                             SDF_PRIVATE RayHSample& known) {
   MarchResult miss = march_miss(ray.tmax);
   float t0 = ray.tmin, t1 = ray.tmax;
   float4 slab = piece.planes[0];

@@ -6,6 +6,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "core/layout.h"
+
 namespace sdf {
 namespace {
 

@@ -1,0 +1,157 @@
+// The kernel contract's layouts, asserted with the same numbers in every
+// language the core compiles as (C++17, CUDA, MSL): a host fills these
+// structs and a device reads the bytes, so a size or an offset that differs
+// between two compilers is a silent misread. The classic cause is float3
+// (12 bytes in C++, 16 and 16-aligned in MSL): no struct asserted here may
+// hold one, and a float3 put into one fails these asserts under the MSL check
+// (tests/portability/msl). float4 members (ShellPiece::planes) are 16 bytes
+// everywhere; their alignment differs (4 in C++, 16 on GPUs) but every struct
+// holding them is a multiple of 16 bytes, so sizes and offsets agree.
+//
+// Included by the host code that fills the contract (kernel_data_builder.cpp),
+// the CUDA and MSL portability checks and the Metal kernels. Regenerate the
+// numbers only with a layout change that every device follows.
+#pragma once
+#include "kernel_data.h"
+#include "primitive_intersect.h"
+#include "shell_piece.h"
+
+#define SDF_ASSERT_SIZE(T, n) static_assert(sizeof(T) == n, #T " is " #n " bytes in every language")
+#define SDF_ASSERT_OFFSET(T, f, n) static_assert(SDF_OFFSETOF(T, f) == n, #T "::" #f " is at byte " #n)
+
+SDF_ASSERT_SIZE(PackedPrimitive, 64);
+SDF_ASSERT_OFFSET(PackedPrimitive, v0, 0);
+SDF_ASSERT_OFFSET(PackedPrimitive, v1, 12);
+SDF_ASSERT_OFFSET(PackedPrimitive, v2, 24);
+SDF_ASSERT_OFFSET(PackedPrimitive, n0, 36);
+SDF_ASSERT_OFFSET(PackedPrimitive, n1, 40);
+SDF_ASSERT_OFFSET(PackedPrimitive, n2, 44);
+SDF_ASSERT_OFFSET(PackedPrimitive, base_color, 48);
+SDF_ASSERT_OFFSET(PackedPrimitive, rough_metal, 52);
+SDF_ASSERT_OFFSET(PackedPrimitive, emission, 56);
+SDF_ASSERT_OFFSET(PackedPrimitive, flags, 60);
+
+SDF_ASSERT_SIZE(ShellPiece, 96);
+SDF_ASSERT_OFFSET(ShellPiece, planes, 0);
+SDF_ASSERT_OFFSET(ShellPiece, owner, 64);
+SDF_ASSERT_OFFSET(ShellPiece, more_planes, 68);
+SDF_ASSERT_OFFSET(ShellPiece, plane_count, 72);
+SDF_ASSERT_OFFSET(ShellPiece, kind, 76);
+SDF_ASSERT_OFFSET(ShellPiece, slab_lo, 80);
+SDF_ASSERT_OFFSET(ShellPiece, slab_hi, 84);
+SDF_ASSERT_OFFSET(ShellPiece, pad, 88);
+
+SDF_ASSERT_SIZE(OctaveTable, 260);
+SDF_ASSERT_OFFSET(OctaveTable, shift, 0);
+SDF_ASSERT_OFFSET(OctaveTable, seed_hash, 192);
+SDF_ASSERT_OFFSET(OctaveTable, count, 256);
+
+SDF_ASSERT_SIZE(KernelLight, 92);
+SDF_ASSERT_OFFSET(KernelLight, type, 0);
+SDF_ASSERT_OFFSET(KernelLight, position, 4);
+SDF_ASSERT_OFFSET(KernelLight, direction, 16);
+SDF_ASSERT_OFFSET(KernelLight, emission, 28);
+SDF_ASSERT_OFFSET(KernelLight, radius, 40);
+SDF_ASSERT_OFFSET(KernelLight, cos_inner, 44);
+SDF_ASSERT_OFFSET(KernelLight, cos_outer, 48);
+SDF_ASSERT_OFFSET(KernelLight, sun_one_minus_cos, 52);
+SDF_ASSERT_OFFSET(KernelLight, u_axis, 56);
+SDF_ASSERT_OFFSET(KernelLight, v_axis, 68);
+SDF_ASSERT_OFFSET(KernelLight, area, 80);
+SDF_ASSERT_OFFSET(KernelLight, spread_tan_half, 84);
+SDF_ASSERT_OFFSET(KernelLight, spread_norm, 88);
+
+SDF_ASSERT_SIZE(KernelCamera, 100);
+SDF_ASSERT_OFFSET(KernelCamera, position, 0);
+SDF_ASSERT_OFFSET(KernelCamera, right, 12);
+SDF_ASSERT_OFFSET(KernelCamera, up, 24);
+SDF_ASSERT_OFFSET(KernelCamera, forward, 36);
+SDF_ASSERT_OFFSET(KernelCamera, tan_half_fov_y, 48);
+SDF_ASSERT_OFFSET(KernelCamera, aspect, 52);
+SDF_ASSERT_OFFSET(KernelCamera, shift_x, 56);
+SDF_ASSERT_OFFSET(KernelCamera, shift_y, 60);
+SDF_ASSERT_OFFSET(KernelCamera, clip_near, 64);
+SDF_ASSERT_OFFSET(KernelCamera, clip_far, 68);
+SDF_ASSERT_OFFSET(KernelCamera, projection, 72);
+SDF_ASSERT_OFFSET(KernelCamera, ortho_half_height, 76);
+SDF_ASSERT_OFFSET(KernelCamera, aperture_radius, 80);
+SDF_ASSERT_OFFSET(KernelCamera, focus_distance, 84);
+SDF_ASSERT_OFFSET(KernelCamera, aperture_blades, 88);
+SDF_ASSERT_OFFSET(KernelCamera, aperture_rotation, 92);
+SDF_ASSERT_OFFSET(KernelCamera, inv_aperture_ratio, 96);
+
+SDF_ASSERT_SIZE(KernelFilm, 28);
+SDF_ASSERT_OFFSET(KernelFilm, filter_type, 0);
+SDF_ASSERT_OFFSET(KernelFilm, filter_width, 4);
+SDF_ASSERT_OFFSET(KernelFilm, exposure_scale, 8);
+SDF_ASSERT_OFFSET(KernelFilm, mist_start, 12);
+SDF_ASSERT_OFFSET(KernelFilm, mist_inv_depth, 16);
+SDF_ASSERT_OFFSET(KernelFilm, mist_falloff, 20);
+SDF_ASSERT_OFFSET(KernelFilm, transparent, 24);
+
+SDF_ASSERT_SIZE(KernelEmitters, 32);
+SDF_ASSERT_OFFSET(KernelEmitters, prims, 0);
+SDF_ASSERT_OFFSET(KernelEmitters, cdf, 8);
+SDF_ASSERT_OFFSET(KernelEmitters, count, 16);
+SDF_ASSERT_OFFSET(KernelEmitters, total_weight, 20);
+SDF_ASSERT_OFFSET(KernelEmitters, exclude_flags, 24);
+
+SDF_ASSERT_SIZE(KernelEnvironment, 96);
+SDF_ASSERT_OFFSET(KernelEnvironment, color, 0);
+SDF_ASSERT_OFFSET(KernelEnvironment, strength, 12);
+SDF_ASSERT_OFFSET(KernelEnvironment, pixels, 16);
+SDF_ASSERT_OFFSET(KernelEnvironment, marginal, 24);
+SDF_ASSERT_OFFSET(KernelEnvironment, conditional, 32);
+SDF_ASSERT_OFFSET(KernelEnvironment, width, 40);
+SDF_ASSERT_OFFSET(KernelEnvironment, height, 44);
+SDF_ASSERT_OFFSET(KernelEnvironment, inv_mean_weight, 48);
+SDF_ASSERT_OFFSET(KernelEnvironment, sampled, 52);
+SDF_ASSERT_OFFSET(KernelEnvironment, rotation, 56);
+SDF_ASSERT_OFFSET(KernelEnvironment, rotated, 92);
+
+SDF_ASSERT_SIZE(DisplacementParams, 40);
+SDF_ASSERT_OFFSET(DisplacementParams, op, 0);
+SDF_ASSERT_OFFSET(DisplacementParams, scale, 4);
+SDF_ASSERT_OFFSET(DisplacementParams, freq, 8);
+SDF_ASSERT_OFFSET(DisplacementParams, octaves, 12);
+SDF_ASSERT_OFFSET(DisplacementParams, lacunarity, 16);
+SDF_ASSERT_OFFSET(DisplacementParams, gain, 20);
+SDF_ASSERT_OFFSET(DisplacementParams, offset, 24);
+SDF_ASSERT_OFFSET(DisplacementParams, bound, 28);
+SDF_ASSERT_OFFSET(DisplacementParams, lipschitz, 32);
+SDF_ASSERT_OFFSET(DisplacementParams, seed, 36);
+
+SDF_ASSERT_SIZE(MarchSettings, 24);
+SDF_ASSERT_OFFSET(MarchSettings, lipschitz, 0);
+SDF_ASSERT_OFFSET(MarchSettings, abs_eps, 4);
+SDF_ASSERT_OFFSET(MarchSettings, cone_fraction, 8);
+SDF_ASSERT_OFFSET(MarchSettings, relax, 12);
+SDF_ASSERT_OFFSET(MarchSettings, max_steps, 16);
+SDF_ASSERT_OFFSET(MarchSettings, any_hit, 20);
+
+SDF_ASSERT_SIZE(IntersectParams, 72);
+SDF_ASSERT_OFFSET(IntersectParams, de_kind, 0);
+SDF_ASSERT_OFFSET(IntersectParams, strategy, 4);
+SDF_ASSERT_OFFSET(IntersectParams, disp, 8);
+SDF_ASSERT_OFFSET(IntersectParams, march, 48);
+
+SDF_ASSERT_SIZE(KernelData, 328);
+SDF_ASSERT_OFFSET(KernelData, prims, 0);
+SDF_ASSERT_OFFSET(KernelData, prim_count, 8);
+SDF_ASSERT_OFFSET(KernelData, lights, 16);
+SDF_ASSERT_OFFSET(KernelData, light_count, 24);
+SDF_ASSERT_OFFSET(KernelData, emitters, 32);
+SDF_ASSERT_OFFSET(KernelData, env, 64);
+SDF_ASSERT_OFFSET(KernelData, camera, 160);
+SDF_ASSERT_OFFSET(KernelData, film, 260);
+SDF_ASSERT_OFFSET(KernelData, pass_indices, 288);
+SDF_ASSERT_OFFSET(KernelData, visibility_flags, 296);
+SDF_ASSERT_OFFSET(KernelData, bounces, 300);
+SDF_ASSERT_OFFSET(KernelData, width, 304);
+SDF_ASSERT_OFFSET(KernelData, height, 308);
+SDF_ASSERT_OFFSET(KernelData, seed, 312);
+SDF_ASSERT_OFFSET(KernelData, scene_scale, 316);
+SDF_ASSERT_OFFSET(KernelData, ray_offset_scale, 320);
+
+#undef SDF_ASSERT_SIZE
+#undef SDF_ASSERT_OFFSET
