@@ -24,18 +24,12 @@
 // B1. It gains most where the range of h over the box is one-sided (sinxyz on
 // a small triangle near its zero planes, low-frequency noise), never loses.
 #pragma once
-#include "displacement.h"
 #include "distance.h"
 #include "primitive.h"
+#include "shell_params.h"
 
 // Relative growth for the float rounding of DE and h (see above).
 #define SDF_BOUNDS_REL_EPS 1.0e-5f
-
-// The shell offset r as the marcher uses it: a negative offset means r = H.
-SDF_DEVICE float displacement_shell_offset(const SDF_PRIVATE DisplacementParams& d) {
-  float H = fmaxf(d.bound, displacement_bound_of(d));
-  return d.offset < 0.0f ? H : d.offset;
-}
 
 // Grows [lo, hi] by g >= 0 plus the rounding margin.
 SDF_DEVICE void bounds_grow(float g, SDF_PRIVATE float3& lo, SDF_PRIVATE float3& hi) {
@@ -51,9 +45,7 @@ SDF_DEVICE void triangle_displaced_bounds(int de_kind, float3 a, float3 b, float
                                           const SDF_PRIVATE DisplacementParams& d, SDF_PRIVATE float3& lo,
                                           SDF_PRIVATE float3& hi) {
   de_base_bounds(de_kind, a, b, c, lo, hi);
-  // d.bound is trusted only when it is at least the derived bound.
-  float H = fmaxf(d.bound, displacement_bound_of(d));
-  bounds_grow(displacement_shell_offset(d) + H, lo, hi);
+  bounds_grow(make_shell_params(d).reach, lo, hi);
 }
 
 // Tight box: the loose box, then `iterations` refinements with the range of h
@@ -62,7 +54,7 @@ SDF_DEVICE void triangle_displaced_bounds_tight(int de_kind, float3 a, float3 b,
                                                 const SDF_PRIVATE DisplacementParams& d, int iterations,
                                                 SDF_PRIVATE float3& lo, SDF_PRIVATE float3& hi) {
   triangle_displaced_bounds(de_kind, a, b, c, d, lo, hi);
-  float r = displacement_shell_offset(d);
+  float r = make_shell_params(d).offset;
   for (int it = 0; it < iterations; ++it) {
     float hmin, hmax;
     displacement_range(d, lo, hi, hmin, hmax);

@@ -122,7 +122,7 @@ SDF_ASSERT_OFFSET(DisplacementParams, lipschitz, 32);
 SDF_ASSERT_OFFSET(DisplacementParams, seed, 36);
 
 SDF_ASSERT_SIZE(MarchSettings, 24);
-SDF_ASSERT_OFFSET(MarchSettings, lipschitz, 0);
+SDF_ASSERT_OFFSET(MarchSettings, step_rate, 0);
 SDF_ASSERT_OFFSET(MarchSettings, abs_eps, 4);
 SDF_ASSERT_OFFSET(MarchSettings, cone_fraction, 8);
 SDF_ASSERT_OFFSET(MarchSettings, relax, 12);

@@ -7,7 +7,7 @@
 #include "ray_field.h"
 
 struct MarchSettings {
-  float lipschitz;      // L = 1 + Lip(h)
+  float step_rate;      // 1 + Lip(h), the field's Lipschitz constant (ShellParams::step_rate)
   float abs_eps;        // smallest step and finest root precision (world units)
   float cone_fraction;  // tolerance = cone_fraction * ray footprint width
   float relax;          // over-relaxation factor omega in [1, 2) (Keinert et al. 2014); 1 = plain
@@ -147,7 +147,7 @@ SDF_DEVICE MarchResult march_ray_field(const SDF_PRIVATE RayField& rf, Ray ray, 
   }
   // A ray that starts inside the solid (F < 0) looks for the way out.
   float s = f < 0.0f ? -1.0f : 1.0f;
-  StepRates rates = make_step_rates(rf, s, ms.lipschitz);
+  StepRates rates = make_step_rates(rf, s, ms.step_rate);
   float omega = ms.relax;
   float t_prev = t, f_prev = f, slope_prev = slope, radius_prev = forward_radius(rf, rates, t, s * f, slope);
   while (result.steps < ms.max_steps) {

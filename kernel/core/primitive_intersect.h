@@ -5,6 +5,7 @@
 #include "bounds.h"
 #include "marcher.h"
 #include "region.h"
+#include "shell_params.h"
 
 #define SDF_STRATEGY_FAST 0       // prism-clipped, over-relaxed, closed forms
 #define SDF_STRATEGY_REFERENCE 1  // the seed technique: march the whole box interval
@@ -36,7 +37,8 @@ SDF_DEVICE float intersect_triangle(Ray ray, float3 a, float3 b, float3 c) {
 // True where F_i is the plain unsigned triangle distance: its zero set is
 // the triangle itself, touched but never crossed, so it needs the closed form.
 SDF_DEVICE bool field_is_bare_triangle(const SDF_PRIVATE IntersectParams& ip) {
-  return ip.de_kind == SDF_DE_TRIANGLE && ip.disp.offset == 0.0f && ip.disp.bound == 0.0f;
+  ShellParams shell = make_shell_params(ip.disp);
+  return ip.de_kind == SDF_DE_TRIANGLE && shell.offset == 0.0f && shell.bound == 0.0f;
 }
 
 // First surface point of primitive prim on ray within (ray.tmin, ray.tmax).
@@ -58,7 +60,7 @@ SDF_DEVICE MarchResult intersect_displaced_primitive(const SDF_PRIVATE Intersect
   MarchSettings ms = ip.march;
   if (ip.strategy == SDF_STRATEGY_FAST) {
     if (ip.de_kind == SDF_DE_TRIANGLE) {
-      float rho = ip.disp.offset + ip.disp.bound + ms.abs_eps;
+      float rho = make_shell_params(ip.disp).reach + ms.abs_eps;
       if (!clip_ray_triangle_prism(ray, a, b, c, rho, t0, t1)) return miss;
     }
   } else {

@@ -120,11 +120,14 @@ struct StepRates {
   float fwd_core, back_core;  // rates in the core for s = -1 (may be <= 0)
 };
 
-SDF_DEVICE StepRates make_step_rates(const SDF_PRIVATE RayField& rf, float s, float lipschitz) {
+// step_rate: MarchSettings::step_rate, 1 + Lip(h). lip_h is taken back from
+// it (not from ShellParams::lip_h) so that every rate of the march follows
+// the one constant the settings carry.
+SDF_DEVICE StepRates make_step_rates(const SDF_PRIVATE RayField& rf, float s, float step_rate) {
   StepRates r;
   r.s = s;
-  r.lip_h = lipschitz - 1.0f;
-  r.inv_full = 1.0f / lipschitz;
+  r.lip_h = step_rate - 1.0f;
+  r.inv_full = 1.0f / step_rate;
   r.fwd_core = r.lip_h + rf.slope_hi;
   r.back_core = r.lip_h - rf.slope_lo;
   return r;

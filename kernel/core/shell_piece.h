@@ -24,6 +24,7 @@
 #pragma once
 #include "marcher.h"
 #include "region.h"
+#include "shell_params.h"
 
 #define SDF_PIECE_FACE 0
 #define SDF_PIECE_EDGE 1
@@ -198,7 +199,8 @@ SDF_DEVICE MarchResult intersect_shell_piece(int de_kind, const SDF_PRIVATE Disp
       n = prim_face_normal(prim);
       w = dot(n, prim_v0(prim));
     }
-    if (!piece_may_hold_zero(ray, n, w, d.offset, d.lipschitz, known, ms.abs_eps, t0, t1)) return miss;
+    ShellParams shell = make_shell_params(d);
+    if (!piece_may_hold_zero(ray, n, w, shell.offset, shell.lip_h, known, ms.abs_eps, t0, t1)) return miss;
   }
   RayField rf = shell_piece_ray_field(de_kind, d, prim, piece, margin, ray, c0, c1);
   rf.octaves = octaves;

@@ -1,5 +1,6 @@
 #include "scene/shell_pieces.h"
 
+#include "core/shell_params.h"
 #include "scene/piece_range.h"
 #include "scene/scene.h"
 
@@ -83,7 +84,7 @@ class PieceWriter {
     tbb::parallel_for(tbb::blocked_range<size_t>(0, layered_.size(), 256), [&](const tbb::blocked_range<size_t>& r) {
       if (build_cancelled(monitor)) return;  // the caller throws
       for (size_t i = r.begin(); i != r.end(); ++i) {
-        float lo = 0.0f, hi = d_.offset + d_.bound;  // the rho every cone was built with
+        float lo = 0.0f, hi = make_shell_params(d_).reach;  // the rho every cone was built with
         zero_band(layered_[i], lo, hi);
         set_layers(layered_[i], lo, hi);
       }
@@ -435,7 +436,7 @@ ShellPieces build_shell_pieces(const std::vector<PackedPrimitive>& prims, const 
   Topology t = weld(prims, prim_ids, monitor);
   throw_if_cancelled(monitor);
   PieceWriter writer(out, d, margin);
-  float rho = d.offset + d.bound;
+  float rho = make_shell_params(d).reach;
   size_t tris = t.owners.size();
   struct EdgeInfo {
     uint32_t a, b, owner, kind;

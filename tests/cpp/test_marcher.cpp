@@ -90,7 +90,7 @@ IntersectParams make_params(const DisplacementParams& d, int strategy) {
   ip.de_kind = SDF_DE_TRIANGLE;
   ip.strategy = strategy;
   ip.disp = d;
-  ip.march.lipschitz = 1.0f + d.lipschitz;
+  ip.march.step_rate = make_shell_params(d).step_rate;
   ip.march.abs_eps = 1e-6f;
   ip.march.cone_fraction = 0.5f;
   ip.march.relax = strategy == SDF_STRATEGY_FAST ? 1.6f : 1.0f;
@@ -217,7 +217,8 @@ TEST(Marcher, BareTriangleClosedForm) {
 TEST(Marcher, NeverBeyondClosestHit) {
   DisplacementParams d = make_displacement(SDF_OP_SINXYZ, 0.05f, 12.0f, 1, 2.0f, 0.5f, -1.0f, 0);
   PackedPrimitive prim = make_prim(make_f3(-1, -1, 0), make_f3(1, -1, 0), make_f3(0, 1, 0));
-  IntersectParams ip{SDF_DE_TRIANGLE, SDF_STRATEGY_FAST, d, {1.0f + d.lipschitz, 1e-6f, 0.5f, 1.6f, 100000, 0}};
+  IntersectParams ip{
+      SDF_DE_TRIANGLE, SDF_STRATEGY_FAST, d, {make_shell_params(d).step_rate, 1e-6f, 0.5f, 1.6f, 100000, 0}};
   Ray ray = make_ray(make_f3(0.0f, 0.0f, 2.0f), make_f3(0, 0, -1), 0.0f, 10.0f);
   MarchResult first = intersect_displaced_primitive(ip, prim, ray);
   ASSERT_TRUE(first.hit);

@@ -164,7 +164,7 @@ void init_embree_ray(RTCRay& r, const Ray& ray) {
 
 MarchSettings default_march_settings(const Bounds& bounds, const DisplacementParams& d, int strategy) {
   MarchSettings ms;
-  ms.lipschitz = 1.0f + d.lipschitz;
+  ms.step_rate = make_shell_params(d).step_rate;
   float magnitude = std::max(max_component(abs(bounds.lo)), max_component(abs(bounds.hi)));
   // Below this the float positions themselves are uncertain.
   ms.abs_eps = 1e-6f * bounds.diagonal() + 4e-7f * magnitude;
