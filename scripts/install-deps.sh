@@ -6,7 +6,8 @@ set -euo pipefail
 packages=(cmake ninja-build g++ pkg-config
   libembree-dev libopenimageio-dev openimageio-tools libtinygltf-dev nlohmann-json3-dev
   libtbb-dev libcli11-dev libgtest-dev
-  pybind11-dev python3-dev python3-numpy python3-pytest)
+  pybind11-dev python3-dev python3-numpy python3-pytest
+  clang)  # the MSL portability check (ctest core_compiles_as_msl) type-checks with clang++
 for arg in "$@"; do
   case "$arg" in
     --with-blender) packages+=(blender xvfb xauth libgl1-mesa-dri) ;;  # Xvfb + llvmpipe: blender.viewport_gui

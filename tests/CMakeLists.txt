@@ -1,4 +1,5 @@
 find_package(GTest REQUIRED)
+find_program(SDF_PYTHON3 python3 REQUIRED)
 file(GLOB SDF_TEST_SOURCES CONFIGURE_DEPENDS cpp/*.cpp)
 add_executable(sdf_tests ${SDF_TEST_SOURCES})
 target_link_libraries(sdf_tests PRIVATE sdf_kernel GTest::gtest GTest::gtest_main)
@@ -18,12 +19,25 @@ if(SDF_NVCC)
       -o ${CMAKE_CURRENT_BINARY_DIR}/core_cuda_check.o)
   set_tests_properties(core_compiles_as_cuda PROPERTIES LABELS portability)
 endif()
+
+# The kernel core and the Metal kernels must type-check as Metal Shading
+# Language: clang in C++ mode against the stand-in MSL headers of
+# portability/msl (distinct address spaces, 16-byte float3), plus a lint that
+# every reference and pointer names its address space. No Apple toolchain
+# needed (tests/portability/README.md says what it does not verify).
+find_program(SDF_CLANGXX NAMES clang++ clang++-14)
+if(SDF_CLANGXX)
+  add_test(NAME core_compiles_as_msl
+    COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/portability/msl/check_msl.sh ${SDF_CLANGXX} ${SDF_PYTHON3})
+  set_tests_properties(core_compiles_as_msl PROPERTIES LABELS portability)
+else()
+  message(STATUS "clang++ not found: core_compiles_as_msl is not registered (scripts/install-deps.sh installs clang)")
+endif()
 add_subdirectory(python)
 
 # Malformed-scene corpus (tests/data/bad, made by scripts/make_bad_corpus.py):
 # the committed files match the recipes, and the CLI exits 2 with the expected
 # one-line error for each (or renders with the expected warning).
-find_program(SDF_PYTHON3 python3 REQUIRED)
 add_test(NAME bad_corpus_up_to_date
   COMMAND ${SDF_PYTHON3} ${CMAKE_SOURCE_DIR}/scripts/make_bad_corpus.py --out ${CMAKE_SOURCE_DIR}/tests/data/bad --verify)
 add_test(NAME bad_corpus_cli

@@ -80,6 +80,18 @@ SDF_DEVICE float uint_as_float(uint32_t u) {
 }
 #endif
 
+// A thread-space copy of a kernel-contract struct held in device or constant
+// memory (IntersectParams ip = SDF_LOAD(IntersectParams, kd.intersect)), for
+// the core functions that take their parameters by SDF_PRIVATE reference. MSL
+// and every other backend copy across address spaces implicitly; clang in
+// C++ mode does not, so under the stand-in MSL headers of tests/portability/msl
+// (which define SDF_MSL_STANDIN) the bytes are copied.
+#if defined(SDF_MSL_STANDIN)
+#  define SDF_LOAD(type, x) __builtin_bit_cast(type, x)
+#else
+#  define SDF_LOAD(type, x) (x)
+#endif
+
 // Byte offset of a member, for the layout asserts (layout.h); the builtin
 // is the same in GCC, Clang, nvcc and Apple's Metal compiler.
 #define SDF_OFFSETOF(type, member) __builtin_offsetof(type, member)

@@ -8,12 +8,15 @@
 //
 // Run by ctest as `core_compiles_as_cuda` where nvcc is installed.
 #include "core/bounds.h"
-#include "core/integrator.h"
-#include "core/primitive_intersect.h"
 #include "core/displacement.h"
 #include "core/distance.h"
+#include "core/integrator.h"
+#include "core/layout.h"
 #include "core/noise.h"
 #include "core/primitive.h"
+#include "core/primitive_intersect.h"
+#include "core/shell_params.h"
+#include "core/shell_piece.h"
 
 __global__ void core_cuda_check(const PackedPrimitive* prims, int n, DisplacementParams d, int de_kind,
                                 float* out) {
@@ -32,6 +35,23 @@ __global__ void core_cuda_check(const PackedPrimitive* prims, int n, Displacemen
   out[i] = de - d.offset + h + gd.x + gh.y + lo.z + hi.x + hmin + hmax + tc.wa + ud_triangle(p, a, b, c) +
            de_eval(de_kind, a, b, c, p) + displacement_eval(d, p) + cellular_f1(p, 1u) +
            gradient_noise(p, 2u);
+}
+
+// The fast path's shell-piece intersection, one piece per thread, with the
+// value of h carried along the ray as the CPU backend does.
+__global__ void core_cuda_shell_piece_check(const PackedPrimitive* prims, const ShellPiece* pieces, int n,
+                                            const float4* more_planes, const OctaveTable* octaves,
+                                            IntersectParams ip, float* out) {
+  int i = blockIdx.x * blockDim.x + threadIdx.x;
+  if (i >= n) return;
+  RayHSample known;
+  known.t = 0.0f;
+  known.h = 0.0f;
+  known.valid = 0;
+  Ray ray = make_ray(make_f3(0.0f, 0.0f, 2.0f), make_f3(0.0f, 0.0f, -1.0f), 0.0f, 10.0f);
+  MarchResult r =
+      intersect_shell_piece(ip.de_kind, ip.disp, octaves, ip.march, prims, pieces[i], more_planes, ray, known);
+  out[i] = r.hit ? r.t + make_shell_params(ip.disp).reach : -1.0f;
 }
 
 // Host side of the same headers in the same translation unit.
