@@ -28,6 +28,8 @@ struct BenchOptions {
   int bounces = 3;
   int threads = 0;
   std::string strategy = "fast";
+  std::string device = "embree";
+  bool vs_embree = false;  // also time each case on the Embree device, paired
   std::string json_path;
   int suzanne_target = 15000;  // triangles after flat subdivision
 };
@@ -96,6 +98,9 @@ int run_bench(const BenchOptions& o) {
   s.bounces = o.bounces;
   s.threads = o.threads;
   s.strategy = parse_strategy(o.strategy);
+  s.device = parse_device(o.device);
+  const bool vs_embree = o.vs_embree && s.device != DeviceKind::Embree;
+  std::printf("device %s%s\n", device_name(s.device), vs_embree ? " (vs embree: this device's seconds / Embree's)" : "");
   nlohmann::json report = nlohmann::json::array();
   std::printf("%-15s %-13s %7s %9s %8s %9s %9s %10s %10s %10s %7s\n", "model", "case", "tris", "seconds",
               "Mrays/s", "steps/ray", "calls/ray", "prim", "bvh", "peak RSS", "ratio");
@@ -109,7 +114,9 @@ int run_bench(const BenchOptions& o) {
       RenderSettings cs = s;
       cs.mode = c.mode;
       DisplacementParams d = case_displacement(c, diagonal);
-      std::vector<double> seconds, paired, ratios;
+      std::vector<double> seconds, paired, ratios, embree_ratios;
+      RenderSettings es = cs;
+      es.device = DeviceKind::Embree;
       Image img;
       reset_peak_rss();
       for (int r = 0; r < o.runs; ++r) {
@@ -118,6 +125,7 @@ int run_bench(const BenchOptions& o) {
         double tri = c.mode == RenderMode::Triangles ? 0.0 : render(scene, ts, none).stats.seconds;
         img = render(scene, cs, d);
         seconds.push_back(img.stats.seconds);
+        if (vs_embree) embree_ratios.push_back(img.stats.seconds / render(scene, es, d).stats.seconds);
         if (tri > 0.0) {
           paired.push_back(tri);
           ratios.push_back(img.stats.seconds / tri);
@@ -128,10 +136,12 @@ int run_bench(const BenchOptions& o) {
       double rays = double(std::max<uint64_t>(st.rays, 1));
       double ratio = ratios.empty() ? 1.0 : median(ratios);
       size_t rss = peak_rss_bytes();
-      std::printf("%-15s %-13s %7zu %9.3f %8.2f %9.2f %9.2f %10s %10s %10s %6.2fx\n", model.c_str(),
+      std::printf("%-15s %-13s %7zu %9.3f %8.2f %9.2f %9.2f %10s %10s %10s %6.2fx", model.c_str(),
                   c.name.c_str(), scene.triangle_count(), med, rays / med * 1e-6, double(st.march_steps) / rays,
                   double(st.intersect_calls) / rays, format_bytes(st.primitive_bytes).c_str(),
                   format_bytes(st.bvh_bytes).c_str(), format_bytes(rss).c_str(), ratio);
+      if (vs_embree) std::printf("  vs embree %.2fx", median(embree_ratios));
+      std::printf("\n");
       std::fflush(stdout);
       report.push_back({{"model", model},
                         {"case", c.name},
@@ -149,7 +159,10 @@ int run_bench(const BenchOptions& o) {
                         {"primitive_bytes", st.primitive_bytes},
                         {"bvh_bytes", st.bvh_bytes},
                         {"peak_rss_bytes", rss},
-                        {"ratio_to_triangles", ratio}});
+                        {"ratio_to_triangles", ratio},
+                        {"device", device_name(s.device)},
+                        {"ratio_to_embree_runs", embree_ratios},
+                        {"ratio_to_embree", embree_ratios.empty() ? 0.0 : median(embree_ratios)}});
     }
   }
   if (!o.json_path.empty()) {
@@ -174,6 +187,9 @@ void register_bench_command(CLI::App& app, std::function<int()>& action) {
   cmd->add_option("--bounces", o->bounces, "Maximum path bounces")->capture_default_str();
   cmd->add_option("--threads", o->threads, "Worker threads (0: all cores)")->capture_default_str();
   cmd->add_option("--strategy", o->strategy, "fast or reference")->capture_default_str();
+  cmd->add_option("--device", o->device, "embree, portable, cuda or metal")->capture_default_str();
+  cmd->add_flag("--vs-embree", o->vs_embree,
+                "Also time every case on the Embree device right after it: the 'vs embree' column");
   cmd->add_option("--json", o->json_path, "Also write the results as JSON to this file");
   cmd->callback([o, &action] { action = [o] { return run_bench(*o); }; });
 }

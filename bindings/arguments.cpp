@@ -226,6 +226,13 @@ Strategy parse_strategy(const py::object& name) {
   throw py::value_error("strategy: unknown strategy '" + s + "' (use 'fast', 'reference' or None)");
 }
 
+DeviceKind parse_device(const std::string& name) {
+  DeviceKind kind;
+  if (!parse_device_name(name, kind))
+    throw py::value_error("device: unknown device '" + name + "' (use 'embree', 'portable', 'cuda' or 'metal')");
+  return kind;
+}
+
 const char* mode_name(RenderMode mode) { return mode == RenderMode::Sdf ? "sdf" : "triangles"; }
 const char* strategy_name(Strategy strategy) { return strategy == Strategy::Fast ? "fast" : "reference"; }
 

@@ -15,6 +15,7 @@
 #include <string>
 
 #include "core/displacement.h"
+#include "host/device.h"
 #include "host/render.h"
 #include "host/settings_check.h"
 #include "scene/scene.h"
@@ -135,6 +136,7 @@ PyDisplacement default_displacement();  // Displacement() with its defaults
 RenderMode parse_mode(const std::string& name);
 int parse_de(const std::string& name);
 Strategy parse_strategy(const py::object& name);  // None: fast
+DeviceKind parse_device(const std::string& name);
 const char* mode_name(RenderMode mode);
 const char* strategy_name(Strategy strategy);
 std::string de_name(int de);

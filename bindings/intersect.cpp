@@ -1,30 +1,31 @@
 // Batch ray queries against the displaced surface: Tracer (a built
 // acceleration structure, reusable) and intersect() (one-shot). Rays run in
-// parallel with the GIL released, in chunks, checking Ctrl-C between them.
-#include <tbb/blocked_range.h>
-#include <tbb/enumerable_thread_specific.h>
-#include <tbb/parallel_for.h>
-
+// parallel on the chosen device with the GIL released, in chunks, checking
+// Ctrl-C between them.
 #include <atomic>
 #include <cmath>
 #include <limits>
+#include <vector>
 
 #include "bindings.h"
-#include "device/cpu/embree_accel.h"
+#include "host/kernel_geometry.h"
 #include "scene/packing.h"
+#include "session/device_factory.h"
 
 namespace sdf::python {
 namespace {
 
 struct PyTracer {
   std::unique_ptr<PackedScene> packed;
-  std::unique_ptr<EmbreeAccel> accel;  // reads *packed
+  std::unique_ptr<KernelGeometry> geometry;  // reads *packed
+  std::unique_ptr<Device> device;            // reads both
   RenderMode mode = RenderMode::Sdf;
 };
 
 PyTracer make_tracer(PyScene& scene, const PyDisplacement& disp, const std::string& mode, const std::string& de,
-                     const StrategyArg& strategy) {
+                     const StrategyArg& strategy, const std::string& device) {
   PyTracer t;
+  DeviceKind kind = parse_device(device);
   t.mode = parse_mode(mode);
   IntersectParams ip;
   ip.de_kind = parse_de(de);
@@ -35,7 +36,8 @@ PyTracer make_tracer(PyScene& scene, const PyDisplacement& disp, const std::stri
   t.packed = std::make_unique<PackedScene>(pack_scene(scene.scene, PackOptions{}));
   if (t.packed->prims.empty()) throw std::invalid_argument("scene: has no triangles to trace");
   ip.march = default_march_settings(t.packed->bounds, disp.params, ip.strategy);
-  t.accel = std::make_unique<EmbreeAccel>(*t.packed, t.mode, ip);
+  t.geometry = std::make_unique<KernelGeometry>(build_kernel_geometry(*t.packed, t.mode, ip));
+  t.device = make_device(kind, *t.packed, *t.geometry);
   return t;
 }
 
@@ -71,50 +73,60 @@ py::dict trace(const PyTracer& tr, const ArrayArg& origins, const ArrayArg& dire
   float* t_w = t_out.mutable_data();
   int32_t* p_w = prim_out.mutable_data();
   float* n_w = n_out.mutable_data();
-  std::atomic<int64_t> bad_row{std::numeric_limits<int64_t>::max()};
-  tbb::enumerable_thread_specific<TraceCounters> counters;
-
-  auto one_ray = [&](py::ssize_t i) {
-    float3 org = make_f3(op[3 * i], op[3 * i + 1], op[3 * i + 2]);
-    float3 dir = make_f3(dp[3 * i], dp[3 * i + 1], dp[3 * i + 2]);
-    float len = length(dir);
-    float hi = tp ? tp[i] : tmax_all;
-    t_w[i] = std::numeric_limits<float>::infinity();
-    p_w[i] = -1;
-    n_w[3 * i] = n_w[3 * i + 1] = n_w[3 * i + 2] = 0.0f;
-    bool ok = len > 0.0f && std::isfinite(len) && std::isfinite(org.x) && std::isfinite(org.y) &&
-              std::isfinite(org.z) && hi >= tmin;
-    if (!ok) {
-      int64_t cur = bad_row.load();
-      while (int64_t(i) < cur && !bad_row.compare_exchange_weak(cur, int64_t(i))) {
-      }
-      return;
-    }
-    // Unit direction for the kernel; t reported in units of the given direction.
-    Ray ray = make_ray(org, dir * (1.0f / len), tmin * len, std::fmin(hi * len, SDF_FLT_MAX));
-    SurfaceHit hit;
-    if (!tr.accel->intersect(ray, hit, &counters.local())) return;
-    float3 ng = dot(hit.ng, ray.dir) > 0.0f ? -hit.ng : hit.ng;  // facing the ray
-    t_w[i] = hit.t / len;
-    p_w[i] = int32_t(hit.prim);
-    n_w[3 * i] = ng.x;
-    n_w[3 * i + 1] = ng.y;
-    n_w[3 * i + 2] = ng.z;
-  };
-
+  int64_t bad_row = -1;
+  TraceCounters counters;
   const py::ssize_t chunk = 1 << 15;
-  for (py::ssize_t begin = 0; begin < n; begin += chunk) {
+  std::vector<Ray> rays;
+  std::vector<float> lens;
+  std::vector<py::ssize_t> rows;  // the chunk's valid rows, in order
+  std::vector<SurfaceHit> hits;
+  std::vector<uint8_t> found;
+  for (py::ssize_t begin = 0; begin < n && bad_row < 0; begin += chunk) {
     py::ssize_t end = std::min(n, begin + chunk);
+    rays.clear();
+    lens.clear();
+    rows.clear();
+    for (py::ssize_t i = begin; i < end; ++i) {
+      float3 org = make_f3(op[3 * i], op[3 * i + 1], op[3 * i + 2]);
+      float3 dir = make_f3(dp[3 * i], dp[3 * i + 1], dp[3 * i + 2]);
+      float len = length(dir);
+      float hi = tp ? tp[i] : tmax_all;
+      t_w[i] = std::numeric_limits<float>::infinity();
+      p_w[i] = -1;
+      n_w[3 * i] = n_w[3 * i + 1] = n_w[3 * i + 2] = 0.0f;
+      bool ok = len > 0.0f && std::isfinite(len) && std::isfinite(org.x) && std::isfinite(org.y) &&
+                std::isfinite(org.z) && hi >= tmin;
+      if (!ok) {
+        bad_row = int64_t(i);
+        break;
+      }
+      // Unit direction for the kernel; t reported in units of the given direction.
+      rays.push_back(make_ray(org, dir * (1.0f / len), tmin * len, std::fmin(hi * len, SDF_FLT_MAX)));
+      lens.push_back(len);
+      rows.push_back(i);
+    }
+    if (bad_row >= 0) break;
+    hits.resize(rays.size());
+    found.assign(rays.size(), 0);
     {
       py::gil_scoped_release release;
-      tbb::parallel_for(tbb::blocked_range<py::ssize_t>(begin, end, 64), [&](const auto& r) {
-        for (py::ssize_t i = r.begin(); i != r.end(); ++i) one_ray(i);
-      });
+      tr.device->intersect(rays.data(), rays.size(), hits.data(), found.data(), counters);
+    }
+    for (size_t k = 0; k < rays.size(); ++k) {
+      if (!found[k]) continue;
+      py::ssize_t i = rows[k];
+      const SurfaceHit& hit = hits[k];
+      float3 ng = dot(hit.ng, rays[k].dir) > 0.0f ? -hit.ng : hit.ng;  // facing the ray
+      t_w[i] = hit.t / lens[k];
+      p_w[i] = int32_t(hit.prim);
+      n_w[3 * i] = ng.x;
+      n_w[3 * i + 1] = ng.y;
+      n_w[3 * i + 2] = ng.z;
     }
     if (PyErr_CheckSignals() != 0) throw py::error_already_set();
   }
-  if (bad_row.load() != std::numeric_limits<int64_t>::max())
-    throw py::value_error("row " + std::to_string(bad_row.load()) +
+  if (bad_row >= 0)
+    throw py::value_error("row " + std::to_string(bad_row) +
                           ": origins and directions must be finite, directions non-zero, and tmax >= tmin");
   py::dict out;
   out["t"] = t_out;
@@ -144,15 +156,16 @@ void init_intersect(py::module_& m) {
                        "displacement: build it once and call intersect() many times. It holds its own copy of\n"
                        "the scene's triangles, so the Scene may change (or go) afterwards.")
       .def(py::init([](PyScene& scene, const PyDisplacement& displacement, const std::string& mode,
-                       const std::string& de, const StrategyArg& strategy) {
-             return make_tracer(scene, displacement, mode, de, strategy);
+                       const std::string& de, const StrategyArg& strategy, const std::string& device) {
+             return make_tracer(scene, displacement, mode, de, strategy, device);
            }),
            py::arg("scene"), py::arg("displacement"), py::arg("mode") = "sdf", py::arg("de") = "triangle",
-           py::arg("strategy") = py::none(),
-           "Tracer(scene, displacement, mode='sdf', de='triangle', strategy=None)\n\n"
+           py::arg("strategy") = py::none(), py::arg("device") = "embree",
+           "Tracer(scene, displacement, mode='sdf', de='triangle', strategy=None, device='embree')\n\n"
            "scene: the Scene to trace (packed now; later changes to it are not seen).\n"
            "displacement: the Displacement added to every displaced mesh.\n"
-           "mode, de, strategy: as for RenderSettings. ValueError for an empty scene.")
+           "mode, de, strategy, device: as for RenderSettings. ValueError for an empty scene or a\n"
+           "device this build lacks; RuntimeError when the machine has no such device (no GPU).")
       .def("intersect", &trace, py::arg("origins"), py::arg("directions"), py::arg("tmin") = 0.0f,
            py::arg("tmax") = inf,
            (std::string("intersect(origins, directions, tmin=0.0, tmax=inf) -> dict\n\nFirst hit of each ray.\n\n") +
@@ -173,27 +186,30 @@ void init_intersect(py::module_& m) {
            },
            "triangles() -> (P, 3, 3) float32: the packed primitives' vertices; 'prim' indexes its rows.")
       .def_property_readonly("prim_count", [](const PyTracer& t) { return t.packed->prims.size(); }, "Number of packed primitives (triangles less degenerate ones).")
-      .def_property_readonly("bvh_bytes", [](const PyTracer& t) { return t.accel->bvh_bytes(); }, "Memory of the Embree BVH in bytes.")
-      .def_property_readonly("primitive_bytes", [](const PyTracer& t) { return t.accel->primitive_bytes(); }, "Memory of the packed primitives in bytes.")
+      .def_property_readonly("device", [](const PyTracer& t) { return std::string(t.device->name()); }, "The device the rays are traced on.")
+      .def_property_readonly("bvh_bytes", [](const PyTracer& t) { return t.device->bvh_bytes(); }, "Memory of the device's BVH in bytes.")
+      .def_property_readonly("primitive_bytes", [](const PyTracer& t) {
+             return t.packed->prims.size() * sizeof(PackedPrimitive) + t.geometry->piece_bytes() + t.device->geometry_bytes();
+           }, "Memory of the packed primitives, shell pieces and the device's copies of them, in bytes.")
       .def_property_readonly("warnings", [](const PyTracer& t) { return t.packed->warnings; },
                              "Messages from packing (dropped degenerate triangles, bad material ids).");
 
   m.def("intersect",
         [](PyScene& scene, const PyDisplacement& displacement, const ArrayArg& origins, const ArrayArg& directions,
            const TmaxArg& tmax, const std::string& mode, const std::string& de, const StrategyArg& strategy,
-           float tmin) {
-          PyTracer t = make_tracer(scene, displacement, mode, de, strategy);
+           float tmin, const std::string& device) {
+          PyTracer t = make_tracer(scene, displacement, mode, de, strategy, device);
           return trace(t, origins, directions, tmin, tmax);
         },
         py::arg("scene"), py::arg("displacement"), py::arg("origins"), py::arg("directions"),
         py::arg("tmax") = inf, py::arg("mode") = "sdf", py::arg("de") = "triangle", py::arg("strategy") = py::none(),
-        py::arg("tmin") = 0.0f,
+        py::arg("tmin") = 0.0f, py::arg("device") = "embree",
         (std::string("intersect(scene, displacement, origins, directions, tmax=inf, mode='sdf', de='triangle',\n"
-                     "          strategy=None, tmin=0.0) -> dict\n\n"
+                     "          strategy=None, tmin=0.0, device='embree') -> dict\n\n"
                      "First hit of each ray on the displaced scene (builds a Tracer for this one call; use\n"
                      "Tracer for repeated queries).\n\n"
                      "scene, displacement: what to trace, as for Tracer().\n"
-                     "mode, de, strategy: as for RenderSettings.\n") +
+                     "mode, de, strategy, device: as for RenderSettings.\n") +
          kTraceDoc)
             .c_str());
 }

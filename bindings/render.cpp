@@ -114,8 +114,9 @@ RenderSettings make_settings(int64_t width, int64_t height, int64_t spp, int64_t
                              bool smooth_shading, float max_edge, double time_limit, bool transparent_background,
                              const RegionArg& region, const PixelRegionArg& pixel_region, const std::string& filter,
                              float filter_width, float exposure, float mist_start, float mist_depth,
-                             const std::string& mist_falloff, bool film_transparent) {
+                             const std::string& mist_falloff, bool film_transparent, const std::string& device) {
   RenderSettings s;
+  s.device = parse_device(device);
   s.film_transparent = film_transparent;
   apply_film_args(s, filter, filter_width, exposure, mist_start, mist_depth, mist_falloff);
   s.width = narrow("width", width);
@@ -198,11 +199,12 @@ void init_render(py::module_& m) {
          py::arg("region") = py::none(), py::arg("pixel_region") = py::none(), py::arg("filter") = "box",
          py::arg("filter_width") = 1.0f, py::arg("exposure") = 0.0f, py::arg("mist_start") = 5.0f,
          py::arg("mist_depth") = 25.0f, py::arg("mist_falloff") = "quadratic", py::arg("film_transparent") = false,
+         py::arg("device") = "embree",
          (std::string("RenderSettings(width=640, height=480, spp=4, bounces=4, mode='sdf', de='triangle', seed=0,\n"
          "               threads=0, strategy=None, smooth_shading=True, max_edge=0.0, time_limit=0.0,\n"
          "               transparent_background=False, region=None, pixel_region=None, filter='box',\n"
          "               filter_width=1.0, exposure=0.0, mist_start=5.0, mist_depth=25.0,\n"
-         "               mist_falloff='quadratic', film_transparent=False)\n\n"
+         "               mist_falloff='quadratic', film_transparent=False, device='embree')\n\n"
          "width, height: image size in pixels, each in [1, 16384].\n"
          "spp: samples per pixel, in [1, 65536].\n"
          "bounces: maximum path bounces, in [0, 64].\n"
@@ -214,6 +216,9 @@ void init_render(py::module_& m) {
          "strategy: 'fast' (clipped, over-relaxed marcher; None means this) or 'reference' (the seed\n"
          "    technique: march the whole box).\n"
          "smooth_shading: interpolate vertex normals where meshes have them.\n"
+         "device: where rays are traced: 'embree' (CPU, the default), 'portable' (the BVH traversal\n"
+         "    the GPU backends share, run on the CPU), 'cuda' or 'metal' (when built; an error names\n"
+         "    the device when this build or machine lacks it).\n"
          "max_edge: > 0 splits longer triangle edges before packing (world units; 0 = off).\n"
          "time_limit: seconds (0 = none) of sample passes, the scene build not counted; the render\n"
          "    stops cleanly with the samples finished so far (Image.stats['samples_done'],\n"
@@ -254,6 +259,9 @@ void init_render(py::module_& m) {
       .def_property("strategy", [](const RenderSettings& s) { return strategy_name(s.strategy); },
                     [](RenderSettings& s, const py::object& v) { s.strategy = parse_strategy(v); },
                     "'fast' or 'reference' (None sets 'fast').")
+      .def_property("device", [](const RenderSettings& s) { return device_name(s.device); },
+                    [](RenderSettings& s, const std::string& v) { s.device = parse_device(v); },
+                    "'embree', 'portable', 'cuda' or 'metal'.")
       .def_readwrite("smooth_shading", &RenderSettings::smooth_shading, "Interpolate vertex normals.")
       .def_readwrite("transparent_background", &RenderSettings::transparent_background,
                      "Alpha 0 where the camera sees the environment (else alpha 1 everywhere).")
@@ -282,10 +290,10 @@ void init_render(py::module_& m) {
                     "against width and height when rendering). Setting it clears region.")
       .def("__repr__", [](const RenderSettings& s) {
         return py::str("RenderSettings(width={}, height={}, spp={}, bounces={}, mode={!r}, de={!r}, seed={}, "
-                       "threads={}, strategy={!r}, smooth_shading={}, max_edge={}, time_limit={}, "
+                       "threads={}, strategy={!r}, device={!r}, smooth_shading={}, max_edge={}, time_limit={}, "
                        "transparent_background={}, film_transparent={}, region={!r}, pixel_region={!r}, {})")
             .format(s.width, s.height, s.spp, s.bounces, mode_name(s.mode), de_name(s.de), s.seed, s.threads,
-                    strategy_name(s.strategy), s.smooth_shading, nice(s.max_edge), s.time_limit,
+                    strategy_name(s.strategy), device_name(s.device), s.smooth_shading, nice(s.max_edge), s.time_limit,
                     s.transparent_background, s.film_transparent, region_tuple(s), pixel_region_tuple(s),
                     film_repr(s));
       });

@@ -52,6 +52,13 @@ Strategy parse_strategy(const std::string& name) {
   throw std::invalid_argument("--strategy: unknown strategy '" + name + "' (use fast or reference)");
 }
 
+DeviceKind parse_device(const std::string& name) {
+  DeviceKind kind;
+  if (!parse_device_name(name, kind))
+    throw std::invalid_argument("--device: unknown device '" + name + "' (use embree, portable, cuda or metal)");
+  return kind;
+}
+
 void parse_size(const std::string& text, int& width, int& height) {
   int w = 0, h = 0;
   char x = 0, extra = 0;

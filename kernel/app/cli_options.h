@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "core/displacement.h"
+#include "host/device.h"
 #include "host/render.h"
 
 namespace sdf {
@@ -29,6 +30,7 @@ DisplacementParams make_displacement_params(const DisplacementOptions& o);
 int parse_de_name(const std::string& name);  // throws std::invalid_argument
 RenderMode parse_mode(const std::string& name);
 Strategy parse_strategy(const std::string& name);
+DeviceKind parse_device(const std::string& name);
 
 // "1920x1080" -> width, height; throws std::invalid_argument.
 void parse_size(const std::string& text, int& width, int& height);

@@ -25,6 +25,7 @@ struct RenderOptions {
   std::string mode = "sdf";
   std::string de = "triangle";
   std::string strategy = "fast";
+  std::string device = "embree";
   RenderSettings settings;
   DisplacementOptions displacement;
   std::vector<float> camera_pos, look_at;
@@ -62,6 +63,7 @@ int run_render(const RenderOptions& o) {
   s.mode = parse_mode(o.mode);
   s.de = parse_de_name(o.de);
   s.strategy = parse_strategy(o.strategy);
+  s.device = parse_device(o.device);
   s.smooth_shading = !o.flat_shading;
   apply_film_options(o.camera_film, s);
   if (!o.region.empty()) {
@@ -125,6 +127,10 @@ void register_render_command(CLI::App& app, std::function<int()>& action) {
       ->capture_default_str();
   cmd->add_option("--de", o->de, "Primitive distance estimator: triangle, sphere, box")->capture_default_str();
   cmd->add_option("--strategy", o->strategy, "Marching strategy: fast or reference (the seed technique)")
+      ->capture_default_str();
+  cmd->add_option("--device", o->device,
+                  "Where rays are traced: embree (CPU), portable (the GPU backends' BVH traversal, on the CPU), "
+                  "cuda, metal")
       ->capture_default_str();
   add_displacement_options(*cmd, o->displacement);
   cmd->add_option("--threads", o->settings.threads, "Worker threads (0: all cores)")->capture_default_str();

@@ -6,15 +6,36 @@
 // Nothing here owns memory, so a KernelData is cheap to copy and pass to
 // kernels by value or by reference; it must not outlive the arrays.
 #pragma once
+#include "bvh.h"
 #include "camera.h"
 #include "film.h"
 #include "lights.h"
 #include "primitive.h"
+#include "primitive_intersect.h"
+#include "shell_piece.h"
 
 struct KernelData {
   // Geometry: the packed primitives the tracer's hits index (SurfaceHit::prim).
   const SDF_GLOBAL PackedPrimitive* prims;
   uint32_t prim_count;
+  // The fast path's shell pieces (shell_piece.h), the half-spaces beyond
+  // their inline planes, and the noise octaves' constants (one table).
+  const SDF_GLOBAL ShellPiece* pieces;
+  uint32_t piece_count;
+  const SDF_GLOBAL float4* piece_planes;
+  const SDF_GLOBAL OctaveTable* octaves;
+  // The portable BVH (bvh.h): nodes and leaf items; empty (count 0) on the
+  // Embree device, which builds its own.
+  const SDF_GLOBAL BvhNode* bvh_nodes;
+  uint32_t bvh_node_count;
+  const SDF_GLOBAL uint32_t* bvh_items;
+  uint32_t bvh_item_count;
+  // How items are intersected: distance estimator, strategy, displacement
+  // and the marcher's tolerances.
+  IntersectParams intersect;
+  // 1: prims flagged SDF_PRIM_DISPLACED are marched (sdf mode); 0: every
+  // prim is its plain triangle (triangles mode, the 1.0x reference).
+  uint32_t march_displaced;
 
   // Analytic lights: point, spot, sun, area (lights.h).
   const SDF_GLOBAL KernelLight* lights;

@@ -16,6 +16,9 @@
 namespace sdf {
 
 enum class RenderMode { Sdf, Triangles };
+// Where the rays are traced (host/device.h): Embree on the CPU (the default),
+// the portable BVH traversal every GPU backend shares (on the CPU), CUDA, Metal.
+enum class DeviceKind { Embree, Portable, Cuda, Metal };
 // Fast: the clipped, ordered marcher. Reference: the seed technique (march the whole box).
 enum class Strategy { Fast, Reference };
 enum class PixelFilter { Box, Gaussian };
@@ -45,6 +48,7 @@ struct RenderSettings {
   int de = SDF_DE_TRIANGLE;  // distance estimator per primitive
   uint32_t seed = 0;
   int threads = 0;  // 0: all cores
+  DeviceKind device = DeviceKind::Embree;  // a build field: a Renderer keeps the device it was built on
   Strategy strategy = Strategy::Fast;
   bool smooth_shading = true;  // interpolated vertex normals where the mesh has them
   float max_edge = 0.0f;       // > 0: split longer triangle edges before packing

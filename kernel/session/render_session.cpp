@@ -12,7 +12,7 @@
 
 #include "host/kernel_data_builder.h"
 #include "host/polled_job.h"
-#include "host/device.h"
+#include "session/device_factory.h"
 #include "host/render_region.h"
 #include "host/settings_check.h"
 
@@ -102,7 +102,9 @@ RenderSession::RenderSession(const Scene& scene, const RenderSettings& settings,
     ip.strategy = strategy;
     ip.disp = displacement;
     ip.march = default_march_settings(packed->bounds, displacement, strategy);
-    accel_ = std::make_unique<EmbreeAccel>(*packed, settings.mode, ip, &poll.monitor);
+    auto geometry = std::make_unique<KernelGeometry>(build_kernel_geometry(*packed, settings.mode, ip, &poll.monitor));
+    device_ = make_device(settings.device, *packed, *geometry, &poll.monitor);
+    geometry_ = std::move(geometry);
     packed_ = std::move(packed);
   });
   set_shading(scene, packed_->warnings);
@@ -141,6 +143,7 @@ void RenderSession::check_build_fields(const RenderSettings& s) const {
   const RenderSettings& b = build_settings_;
   same_field("mode", s.mode, b.mode, mode_text(s.mode), mode_text(b.mode));
   same_field("de", s.de, b.de, std::to_string(s.de), std::to_string(b.de));
+  same_field("device", s.device, b.device, device_name(s.device), device_name(b.device));
   same_field("strategy", s.strategy, b.strategy, strategy_text(s.strategy), strategy_text(b.strategy));
   same_field("smooth_shading", s.smooth_shading, b.smooth_shading, s.smooth_shading ? "True" : "False",
              b.smooth_shading ? "True" : "False");
@@ -161,6 +164,7 @@ void RenderSession::update_shading(const Scene& scene) {
   // into the buffer the accel's geometries point to, which then moves back
   // with every other field of the new packing (emitters, pass indices).
   std::copy(fresh.prims.begin(), fresh.prims.end(), packed_->prims.begin());
+  device_->update_prims(packed_->prims.data(), packed_->prims.size());
   fresh.prims = std::move(packed_->prims);
   std::vector<std::string> warnings = fresh.warnings;
   *packed_ = std::move(fresh);
@@ -196,17 +200,18 @@ Image RenderSession::render(const RenderSettings& settings, const RenderCallback
   // below the float spacing of a position, i.e. no offset.
   storage.data.ray_offset_scale = settings.ray_offset_scale > 0.0f ? settings.ray_offset_scale : FLT_MIN;
   storage.data.film = make_kernel_film(settings);
+  geometry_->bind(storage.data, *packed_);
 
   FrameInputs in;
   in.kd = &storage.data;
-  in.accel = accel_.get();
   in.rect = rect;
   in.spp = settings.spp;
   in.time_limit = settings.time_limit;
   in.transparent_background = settings.transparent_background;
-  Image img = render_frame(in, callbacks);
-  img.stats.primitive_bytes = accel_->primitive_bytes();
-  img.stats.bvh_bytes = accel_->bvh_bytes();
+  Image img = device_->render_frame(in, callbacks);
+  img.stats.primitive_bytes =
+      packed_->prims.size() * sizeof(PackedPrimitive) + geometry_->piece_bytes() + device_->geometry_bytes();
+  img.stats.bvh_bytes = device_->bvh_bytes();
   img.stats.build_seconds = build_seconds_;
   std::vector<std::string> warnings = warnings_;
   warnings.insert(warnings.end(), img.stats.warnings.begin(), img.stats.warnings.end());

@@ -7,7 +7,8 @@
 #include <string>
 #include <vector>
 
-#include "device/cpu/embree_accel.h"
+#include "host/device.h"
+#include "host/kernel_geometry.h"
 #include "host/render.h"
 #include "scene/packing.h"
 
@@ -48,6 +49,10 @@ class RenderSession {
   size_t prim_count() const { return packed_->prims.size(); }
   const std::vector<std::string>& warnings() const { return warnings_; }
   const RenderSettings& build_settings() const { return build_settings_; }
+  // The device the session renders on, its geometry and packed prims.
+  const Device& device() const { return *device_; }
+  const KernelGeometry& geometry() const { return *geometry_; }
+  const PackedScene& packed() const { return *packed_; }
 
  private:
   PackOptions pack_options(const BuildMonitor* monitor) const;
@@ -55,8 +60,9 @@ class RenderSession {
 
   RenderSettings build_settings_;
   DisplacementParams displacement_;
-  std::unique_ptr<PackedScene> packed_;  // the accel keeps a reference: stable address
-  std::unique_ptr<EmbreeAccel> accel_;
+  std::unique_ptr<PackedScene> packed_;  // geometry and device point into it: stable address
+  std::unique_ptr<KernelGeometry> geometry_;
+  std::unique_ptr<Device> device_;
   Scene shading_;  // lights, environment, camera, materials; meshes without their arrays
   std::vector<std::string> warnings_;
   double build_seconds_ = 0.0;

@@ -9,7 +9,8 @@
 #include <random>
 
 #include "core/primitive_intersect.h"
-#include "device/cpu/embree_accel.h"
+#include "host/kernel_geometry.h"
+#include "session/device_factory.h"
 
 namespace {
 
@@ -225,9 +226,10 @@ TEST(Marcher, NeverBeyondClosestHit) {
   EXPECT_FALSE(intersect_displaced_primitive(ip, prim, ray).hit);
 }
 
-// The fast path as the renderer runs it (Embree, shell pieces of a one-
-// triangle mesh: face, open-edge and corner pieces) against the brute force.
-TEST(Marcher, FastPathThroughEmbreeMatchesBruteForce) {
+// The fast path as the renderer runs it (shell pieces of a one-triangle
+// mesh: face, open-edge and corner pieces) against the brute force, on the
+// Embree device and on the portable one (the GPU backends' traversal).
+void fast_path_matches_brute_force(sdf::DeviceKind device) {
   std::mt19937 rng(99);
   std::uniform_real_distribution<float> u(-1.0f, 1.0f);
   for (const Case& c : kCases) {
@@ -241,7 +243,8 @@ TEST(Marcher, FastPathThroughEmbreeMatchesBruteForce) {
       scene.meshes.push_back(mesh);
       sdf::PackedScene packed = sdf::pack_scene(scene, sdf::PackOptions{});
       IntersectParams ip = make_params(d, SDF_STRATEGY_FAST);
-      sdf::EmbreeAccel accel(packed, sdf::RenderMode::Sdf, ip);
+      sdf::KernelGeometry geometry = sdf::build_kernel_geometry(packed, sdf::RenderMode::Sdf, ip);
+      std::unique_ptr<sdf::Device> dev = sdf::make_device(device, packed, geometry);
       const PackedPrimitive& prim = packed.prims[0];
       float3 centroid = (prim_v0(prim) + prim_v1(prim) + prim_v2(prim)) / 3.0f;
       std::vector<Ray> rays;
@@ -250,11 +253,14 @@ TEST(Marcher, FastPathThroughEmbreeMatchesBruteForce) {
         float3 target = centroid + make_f3(u(rng), u(rng), u(rng)) * 0.8f;
         rays.push_back(make_ray(origin, normalize(target - origin), 0.0f, 100.0f));
       }
+      std::vector<SurfaceHit> found_hits(rays.size());
+      std::vector<uint8_t> found_flags(rays.size());
+      sdf::TraceCounters counters;
+      dev->intersect(rays.data(), rays.size(), found_hits.data(), found_flags.data(), counters);
       std::atomic<int> m{0}, w{0}, h{0};
       tbb::parallel_for(size_t(0), rays.size(), [&](size_t i) {
-        sdf::TraceCounters counters;
-        SurfaceHit hit;
-        bool found = accel.intersect(rays[i], hit, &counters);
+        const SurfaceHit& hit = found_hits[i];
+        bool found = found_flags[i] != 0;
         double tb = brute_first_root(prim, d, rays[i], 0.0, 6.0, 1e-3);
         if (tb >= 0.0) h++;
         if (tb >= 0.0 && !found) m++;
@@ -270,7 +276,12 @@ TEST(Marcher, FastPathThroughEmbreeMatchesBruteForce) {
     EXPECT_EQ(misses, 0) << c.name;
     EXPECT_LE(wrong, total / 1000) << c.name;
     EXPECT_GT(hits, total / 10) << c.name;
-    std::printf("  %-7s fast path: %d rays, %d hit, %d missed, %d off the brute-force root\n", c.name, total,
-                hits, misses, wrong);
+    std::printf("  %-7s fast path (%s): %d rays, %d hit, %d missed, %d off the brute-force root\n", c.name,
+                sdf::device_name(device), total, hits, misses, wrong);
   }
+}
+
+TEST(Marcher, FastPathThroughEmbreeMatchesBruteForce) { fast_path_matches_brute_force(sdf::DeviceKind::Embree); }
+TEST(Marcher, FastPathThroughPortableBvhMatchesBruteForce) {
+  fast_path_matches_brute_force(sdf::DeviceKind::Portable);
 }

@@ -271,6 +271,8 @@ class RenderSettings:
     mode: str
     de: str
     strategy: str
+    device: str
+    """'embree', 'portable', 'cuda' or 'metal'."""
     smooth_shading: bool
     max_edge: float
     time_limit: float
@@ -310,6 +312,7 @@ class RenderSettings:
         mist_depth: float = 25.0,
         mist_falloff: str = "quadratic",
         film_transparent: bool = False,
+        device: str = "embree",
     ) -> None: ...
 
 class Image:
@@ -365,8 +368,16 @@ class Image:
 
 class Tracer:
     def __init__(
-        self, scene: Scene, displacement: Displacement, mode: str = "sdf", de: str = "triangle", strategy: str | None = None
+        self,
+        scene: Scene,
+        displacement: Displacement,
+        mode: str = "sdf",
+        de: str = "triangle",
+        strategy: str | None = None,
+        device: str = "embree",
     ) -> None: ...
+    @property
+    def device(self) -> str: ...
     def intersect(
         self,
         origins: npt.ArrayLike,
@@ -437,4 +448,5 @@ def intersect(
     de: str = "triangle",
     strategy: str | None = None,
     tmin: float = 0.0,
+    device: str = "embree",
 ) -> dict[str, npt.NDArray[np.float32] | npt.NDArray[np.int32]]: ...

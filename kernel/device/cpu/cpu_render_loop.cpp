@@ -1,7 +1,7 @@
 // The CPU render loop: sample passes over 16x16 tiles of the traced rectangle
 // in parallel (oneTBB), run on a worker thread while the calling thread
 // serves progress, previews and cancellation (polled_job.h).
-#include "host/render.h"
+#include "device/cpu/cpu_accel.h"
 
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
@@ -14,9 +14,7 @@
 #include <memory>
 
 #include "core/integrator.h"
-#include "device/cpu/embree_accel.h"
 #include "host/polled_job.h"
-#include "host/device.h"
 #include "host/render_region.h"
 
 namespace sdf {
@@ -38,7 +36,7 @@ struct Accumulator {
 struct RenderJob {
   explicit RenderJob(PollState& p) : cancel(p.monitor.cancel), poll(&p) {}
   const KernelData* kd = nullptr;
-  const EmbreeAccel* accel = nullptr;
+  const CpuAccel* accel = nullptr;
   int spp = 1;
   double time_limit = 0.0;
   bool transparent_background = false;
@@ -168,7 +166,7 @@ void run_passes(RenderJob& job, Accumulator& acc, int tiles) {
 
 }  // namespace
 
-Image render_frame(const FrameInputs& in, const RenderCallbacks& callbacks) {
+Image cpu_render_frame(const CpuAccel& accel, const FrameInputs& in, const RenderCallbacks& callbacks) {
   const PixelRect& r = in.rect;
   Image img;
   img.width = r.width();
@@ -196,7 +194,7 @@ Image render_frame(const FrameInputs& in, const RenderCallbacks& callbacks) {
   auto start = Clock::now();
   RenderJob job(poll);
   job.kd = in.kd;
-  job.accel = in.accel;
+  job.accel = &accel;
   job.spp = in.spp;
   job.time_limit = in.time_limit;
   job.transparent_background = in.transparent_background;

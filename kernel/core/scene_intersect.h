@@ -1,0 +1,209 @@
+// Scene queries every backend shares: one BVH item's intersection (the
+// Embree callbacks and the Metal intersection function call it too), the
+// finishing of a closest hit into the integrator's SurfaceHit, and the
+// portable device's traversal of the contract's flattened BVH (bvh.h) with
+// an explicit stack (no recursion, as GPUs need).
+#pragma once
+#include "bvh.h"
+#include "kernel_data.h"
+#include "shell_piece.h"
+#include "surface_hit.h"
+
+// Work done by one query, for the render stats.
+struct TraceCounts {
+  uint32_t steps;  // field evaluations of the marcher
+  uint32_t calls;  // marched items tested (pieces and whole prims; not plain triangles)
+};
+
+SDF_DEVICE TraceCounts make_trace_counts() {
+  TraceCounts c;
+  c.steps = 0u;
+  c.calls = 0u;
+  return c;
+}
+
+SDF_DEVICE RayHSample make_ray_h_sample() {
+  RayHSample s;
+  s.t = 0.0f;
+  s.h = 0.0f;
+  s.valid = 0;
+  return s;
+}
+
+// The packed prim an item belongs to.
+SDF_DEVICE uint32_t bvh_item_prim(const SDF_GLOBAL KernelData& kd, uint32_t item) {
+  uint32_t index = bvh_item_index(item);
+  return bvh_item_kind(item) == SDF_BVH_ITEM_PIECE ? kd.pieces[index].owner : index;
+}
+
+// The item's first surface point on the ray within (tmin, tmax) into t.
+// any_hit: occlusion, the first bracketed zero unrefined. known: the value
+// of h the last marched piece left on this ray (shell_piece.h); a fresh
+// make_ray_h_sample() is always correct, only slower.
+SDF_DEVICE bool intersect_item(const SDF_GLOBAL KernelData& kd, uint32_t item, Ray ray, bool any_hit,
+                               SDF_PRIVATE RayHSample& known, SDF_PRIVATE float& t,
+                               SDF_PRIVATE TraceCounts& counts) {
+  uint32_t kind = bvh_item_kind(item), index = bvh_item_index(item);
+  if (ray.skip_flags != 0u && (kd.prims[bvh_item_prim(kd, item)].flags & ray.skip_flags) != 0u) return false;
+  if (kind == SDF_BVH_ITEM_TRIANGLE) {
+    const SDF_GLOBAL PackedPrimitive& p = kd.prims[index];
+    float th = intersect_triangle(ray, prim_v0(p), prim_v1(p), prim_v2(p));
+    if (th < 0.0f) return false;
+    t = th;
+    return true;
+  }
+  MarchResult r;
+  if (kind == SDF_BVH_ITEM_PIECE) {
+    MarchSettings ms = kd.intersect.march;
+    ms.any_hit = any_hit ? 1 : 0;
+    r = intersect_shell_piece(kd.intersect.de_kind, kd.intersect.disp, kd.octaves, ms, kd.prims, kd.pieces[index],
+                              kd.piece_planes, ray, known);
+  } else {
+    IntersectParams ip = kd.intersect;
+    ip.march.any_hit = any_hit ? 1 : 0;
+    r = intersect_displaced_primitive(ip, kd.prims[index], ray);
+  }
+  counts.calls += 1u;
+  counts.steps += uint32_t(r.steps);
+  if (!r.hit) return false;
+  t = r.t;
+  return true;
+}
+
+// Whether hits on this prim come from the marcher (its field's gradient is
+// the normal) or from the closed-form triangle.
+SDF_DEVICE bool hit_is_marched(const SDF_GLOBAL KernelData& kd, uint32_t prim) {
+  return kd.march_displaced != 0u && prim_displaced(kd.prims[prim]);
+}
+
+// The offset rays spawned at the hit start at: the float resolution of the
+// position plus, for marched hits, the marcher's tolerance there.
+SDF_DEVICE float hit_epsilon(const SDF_GLOBAL KernelData& kd, float3 p, float t, Ray ray, bool marched) {
+  float eps = 16.0f * kd.intersect.march.abs_eps + 4e-7f * max_component(abs(p));
+  if (marched) eps += 2.0f * march_tolerance(ray, kd.intersect.march, t);
+  return eps;
+}
+
+// Completes a closest hit (t and prim set) with its geometric normal, grad h
+// and epsilon. ng_closed_form: the normal of a closed-form triangle hit (a
+// backend's own, such as Embree's Ng; zero: the core's face normal).
+SDF_DEVICE void finish_hit(const SDF_GLOBAL KernelData& kd, Ray ray, float3 ng_closed_form,
+                           SDF_PRIVATE SurfaceHit& hit) {
+  float3 p = ray_at(ray, hit.t);
+  bool marched = hit_is_marched(kd, hit.prim);
+  hit.grad_h = make_f3(0.0f);
+  if (marched) {
+    hit.ng = displaced_hit_normal(kd.intersect, kd.prims[hit.prim], p, hit.grad_h);
+  } else {
+    bool given = dot(ng_closed_form, ng_closed_form) > 0.0f;
+    hit.ng = given ? normalize(ng_closed_form) : prim_face_normal(kd.prims[hit.prim]);
+  }
+  hit.eps = hit_epsilon(kd, p, hit.t, ray, marched);
+}
+
+// The shading normal: the displaced field's, or the vertex normals
+// interpolated at the hit's barycentrics, turned to ng's side.
+SDF_DEVICE float3 hit_shading_normal(const SDF_GLOBAL KernelData& kd, SurfaceHit hit, float3 p) {
+  const SDF_GLOBAL PackedPrimitive& prim = kd.prims[hit.prim];
+  if (hit_is_marched(kd, hit.prim)) return field_shading_normal(kd.intersect.de_kind, prim, p, hit.ng, hit.grad_h);
+  if (!prim_has_normals(prim)) return hit.ng;
+  TriangleClosest c = triangle_closest_point(p, prim_v0(prim), prim_v1(prim), prim_v2(prim));
+  float3 n = decode_octahedral(prim.n0) * c.wa + decode_octahedral(prim.n1) * c.wb +
+             decode_octahedral(prim.n2) * c.wc;
+  if (!(dot(n, n) > 1e-12f)) return hit.ng;
+  n = normalize(n);
+  return dot(n, hit.ng) >= 0.0f ? n : -n;
+}
+
+// --- the portable traversal -------------------------------------------------
+
+// 1 / d per axis, with zeros replaced by a huge value of their sign: the slab
+// test then gives +-inf-like distances, never NaN.
+SDF_DEVICE float3 safe_inverse_dir(float3 d) {
+  const float tiny = 1e-30f, huge = 1e30f;
+  return make_f3(fabsf(d.x) > tiny ? 1.0f / d.x : (d.x >= 0.0f ? huge : -huge),
+                 fabsf(d.y) > tiny ? 1.0f / d.y : (d.y >= 0.0f ? huge : -huge),
+                 fabsf(d.z) > tiny ? 1.0f / d.z : (d.z >= 0.0f ? huge : -huge));
+}
+
+// Entry distance of child c's box on [tmin, tmax], or false. The exit is
+// widened by 2 gamma(3) (pbrt's bound on the slab test's rounding), so a box
+// that holds a surface point is never culled by round-off.
+SDF_DEVICE bool bvh_child_hit(const SDF_GLOBAL BvhNode& node, int c, float3 org, float3 inv, float tmin, float tmax,
+                              SDF_PRIVATE float& t_enter) {
+  const SDF_GLOBAL float* b = node.child_bounds + 6 * c;
+  float tx0 = (b[0] - org.x) * inv.x, tx1 = (b[3] - org.x) * inv.x;
+  float ty0 = (b[1] - org.y) * inv.y, ty1 = (b[4] - org.y) * inv.y;
+  float tz0 = (b[2] - org.z) * inv.z, tz1 = (b[5] - org.z) * inv.z;
+  float t0 = max_f(max_f(min_f(tx0, tx1), min_f(ty0, ty1)), max_f(min_f(tz0, tz1), tmin));
+  float t1 = min_f(min_f(max_f(tx0, tx1), max_f(ty0, ty1)), min_f(max_f(tz0, tz1), tmax));
+  t_enter = t0;
+  return t0 <= t1 * 1.0000004f;
+}
+
+// Closest (any_hit false) or any hit (true) of the ray; hit.t and hit.prim
+// set for a closest hit (not finished: finish_hit does that).
+SDF_DEVICE bool traverse_bvh(const SDF_GLOBAL KernelData& kd, Ray ray, bool any_hit, SDF_PRIVATE SurfaceHit& hit,
+                             SDF_PRIVATE TraceCounts& counts) {
+  if (kd.bvh_node_count == 0u) return false;
+  float3 inv = safe_inverse_dir(ray.dir);
+  int32_t stack_child[SDF_BVH_STACK_SIZE];
+  uint32_t stack_count[SDF_BVH_STACK_SIZE];
+  float stack_t[SDF_BVH_STACK_SIZE];
+  int sp = 0;
+  stack_child[0] = 0;
+  stack_count[0] = 0u;
+  stack_t[0] = ray.tmin;
+  sp = 1;
+  bool found = false;
+  RayHSample known = make_ray_h_sample();
+  while (sp > 0) {
+    --sp;
+    int32_t child = stack_child[sp];
+    if (stack_t[sp] > ray.tmax) continue;  // a closer hit since it was pushed
+    if (child < 0) {
+      uint32_t first = uint32_t(~child), count = stack_count[sp];
+      for (uint32_t i = 0u; i < count; ++i) {
+        uint32_t item = kd.bvh_items[first + i];
+        float t;
+        if (!intersect_item(kd, item, ray, any_hit, known, t, counts)) continue;
+        if (any_hit) return true;
+        ray.tmax = t;
+        hit.t = t;
+        hit.prim = bvh_item_prim(kd, item);
+        found = true;
+      }
+      continue;
+    }
+    const SDF_GLOBAL BvhNode& node = kd.bvh_nodes[child];
+    float ta = 0.0f, tb = 0.0f;
+    bool ha = node.count[0] != 0u || node.child[0] >= 0 ? bvh_child_hit(node, 0, ray.origin, inv, ray.tmin, ray.tmax, ta)
+                                                         : false;
+    bool hb = node.count[1] != 0u || node.child[1] >= 0 ? bvh_child_hit(node, 1, ray.origin, inv, ray.tmin, ray.tmax, tb)
+                                                         : false;
+    // Push the far child first so the near one is popped next.
+    int first = (ha && hb && tb < ta) ? 1 : 0;
+    for (int k = 1; k >= 0; --k) {
+      int c = k == 0 ? first : 1 - first;
+      bool h = c == 0 ? ha : hb;
+      if (!h || sp >= SDF_BVH_STACK_SIZE) continue;
+      stack_child[sp] = node.child[c];
+      stack_count[sp] = node.count[c];
+      stack_t[sp] = c == 0 ? ta : tb;
+      ++sp;
+    }
+  }
+  return found;
+}
+
+SDF_DEVICE bool scene_intersect(const SDF_GLOBAL KernelData& kd, Ray ray, SDF_PRIVATE SurfaceHit& hit,
+                                SDF_PRIVATE TraceCounts& counts) {
+  if (!traverse_bvh(kd, ray, false, hit, counts)) return false;
+  finish_hit(kd, ray, make_f3(0.0f), hit);
+  return true;
+}
+
+SDF_DEVICE bool scene_occluded(const SDF_GLOBAL KernelData& kd, Ray ray, SDF_PRIVATE TraceCounts& counts) {
+  SurfaceHit unused;
+  return traverse_bvh(kd, ray, true, unused, counts);
+}

@@ -1,0 +1,81 @@
+#include "host/kernel_geometry.h"
+
+#include <algorithm>
+
+namespace sdf {
+
+MarchSettings default_march_settings(const Bounds& bounds, const DisplacementParams& d, int strategy) {
+  MarchSettings ms;
+  ms.lipschitz = 1.0f + d.lipschitz;
+  float magnitude = std::max(max_component(abs(bounds.lo)), max_component(abs(bounds.hi)));
+  // Below this the float positions themselves are uncertain.
+  ms.abs_eps = 1e-6f * bounds.diagonal() + 4e-7f * magnitude;
+  ms.cone_fraction = 0.1f;  // of the pixel footprint
+  ms.relax = strategy == SDF_STRATEGY_FAST ? 1.6f : 1.0f;
+  ms.max_steps = 1024;
+  ms.any_hit = 0;
+  return ms;
+}
+
+KernelGeometry build_kernel_geometry(const PackedScene& packed, RenderMode mode, const IntersectParams& params,
+                                     BuildMonitor* monitor) {
+  KernelGeometry g;
+  g.params = params;
+  g.march_displaced = mode == RenderMode::Sdf;
+  g.octaves = make_octave_table(params.disp);
+  for (uint32_t i = 0; i < packed.prims.size(); ++i)
+    (g.march_displaced && prim_displaced(packed.prims[i]) ? g.marched : g.plain).push_back(i);
+  // The fast path marches the shell pieces; the bare triangle (r = 0, h = 0)
+  // keeps its closed form per triangle.
+  g.use_pieces = params.strategy == SDF_STRATEGY_FAST && params.de_kind == SDF_DE_TRIANGLE &&
+                 !field_is_bare_triangle(params) && !g.marched.empty();
+  if (g.use_pieces) {
+    enter_phase(monitor, RenderPhase::ShellPieces);
+    g.pieces = build_shell_pieces(packed.prims, g.marched, params.disp, shell_piece_margin(params.march), monitor);
+  }
+  return g;
+}
+
+void KernelGeometry::bind(KernelData& kd, const PackedScene& packed) const {
+  kd.prims = packed.prims.data();
+  kd.prim_count = uint32_t(packed.prims.size());
+  kd.pieces = pieces.pieces.data();
+  kd.piece_count = uint32_t(pieces.pieces.size());
+  kd.piece_planes = pieces.planes.data();
+  kd.octaves = &octaves;
+  kd.bvh_nodes = bvh_nodes.data();
+  kd.bvh_node_count = uint32_t(bvh_nodes.size());
+  kd.bvh_items = bvh_items.data();
+  kd.bvh_item_count = uint32_t(bvh_items.size());
+  kd.intersect = params;
+  kd.march_displaced = march_displaced ? 1u : 0u;
+}
+
+void geometry_items(const KernelGeometry& g, const PackedScene& packed, std::vector<uint32_t>& items,
+                    std::vector<float>& boxes) {
+  items.clear();
+  boxes.clear();
+  auto add = [&](uint32_t item, float3 lo, float3 hi) {
+    items.push_back(item);
+    boxes.insert(boxes.end(), {lo.x, lo.y, lo.z, hi.x, hi.y, hi.z});
+  };
+  if (g.use_pieces) {
+    for (uint32_t i = 0; i < g.pieces.pieces.size(); ++i) {
+      const float* b = &g.pieces.bounds[size_t(i) * 6];
+      add(make_bvh_item(SDF_BVH_ITEM_PIECE, i), make_f3(b[0], b[1], b[2]), make_f3(b[3], b[4], b[5]));
+    }
+  } else {
+    for (uint32_t id : g.marched) {
+      float3 lo, hi;
+      primitive_bounds(g.params.de_kind, packed.prims[id], g.params.disp, lo, hi);
+      add(make_bvh_item(SDF_BVH_ITEM_PRIM, id), lo, hi);
+    }
+  }
+  for (uint32_t id : g.plain) {
+    const PackedPrimitive& p = packed.prims[id];
+    float3 a = prim_v0(p), b = prim_v1(p), c = prim_v2(p);
+    add(make_bvh_item(SDF_BVH_ITEM_TRIANGLE, id), min(a, min(b, c)), max(a, max(b, c)));
+  }
+}
+
+}  // namespace sdf

@@ -1,0 +1,65 @@
+// Host side of the kernel contract's geometry (core/kernel_data.h): which
+// prims are marched and how, the fast path's shell pieces, the octave
+// table and, for the devices that traverse it themselves, the portable BVH.
+// Built once per RenderSession; every device binds the same arrays.
+#pragma once
+#include <cstdint>
+#include <vector>
+
+#include "core/bvh.h"
+#include "core/kernel_data.h"
+#include "host/render.h"
+#include "scene/build_monitor.h"
+#include "scene/packing.h"
+#include "scene/shell_pieces.h"
+
+namespace sdf {
+
+struct KernelGeometry {
+  IntersectParams params{};
+  bool march_displaced = false;   // sdf mode: displaced prims are marched
+  bool use_pieces = false;        // the fast path's shell pieces stand in for the marched prims
+  std::vector<uint32_t> marched;  // prims marched (by pieces when use_pieces, else whole)
+  std::vector<uint32_t> plain;    // prims intersected as plain triangles
+  ShellPieces pieces;
+  OctaveTable octaves{};
+  // The portable BVH (build_portable_bvh; empty until built).
+  std::vector<BvhNode> bvh_nodes;
+  std::vector<uint32_t> bvh_items;
+
+  KernelGeometry() = default;
+  KernelGeometry(const KernelGeometry&) = delete;
+  KernelGeometry& operator=(const KernelGeometry&) = delete;
+  KernelGeometry(KernelGeometry&&) = default;
+  KernelGeometry& operator=(KernelGeometry&&) = default;
+
+  // Points kd's geometry fields (prims, pieces, planes, octaves, BVH,
+  // intersect, march_displaced) into this and packed; both must outlive kd.
+  void bind(KernelData& kd, const PackedScene& packed) const;
+  // Shell pieces with their planes and boxes (the primitives' own are the
+  // PackedScene's).
+  size_t piece_bytes() const { return pieces.bytes(); }
+  size_t bvh_bytes() const { return bvh_nodes.size() * sizeof(BvhNode) + bvh_items.size() * sizeof(uint32_t); }
+};
+
+// The marcher's tolerances for a scene of this size.
+MarchSettings default_march_settings(const Bounds& bounds, const DisplacementParams& d, int strategy);
+
+// Sorts the prims into marched and plain for `mode` and builds the shell
+// pieces where the fast path marches them. monitor (may be null): enters the
+// ShellPieces phase and throws Cancelled once set.
+KernelGeometry build_kernel_geometry(const PackedScene& packed, RenderMode mode, const IntersectParams& params,
+                                     BuildMonitor* monitor = nullptr);
+
+// Every BVH item of the geometry (pieces, whole marched prims, plain
+// triangles; bvh.h) with its box, 6 floats (lo xyz, hi xyz) per item: what
+// any BVH (Embree's, the portable one, Metal's) is built over.
+void geometry_items(const KernelGeometry& geometry, const PackedScene& packed, std::vector<uint32_t>& items,
+                    std::vector<float>& boxes);
+
+// Builds geometry.bvh_nodes / bvh_items with Embree's SAH builder
+// (rtcBuildBVH) over geometry_items(). monitor (may be null): enters the Bvh
+// phase; the build polls it and throws Cancelled once set.
+void build_portable_bvh(KernelGeometry& geometry, const PackedScene& packed, BuildMonitor* monitor = nullptr);
+
+}  // namespace sdf
