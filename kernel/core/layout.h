@@ -12,6 +12,7 @@
 // the CUDA and MSL portability checks and the Metal kernels. Regenerate the
 // numbers only with a layout change that every device follows.
 #pragma once
+#include "bvh.h"
 #include "kernel_data.h"
 #include "primitive_intersect.h"
 #include "shell_piece.h"
@@ -135,23 +136,38 @@ SDF_ASSERT_OFFSET(IntersectParams, strategy, 4);
 SDF_ASSERT_OFFSET(IntersectParams, disp, 8);
 SDF_ASSERT_OFFSET(IntersectParams, march, 48);
 
-SDF_ASSERT_SIZE(KernelData, 328);
+SDF_ASSERT_SIZE(KernelData, 464);
 SDF_ASSERT_OFFSET(KernelData, prims, 0);
 SDF_ASSERT_OFFSET(KernelData, prim_count, 8);
-SDF_ASSERT_OFFSET(KernelData, lights, 16);
-SDF_ASSERT_OFFSET(KernelData, light_count, 24);
-SDF_ASSERT_OFFSET(KernelData, emitters, 32);
-SDF_ASSERT_OFFSET(KernelData, env, 64);
-SDF_ASSERT_OFFSET(KernelData, camera, 160);
-SDF_ASSERT_OFFSET(KernelData, film, 260);
-SDF_ASSERT_OFFSET(KernelData, pass_indices, 288);
-SDF_ASSERT_OFFSET(KernelData, visibility_flags, 296);
-SDF_ASSERT_OFFSET(KernelData, bounces, 300);
-SDF_ASSERT_OFFSET(KernelData, width, 304);
-SDF_ASSERT_OFFSET(KernelData, height, 308);
-SDF_ASSERT_OFFSET(KernelData, seed, 312);
-SDF_ASSERT_OFFSET(KernelData, scene_scale, 316);
-SDF_ASSERT_OFFSET(KernelData, ray_offset_scale, 320);
+SDF_ASSERT_OFFSET(KernelData, pieces, 16);
+SDF_ASSERT_OFFSET(KernelData, piece_count, 24);
+SDF_ASSERT_OFFSET(KernelData, piece_planes, 32);
+SDF_ASSERT_OFFSET(KernelData, octaves, 40);
+SDF_ASSERT_OFFSET(KernelData, bvh_nodes, 48);
+SDF_ASSERT_OFFSET(KernelData, bvh_node_count, 56);
+SDF_ASSERT_OFFSET(KernelData, bvh_items, 64);
+SDF_ASSERT_OFFSET(KernelData, bvh_item_count, 72);
+SDF_ASSERT_OFFSET(KernelData, intersect, 76);
+SDF_ASSERT_OFFSET(KernelData, march_displaced, 148);
+SDF_ASSERT_OFFSET(KernelData, lights, 152);
+SDF_ASSERT_OFFSET(KernelData, light_count, 160);
+SDF_ASSERT_OFFSET(KernelData, emitters, 168);
+SDF_ASSERT_OFFSET(KernelData, env, 200);
+SDF_ASSERT_OFFSET(KernelData, camera, 296);
+SDF_ASSERT_OFFSET(KernelData, film, 396);
+SDF_ASSERT_OFFSET(KernelData, pass_indices, 424);
+SDF_ASSERT_OFFSET(KernelData, visibility_flags, 432);
+SDF_ASSERT_OFFSET(KernelData, bounces, 436);
+SDF_ASSERT_OFFSET(KernelData, width, 440);
+SDF_ASSERT_OFFSET(KernelData, height, 444);
+SDF_ASSERT_OFFSET(KernelData, seed, 448);
+SDF_ASSERT_OFFSET(KernelData, scene_scale, 452);
+SDF_ASSERT_OFFSET(KernelData, ray_offset_scale, 456);
+
+SDF_ASSERT_SIZE(BvhNode, 64);
+SDF_ASSERT_OFFSET(BvhNode, child_bounds, 0);
+SDF_ASSERT_OFFSET(BvhNode, child, 48);
+SDF_ASSERT_OFFSET(BvhNode, count, 56);
 
 #undef SDF_ASSERT_SIZE
 #undef SDF_ASSERT_OFFSET

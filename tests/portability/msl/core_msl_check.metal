@@ -14,6 +14,7 @@
 #include "core/distance.h"
 #include "core/integrator.h"
 #include "core/layout.h"
+#include "core/scene_intersect.h"
 #include "core/noise.h"
 #include "core/primitive.h"
 #include "core/primitive_intersect.h"
