@@ -15,6 +15,7 @@
 #include "core/noise.h"
 #include "core/primitive.h"
 #include "core/primitive_intersect.h"
+#include "core/scene_intersect.h"
 #include "core/shell_params.h"
 #include "core/shell_piece.h"
 

@@ -30,7 +30,20 @@ for src in "$here/core_msl_check.metal" "$root/kernel/device/metal/sdf_kernels.m
   fi
 done
 
-sources=$(ls "$root"/kernel/core/*.h "$root"/kernel/device/metal/*.metal 2>/dev/null || true)
+# The host's view of the structs the Metal host code and kernels share: the
+# same layout asserts as C++.
+bindings="$root/kernel/device/metal/metal_bindings.h"
+if [ -f "$bindings" ]; then
+  if echo "#include \"device/metal/metal_bindings.h\"" |
+      $clangxx -std=c++17 -fsyntax-only -Wall -Wextra -Werror -I "$root/kernel" -x c++ -; then
+    echo "C++ layout asserts passed: ${bindings#$root/}"
+  else
+    echo "C++ layout asserts FAILED: ${bindings#$root/}"
+    status=1
+  fi
+fi
+
+sources=$(ls "$root"/kernel/core/*.h "$root"/kernel/device/metal/metal_bindings.h "$root"/kernel/device/metal/*.metal 2>/dev/null || true)
 if $python "$here/msl_qualifiers.py" $sources; then
   echo "address spaces named on every reference and pointer: kernel/core, kernel/device/metal"
 else

@@ -14,18 +14,18 @@
 #include "core/distance.h"
 #include "core/integrator.h"
 #include "core/layout.h"
-#include "core/scene_intersect.h"
 #include "core/noise.h"
 #include "core/primitive.h"
 #include "core/primitive_intersect.h"
+#include "core/scene_intersect.h"
 #include "core/shell_params.h"
 #include "core/shell_piece.h"
 
 // The geometry functions on one primitive of a device array.
 kernel void core_msl_geometry(const device PackedPrimitive* prims [[buffer(0)]],
                               constant DisplacementParams& disp [[buffer(1)]],
-                              const device OctaveTable* octaves [[buffer(2)]], device float* out [[buffer(3)]],
-                              uint i [[thread_position_in_grid]]) {
+                              const device OctaveTable* octaves [[buffer(2)]],
+                              device float* out [[buffer(3)]], uint i [[thread_position_in_grid]]) {
   DisplacementParams d = SDF_LOAD(DisplacementParams, disp);
   const device PackedPrimitive& prim = prims[i];
   float3 a = prim_v0(prim), b = prim_v1(prim), c = prim_v2(prim);
@@ -38,8 +38,9 @@ kernel void core_msl_geometry(const device PackedPrimitive* prims [[buffer(0)]],
   displacement_range_with(d, octaves, lo, hi, hmin, hmax);
   ShellParams shell = make_shell_params(d);
   OctaveTable table = make_octave_table(d);
-  out[i] = de - shell.offset + h + gd.x + gh.y + lo.z + hi.x + hmin + hmax + displacement_eval_with(d, octaves, p) +
-           cellular_f1(p, 1u) + gradient_noise(p, 2u) + float(table.count) + shell.step_rate;
+  out[i] = de - shell.offset + h + gd.x + gh.y + lo.z + hi.x + hmin + hmax +
+           displacement_eval_with(d, octaves, p) + cellular_f1(p, 1u) + gradient_noise(p, 2u) +
+           float(table.count) + shell.step_rate;
 }
 
 // The shell-piece intersection, with the piece arrays in device memory.
@@ -47,15 +48,16 @@ kernel void core_msl_shell_piece(const device PackedPrimitive* prims [[buffer(0)
                                  const device ShellPiece* pieces [[buffer(1)]],
                                  const device float4* more_planes [[buffer(2)]],
                                  const device OctaveTable* octaves [[buffer(3)]],
-                                 constant IntersectParams& params [[buffer(4)]], device float* out [[buffer(5)]],
-                                 uint i [[thread_position_in_grid]]) {
+                                 constant IntersectParams& params [[buffer(4)]],
+                                 device float* out [[buffer(5)]], uint i [[thread_position_in_grid]]) {
   IntersectParams ip = SDF_LOAD(IntersectParams, params);
   RayHSample known;
   known.t = 0.0f;
   known.h = 0.0f;
   known.valid = 0;
   Ray ray = make_ray(make_f3(0.0f, 0.0f, 2.0f), make_f3(0.0f, 0.0f, -1.0f), 0.0f, 10.0f);
-  MarchResult r = intersect_shell_piece(ip.de_kind, ip.disp, octaves, ip.march, prims, pieces[i], more_planes, ray, known);
+  MarchResult r = intersect_shell_piece(ip.de_kind, ip.disp, octaves, ip.march, prims, pieces[i], more_planes,
+                                        ray, known);
   float3 grad_h;
   float3 n = displaced_hit_normal(ip, prims[pieces[i].owner], ray_at(ray, r.t), grad_h);
   out[i] = r.hit ? r.t + n.x : -1.0f;
@@ -90,8 +92,9 @@ struct ArrayTracer {
   }
 };
 
-kernel void core_msl_path(const device KernelData& kd [[buffer(0)]], constant IntersectParams& params [[buffer(1)]],
-                          device float4* out [[buffer(2)]], uint2 xy [[thread_position_in_grid]]) {
+kernel void core_msl_path(const device KernelData& kd [[buffer(0)]],
+                          constant IntersectParams& params [[buffer(1)]], device float4* out [[buffer(2)]],
+                          uint2 xy [[thread_position_in_grid]]) {
   ArrayTracer tracer;
   tracer.prims = kd.prims;
   tracer.count = kd.prim_count;
