@@ -3,6 +3,7 @@
 #include <stdexcept>
 
 #include "bindings.h"
+#include "session/device_factory.h"
 #include "scene/gltf_loader.h"
 
 namespace sdf::python {
@@ -38,7 +39,8 @@ PYBIND11_MODULE(_native, m) {
       "                      sd.Displacement('sinxyz', scale=0.01, freq=40))\n"
       "    image.save('out.png')\n\n"
       "Classes: Scene, Material, PointLight, SpotLight, SunLight, AreaLight, Camera, Displacement,\n"
-      "RenderSettings, Image, Tracer, Renderer. Functions: render, intersect. Exception: Cancelled.\n"
+      "RenderSettings, Image, Tracer, Renderer. Functions: render, intersect, compiled_devices.\n"
+      "Exception: Cancelled.\n"
       "Units are world units; colours linear RGB; glTF and the loader are Y-up.";
   translate_exceptions();
   init_scene_objects(m);
@@ -48,6 +50,17 @@ PYBIND11_MODULE(_native, m) {
   init_intersect(m);
   init_renderer(m);
   m.attr("__version__") = SDF_VERSION_STRING;
+  m.def("compiled_devices",
+        [] {
+          std::vector<std::string> names;
+          using sdf::DeviceKind;
+          for (DeviceKind k : {DeviceKind::Embree, DeviceKind::Portable, DeviceKind::Cuda, DeviceKind::Metal})
+            if (sdf::device_compiled(k)) names.push_back(sdf::device_name(k));
+          return names;
+        },
+        "compiled_devices() -> list[str]: the devices this build has ('embree' and 'portable' always;\n"
+        "'cuda' when built with nvcc, 'metal' on Apple platforms). A compiled GPU device still needs\n"
+        "its GPU: rendering on it raises RuntimeError naming the device when there is none.");
   m.def("_conversion_count", [] { return conversion_count.load(); },
         "Testing aid: how many input arrays have been converted (copied to another dtype or layout)\n"
         "before being read, since the module was loaded. float32 / int32 / uint32 C-contiguous input\n"

@@ -61,6 +61,14 @@ class SDFDisplaceSceneSettings(bpy.types.PropertyGroup):
                                 description="Pixel filter width in pixels")
     exposure: FloatProperty(name="Exposure", default=0.0, soft_min=-10.0, soft_max=10.0, min=-32.0, max=32.0,
                             description="Image brightness in stops: radiance times 2^exposure")
+    # Where rays are traced (Cycles' Device menu): the CPU devices are always there, the GPU
+    # ones only in builds that have them (sdfdisplace.compiled_devices()).
+    device: EnumProperty(name="Device", default="embree", description="Device to render with",
+                         items=[("embree", "CPU", "Embree on the CPU (the fastest CPU path)"),
+                                ("portable", "CPU (Portable BVH)",
+                                 "The BVH traversal the GPU backends share, run on the CPU (for testing)"),
+                                ("cuda", "GPU (CUDA)", "NVIDIA GPU through CUDA (builds with nvcc only)"),
+                                ("metal", "GPU (Metal)", "Apple GPU through Metal (macOS builds only)")])
     # Performance (threads come from Blender's own Render > Performance > Threads setting).
     strategy: EnumProperty(name="Strategy", default="fast", description="Marching strategy",
                            items=[("fast", "Fast", "Clipped, ordered marching"),

@@ -177,8 +177,41 @@ class SDF_DISPLACE_PT_object(_EnginePanel, bpy.types.Panel):
         layout.prop(context.object.sdf_displace, "displace")
 
 
+def draw_device(self, context):
+    """The Device menu under Render Engine, where Cycles draws its own."""
+    if context.engine != ENGINE:
+        return
+    layout = self.layout
+    layout.use_property_split = True
+    layout.use_property_decorate = False
+    s = context.scene.sdf_displace
+    layout.prop(s, "device")
+    compiled = _compiled_devices()
+    if compiled is not None and s.device not in compiled:
+        layout.label(text="Not in this build of sdfdisplace", icon="ERROR")
+
+
+def _compiled_devices():
+    """The native module's devices, or None when it cannot be loaded (the engine reports why)."""
+    from . import engine
+    try:
+        return set(engine.native().compiled_devices())
+    except (ImportError, AttributeError):
+        return None
+
+
 classes = (SDF_DISPLACE_PT_displacement, SDF_DISPLACE_PT_primitives, SDF_DISPLACE_PT_sampling,
            SDF_DISPLACE_PT_film, SDF_DISPLACE_PT_passes, SDF_DISPLACE_PT_mist, SDF_DISPLACE_PT_performance,
            SDF_DISPLACE_PT_compare, SDF_DISPLACE_PT_object)
 
-register, unregister = bpy.utils.register_classes_factory(classes)
+_register_classes, _unregister_classes = bpy.utils.register_classes_factory(classes)
+
+
+def register():
+    _register_classes()
+    bpy.types.RENDER_PT_context.append(draw_device)
+
+
+def unregister():
+    bpy.types.RENDER_PT_context.remove(draw_device)
+    _unregister_classes()

@@ -3,7 +3,7 @@
 - REBUILD (export and build the scene again): geometry or transform of a mesh-like object,
   its mesh data, objects shown or hidden, their Displace toggle or material slots, and
   the displacement and primitive settings (scene.sdf_displace: displacement_kwargs(), mode,
-  estimator, strategy, smooth shading; smooth shading changes the exported normals).
+  estimator, strategy, device, smooth shading; smooth shading changes the exported normals).
 - SHADING (export again; the module's Renderer keeps its triangles and takes the new
   materials, lights and world through update_shading): materials and their node trees,
   images, lights (object or data), the world.
@@ -32,7 +32,7 @@ def settings_key(scene):
     """(rebuild part, restart part, shading part) of the scene's settings: plain values."""
     s = scene.sdf_displace
     kwargs = properties.displacement_kwargs(s)
-    build = (tuple(sorted(kwargs.items())), s.mode, s.de, s.strategy, bool(s.smooth_shading))
+    build = (tuple(sorted(kwargs.items())), s.mode, s.de, s.strategy, s.device, bool(s.smooth_shading))
     render = (int(getattr(s, "viewport_samples", s.samples)), int(s.bounces), int(s.seed),
               bool(scene.render.film_transparent), scene.render.threads_mode, int(scene.render.threads),
               getattr(scene.render, "preview_pixel_size", "AUTO"))

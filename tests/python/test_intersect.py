@@ -89,11 +89,13 @@ def triangle_scene():
     return s
 
 
+@pytest.mark.parametrize("device", ["embree", "portable"])
 @pytest.mark.parametrize("strategy", ["fast", "reference"])
-def test_against_numpy_root_finder(strategy):
+def test_against_numpy_root_finder(strategy, device):
     origins, dirs = random_rays(1000, seed=3)
     disp = sd.Displacement("sinxyz", scale=SCALE, freq=FREQ)
-    got = sd.intersect(triangle_scene(), disp, origins.astype(np.float32), dirs.astype(np.float32), strategy=strategy)
+    got = sd.intersect(triangle_scene(), disp, origins.astype(np.float32), dirs.astype(np.float32), strategy=strategy,
+                       device=device)
     t_ref, graze = reference_roots(origins, dirs)
     hit_ref, hit = np.isfinite(t_ref), got["prim"] >= 0
     clear = ~graze

@@ -21,6 +21,7 @@ from ._native import (
     SpotLight,
     SunLight,
     Tracer,
+    compiled_devices,
     intersect,
     render,
 )
@@ -43,6 +44,7 @@ __all__ = [
     "SpotLight",
     "SunLight",
     "Tracer",
+    "compiled_devices",
     "intersect",
     "render",
 ]
