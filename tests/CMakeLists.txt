@@ -20,10 +20,15 @@ if(SDF_NVCC)
 endif()
 add_subdirectory(python)
 
+
 # Malformed-scene corpus (tests/data/bad, made by scripts/make_bad_corpus.py):
 # the committed files match the recipes, and the CLI exits 2 with the expected
 # one-line error for each (or renders with the expected warning).
 find_program(SDF_PYTHON3 python3 REQUIRED)
+# The layers' includes point only downwards (scripts/check_layers.py).
+add_test(NAME layers_include_only_below
+  COMMAND ${SDF_PYTHON3} ${CMAKE_SOURCE_DIR}/scripts/check_layers.py ${CMAKE_SOURCE_DIR})
+set_tests_properties(layers_include_only_below PROPERTIES LABELS portability)
 add_test(NAME bad_corpus_up_to_date
   COMMAND ${SDF_PYTHON3} ${CMAKE_SOURCE_DIR}/scripts/make_bad_corpus.py --out ${CMAKE_SOURCE_DIR}/tests/data/bad --verify)
 add_test(NAME bad_corpus_cli
