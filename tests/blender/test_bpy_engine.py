@@ -192,6 +192,38 @@ def test_errors_are_reported_and_blender_survives(scene):
     assert _render(scene)["color"].shape == (120, 160, 4)
 
 
+def test_device_menu_renders_on_the_portable_device(scene):
+    """The Device menu sits under Render Engine (as Cycles' does) and reaches the renderer: the
+    portable device (the GPU backends' BVH traversal, on the CPU) renders what Embree renders;
+    a device this build lacks is reported by name and Blender carries on."""
+    from types import SimpleNamespace
+
+    from sdf_displace import ui
+
+    calls = []
+    ui.draw_device(SimpleNamespace(layout=_Layout(calls)), SimpleNamespace(scene=scene, engine="SDF_DISPLACE"))
+    assert calls == ["device"]
+    assert {i.identifier for i in scene.sdf_displace.bl_rna.properties["device"].enum_items} == {
+        "embree", "portable", "cuda", "metal"}
+    _suzanne_scene(scene)
+    scene.sdf_displace.op, scene.sdf_displace.scale, scene.sdf_displace.freq = "fbm", 0.04, 6.0
+    scene.sdf_displace.samples = 2
+    assert scene.sdf_displace.device == "embree"
+    a = _render(scene)
+    scene.sdf_displace.device = "portable"
+    b = _render(scene)
+    ca, cb = a["color"][..., :3], b["color"][..., :3]
+    assert np.isfinite(cb).all()
+    assert (np.abs(ca - cb).max(axis=-1) <= 1e-3).mean() >= 0.99
+    missing = [d for d in ("cuda", "metal") if d not in engine.native().compiled_devices()]
+    if missing:
+        scene.sdf_displace.device = missing[0]
+        with pytest.raises(RuntimeError, match="device '%s'" % missing[0]):
+            bpy.ops.render.render()
+    scene.sdf_displace.device = "embree"
+    assert _render(scene)["color"].shape == a["color"].shape
+
+
 def test_transparent_film_and_threads(scene):
     _suzanne_scene(scene)
     scene.render.film_transparent = True
