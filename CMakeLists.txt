@@ -15,7 +15,9 @@ option(SDF_BUILD_PYTHON "Build the sdfdisplace Python module" ON)
 option(SDF_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(SDF_FUZZ "Build the libFuzzer scene-loader target (clang only; see fuzz/)" OFF)
 
-add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+# Host compiler flags only: nvcc (kernel/device/cuda) takes its own.
+add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-Wall> $<$<COMPILE_LANGUAGE:CXX>:-Wextra>
+  $<$<COMPILE_LANGUAGE:CXX>:-Wno-unused-parameter>)
 
 # The fractal noises run their octaves in SIMD lanes (kernel/core/lanes.h).
 # With SSE4.1 (x86-64 CPUs since 2008) the lanes' 32-bit multiplies and
@@ -30,11 +32,12 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64)$")
   unset(CMAKE_REQUIRED_FLAGS)
   option(SDF_SSE41 "Compile for SSE4.1 (x86-64)" ${SDF_HOST_HAS_SSE41})
   if(SDF_SSE41)
-    add_compile_options(-msse4.1)
+    add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-msse4.1>)
   endif()
 endif()
 if(SDF_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-fsanitize=address,undefined>
+    $<$<COMPILE_LANGUAGE:CXX>:-fno-omit-frame-pointer> $<$<COMPILE_LANGUAGE:CXX>:-fno-sanitize-recover=undefined>)
   add_link_options(-fsanitize=address,undefined)
 endif()
 

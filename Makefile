@@ -34,7 +34,8 @@ test: deps-test
 	ctest --test-dir $(BUILD) --output-on-failure -j 1
 	$(MAKE) test-asan
 
-# AddressSanitizer + UndefinedBehaviorSanitizer build (no Python module) of
+# AddressSanitizer + UndefinedBehaviorSanitizer build (no Python module, no
+# CUDA device: nvcc's device code is not sanitized) of
 # the C++ unit tests, the bad-file corpus through the CLI and one small
 # render; any report fails (halt_on_error). Tests excluded under the
 # sanitizers for time: ASAN_CTEST_EXCLUDE (a ctest -E regex).
@@ -44,7 +45,7 @@ SAN_ENV = ASAN_OPTIONS=detect_leaks=1:halt_on_error=1:abort_on_error=0 \
   UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1
 test-asan:
 	cmake -S . -B $(ASAN_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSDF_SANITIZE=ON \
-	  -DSDF_BUILD_PYTHON=OFF -DPython_EXECUTABLE=/usr/bin/python3
+	  -DSDF_BUILD_PYTHON=OFF -DSDF_CUDA=OFF -DPython_EXECUTABLE=/usr/bin/python3
 	$(SAN_ENV) cmake --build $(ASAN_BUILD) -j $(JOBS) --target sdf_tests sdfdisplace_cli
 	$(SAN_ENV) ctest --test-dir $(ASAN_BUILD) --output-on-failure -j 1 -L 'cpp|robustness' -E '$(ASAN_CTEST_EXCLUDE)'
 	$(SAN_ENV) $(ASAN_BUILD)/sdfdisplace render --size 48x32 --spp 2 --displace fbm --scale 0.05 --freq 6 \
