@@ -35,6 +35,11 @@ else()
 endif()
 add_subdirectory(python)
 
+# The layers' includes point only downwards (scripts/check_layers.py).
+add_test(NAME layers_include_only_below
+  COMMAND ${SDF_PYTHON3} ${CMAKE_SOURCE_DIR}/scripts/check_layers.py ${CMAKE_SOURCE_DIR})
+set_tests_properties(layers_include_only_below PROPERTIES LABELS portability)
+
 # Malformed-scene corpus (tests/data/bad, made by scripts/make_bad_corpus.py):
 # the committed files match the recipes, and the CLI exits 2 with the expected
 # one-line error for each (or renders with the expected warning).
