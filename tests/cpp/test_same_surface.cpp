@@ -1,11 +1,14 @@
 // The fast path (shell pieces, over-relaxation) renders the same surface as
 // the seed-style reference (a box per triangle, march the whole box), for
-// every operator at small and large amplitude.
+// every operator at small and large amplitude; and, since both share the
+// marcher, the same surface as the brute-force root finder of the union
+// field (brute_force_surface.h) on a subset of the fast render's pixels.
 #include <gtest/gtest.h>
 
 #include <cmath>
 
 #include "host/render.h"
+#include "marched_depth_check.h"
 #include "scene/displacement_names.h"
 #include "scene/gltf_loader.h"
 #include "scene/mesh_ops.h"
@@ -31,6 +34,11 @@ TEST_P(SameSurface, FastMatchesReference) {
   s.height = 120;
   s.spp = 1;
   s.bounces = 0;
+  sdf::PackedScene packed = sdf::pack_scene(scene, sdf::PackOptions{});
+  sdf::Camera cam = bruteforce::render_camera(scene, packed, s);
+  // The model covers a tenth of the frame: the subset is drawn from its
+  // projected box, of which it covers about a third.
+  sdf::PixelRect box = bruteforce::projected_box(cam, s, packed.bounds.lo, packed.bounds.hi);
   for (Amplitude a : {Amplitude{"small", 0.003f}, Amplitude{"large", 0.012f}}) {
     DisplacementParams d = make_displacement(op, a.fraction * diagonal, freq, 4, 2.0f, 0.5f, -1.0f, 0);
     s.strategy = sdf::Strategy::Reference;
@@ -54,6 +62,19 @@ TEST_P(SameSurface, FastMatchesReference) {
     EXPECT_GE(double(agree), 0.999 * double(n)) << sdf::displacement_op_name(op) << " " << a.name;
     std::printf("  %-7s %-5s: %zu of %zu pixels agree, fast %.3f s, reference %.3f s\n",
                 sdf::displacement_op_name(op), a.name, agree, n, fast.stats.seconds, ref.stats.seconds);
+
+    // 300 pixels against the brute force: tolerances and the meaning of
+    // "sure" and "unjudged" in marched_depth_check.h.
+    bruteforce::UnionField field(bruteforce::displaced_prims(packed), d, bruteforce::grid_step(d, diagonal));
+    bruteforce::DepthCheck bf = bruteforce::check_depths(fast, field, cam, s, 300, &box);
+    std::printf("  %-7s %-5s: fast against brute force: %s\n", sdf::displacement_op_name(op), a.name,
+                bf.summary().c_str());
+    EXPECT_GE(bf.sure_hits, 60) << sdf::displacement_op_name(op) << " " << a.name;
+    EXPECT_LE(bf.unjudged, 15) << sdf::displacement_op_name(op) << " " << a.name;
+    EXPECT_EQ(bf.missed_hits, 0) << sdf::displacement_op_name(op) << " " << a.name;
+    EXPECT_EQ(bf.false_hits, 0) << sdf::displacement_op_name(op) << " " << a.name;
+    EXPECT_EQ(bf.out_of_band, 0) << sdf::displacement_op_name(op) << " " << a.name;
+    EXPECT_GE(double(bf.at_first_zero), 0.98 * double(bf.sure_hits)) << sdf::displacement_op_name(op) << " " << a.name;
   }
 }
 
