@@ -60,6 +60,7 @@ py::dict stats_dict(const RenderStats& s) {
   d["time_limited"] = s.time_limited;
   d["cancelled"] = s.cancelled;
   d["build_seconds"] = s.build_seconds;
+  d["nonfinite_samples"] = s.nonfinite_samples;
   d["warnings"] = py::cast(s.warnings);
   return d;
 }
@@ -349,7 +350,7 @@ void init_render(py::module_& m) {
                              "dict: seconds, rays, rays_per_second, march_steps, intersect_calls,\n"
                              "primitive_bytes, bvh_bytes, samples_done (the fewest samples of any pixel),\n"
                              "time_limited, cancelled (stopped with keep_partial), build_seconds (packing and\n"
-                             "BVH), warnings (list of str).")
+                             "BVH), nonfinite_samples (NaN or Inf samples, discarded), warnings (list of str).")
       .def("save", &save, py::arg("path"),
            "save(path)\n\nWrites the image: .exr holds every layer (32-bit float, linear: R,G,B,A, Z, N.X/Y/Z,\n"
            "albedo.R/G/B, position.X/Y/Z, shading_normal.X/Y/Z, emission.R/G/B, object_index,\n"

@@ -103,9 +103,12 @@ int run_render(const RenderOptions& o) {
   if (img.width != s.width || img.height != s.height)
     std::printf("%s: region %dx%d at (%d, %d) of the frame\n", o.out.c_str(), img.width, img.height, img.x_offset,
                 img.y_offset);
-  std::printf("%s: %dx%d, %d spp, %.3f s, %.2f Mrays/s, primitives %s, BVH %s%s\n", o.out.c_str(), s.width,
+  // Non-finite samples only when there were any: a clean render's line is unchanged.
+  std::string nonfinite =
+      st.nonfinite_samples > 0 ? ", " + std::to_string(st.nonfinite_samples) + " non-finite samples discarded" : "";
+  std::printf("%s: %dx%d, %d spp, %.3f s, %.2f Mrays/s, primitives %s, BVH %s%s%s\n", o.out.c_str(), s.width,
               s.height, st.samples_done, st.seconds, st.rays_per_second * 1e-6,
-              format_bytes(st.primitive_bytes).c_str(), format_bytes(st.bvh_bytes).c_str(),
+              format_bytes(st.primitive_bytes).c_str(), format_bytes(st.bvh_bytes).c_str(), nonfinite.c_str(),
               st.time_limited ? " (stopped by --time-limit)" : "");
   return 0;
 }

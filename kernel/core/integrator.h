@@ -47,7 +47,9 @@
 //
 // Emission is two-sided for prims (prim_emission is radiance on both faces,
 // glTF materials being usually double-sided for lights) and one-sided for area
-// lights. Output radiance is forced finite: a NaN or Inf sample becomes 0.
+// lights. Radiance is returned as computed, NaN and Inf included: the render
+// loop counts and discards such samples (zeroing them here hid NaN-producing
+// code from every test). The emission pass is forced finite (no loop checks it).
 #pragma once
 #include "bsdf.h"
 #include "camera.h"
@@ -280,7 +282,7 @@ SDF_DEVICE PathSample integrate_sample(const SDF_GLOBAL KernelData& kd, const Tr
     ray.cone_spread = cone.cone_spread;
   }
 
-  out.radiance = is_finite3(radiance) ? radiance * exposure : make_f3(0.0f);
+  out.radiance = radiance * exposure;
   out.emission = is_finite3(out.emission) ? out.emission * exposure : make_f3(0.0f);
   return out;
 }

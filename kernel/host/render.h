@@ -86,6 +86,7 @@ struct RenderStats {
   bool time_limited = false;
   bool cancelled = false;     // stopped by the progress callback with keep_partial
   double build_seconds = 0.0; // packing, shell pieces and BVH of the RenderSession
+  uint64_t nonfinite_samples = 0;  // NaN or Inf samples, discarded (also a warning when > 0)
   std::vector<std::string> warnings;  // packing and scene-proportion warnings, non-finite samples
 };
 

@@ -53,8 +53,8 @@ inline sdf::Camera render_camera(const sdf::Scene& scene, const sdf::PackedScene
   return scene.camera ? *scene.camera : sdf::auto_camera(packed.bounds, float(s.width) / float(s.height));
 }
 
-// The camera ray of pixel (px, py), sample 0, of a render with settings s.
-inline Ray primary_ray(const sdf::Camera& cam, const sdf::RenderSettings& s, int px, int py) {
+// The camera ray of pixel (px, py), sample `sample`, of a render with settings s.
+inline Ray primary_ray(const sdf::Camera& cam, const sdf::RenderSettings& s, int px, int py, int sample = 0) {
   KernelData kd{};
   kd.camera = sdf::make_kernel_camera(cam, s.width, s.height);
   kd.film = sdf::make_kernel_film(s);
@@ -63,7 +63,7 @@ inline Ray primary_ray(const sdf::Camera& cam, const sdf::RenderSettings& s, int
   kd.seed = s.seed;
   kd.scene_scale = 1.0f;
   FirstRayRecorder rec;
-  integrate_sample(kd, rec, px, py, 0);
+  integrate_sample(kd, rec, px, py, sample);
   return rec.first;
 }
 

@@ -44,6 +44,9 @@ void expect_finite(const sdf::Image& img, const std::string& label) {
   for (float v : img.normal) ASSERT_TRUE(std::isfinite(v)) << label;
   for (float v : img.albedo) ASSERT_TRUE(std::isfinite(v)) << label;
   for (float v : img.depth) ASSERT_FALSE(std::isnan(v)) << label;
+  // The integrator no longer zeroes NaN / Inf radiance: a NaN-producing BSDF
+  // or light shows here, even though the loop keeps it out of the pixels.
+  EXPECT_EQ(img.stats.nonfinite_samples, 0u) << label;
   EXPECT_FALSE(has_warning(img, "non-finite samples")) << label;
 }
 

@@ -74,11 +74,26 @@ def test_render_layers(quad_scene, tiny):
     assert img.color.flags.owndata is False  # a view of the renderer's buffer, no copy
     st = img.stats
     for key in ("seconds", "rays", "rays_per_second", "primitive_bytes", "bvh_bytes", "march_steps",
-                "intersect_calls", "samples_done", "time_limited", "warnings"):
+                "intersect_calls", "samples_done", "time_limited", "nonfinite_samples", "warnings"):
         assert key in st
     assert st["rays"] > 0 and st["seconds"] > 0 and st["march_steps"] > 0 and st["samples_done"] == 1
+    assert st["nonfinite_samples"] == 0
     assert st["primitive_bytes"] > 0 and st["bvh_bytes"] > 0 and st["time_limited"] is False
 
+
+
+def test_nonfinite_samples_are_counted_and_kept_out_of_the_image(quad_scene):
+    # Colour and strength are finite (and accepted); their product overflows
+    # to +inf, which every camera ray that misses the quad sees.
+    quad_scene.set_environment(color=(1e29, 1e29, 1e29), strength=1e29)
+    s = sd.RenderSettings(width=64, height=48, spp=1, bounces=0)
+    img = sd.render(quad_scene, s, sd.Displacement(scale=0.02, freq=20))
+    misses = int(np.isinf(img.depth).sum())  # one sample per pixel: the misses are the inf samples
+    assert 0 < misses < img.width * img.height
+    assert img.stats["nonfinite_samples"] == misses
+    assert np.all(np.isfinite(img.color))
+    assert np.all(img.color[np.isinf(img.depth)][:, :3] == 0)  # discarded, not averaged in
+    assert f"{misses} non-finite samples discarded" in img.stats["warnings"]
 
 def test_row_zero_is_the_top(tiny):
     s = sd.Scene()

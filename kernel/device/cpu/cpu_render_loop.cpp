@@ -224,8 +224,9 @@ Image render_frame(const FrameInputs& in, const RenderCallbacks& callbacks) {
   img.stats.intersect_calls = total.intersect_calls;
   img.stats.time_limited = job.out_of_time;
   img.stats.cancelled = cancelled;
-  if (const int64_t n = job.nonfinite_samples.load(); n > 0)
-    img.stats.warnings.push_back(std::to_string(n) + " non-finite samples discarded");
+  img.stats.nonfinite_samples = uint64_t(job.nonfinite_samples.load());
+  if (img.stats.nonfinite_samples > 0)
+    img.stats.warnings.push_back(std::to_string(img.stats.nonfinite_samples) + " non-finite samples discarded");
   return img;
 }
 
