@@ -1,0 +1,53 @@
+// The CUDA device class (host side, compiled by the C++ compiler): device
+// copies of the geometry, made once, and of each frame's arrays, made per
+// render_frame (cuda_frame.cpp); the kernels are cuda_kernels.cu.
+#pragma once
+#include <cstdint>
+
+#include "device/cuda/cuda_device.h"
+#include "device/cuda/cuda_kernels.h"
+#include "device/cuda/cuda_memory.h"
+
+namespace sdf {
+
+class CudaDevice : public Device {
+ public:
+  // geometry's portable BVH must be built (make_cuda_device does it).
+  CudaDevice(const PackedScene& packed, const KernelGeometry& geometry);
+  const char* name() const override { return "cuda"; }
+  Image render_frame(const FrameInputs& in, const RenderCallbacks& callbacks) override;
+  void intersect(const Ray* rays, size_t n, SurfaceHit* hits, uint8_t* found,
+                 TraceCounters& counters) const override;
+  size_t bvh_bytes() const override { return bvh_nodes_.bytes() + bvh_items_.bytes(); }
+  size_t geometry_bytes() const override {
+    return prims_.bytes() + pieces_.bytes() + piece_planes_.bytes() + octaves_.bytes();
+  }
+  void update_prims(const PackedPrimitive* prims, size_t count) override;
+
+  // A frame's contract in device memory: kd's values, the device's geometry
+  // pointers and device copies of the frame's own arrays (lights, emitters,
+  // environment, pass indices), which `frame` holds.
+  struct FrameArrays {
+    DeviceArray<KernelLight> lights;
+    DeviceArray<uint32_t> emitter_prims;
+    DeviceArray<float> emitter_cdf;
+    DeviceArray<float> env_pixels, env_marginal, env_conditional;
+    DeviceArray<int32_t> pass_indices;
+    DeviceArray<KernelData> kd;  // one element
+  };
+  void upload_frame(const KernelData& host, FrameArrays& frame) const;
+
+ private:
+  // The contract's geometry fields (pointers into the arrays below); the
+  // frame's fields are zero.
+  KernelData geometry_kd_{};
+  DeviceArray<PackedPrimitive> prims_;
+  DeviceArray<ShellPiece> pieces_;
+  DeviceArray<float4> piece_planes_;
+  DeviceArray<OctaveTable> octaves_;
+  DeviceArray<BvhNode> bvh_nodes_;
+  DeviceArray<uint32_t> bvh_items_;
+  DeviceArray<KernelData> batch_kd_;  // geometry_kd_ in device memory, for intersect()
+};
+
+}  // namespace sdf

@@ -1,0 +1,196 @@
+// The CUDA device's kernels: the core integrator and the portable BVH
+// traversal (core/scene_intersect.h), compiled by nvcc, over the kernel
+// contract in device memory. One thread per pixel per sample pass; the
+// accumulation follows the CPU loop (device/cpu/cpu_render_loop.cpp) rule by
+// rule, so that the same samples give the same pixels.
+#include "device/cuda/cuda_kernels.h"
+
+#include <cstddef>
+#include <stdexcept>
+#include <string>
+
+#include "core/scene_intersect.h"
+
+namespace sdf {
+namespace {
+
+// 8 x 8 pixels: neighbouring rays of a block take similar paths through the
+// BVH, which keeps warps coherent on the first bounce.
+constexpr int kBlockSide = 8;
+constexpr int kBlockThreads = kBlockSide * kBlockSide;
+constexpr int kBatchThreads = 128;
+
+// A thread's counts, summed into DeviceTotals once per block.
+struct ThreadCounts {
+  unsigned long long rays;
+  unsigned long long steps;
+  unsigned long long calls;
+};
+
+// The tracer integrate_sample is instantiated with (the CPU one is CpuTracer).
+struct CudaTracer {
+  const KernelData* kd;
+  ThreadCounts* counts;
+  __device__ void count(const TraceCounts& c) const {
+    counts->rays += 1ull;
+    counts->steps += c.steps;
+    counts->calls += c.calls;
+  }
+  __device__ bool intersect(Ray ray, SurfaceHit& hit) const {
+    TraceCounts c = make_trace_counts();
+    bool found = scene_intersect(*kd, ray, hit, c);
+    count(c);
+    return found;
+  }
+  __device__ bool occluded(Ray ray) const {
+    TraceCounts c = make_trace_counts();
+    bool found = scene_occluded(*kd, ray, c);
+    count(c);
+    return found;
+  }
+  __device__ float3 shading_normal(SurfaceHit hit, float3 p) const { return hit_shading_normal(*kd, hit, p); }
+};
+
+__device__ void store3(float* dst, float3 v) {
+  dst[0] = v.x;
+  dst[1] = v.y;
+  dst[2] = v.z;
+}
+
+// The CPU loop's running mean, written out the same way. The device code is
+// compiled with --fmad=false (CMakeLists.txt), so old + (v - old) * w is
+// rounded twice, as g++ (SSE, no FMA) does.
+__device__ float blend(float old, float v, float w) { return old + (v - old) * w; }
+__device__ void blend3(float* dst, float3 v, float w) {
+  dst[0] = blend(dst[0], v.x, w);
+  dst[1] = blend(dst[1], v.y, w);
+  dst[2] = blend(dst[2], v.z, w);
+}
+
+__device__ void write_passes(const FrameBuffers& fb, size_t i, int sample, const PathSample& ps) {
+  if (sample == 0) {
+    fb.depth[i] = ps.depth;
+    store3(&fb.normal[i * 3], ps.normal);
+    fb.prim_id[i] = ps.prim;
+    store3(&fb.position[i * 3], ps.position);
+    fb.object_index[i] = ps.object_index;
+    fb.material_index[i] = ps.material_index;
+    store3(&fb.albedo[i * 3], ps.albedo);
+    store3(&fb.shading_normal[i * 3], ps.shading_normal);
+    store3(&fb.emission[i * 3], ps.emission);
+    fb.mist[i] = ps.mist;
+    return;
+  }
+  float w = 1.0f / float(sample + 1);
+  blend3(&fb.albedo[i * 3], ps.albedo, w);
+  blend3(&fb.shading_normal[i * 3], ps.shading_normal, w);
+  blend3(&fb.emission[i * 3], ps.emission, w);
+  fb.mist[i] = blend(fb.mist[i], ps.mist, w);
+}
+
+// Sums the block's counts in shared memory, then one global atomic each:
+// millions of threads adding to one address would serialise.
+__device__ void add_block_totals(const ThreadCounts& c, unsigned long long nonfinite, DeviceTotals* totals) {
+  __shared__ unsigned long long block[4];
+  int t = threadIdx.x + threadIdx.y * blockDim.x;
+  if (t < 4) block[t] = 0ull;
+  __syncthreads();
+  if (c.rays) atomicAdd(&block[0], c.rays);
+  if (c.steps) atomicAdd(&block[1], c.steps);
+  if (c.calls) atomicAdd(&block[2], c.calls);
+  if (nonfinite) atomicAdd(&block[3], nonfinite);
+  __syncthreads();
+  if (t == 0) {
+    atomicAdd(&totals->rays, block[0]);
+    atomicAdd(&totals->march_steps, block[1]);
+    atomicAdd(&totals->intersect_calls, block[2]);
+    atomicAdd(&totals->nonfinite_samples, block[3]);
+  }
+}
+
+__global__ void __launch_bounds__(kBlockThreads) sample_pass_kernel(const KernelData* __restrict__ kd,
+                                                                    FrameBuffers fb, int sample,
+                                                                    DeviceTotals* totals) {
+  int lx = int(blockIdx.x) * kBlockSide + int(threadIdx.x);
+  int ly = int(blockIdx.y) * kBlockSide + int(threadIdx.y);
+  ThreadCounts counts{0ull, 0ull, 0ull};
+  unsigned long long nonfinite = 0ull;
+  // No early return: every thread of the block reaches the reduction's barriers.
+  if (lx < fb.width && ly < fb.height) {
+    CudaTracer tracer{kd, &counts};
+    PathSample ps = integrate_sample(*kd, tracer, fb.x0 + lx, fb.y0 + ly, sample);
+    size_t i = size_t(ly) * size_t(fb.width) + size_t(lx);
+    // A non-finite sample never reaches a pixel: it is discarded (the pixel
+    // keeps its other samples) and counted.
+    if (!isfinite(ps.radiance.x) || !isfinite(ps.radiance.y) || !isfinite(ps.radiance.z) || !isfinite(ps.alpha)) {
+      nonfinite = 1ull;
+      ps.radiance = make_f3(0.0f);
+      ps.alpha = 0.0f;
+    }
+    float* sum = &fb.sum[i * 4];
+    sum[0] += ps.radiance.x;
+    sum[1] += ps.radiance.y;
+    sum[2] += ps.radiance.z;
+    sum[3] += ps.alpha;
+    fb.samples[i] += 1;
+    write_passes(fb, i, sample, ps);
+  }
+  add_block_totals(counts, nonfinite, totals);
+}
+
+__global__ void __launch_bounds__(kBatchThreads) intersect_kernel(const KernelData* __restrict__ kd,
+                                                                  const Ray* __restrict__ rays, size_t n,
+                                                                  SurfaceHit* hits, uint8_t* found,
+                                                                  DeviceTotals* totals) {
+  size_t i = size_t(blockIdx.x) * kBatchThreads + threadIdx.x;
+  ThreadCounts counts{0ull, 0ull, 0ull};
+  if (i < n) {
+    SurfaceHit hit;
+    hit.t = 0.0f;
+    hit.prim = 0u;
+    hit.ng = make_f3(0.0f);
+    hit.eps = 0.0f;
+    hit.grad_h = make_f3(0.0f);
+    CudaTracer tracer{kd, &counts};
+    bool f = tracer.intersect(rays[i], hit);
+    hits[i] = hit;
+    found[i] = f ? 1u : 0u;
+  }
+  add_block_totals(counts, 0ull, totals);
+}
+
+void check_launch(const char* kernel) {
+  cudaError_t err = cudaGetLastError();
+  if (err != cudaSuccess)
+    throw std::runtime_error(std::string("device 'cuda': launching ") + kernel + " failed: " +
+                             cudaGetErrorName(err) + ": " + cudaGetErrorString(err));
+}
+
+}  // namespace
+
+void launch_sample_pass(const KernelData* kd, const FrameBuffers& fb, int sample, DeviceTotals* totals) {
+  if (fb.width <= 0 || fb.height <= 0) return;
+  dim3 block(kBlockSide, kBlockSide);
+  dim3 grid(unsigned((fb.width + kBlockSide - 1) / kBlockSide), unsigned((fb.height + kBlockSide - 1) / kBlockSide));
+  sample_pass_kernel<<<grid, block>>>(kd, fb, sample, totals);
+  check_launch("sample_pass_kernel");
+}
+
+void launch_intersect(const KernelData* kd, const Ray* rays, size_t n, SurfaceHit* hits, uint8_t* found,
+                      DeviceTotals* totals) {
+  if (n == 0) return;
+  unsigned blocks = unsigned((n + kBatchThreads - 1) / kBatchThreads);
+  intersect_kernel<<<blocks, kBatchThreads>>>(kd, rays, n, hits, found, totals);
+  check_launch("intersect_kernel");
+}
+
+ContractLayout contract_layout_nvcc() {
+  ContractLayout l{};
+  int k = 0;
+#define SDF_LAYOUT_ENTRY(expr) l.value[k] = (expr), l.name[k] = #expr, ++k;
+  SDF_CONTRACT_LAYOUT(SDF_LAYOUT_ENTRY)
+#undef SDF_LAYOUT_ENTRY
+  return l;
+}
+
+}  // namespace sdf
