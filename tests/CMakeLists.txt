@@ -5,8 +5,13 @@ target_link_libraries(sdf_tests PRIVATE sdf_kernel GTest::gtest GTest::gtest_mai
 target_compile_definitions(sdf_tests PRIVATE
   SDF_MODELS_DIR="${CMAKE_SOURCE_DIR}/../shared/data/models"
   SDF_TEST_TMP="${CMAKE_BINARY_DIR}/test_tmp")
+if(SDF_CUDA)
+  target_compile_definitions(sdf_tests PRIVATE SDF_HAVE_CUDA=1)  # test_cuda_device.cpp
+endif()
 include(GoogleTest)
-gtest_discover_tests(sdf_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS cpp)
+# A test that calls GTEST_SKIP (the CUDA tests without a GPU) is reported as
+# skipped by ctest, never as passed.
+gtest_discover_tests(sdf_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS cpp SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
 add_subdirectory(blender)
 
 # The kernel core must compile unchanged as CUDA (compile only: no GPU needed).

@@ -1,212 +1,38 @@
 // The portable device (the flattened BVH traversed by core code, which the
 // CUDA and Metal backends run) against the Embree device: the same hits on
 // 1e5 rays per operator and amplitude, and the same images. This is how the
-// GPU code path is tested on a machine without a GPU.
-#include <gtest/gtest.h>
-
-#include <cmath>
-#include <memory>
-#include <random>
-#include <vector>
-
-#include "host/kernel_geometry.h"
-#include "host/render.h"
-#include "scene/displacement_names.h"
-#include "scene/gltf_loader.h"
-#include "scene/mesh_ops.h"
-#include "session/device_factory.h"
+// GPU code path is tested on a machine without a GPU (the comparisons are
+// device_compare.h, shared with test_cuda_device.cpp).
+#include "device_compare.h"
 
 namespace {
 
+using device_compare::Case;
 using sdf::DeviceKind;
 
-struct Case {
-  const char* op;
-  float amplitude;  // fraction of the bounding-box diagonal (the benchmark's small and large)
-};
-
-sdf::Scene test_scene() {
-  sdf::Scene scene = sdf::load_gltf(std::string(SDF_MODELS_DIR) + "/suzanne.glb");
-  for (sdf::Mesh& m : scene.meshes) m = sdf::subdivide_flat(m, 1);
-  return scene;
+TEST(PortableDevice, SameHitsAsEmbreeTriangles) {
+  device_compare::expect_same_hits(DeviceKind::Portable, sdf::RenderMode::Triangles, Case{"none", 0.0f});
 }
-
-DisplacementParams case_displacement(const Case& c, float diagonal) {
-  int op = sdf::displacement_op_from_name(c.op);
-  if (op == SDF_OP_NONE) return make_displacement_none();
-  float wavelength = 0.05f * diagonal;
-  float freq = op == SDF_OP_SINXYZ ? 2.0f * SDF_PI / wavelength : 1.0f / wavelength;
-  return make_displacement(op, c.amplitude * diagonal, freq, 4, 2.0f, 0.5f, -1.0f, 0);
-}
-
-// Rays from a sphere around the mesh towards points inside its box: most hit,
-// many graze, some miss.
-std::vector<Ray> test_rays(const sdf::Bounds& b, size_t n, uint32_t seed) {
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<float> u(0.0f, 1.0f), s(-1.0f, 1.0f);
-  float3 c = (b.lo + b.hi) * 0.5f, half = (b.hi - b.lo) * 0.5f;
-  float radius = 1.5f * b.diagonal();
-  std::vector<Ray> rays;
-  rays.reserve(n);
-  while (rays.size() < n) {
-    float3 d = make_f3(s(rng), s(rng), s(rng));
-    if (dot(d, d) > 1.0f || dot(d, d) < 1e-4f) continue;
-    float3 origin = c + normalize(d) * radius;
-    float3 target = c + make_f3(s(rng) * half.x, s(rng) * half.y, s(rng) * half.z);
-    rays.push_back(make_ray(origin, normalize(target - origin), 0.0f, 10.0f * radius));
-  }
-  return rays;
-}
-
-// Whether two prims share a vertex position: the prims a root on their
-// common edge or vertex may be reported on by either device.
-bool neighbours(const sdf::PackedScene& packed, uint32_t a, uint32_t b) {
-  const PackedPrimitive &p = packed.prims[a], &q = packed.prims[b];
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) {
-      float3 u = prim_vertex(p, uint32_t(i)), v = prim_vertex(q, uint32_t(j));
-      if (u.x == v.x && u.y == v.y && u.z == v.z) return true;
-    }
-  return false;
-}
-
-struct Hits {
-  std::vector<SurfaceHit> hit;
-  std::vector<uint8_t> found;
-};
-
-Hits trace(const sdf::PackedScene& packed, sdf::KernelGeometry& geometry, DeviceKind kind,
-           const std::vector<Ray>& rays) {
-  std::unique_ptr<sdf::Device> device = sdf::make_device(kind, packed, geometry);
-  Hits h;
-  h.hit.resize(rays.size());
-  h.found.resize(rays.size());
-  sdf::TraceCounters counters;
-  device->intersect(rays.data(), rays.size(), h.hit.data(), h.found.data(), counters);
-  return h;
-}
-
-void expect_same_hits(sdf::RenderMode mode, const Case& c) {
-  sdf::Scene scene = test_scene();
-  float diagonal = scene.bounds().diagonal();
-  DisplacementParams d = case_displacement(c, diagonal);
-  sdf::PackedScene packed = sdf::pack_scene(scene, sdf::PackOptions{});
-  IntersectParams ip;
-  ip.de_kind = SDF_DE_TRIANGLE;
-  ip.strategy = SDF_STRATEGY_FAST;
-  ip.disp = d;
-  ip.march = sdf::default_march_settings(packed.bounds, d, ip.strategy);
-  sdf::KernelGeometry geometry = sdf::build_kernel_geometry(packed, mode, ip);
-  std::vector<Ray> rays = test_rays(packed.bounds, 100000, 7);
-  Hits embree = trace(packed, geometry, DeviceKind::Embree, rays);
-  Hits portable = trace(packed, geometry, DeviceKind::Portable, rays);
-  // t within 1e-5 of the scene's size (the bar; the marcher's own
-  // tolerance is 1e-6 of it plus the footprint, and the rays here carry no
-  // footprint). A different prim at the same t is a tie: the root lies where
-  // two prims' fields meet (a shared edge or vertex, where overlapping shell
-  // pieces of both owners hold it) and the devices test them in another
-  // order. Ties are allowed only between prims that share a vertex (about 1
-  // ray in 10^4 here); any other prim difference fails.
-  const float t_tol = 1e-5f * diagonal;
-  size_t hits = 0, found_mismatch = 0, t_mismatch = 0, prim_ties = 0, prim_mismatch = 0;
-  for (size_t i = 0; i < rays.size(); ++i) {
-    if (embree.found[i] != portable.found[i]) {
-      found_mismatch++;
-      continue;
-    }
-    if (!embree.found[i]) continue;
-    hits++;
-    const SurfaceHit &a = embree.hit[i], &b = portable.hit[i];
-    if (std::fabs(a.t - b.t) > t_tol) t_mismatch++;
-    else if (a.prim != b.prim) (neighbours(packed, a.prim, b.prim) ? prim_ties : prim_mismatch)++;
-  }
-  const char* name = mode == sdf::RenderMode::Triangles ? "triangles" : c.op;
-  std::printf("  %-9s %5.3f: %zu rays, %zu hits, %zu hit/miss differ, %zu t differ, %zu neighbour ties, %zu other prims\n",
-              name, c.amplitude, rays.size(), hits, found_mismatch, t_mismatch, prim_ties, prim_mismatch);
-  EXPECT_GT(hits, rays.size() / 4) << name;
-  EXPECT_EQ(found_mismatch, 0u) << name << " " << c.amplitude;
-  EXPECT_EQ(t_mismatch, 0u) << name << " " << c.amplitude;
-  EXPECT_EQ(prim_mismatch, 0u) << name << " " << c.amplitude;
-}
-
-TEST(PortableDevice, SameHitsAsEmbreeTriangles) { expect_same_hits(sdf::RenderMode::Triangles, Case{"none", 0.0f}); }
 
 class PortableDeviceOps : public ::testing::TestWithParam<const char*> {};
 
 TEST_P(PortableDeviceOps, SameHitsAsEmbree) {
-  for (float amplitude : {0.003f, 0.012f}) expect_same_hits(sdf::RenderMode::Sdf, Case{GetParam(), amplitude});
+  for (float amplitude : {0.003f, 0.012f})
+    device_compare::expect_same_hits(DeviceKind::Portable, sdf::RenderMode::Sdf, Case{GetParam(), amplitude});
 }
 
 INSTANTIATE_TEST_SUITE_P(Ops, PortableDeviceOps, ::testing::Values("sinxyz", "fbm", "cells", "ridged"));
 
-// Scale 0 with an offset: every prim is marched (no closed form), through
-// shell pieces.
-TEST(PortableDevice, SameHitsAsEmbreeOffsetShell) {
-  sdf::Scene scene = test_scene();
-  float diagonal = scene.bounds().diagonal();
-  DisplacementParams d = make_displacement(SDF_OP_NONE, 0.0f, 1.0f, 1, 2.0f, 0.5f, 0.004f * diagonal, 0);
-  sdf::PackedScene packed = sdf::pack_scene(scene, sdf::PackOptions{});
-  IntersectParams ip;
-  ip.de_kind = SDF_DE_TRIANGLE;
-  ip.strategy = SDF_STRATEGY_FAST;
-  ip.disp = d;
-  ip.march = sdf::default_march_settings(packed.bounds, d, ip.strategy);
-  sdf::KernelGeometry geometry = sdf::build_kernel_geometry(packed, sdf::RenderMode::Sdf, ip);
-  ASSERT_TRUE(geometry.use_pieces);
-  std::vector<Ray> rays = test_rays(packed.bounds, 20000, 11);
-  Hits a = trace(packed, geometry, DeviceKind::Embree, rays);
-  Hits b = trace(packed, geometry, DeviceKind::Portable, rays);
-  size_t differ = 0, hits = 0;
-  for (size_t i = 0; i < rays.size(); ++i) {
-    hits += a.found[i];
-    if (a.found[i] != b.found[i] || (a.found[i] && std::fabs(a.hit[i].t - b.hit[i].t) > 1e-5f * diagonal)) differ++;
-  }
-  EXPECT_GT(hits, rays.size() / 4);
-  EXPECT_EQ(differ, 0u);
-}
+TEST(PortableDevice, SameHitsAsEmbreeOffsetShell) { device_compare::expect_same_hits_offset_shell(DeviceKind::Portable); }
 
-// Whole images: the same integrator and sampler on both devices, so a pixel
-// differs only where a hit's round-off (Embree's triangle test and normal
-// against the core's, a root refined from another piece's interval) turns a
-// path another way. Those are few, and a difference there is bounded by the
-// pixel's range: at least 99% of pixels within 1e-3 and the mean absolute
-// difference below 1e-3 of the mean pixel value.
-void expect_same_image(sdf::RenderMode mode, const Case& c) {
-  sdf::Scene scene = test_scene();
-  DisplacementParams d = case_displacement(c, scene.bounds().diagonal());
-  sdf::RenderSettings s;
-  s.width = 96;
-  s.height = 72;
-  s.spp = 2;
-  s.bounces = 2;
-  s.mode = mode;
-  sdf::Image e = sdf::render(scene, s, d);
-  s.device = DeviceKind::Portable;
-  sdf::Image p = sdf::render(scene, s, d);
-  ASSERT_EQ(e.color.size(), p.color.size());
-  size_t close = 0, pixels = e.color.size() / 4, identical = 0;
-  double sum_diff = 0.0, sum = 0.0;
-  for (size_t i = 0; i < pixels; ++i) {
-    float worst = 0.0f;
-    for (int k = 0; k < 3; ++k) {
-      float diff = std::fabs(e.color[i * 4 + k] - p.color[i * 4 + k]);
-      worst = std::fmax(worst, diff);
-      sum_diff += diff;
-      sum += std::fabs(e.color[i * 4 + k]);
-    }
-    close += worst <= 1e-3f;
-    identical += worst == 0.0f;
-    ASSERT_TRUE(std::isfinite(p.color[i * 4]) && std::isfinite(p.color[i * 4 + 1]) && std::isfinite(p.color[i * 4 + 2]));
-  }
-  std::printf("  %-9s %5.3f: %zu of %zu pixels within 1e-3 (%zu identical), mean |diff| / mean = %.2e\n",
-              mode == sdf::RenderMode::Triangles ? "triangles" : c.op, c.amplitude, close, pixels, identical,
-              sum_diff / std::fmax(sum, 1e-30));
-  EXPECT_GE(double(close), 0.99 * double(pixels));
-  EXPECT_LE(sum_diff, 1e-3 * sum);
+TEST(PortableDevice, SameImageTriangles) {
+  device_compare::expect_same_image(DeviceKind::Portable, sdf::RenderMode::Triangles, Case{"none", 0.0f});
 }
-
-TEST(PortableDevice, SameImageTriangles) { expect_same_image(sdf::RenderMode::Triangles, Case{"none", 0.0f}); }
-TEST(PortableDevice, SameImageFbmLarge) { expect_same_image(sdf::RenderMode::Sdf, Case{"fbm", 0.012f}); }
-TEST(PortableDevice, SameImageSinxyzSmall) { expect_same_image(sdf::RenderMode::Sdf, Case{"sinxyz", 0.003f}); }
+TEST(PortableDevice, SameImageFbmLarge) {
+  device_compare::expect_same_image(DeviceKind::Portable, sdf::RenderMode::Sdf, Case{"fbm", 0.012f});
+}
+TEST(PortableDevice, SameImageSinxyzSmall) {
+  device_compare::expect_same_image(DeviceKind::Portable, sdf::RenderMode::Sdf, Case{"sinxyz", 0.003f});
+}
 
 }  // namespace
