@@ -62,6 +62,13 @@ TEST(CudaDevice, UnavailableDeviceIsAClearError) {
 #endif
 }
 
+#if defined(SDF_HAVE_CUDA)
+// The kernels read the host's bytes: nvcc (CUDA's float2 / float4, 8- and
+// 16-byte aligned) and the C++ compiler must lay the contract out alike.
+// No GPU needed.
+TEST(CudaDevice, ContractLayoutSameForNvccAndCxx) { EXPECT_NO_THROW(sdf::check_cuda_contract_layout()); }
+#endif
+
 TEST(CudaDevice, SameHitsAsEmbreeTriangles) {
   SDF_REQUIRE_CUDA_GPU();
   device_compare::expect_same_hits(DeviceKind::Cuda, sdf::RenderMode::Triangles, Case{"none", 0.0f});

@@ -19,20 +19,6 @@ ContractLayout contract_layout_cxx() {
   return l;
 }
 
-// The kernels read the host's bytes as nvcc laid the types out: a core
-// change that makes the two layouts differ (a float2 or float4 member,
-// 8- and 16-byte aligned under CUDA) must fail here, not corrupt a render.
-void check_contract_layout() {
-  ContractLayout host = contract_layout_cxx(), device = contract_layout_nvcc();
-  for (int i = 0; i < ContractLayout::kEntries; ++i)
-    if (host.value[i] != device.value[i]) {
-      std::ostringstream msg;
-      msg << "device 'cuda': the kernel contract's layout differs between the C++ compiler and nvcc: "
-          << host.name[i] << " is " << host.value[i] << " on the host and " << device.value[i] << " in the kernels";
-      throw std::logic_error(msg.str());
-    }
-}
-
 // cudaGetDeviceCount once per process: the answer does not change, and the
 // first call initialises the runtime (slow without a driver).
 struct GpuProbe {
@@ -48,6 +34,20 @@ const GpuProbe& gpu_probe() {
 
 }  // namespace
 
+// The kernels read the host's bytes as nvcc laid the types out: a core
+// change that makes the two layouts differ (a float2 or float4 member,
+// 8- and 16-byte aligned under CUDA) must fail here, not corrupt a render.
+void check_cuda_contract_layout() {
+  ContractLayout host = contract_layout_cxx(), device = contract_layout_nvcc();
+  for (int i = 0; i < ContractLayout::kEntries; ++i)
+    if (host.value[i] != device.value[i]) {
+      std::ostringstream msg;
+      msg << "device 'cuda': the kernel contract's layout differs between the C++ compiler and nvcc: "
+          << host.name[i] << " is " << host.value[i] << " on the host and " << device.value[i] << " in the kernels";
+      throw std::logic_error(msg.str());
+    }
+}
+
 bool cuda_gpu_available(std::string* reason) {
   const GpuProbe& p = gpu_probe();
   if (reason) *reason = p.reason;
@@ -55,7 +55,7 @@ bool cuda_gpu_available(std::string* reason) {
 }
 
 CudaDevice::CudaDevice(const PackedScene& packed, const KernelGeometry& geometry) {
-  check_contract_layout();
+  check_cuda_contract_layout();
   prims_.upload(packed.prims);
   pieces_.upload(geometry.pieces.pieces);
   piece_planes_.upload(geometry.pieces.planes);

@@ -22,4 +22,10 @@ std::unique_ptr<Device> make_cuda_device(const PackedScene& packed, KernelGeomet
 // into *reason. Cheap after the first call; for tests that skip without one.
 bool cuda_gpu_available(std::string* reason = nullptr);
 
+// Throws std::logic_error naming the first type or field whose size or
+// offset differs between the C++ compiler's layout of the kernel contract
+// and nvcc's (the device copies the host's bytes). Needs no GPU; the device
+// calls it at construction.
+void check_cuda_contract_layout();
+
 }  // namespace sdf

@@ -68,8 +68,9 @@ void launch_intersect(const KernelData* kd, const Ray* rays, size_t n, SurfaceHi
   X(offsetof(KernelData, env)) X(offsetof(KernelData, camera)) X(offsetof(KernelData, film))     \
   X(offsetof(KernelData, pass_indices)) X(offsetof(KernelData, ray_offset_scale))
 
+#define SDF_CONTRACT_LAYOUT_COUNT(expr) +1
 struct ContractLayout {
-  static constexpr int kEntries = 22;
+  static constexpr int kEntries = 0 SDF_CONTRACT_LAYOUT(SDF_CONTRACT_LAYOUT_COUNT);
   size_t value[kEntries];
   const char* name[kEntries];
 };
