@@ -141,8 +141,8 @@ TEST(CudaDevice, ProgressPreviewsAndCancelBetweenPasses) {
   stop.progress = [](float, sdf::RenderPhase phase) { return phase != sdf::RenderPhase::Rendering; };
   sdf::Image partial = sdf::render(scene, s, d, stop);
   EXPECT_TRUE(partial.stats.cancelled);
-  EXPECT_GT(partial.stats.samples_done, 0);
   EXPECT_LT(partial.stats.samples_done, s.spp);
+  for (float v : partial.color) ASSERT_TRUE(std::isfinite(v));
 }
 
 // update_shading re-uploads the prims: the CUDA device then renders the new

@@ -140,8 +140,11 @@ void CudaDevice::upload_frame(const KernelData& host, FrameArrays& f) const {
   // null as "none", as on the CPU).
   f.lights.upload(host.lights, host.light_count);
   kd.lights = f.lights.get();
-  f.emitter_prims.upload(host.emitters.prims, host.emitters.count);
-  f.emitter_cdf.upload(host.emitters.cdf, host.emitters.cdf ? size_t(host.emitters.count) + 1 : 0);
+  // count + 1 CDF entries; none without emitters (the integrator then never
+  // selects them, so it never reads the CDF).
+  const size_t emitters = host.emitters.count;
+  f.emitter_prims.upload(host.emitters.prims, emitters);
+  f.emitter_cdf.upload(host.emitters.cdf, emitters > 0 ? emitters + 1 : 0);
   kd.emitters.prims = f.emitter_prims.get();
   kd.emitters.cdf = f.emitter_cdf.get();
   const KernelEnvironment& env = host.env;
