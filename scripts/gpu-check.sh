@@ -10,6 +10,8 @@
 #   GPU_CHECK_BUDGET  seconds for the whole check, build included (default 470,
 #                     under 8 minutes); each step gets what is left of it.
 #   GPU_CHECK_JOBS    build jobs (default 16)
+#   GPU_CHECK_MODELS  folder with suzanne.glb, stanford-bunny.glb, fandisk.glb
+#                     (default ../shared/data/models, else shared/data/models)
 # Exit status: 0 all passed; 1 a test or the benchmark failed; 2 the build
 # failed; 3 tools, packages or models are missing; 4 no usable GPU; 124 out
 # of time.
@@ -57,14 +59,21 @@ if command -v dpkg-query > /dev/null; then
 else
   say "no dpkg-query: not checking the Debian packages (${packages[*]}); CMake will name what it cannot find"
 fi
-# The tests read the models from ../shared/data/models (tests/CMakeLists.txt).
-models="$repo/../shared/data/models"
+# The models: GPU_CHECK_MODELS, else ../shared/data/models (the tests'
+# default, tests/CMakeLists.txt), else shared/data/models in the repository.
+models=${GPU_CHECK_MODELS:-$repo/../shared/data/models}
+if [ -z "${GPU_CHECK_MODELS:-}" ] && [ ! -d "$models" ] && [ -d "$repo/shared/data/models" ]; then
+  models="$repo/shared/data/models"
+fi
+models=$(cd "$models" 2> /dev/null && pwd || echo "$models")
 for m in suzanne stanford-bunny fandisk; do
   [ -f "$models/$m.glb" ] || missing+=("model $models/$m.glb")
 done
 if [ ${#missing[@]} -gt 0 ]; then
   say "missing: ${missing[*]}"
-  say "the Debian packages and tools: scripts/install-deps.sh installs them (apt-get, needs root or sudo)"
+  [[ " ${missing[*]}" == *" model "* ]] && say "models: copy them there or set GPU_CHECK_MODELS to their folder"
+  [[ " ${missing[*]}" =~ \ (lib|cmake|ninja|g\+\+) ]] &&
+    say "Debian packages and tools: scripts/install-deps.sh installs them (apt-get, needs root or sudo)"
   exit 3
 fi
 
@@ -89,6 +98,7 @@ arch=$(timeout 30 nvidia-smi --query-gpu=compute_cap --format=csv,noheader 2> /d
 say "CUDA architectures: $arch"
 step "configure" "$results/configure.log" cmake -S "$repo" -B "$repo/build-gpu" -G Ninja -DCMAKE_BUILD_TYPE=Release \
   -DSDF_CUDA=ON -DSDF_BUILD_PYTHON=OFF -DCMAKE_CUDA_COMPILER="$nvcc" -DCMAKE_CUDA_ARCHITECTURES="$arch" \
+  -DSDF_TEST_MODELS_DIR="$models" \
   || { say "configure failed (tail of configure.log:)"; tail -n 20 "$results/configure.log" | tee -a "$summary"; exit 2; }
 build_start=$(date +%s)
 step "build" "$results/build.log" cmake --build "$repo/build-gpu" -j "$jobs" --target sdf_tests sdfdisplace_cli \

@@ -2,8 +2,11 @@ find_package(GTest REQUIRED)
 file(GLOB SDF_TEST_SOURCES CONFIGURE_DEPENDS cpp/*.cpp)
 add_executable(sdf_tests ${SDF_TEST_SOURCES})
 target_link_libraries(sdf_tests PRIVATE sdf_kernel GTest::gtest GTest::gtest_main)
+# The models folder (suzanne.glb, ...); another machine's copy may lie
+# elsewhere (scripts/gpu-check.sh passes one).
+set(SDF_TEST_MODELS_DIR "${CMAKE_SOURCE_DIR}/../shared/data/models" CACHE PATH "Folder of the test models (.glb)")
 target_compile_definitions(sdf_tests PRIVATE
-  SDF_MODELS_DIR="${CMAKE_SOURCE_DIR}/../shared/data/models"
+  SDF_MODELS_DIR="${SDF_TEST_MODELS_DIR}"
   SDF_TEST_TMP="${CMAKE_BINARY_DIR}/test_tmp")
 if(SDF_CUDA)
   target_compile_definitions(sdf_tests PRIVATE SDF_HAVE_CUDA=1)  # test_cuda_device.cpp
