@@ -217,8 +217,9 @@ Image CudaDevice::render_frame(const FrameInputs& in, const RenderCallbacks& cal
   img.stats.intersect_calls = t.intersect_calls;
   img.stats.time_limited = out_of_time;
   img.stats.cancelled = cancelled;
-  if (t.nonfinite_samples > 0)
-    img.stats.warnings.push_back(std::to_string(t.nonfinite_samples) + " non-finite samples discarded");
+  img.stats.nonfinite_samples = uint64_t(t.nonfinite_samples);
+  if (img.stats.nonfinite_samples > 0)
+    img.stats.warnings.push_back(std::to_string(img.stats.nonfinite_samples) + " non-finite samples discarded");
   return img;
 }
 
