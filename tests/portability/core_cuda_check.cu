@@ -9,6 +9,7 @@
 // Run by ctest as `core_compiles_as_cuda` where nvcc is installed.
 #include "core/bounds.h"
 #include "core/displacement.h"
+#include "core/film_accumulate.h"
 #include "core/distance.h"
 #include "core/integrator.h"
 #include "core/layout.h"

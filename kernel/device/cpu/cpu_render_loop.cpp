@@ -13,7 +13,8 @@
 #include <exception>
 #include <memory>
 
-#include "core/integrator.h"
+#include "core/film_accumulate.h"
+#include "host/frame_image.h"
 #include "host/polled_job.h"
 #include "host/render_region.h"
 
@@ -23,14 +24,15 @@ namespace {
 constexpr int kTile = 16;
 using Clock = std::chrono::steady_clock;
 
-// The traced rectangle's pixels, row by row (index (y - rect.y0) * width +
-// x - rect.x0 for full-image pixel (x, y)).
+// The traced rectangle's pixels (core/film_accumulate.h): colour sums and
+// counts here, the other layers straight in the Image.
 struct Accumulator {
   int width, height;
   PixelRect rect;
   std::vector<float> sum;         // RGBA per pixel, summed in sample order (deterministic)
-  std::vector<int> samples;       // samples finished per pixel
-  Image* image;                   // AOVs of sample 0 go straight here
+  std::vector<int32_t> samples;   // samples finished per pixel
+  Image* image;
+  FrameBuffers buffers;           // points at the three above
 };
 
 struct RenderJob {
@@ -53,85 +55,23 @@ struct RenderJob {
   tbb::enumerable_thread_specific<TraceCounters> counters;
 };
 
-void store3(float* dst, float3 v) {
-  dst[0] = v.x;
-  dst[1] = v.y;
-  dst[2] = v.z;
-}
-
-// Running mean of an averaged pass over a pixel's samples: they arrive in
-// order, so after sample s (weight w = 1 / (s + 1)) it is the mean of 0..s.
-float blend(float old, float v, float w) { return old + (v - old) * w; }
-void blend3(float* dst, float3 v, float w) {
-  dst[0] = blend(dst[0], v.x, w);
-  dst[1] = blend(dst[1], v.y, w);
-  dst[2] = blend(dst[2], v.z, w);
-}
-
-// One sample's passes into pixel i. Sample 0 stores every pass (depth,
-// normal, prim id, position and the indices only come from it, as Cycles
-// writes those once); later samples blend into the averaged ones (albedo,
-// shading normal, emission, mist).
-void write_passes(Image& img, size_t i, int sample, const PathSample& ps) {
-  if (sample == 0) {
-    img.depth[i] = ps.depth;
-    store3(&img.normal[i * 3], ps.normal);
-    img.prim_id[i] = ps.prim;
-    store3(&img.position[i * 3], ps.position);
-    img.object_index[i] = ps.object_index;
-    img.material_index[i] = ps.material_index;
-    store3(&img.albedo[i * 3], ps.albedo);
-    store3(&img.shading_normal[i * 3], ps.shading_normal);
-    store3(&img.emission[i * 3], ps.emission);
-    img.mist[i] = ps.mist;
-    return;
-  }
-  float w = 1.0f / float(sample + 1);
-  blend3(&img.albedo[i * 3], ps.albedo, w);
-  blend3(&img.shading_normal[i * 3], ps.shading_normal, w);
-  blend3(&img.emission[i * 3], ps.emission, w);
-  img.mist[i] = blend(img.mist[i], ps.mist, w);
-}
-
 void render_tile(RenderJob& job, Accumulator& acc, int tile, int sample) {
   int tiles_x = (acc.width + kTile - 1) / kTile;
   // Full-image pixel coordinates: the sampler hashes them.
   int x0 = acc.rect.x0 + (tile % tiles_x) * kTile, y0 = acc.rect.y0 + (tile / tiles_x) * kTile;
   int x1 = std::min(x0 + kTile, acc.rect.x1), y1 = std::min(y0 + kTile, acc.rect.y1);
   CpuTracer tracer{job.accel, &job.counters.local()};
-  Image& img = *acc.image;
   for (int y = y0; y < y1; ++y) {
     for (int x = x0; x < x1; ++x) {
       PathSample ps = integrate_sample(*job.kd, tracer, x, y, sample);
-      size_t i = size_t(y - acc.rect.y0) * size_t(acc.width) + size_t(x - acc.rect.x0);
-      // A non-finite sample must never reach a pixel: it is discarded (the
-      // pixel keeps its other samples) and counted.
-      if (!std::isfinite(ps.radiance.x) || !std::isfinite(ps.radiance.y) || !std::isfinite(ps.radiance.z) ||
-          !std::isfinite(ps.alpha)) {
-        job.nonfinite_samples.fetch_add(1, std::memory_order_relaxed);
-        ps.radiance = make_f3(0.0f);
-        ps.alpha = 0.0f;
-      }
-      acc.sum[i * 4 + 0] += ps.radiance.x;
-      acc.sum[i * 4 + 1] += ps.radiance.y;
-      acc.sum[i * 4 + 2] += ps.radiance.z;
-      acc.sum[i * 4 + 3] += ps.alpha;
-      acc.samples[i]++;
-      write_passes(img, i, sample, ps);
+      uint32_t i = uint32_t(y - acc.rect.y0) * uint32_t(acc.width) + uint32_t(x - acc.rect.x0);
+      if (!accumulate_sample(acc.buffers, i, sample, ps)) job.nonfinite_samples.fetch_add(1, std::memory_order_relaxed);
     }
   }
 }
 
 void resolve(const Accumulator& acc, bool transparent_background, Image& img) {
-  int min_samples = acc.samples.empty() ? 0 : acc.samples[0];
-  for (size_t i = 0; i < acc.samples.size(); ++i) {
-    int n = acc.samples[i];
-    min_samples = std::min(min_samples, n);
-    float inv = n > 0 ? 1.0f / float(n) : 0.0f;
-    for (int c = 0; c < 4; ++c) img.color[i * 4 + c] = acc.sum[i * 4 + c] * inv;
-    if (!transparent_background) img.color[i * 4 + 3] = 1.0f;
-  }
-  img.stats.samples_done = min_samples;
+  resolve_frame_color(acc.sum, acc.samples, transparent_background, img);
 }
 
 // Between passes no tile is in flight, so the accumulator is read without
@@ -168,26 +108,11 @@ void run_passes(RenderJob& job, Accumulator& acc, int tiles) {
 
 Image cpu_render_frame(const CpuAccel& accel, const FrameInputs& in, const RenderCallbacks& callbacks) {
   const PixelRect& r = in.rect;
-  Image img;
-  img.width = r.width();
-  img.height = r.height();
-  img.x_offset = r.x0;
-  img.y_offset = r.y0;
-  img.full_width = int(in.kd->width);
-  img.full_height = int(in.kd->height);
+  Image img = make_frame_image(in);
   size_t npix = size_t(img.width) * size_t(img.height);
-  img.color.assign(npix * 4, 0.0f);
-  img.depth.assign(npix, std::numeric_limits<float>::infinity());
-  img.normal.assign(npix * 3, 0.0f);
-  img.albedo.assign(npix * 3, 0.0f);
-  img.prim_id.assign(npix, -1);
-  img.position.assign(npix * 3, 0.0f);
-  img.shading_normal.assign(npix * 3, 0.0f);
-  img.emission.assign(npix * 3, 0.0f);
-  img.object_index.assign(npix, 0);
-  img.material_index.assign(npix, 0);
-  img.mist.assign(npix, 1.0f);
-  Accumulator acc{img.width, img.height, r, std::vector<float>(npix * 4, 0.0f), std::vector<int>(npix, 0), &img};
+  Accumulator acc{img.width, img.height, r, std::vector<float>(npix * 4, 0.0f), std::vector<int32_t>(npix, 0), &img,
+                  FrameBuffers{}};
+  acc.buffers = frame_buffers_of(img, r, acc.sum, acc.samples);
 
   PollState poll;
   poll.monitor.enter(RenderPhase::Rendering);

@@ -11,6 +11,7 @@
 #include <string>
 
 #include "device/cuda/cuda_device_impl.h"
+#include "host/frame_image.h"
 #include "host/polled_job.h"
 
 namespace sdf {
@@ -80,46 +81,6 @@ struct FrameStorage {
   }
 };
 
-// Colour from the sums by each pixel's own sample count (the CPU loop's
-// resolve): with whole passes the counts are equal, but a pixel is never
-// divided by samples it did not get.
-void resolve(const std::vector<float>& color_sum, const std::vector<int32_t>& counts, bool transparent_background,
-             Image& img) {
-  int min_samples = counts.empty() ? 0 : counts[0];
-  for (size_t i = 0; i < counts.size(); ++i) {
-    int n = counts[i];
-    min_samples = std::min(min_samples, n);
-    float inv = n > 0 ? 1.0f / float(n) : 0.0f;
-    for (int c = 0; c < 4; ++c) img.color[i * 4 + c] = color_sum[i * 4 + c] * inv;
-    if (!transparent_background) img.color[i * 4 + 3] = 1.0f;
-  }
-  img.stats.samples_done = min_samples;
-}
-
-Image empty_image(const FrameInputs& in) {
-  const PixelRect& r = in.rect;
-  Image img;
-  img.width = r.width();
-  img.height = r.height();
-  img.x_offset = r.x0;
-  img.y_offset = r.y0;
-  img.full_width = int(in.kd->width);
-  img.full_height = int(in.kd->height);
-  size_t npix = size_t(img.width) * size_t(img.height);
-  img.color.assign(npix * 4, 0.0f);
-  img.depth.assign(npix, std::numeric_limits<float>::infinity());
-  img.normal.assign(npix * 3, 0.0f);
-  img.albedo.assign(npix * 3, 0.0f);
-  img.prim_id.assign(npix, -1);
-  img.position.assign(npix * 3, 0.0f);
-  img.shading_normal.assign(npix * 3, 0.0f);
-  img.emission.assign(npix * 3, 0.0f);
-  img.object_index.assign(npix, 0);
-  img.material_index.assign(npix, 0);
-  img.mist.assign(npix, 1.0f);
-  return img;
-}
-
 }  // namespace
 
 void CudaDevice::upload_frame(const KernelData& host, FrameArrays& f) const {
@@ -161,7 +122,7 @@ void CudaDevice::upload_frame(const KernelData& host, FrameArrays& f) const {
 }
 
 Image CudaDevice::render_frame(const FrameInputs& in, const RenderCallbacks& callbacks) {
-  Image img = empty_image(in);
+  Image img = make_frame_image(in);
   FrameArrays frame;
   upload_frame(*in.kd, frame);
   FrameStorage storage(img);
@@ -195,7 +156,7 @@ Image CudaDevice::render_frame(const FrameInputs& in, const RenderCallbacks& cal
       if (std::chrono::duration<double>(now - last_preview).count() < callbacks.preview_interval) continue;
       auto preview = std::make_unique<Image>(img);
       storage.download(*preview, color_sum, counts);
-      resolve(color_sum, counts, in.transparent_background, *preview);
+      resolve_frame_color(color_sum, counts, in.transparent_background, *preview);
       preview->stats.seconds = std::chrono::duration<double>(now - start).count();
       poll.offer_preview(std::move(preview));
       last_preview = now;
@@ -206,7 +167,7 @@ Image CudaDevice::render_frame(const FrameInputs& in, const RenderCallbacks& cal
   if (!cancelled && callbacks.progress) callbacks.progress(1.0f, RenderPhase::Rendering);
 
   storage.download(img, color_sum, counts);
-  resolve(color_sum, counts, in.transparent_background, img);
+  resolve_frame_color(color_sum, counts, in.transparent_background, img);
   DeviceTotals t{};
   totals.download(&t, 1);
   double seconds = std::chrono::duration<double>(Clock::now() - start).count();

@@ -51,43 +51,6 @@ struct CudaTracer {
   __device__ float3 shading_normal(SurfaceHit hit, float3 p) const { return hit_shading_normal(*kd, hit, p); }
 };
 
-__device__ void store3(float* dst, float3 v) {
-  dst[0] = v.x;
-  dst[1] = v.y;
-  dst[2] = v.z;
-}
-
-// The CPU loop's running mean, written out the same way. The device code is
-// compiled with --fmad=false (CMakeLists.txt), so old + (v - old) * w is
-// rounded twice, as g++ (SSE, no FMA) does.
-__device__ float blend(float old, float v, float w) { return old + (v - old) * w; }
-__device__ void blend3(float* dst, float3 v, float w) {
-  dst[0] = blend(dst[0], v.x, w);
-  dst[1] = blend(dst[1], v.y, w);
-  dst[2] = blend(dst[2], v.z, w);
-}
-
-__device__ void write_passes(const FrameBuffers& fb, size_t i, int sample, const PathSample& ps) {
-  if (sample == 0) {
-    fb.depth[i] = ps.depth;
-    store3(&fb.normal[i * 3], ps.normal);
-    fb.prim_id[i] = ps.prim;
-    store3(&fb.position[i * 3], ps.position);
-    fb.object_index[i] = ps.object_index;
-    fb.material_index[i] = ps.material_index;
-    store3(&fb.albedo[i * 3], ps.albedo);
-    store3(&fb.shading_normal[i * 3], ps.shading_normal);
-    store3(&fb.emission[i * 3], ps.emission);
-    fb.mist[i] = ps.mist;
-    return;
-  }
-  float w = 1.0f / float(sample + 1);
-  blend3(&fb.albedo[i * 3], ps.albedo, w);
-  blend3(&fb.shading_normal[i * 3], ps.shading_normal, w);
-  blend3(&fb.emission[i * 3], ps.emission, w);
-  fb.mist[i] = blend(fb.mist[i], ps.mist, w);
-}
-
 // Sums the block's counts in shared memory, then one global atomic each:
 // millions of threads adding to one address would serialise.
 __device__ void add_block_totals(const ThreadCounts& c, unsigned long long nonfinite, DeviceTotals* totals) {
@@ -119,21 +82,10 @@ __global__ void __launch_bounds__(kBlockThreads) sample_pass_kernel(const Kernel
   if (lx < fb.width && ly < fb.height) {
     CudaTracer tracer{kd, &counts};
     PathSample ps = integrate_sample(*kd, tracer, fb.x0 + lx, fb.y0 + ly, sample);
-    size_t i = size_t(ly) * size_t(fb.width) + size_t(lx);
-    // A non-finite sample never reaches a pixel: it is discarded (the pixel
-    // keeps its other samples) and counted.
-    if (!isfinite(ps.radiance.x) || !isfinite(ps.radiance.y) || !isfinite(ps.radiance.z) || !isfinite(ps.alpha)) {
-      nonfinite = 1ull;
-      ps.radiance = make_f3(0.0f);
-      ps.alpha = 0.0f;
-    }
-    float* sum = &fb.sum[i * 4];
-    sum[0] += ps.radiance.x;
-    sum[1] += ps.radiance.y;
-    sum[2] += ps.radiance.z;
-    sum[3] += ps.alpha;
-    fb.samples[i] += 1;
-    write_passes(fb, i, sample, ps);
+    uint32_t i = uint32_t(ly) * uint32_t(fb.width) + uint32_t(lx);
+    // The CPU loop's rules (core/film_accumulate.h): a non-finite sample is
+    // discarded and counted.
+    if (!accumulate_sample(fb, i, sample, ps)) nonfinite = 1ull;
   }
   add_block_totals(counts, nonfinite, totals);
 }

@@ -7,33 +7,15 @@
 #include <cstddef>
 #include <cstdint>
 
-#include "core/integrator.h"
+#include "core/film_accumulate.h"
 #include "core/kernel_data.h"
 #include "core/surface_hit.h"
 
 namespace sdf {
 
-// One frame's per-pixel state in device memory, for the traced rectangle
-// (pixel i = (y - y0) * width + x - x0), laid out as Image's layers so that
-// each one comes back with a single copy.
-struct FrameBuffers {
-  int width = 0, height = 0;  // the rectangle's size
-  int x0 = 0, y0 = 0;         // its origin in full-image pixels (the sampler hashes those)
-  float* sum = nullptr;       // RGBA summed over the samples, in sample order
-  int32_t* samples = nullptr; // samples finished per pixel
-  // Sample 0 writes these (as the CPU loop: once, like Cycles) ...
-  float* depth = nullptr;
-  float* normal = nullptr;    // 3 per pixel
-  int32_t* prim_id = nullptr;
-  float* position = nullptr;  // 3
-  int32_t* object_index = nullptr;
-  int32_t* material_index = nullptr;
-  // ... and later samples blend into these (running mean).
-  float* albedo = nullptr;          // 3
-  float* shading_normal = nullptr;  // 3
-  float* emission = nullptr;        // 3
-  float* mist = nullptr;
-};
+// One frame's per-pixel state in device memory is a FrameBuffers
+// (core/film_accumulate.h) whose pointers are device pointers, laid out as
+// Image's layers so that each one comes back with a single copy.
 
 // What the kernels count, summed over their threads (atomics, one per block).
 struct DeviceTotals {

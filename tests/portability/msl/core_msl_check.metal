@@ -11,6 +11,7 @@
 // Run by ctest as part of `core_compiles_as_msl` (tests/portability/msl/check_msl.sh).
 #include "core/bounds.h"
 #include "core/displacement.h"
+#include "core/film_accumulate.h"
 #include "core/distance.h"
 #include "core/integrator.h"
 #include "core/layout.h"
@@ -101,4 +102,18 @@ kernel void core_msl_path(const device KernelData& kd [[buffer(0)]],
   tracer.ip = SDF_LOAD(IntersectParams, params);
   PathSample s = integrate_sample(kd, tracer, int(xy.x), int(xy.y), 0);
   out[xy.y * uint(kd.width) + xy.x] = make_f4(s.radiance.x, s.radiance.y, s.radiance.z, s.alpha);
+}
+
+// The frame accumulation every device shares, into device buffers.
+kernel void core_msl_accumulate(const device KernelData& kd [[buffer(0)]],
+                                constant IntersectParams& params [[buffer(1)]],
+                                const device FrameBuffers& frame [[buffer(2)]], device uint* nonfinite [[buffer(3)]],
+                                uint2 xy [[thread_position_in_grid]]) {
+  ArrayTracer tracer;
+  tracer.prims = kd.prims;
+  tracer.count = kd.prim_count;
+  tracer.ip = SDF_LOAD(IntersectParams, params);
+  FrameBuffers fb = SDF_LOAD(FrameBuffers, frame);
+  PathSample s = integrate_sample(kd, tracer, fb.x0 + int(xy.x), fb.y0 + int(xy.y), 1);
+  if (!accumulate_sample(fb, xy.y * uint(fb.width) + xy.x, 1, s)) nonfinite[0] = 1u;
 }
