@@ -42,6 +42,24 @@ struct KernelGeometry {
   size_t bvh_bytes() const { return bvh_nodes.size() * sizeof(BvhNode) + bvh_items.size() * sizeof(uint32_t); }
 };
 
+// Copies the geometry fields (prims, pieces, planes, octaves, BVH, intersect,
+// march_displaced) of `geometry` into `frame`, leaving its other fields: how a
+// device puts its own copies of the geometry into a frame's contract.
+inline void take_geometry_fields(KernelData& frame, const KernelData& geometry) {
+  frame.prims = geometry.prims;
+  frame.prim_count = geometry.prim_count;
+  frame.pieces = geometry.pieces;
+  frame.piece_count = geometry.piece_count;
+  frame.piece_planes = geometry.piece_planes;
+  frame.octaves = geometry.octaves;
+  frame.bvh_nodes = geometry.bvh_nodes;
+  frame.bvh_node_count = geometry.bvh_node_count;
+  frame.bvh_items = geometry.bvh_items;
+  frame.bvh_item_count = geometry.bvh_item_count;
+  frame.intersect = geometry.intersect;
+  frame.march_displaced = geometry.march_displaced;
+}
+
 // The marcher's tolerances for a scene of this size.
 MarchSettings default_march_settings(const Bounds& bounds, const DisplacementParams& d, int strategy);
 

@@ -12,10 +12,7 @@ namespace {
 
 ContractLayout contract_layout_cxx() {
   ContractLayout l{};
-  int k = 0;
-#define SDF_LAYOUT_ENTRY(expr) l.value[k] = (expr), l.name[k] = #expr, ++k;
-  SDF_CONTRACT_LAYOUT(SDF_LAYOUT_ENTRY)
-#undef SDF_LAYOUT_ENTRY
+  SDF_FILL_CONTRACT_LAYOUT(l);
   return l;
 }
 

@@ -87,16 +87,7 @@ void CudaDevice::upload_frame(const KernelData& host, FrameArrays& f) const {
   KernelData kd = host;
   // Geometry: the device's copies (the host's fields point at the same
   // KernelGeometry's arrays, bound by the session).
-  kd.prims = geometry_kd_.prims;
-  kd.prim_count = geometry_kd_.prim_count;
-  kd.pieces = geometry_kd_.pieces;
-  kd.piece_count = geometry_kd_.piece_count;
-  kd.piece_planes = geometry_kd_.piece_planes;
-  kd.octaves = geometry_kd_.octaves;
-  kd.bvh_nodes = geometry_kd_.bvh_nodes;
-  kd.bvh_node_count = geometry_kd_.bvh_node_count;
-  kd.bvh_items = geometry_kd_.bvh_items;
-  kd.bvh_item_count = geometry_kd_.bvh_item_count;
+  take_geometry_fields(kd, geometry_kd_);
   // The frame's arrays; a null host pointer stays null (the kernel reads
   // null as "none", as on the CPU).
   f.lights.upload(host.lights, host.light_count);

@@ -138,10 +138,7 @@ void launch_intersect(const KernelData* kd, const Ray* rays, size_t n, SurfaceHi
 
 ContractLayout contract_layout_nvcc() {
   ContractLayout l{};
-  int k = 0;
-#define SDF_LAYOUT_ENTRY(expr) l.value[k] = (expr), l.name[k] = #expr, ++k;
-  SDF_CONTRACT_LAYOUT(SDF_LAYOUT_ENTRY)
-#undef SDF_LAYOUT_ENTRY
+  SDF_FILL_CONTRACT_LAYOUT(l);
   return l;
 }
 

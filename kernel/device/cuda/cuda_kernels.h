@@ -57,6 +57,17 @@ struct ContractLayout {
   const char* name[kEntries];
 };
 
+// Fills ContractLayout l as the compiler of the file that expands it lays the
+// types out. A macro, not an inline function: one definition compiled by two
+// compilers with different layouts would be an ODR violation, and the linker
+// would keep one of them, hiding the very difference it is there to find.
+#define SDF_FILL_CONTRACT_LAYOUT(l)                                      \
+  do {                                                                  \
+    int k_ = 0;                                                         \
+    SDF_CONTRACT_LAYOUT(SDF_CONTRACT_LAYOUT_ENTRY)                      \
+  } while (0)
+#define SDF_CONTRACT_LAYOUT_ENTRY(expr) l.value[k_] = (expr), l.name[k_] = #expr, ++k_;
+
 // The layout as nvcc compiled it (cuda_kernels.cu).
 ContractLayout contract_layout_nvcc();
 

@@ -311,19 +311,11 @@ class MetalDevice final : public Device {
         "environment CDF", frame));
     kd.pass_indices = gpu_pointer<int32_t>(new_buffer(
         device_, host.pass_indices, 2 * size_t(host.prim_count) * sizeof(int32_t), "pass indices", frame));
-    // The geometry is this device's, whatever the host's fields point to.
-    kd.prims = geometry_kd_.prims;
-    kd.prim_count = geometry_kd_.prim_count;
-    kd.pieces = geometry_kd_.pieces;
-    kd.piece_count = geometry_kd_.piece_count;
-    kd.piece_planes = geometry_kd_.piece_planes;
-    kd.octaves = geometry_kd_.octaves;
+    // The geometry is this device's, whatever the host's fields point to;
+    // Metal's acceleration structure stands in for the portable BVH's nodes.
+    take_geometry_fields(kd, geometry_kd_);
     kd.bvh_nodes = nullptr;
     kd.bvh_node_count = 0;
-    kd.bvh_items = geometry_kd_.bvh_items;
-    kd.bvh_item_count = geometry_kd_.bvh_item_count;
-    kd.intersect = geometry_kd_.intersect;
-    kd.march_displaced = geometry_kd_.march_displaced;
     return new_buffer(device_, &kd, sizeof kd, "kernel data", frame);
   }
 
