@@ -226,6 +226,17 @@ Strategy parse_strategy(const py::object& name) {
   throw py::value_error("strategy: unknown strategy '" + s + "' (use 'fast', 'reference' or None)");
 }
 
+DefaultLight parse_default_light(const std::string& name) {
+  if (name == "auto") return DefaultLight::Auto;
+  if (name == "on") return DefaultLight::On;
+  if (name == "off") return DefaultLight::Off;
+  throw py::value_error("default_light: unknown value '" + name + "' (use 'auto', 'on' or 'off')");
+}
+
+const char* default_light_name(DefaultLight d) {
+  return d == DefaultLight::Auto ? "auto" : d == DefaultLight::On ? "on" : "off";
+}
+
 DeviceKind parse_device(const std::string& name) {
   DeviceKind kind;
   if (!parse_device_name(name, kind))

@@ -137,6 +137,8 @@ RenderMode parse_mode(const std::string& name);
 int parse_de(const std::string& name);
 Strategy parse_strategy(const py::object& name);  // None: fast
 DeviceKind parse_device(const std::string& name);
+DefaultLight parse_default_light(const std::string& name);
+const char* default_light_name(DefaultLight d);
 const char* mode_name(RenderMode mode);
 const char* strategy_name(Strategy strategy);
 std::string de_name(int de);

@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "app/camera_film_options.h"
+#include "app/lighting_options.h"
 #include "app/cli_options.h"
 #include "app/commands.h"
 #include "host/render_region.h"
@@ -35,6 +36,7 @@ struct RenderOptions {
   bool flat_shading = false;
   std::string region;  // "x0,x1,y0,y1", empty: the whole image
   CameraFilmOptions camera_film;
+  LightingOptions lighting;
 };
 
 // --region x0,x1,y0,y1: four comma-separated fractions (pbrt's crop window).
@@ -85,6 +87,7 @@ int run_render(const RenderOptions& o) {
   for (const std::string& w : scene.warnings) std::cerr << "warning: " << w << "\n";
   if (o.subdivide > 0)
     for (Mesh& m : scene.meshes) m = subdivide_flat(m, o.subdivide);
+  apply_lighting_options(o.lighting, scene, s);
   if (!o.camera_pos.empty() || !o.look_at.empty() || o.fov_set || camera_options_given(o.camera_film)) {
     Camera cam = scene.camera ? *scene.camera : auto_camera(scene.bounds(), float(s.width) / float(s.height));
     if (!o.camera_pos.empty()) cam.position = to_f3(o.camera_pos);
@@ -136,6 +139,7 @@ void register_render_command(CLI::App& app, std::function<int()>& action) {
                   "cuda, metal")
       ->capture_default_str();
   add_displacement_options(*cmd, o->displacement);
+  add_lighting_options(*cmd, o->lighting);
   cmd->add_option("--threads", o->settings.threads, "Worker threads (0: all cores)")->capture_default_str();
   cmd->add_option("--seed", o->settings.seed, "Sampler seed")->capture_default_str();
   cmd->add_option("--max-edge", o->settings.max_edge, "Split triangles with longer edges first (0: off)")

@@ -22,6 +22,11 @@ enum class DeviceKind { Embree, Portable, Cuda, Metal };
 // Fast: the clipped, ordered marcher. Reference: the seed technique (march the whole box).
 enum class Strategy { Fast, Reference };
 enum class PixelFilter { Box, Gaussian };
+// The default sun and sky (scene.h add_default_lighting): auto adds them to a
+// scene without lights and without an environment (emission does not count),
+// on adds them always (the sky only where the scene has no environment), off
+// never.
+enum class DefaultLight { Auto, On, Off };
 // Blender's mist falloffs: the ramp squared, as is, or its square root.
 enum class MistFalloff { Quadratic, Linear, InverseQuadratic };
 
@@ -54,6 +59,7 @@ struct RenderSettings {
   float max_edge = 0.0f;       // > 0: split longer triangle edges before packing
   double time_limit = 0.0;     // seconds of sample passes (the build is not counted), 0: none; stops with
                                // the samples finished so far
+  DefaultLight default_light = DefaultLight::Auto;
   bool transparent_background = false;  // alpha 0 where the camera sees the environment
   // Film > Transparent: camera rays that miss add no environment (colour 0 there,
   // premultiplied as Cycles' film); the environment still lights the scene.

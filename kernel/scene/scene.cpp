@@ -60,8 +60,8 @@ Camera auto_camera(const Bounds& bounds, float aspect) {
   return cam;
 }
 
-void add_default_lighting(Scene& scene) {
-  if (!scene.lights.empty() || scene.has_environment) return;  // the scene has its own light
+void add_default_lighting(Scene& scene, bool always) {
+  if (!always && (!scene.lights.empty() || scene.has_environment)) return;  // the scene has its own light
   Light sun;
   sun.type = LightType::Sun;
   // From upper front left: the direction the light travels is the opposite.
@@ -70,6 +70,7 @@ void add_default_lighting(Scene& scene) {
   sun.intensity = 2.0f;                     // irradiance
   sun.radius = 0.02f;                       // angular radius (rad): slightly soft shadows
   scene.lights.push_back(sun);
+  if (scene.has_environment) return;  // `always`: the scene's own environment stays
   // Soft blue-white sky so the shadow side is not black.
   scene.environment.color = make_f3(0.30f, 0.34f, 0.40f);
   scene.environment.strength = 1.0f;

@@ -123,7 +123,9 @@ struct Scene {
 
 // Camera that frames the scene's bounding box (used when a scene has none).
 Camera auto_camera(const Bounds& bounds, float aspect);
-// Sun and sky added when a scene has no lights and no environment.
-void add_default_lighting(Scene& scene);
+// Sun and sky added when a scene has no lights and no environment (emissive
+// surfaces do not count: a glowing visor does not light a helmet). always:
+// the sun in any case, and the sky unless the scene has an environment.
+void add_default_lighting(Scene& scene, bool always = false);
 
 }  // namespace sdf

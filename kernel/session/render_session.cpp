@@ -180,12 +180,14 @@ Image RenderSession::render(const RenderSettings& settings, const RenderCallback
   Camera cam = camera ? *camera
              : shading_.camera ? *shading_.camera
                                : auto_camera(packed_->bounds, float(settings.width) / float(settings.height));
-  // No lights, no environment, nothing emissive: the default sun and sky.
+  // No lights and no environment: the default sun and sky (emission alone
+  // does not light a scene), as settings.default_light says.
   const Scene* lighting = &shading_;
   Scene default_lighting;
-  if (shading_.lights.empty() && !shading_.has_environment && packed_->emissive_prims.empty()) {
+  bool unlit = shading_.lights.empty() && !shading_.has_environment;
+  if (settings.default_light == DefaultLight::On || (settings.default_light == DefaultLight::Auto && unlit)) {
     default_lighting = shading_;
-    add_default_lighting(default_lighting);
+    add_default_lighting(default_lighting, settings.default_light == DefaultLight::On);
     lighting = &default_lighting;
   }
   KernelDataStorage storage;

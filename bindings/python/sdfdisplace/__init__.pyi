@@ -273,6 +273,8 @@ class RenderSettings:
     strategy: str
     device: str
     """'embree', 'portable', 'cuda' or 'metal'."""
+    default_light: str
+    """'auto', 'on' or 'off': the default sun and sky."""
     smooth_shading: bool
     max_edge: float
     time_limit: float
@@ -313,6 +315,7 @@ class RenderSettings:
         mist_falloff: str = "quadratic",
         film_transparent: bool = False,
         device: str = "embree",
+        default_light: str = "auto",
     ) -> None: ...
 
 class Image:
