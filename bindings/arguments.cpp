@@ -227,14 +227,10 @@ Strategy parse_strategy(const py::object& name) {
 }
 
 DefaultLight parse_default_light(const std::string& name) {
-  if (name == "auto") return DefaultLight::Auto;
-  if (name == "on") return DefaultLight::On;
-  if (name == "off") return DefaultLight::Off;
-  throw py::value_error("default_light: unknown value '" + name + "' (use 'auto', 'on' or 'off')");
-}
-
-const char* default_light_name(DefaultLight d) {
-  return d == DefaultLight::Auto ? "auto" : d == DefaultLight::On ? "on" : "off";
+  DefaultLight light;
+  if (!parse_default_light_name(name, light))
+    throw py::value_error("default_light: unknown value '" + name + "' (use 'auto', 'on' or 'off')");
+  return light;
 }
 
 DeviceKind parse_device(const std::string& name) {

@@ -138,7 +138,6 @@ int parse_de(const std::string& name);
 Strategy parse_strategy(const py::object& name);  // None: fast
 DeviceKind parse_device(const std::string& name);
 DefaultLight parse_default_light(const std::string& name);
-const char* default_light_name(DefaultLight d);
 const char* mode_name(RenderMode mode);
 const char* strategy_name(Strategy strategy);
 std::string de_name(int de);

@@ -27,15 +27,13 @@ PyTracer make_tracer(PyScene& scene, const PyDisplacement& disp, const std::stri
   PyTracer t;
   DeviceKind kind = parse_device(device);
   t.mode = parse_mode(mode);
-  IntersectParams ip;
-  ip.de_kind = parse_de(de);
-  ip.strategy = parse_strategy(strategy.obj) == Strategy::Reference ? SDF_STRATEGY_REFERENCE : SDF_STRATEGY_FAST;
-  ip.disp = disp.params;
+  const int de_kind = parse_de(de);
+  const Strategy strat = parse_strategy(strategy.obj);
   BusyScope busy(scene);
   py::gil_scoped_release release;
   t.packed = std::make_unique<PackedScene>(pack_scene(scene.scene, PackOptions{}));
   if (t.packed->prims.empty()) throw std::invalid_argument("scene: has no triangles to trace");
-  ip.march = default_march_settings(t.packed->bounds, disp.params, ip.strategy);
+  IntersectParams ip = make_intersect_params(de_kind, strat, disp.params, t.packed->bounds);
   t.geometry = std::make_unique<KernelGeometry>(build_kernel_geometry(*t.packed, t.mode, ip));
   t.device = make_device(kind, *t.packed, *t.geometry);
   return t;
@@ -189,7 +187,7 @@ void init_intersect(py::module_& m) {
       .def_property_readonly("device", [](const PyTracer& t) { return std::string(t.device->name()); }, "The device the rays are traced on.")
       .def_property_readonly("bvh_bytes", [](const PyTracer& t) { return t.device->bvh_bytes(); }, "Memory of the device's BVH in bytes.")
       .def_property_readonly("primitive_bytes", [](const PyTracer& t) {
-             return t.packed->prims.size() * sizeof(PackedPrimitive) + t.geometry->piece_bytes() + t.device->geometry_bytes();
+             return primitive_bytes(*t.packed, *t.geometry, *t.device);
            }, "Memory of the packed primitives, shell pieces and the device's copies of them, in bytes.")
       .def_property_readonly("warnings", [](const PyTracer& t) { return t.packed->warnings; },
                              "Messages from packing (dropped degenerate triangles, bad material ids).");

@@ -1,11 +1,10 @@
 // Scene.set_environment: a colour, an equirectangular map from a file or
 // from pixels, and the world-to-map rotation (Blender's convention in the
 // docstring, scene.cpp).
-#include <algorithm>
 #include <cmath>
-#include <filesystem>
 
 #include "bindings.h"
+#include "scene/texture.h"
 
 namespace sdf::python {
 namespace {
@@ -54,10 +53,7 @@ void set_environment(PyScene& s, const OptVec3Arg& color_arg, const OptPathArg& 
   std::shared_ptr<const Texture> tex;
   if (!path.is_none()) {
     std::string p = py::str(py::module_::import("os").attr("fspath")(path)).cast<std::string>();
-    std::string ext = std::filesystem::path(p).extension().string();
-    std::transform(ext.begin(), ext.end(), ext.begin(), ::tolower);
-    bool linear = ext == ".exr" || ext == ".hdr";
-    tex = texture_argument(path, "path", !linear);
+    tex = texture_argument(path, "path", !image_file_is_linear(p));
   } else if (!pixels.is_none()) {
     py::array a = float_array(pixels, "pixels");
     if (a.ndim() != 3 || (a.shape(2) != 3 && a.shape(2) != 4) || a.shape(0) < 1 || a.shape(1) < 1)

@@ -1,6 +1,5 @@
 #include "app/lighting_options.h"
 
-#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <sstream>
@@ -25,10 +24,10 @@ bool parse_rgb(const std::string& text, float3& rgb) {
 }
 
 DefaultLight parse_default_light(const std::string& name) {
-  if (name == "auto") return DefaultLight::Auto;
-  if (name == "on") return DefaultLight::On;
-  if (name == "off") return DefaultLight::Off;
-  throw std::invalid_argument("--default-light: unknown value '" + name + "' (use auto, on or off)");
+  DefaultLight light;
+  if (!parse_default_light_name(name, light))
+    throw std::invalid_argument("--default-light: unknown value '" + name + "' (use auto, on or off)");
+  return light;
 }
 
 }  // namespace
@@ -60,12 +59,9 @@ void apply_lighting_options(const LightingOptions& o, Scene& scene, RenderSettin
       if (!std::filesystem::is_regular_file(o.environment))
         throw std::invalid_argument("--environment: '" + o.environment +
                                     "' is neither a readable image file nor a colour R,G,B");
-      std::string ext = std::filesystem::path(o.environment).extension().string();
-      std::transform(ext.begin(), ext.end(), ext.begin(), ::tolower);
-      bool linear = ext == ".exr" || ext == ".hdr";
       Texture map;
       try {
-        map = load_texture_file(o.environment, !linear);
+        map = load_texture_file(o.environment, !image_file_is_linear(o.environment));
       } catch (const std::exception& e) {
         throw std::invalid_argument(std::string("--environment: ") + e.what());
       }

@@ -17,6 +17,16 @@ MarchSettings default_march_settings(const Bounds& bounds, const DisplacementPar
   return ms;
 }
 
+IntersectParams make_intersect_params(int de_kind, Strategy strategy, const DisplacementParams& d,
+                                      const Bounds& bounds) {
+  IntersectParams ip;
+  ip.de_kind = de_kind;
+  ip.strategy = strategy == Strategy::Reference ? SDF_STRATEGY_REFERENCE : SDF_STRATEGY_FAST;
+  ip.disp = d;
+  ip.march = default_march_settings(bounds, d, ip.strategy);
+  return ip;
+}
+
 KernelGeometry build_kernel_geometry(const PackedScene& packed, RenderMode mode, const IntersectParams& params,
                                      BuildMonitor* monitor) {
   KernelGeometry g;

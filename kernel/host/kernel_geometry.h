@@ -8,6 +8,7 @@
 
 #include "core/bvh.h"
 #include "core/kernel_data.h"
+#include "host/device.h"
 #include "host/render.h"
 #include "scene/build_monitor.h"
 #include "scene/packing.h"
@@ -42,6 +43,12 @@ struct KernelGeometry {
   size_t bvh_bytes() const { return bvh_nodes.size() * sizeof(BvhNode) + bvh_items.size() * sizeof(uint32_t); }
 };
 
+// Memory of the primitives as RenderStats::primitive_bytes counts it: the
+// packed prims, the shell pieces, and the device's own copies of them.
+inline size_t primitive_bytes(const PackedScene& packed, const KernelGeometry& geometry, const Device& device) {
+  return packed.prims.size() * sizeof(PackedPrimitive) + geometry.piece_bytes() + device.geometry_bytes();
+}
+
 // Copies the geometry fields (prims, pieces, planes, octaves, BVH, intersect,
 // march_displaced) of `geometry` into `frame`, leaving its other fields: how a
 // device puts its own copies of the geometry into a frame's contract.
@@ -62,6 +69,11 @@ inline void take_geometry_fields(KernelData& frame, const KernelData& geometry) 
 
 // The marcher's tolerances for a scene of this size.
 MarchSettings default_march_settings(const Bounds& bounds, const DisplacementParams& d, int strategy);
+
+// How a scene of these bounds is intersected: the estimator, the strategy,
+// the displacement and default_march_settings.
+IntersectParams make_intersect_params(int de_kind, Strategy strategy, const DisplacementParams& d,
+                                      const Bounds& bounds);
 
 // Sorts the prims into marched and plain for `mode` and builds the shell
 // pieces where the fast path marches them. monitor (may be null): enters the

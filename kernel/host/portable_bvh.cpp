@@ -148,12 +148,12 @@ void build_portable_bvh(KernelGeometry& g, const PackedScene& packed, BuildMonit
     if (r->leaf) {
       // A single leaf: node 0 holds it as child 0 beside an empty child 1.
       BvhNode node{};
-      float3 lo = make_f3(SDF_FLT_MAX), hi = make_f3(-SDF_FLT_MAX);
+      Bounds all;
       for (size_t i = 0; i < items.size(); ++i) {
-        lo = min(lo, make_f3(boxes[i * 6], boxes[i * 6 + 1], boxes[i * 6 + 2]));
-        hi = max(hi, make_f3(boxes[i * 6 + 3], boxes[i * 6 + 4], boxes[i * 6 + 5]));
+        all.grow(make_f3(boxes[i * 6], boxes[i * 6 + 1], boxes[i * 6 + 2]));
+        all.grow(make_f3(boxes[i * 6 + 3], boxes[i * 6 + 4], boxes[i * 6 + 5]));
       }
-      const float b[6] = {lo.x, lo.y, lo.z, hi.x, hi.y, hi.z};
+      const float b[6] = {all.lo.x, all.lo.y, all.lo.z, all.hi.x, all.hi.y, all.hi.z};
       std::memcpy(node.child_bounds, b, sizeof b);
       g.bvh_nodes.push_back(node);
       f.leaf_child(g.bvh_nodes[0], 0, static_cast<const TreeLeaf*>(r));

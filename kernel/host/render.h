@@ -27,6 +27,9 @@ enum class PixelFilter { Box, Gaussian };
 // on adds them always (the sky only where the scene has no environment), off
 // never.
 enum class DefaultLight { Auto, On, Off };
+// "auto", "on", "off" (host/setting_names.cpp); false for any other name.
+const char* default_light_name(DefaultLight light);
+bool parse_default_light_name(const std::string& name, DefaultLight& light);
 // Blender's mist falloffs: the ramp squared, as is, or its square root.
 enum class MistFalloff { Quadratic, Linear, InverseQuadratic };
 

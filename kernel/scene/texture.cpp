@@ -5,6 +5,8 @@
 #include <OpenImageIO/imageio.h>
 
 #include <algorithm>
+#include <cctype>
+#include <filesystem>
 #include <cmath>
 #include <cstring>
 
@@ -71,6 +73,12 @@ float4 texture_sample_bilinear(const Texture& tex, float u, float v) {
   };
   return make_f4(lerp2(a.x, b.x, c.x, d.x), lerp2(a.y, b.y, c.y, d.y), lerp2(a.z, b.z, c.z, d.z),
                  lerp2(a.w, b.w, c.w, d.w));
+}
+
+bool image_file_is_linear(const std::string& path) {
+  std::string ext = std::filesystem::path(path).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  return ext == ".exr" || ext == ".hdr";
 }
 
 Texture load_texture_file(const std::string& path, bool srgb) {

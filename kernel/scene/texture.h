@@ -26,6 +26,11 @@ float4 texture_sample_bilinear(const Texture& tex, float u, float v);
 // naming the file.
 Texture load_texture_file(const std::string& path, bool srgb);
 
+// Whether an image file holds linear values by its format: EXR and HDR
+// (Radiance) do, every other format is read as sRGB-encoded. The rule for
+// environment maps, which come in either.
+bool image_file_is_linear(const std::string& path);
+
 // Builds a texture from 8-bit (bits = 8) or 16-bit (bits = 16, native-endian
 // uint16) interleaved pixels, top row first, as tinygltf delivers decoded
 // images. srgb as for load_texture_file. Throws SceneError on inconsistent

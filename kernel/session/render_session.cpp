@@ -96,12 +96,7 @@ RenderSession::RenderSession(const Scene& scene, const RenderSettings& settings,
     // frame, as Cycles does), but only through a camera: there is nothing to frame.
     if (packed->prims.empty() && !scene.camera)
       throw std::invalid_argument("scene has no triangles to render (and no camera to render its environment)");
-    int strategy = settings.strategy == Strategy::Reference ? SDF_STRATEGY_REFERENCE : SDF_STRATEGY_FAST;
-    IntersectParams ip;
-    ip.de_kind = settings.de;
-    ip.strategy = strategy;
-    ip.disp = displacement;
-    ip.march = default_march_settings(packed->bounds, displacement, strategy);
+    IntersectParams ip = make_intersect_params(settings.de, settings.strategy, displacement, packed->bounds);
     auto geometry = std::make_unique<KernelGeometry>(build_kernel_geometry(*packed, settings.mode, ip, &poll.monitor));
     device_ = make_device(settings.device, *packed, *geometry, &poll.monitor);
     geometry_ = std::move(geometry);
@@ -211,8 +206,7 @@ Image RenderSession::render(const RenderSettings& settings, const RenderCallback
   in.time_limit = settings.time_limit;
   in.transparent_background = settings.transparent_background;
   Image img = device_->render_frame(in, callbacks);
-  img.stats.primitive_bytes =
-      packed_->prims.size() * sizeof(PackedPrimitive) + geometry_->piece_bytes() + device_->geometry_bytes();
+  img.stats.primitive_bytes = primitive_bytes(*packed_, *geometry_, *device_);
   img.stats.bvh_bytes = device_->bvh_bytes();
   img.stats.build_seconds = build_seconds_;
   std::vector<std::string> warnings = warnings_;

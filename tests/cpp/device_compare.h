@@ -91,12 +91,7 @@ inline Hits trace(const sdf::PackedScene& packed, sdf::KernelGeometry& geometry,
 }
 
 inline IntersectParams fast_params(const sdf::PackedScene& packed, const DisplacementParams& d) {
-  IntersectParams ip;
-  ip.de_kind = SDF_DE_TRIANGLE;
-  ip.strategy = SDF_STRATEGY_FAST;
-  ip.disp = d;
-  ip.march = sdf::default_march_settings(packed.bounds, d, ip.strategy);
-  return ip;
+  return sdf::make_intersect_params(SDF_DE_TRIANGLE, sdf::Strategy::Fast, d, packed.bounds);
 }
 
 // 1e5 rays on `kind` and on Embree. t within 1e-5 of the scene's size (the

@@ -64,15 +64,22 @@ PackedPrimitive grey_prim() {
   return p;
 }
 
+// A unit point light one unit above the floor, as the kernel holds it.
+KernelLight point_light_above_floor() {
+  sdf::Light light;
+  light.type = sdf::LightType::Point;
+  light.position = make_f3(0.0f, 1.0f, 0.0f);
+  KernelLight kl;
+  bool converted = sdf::convert_light(light, kl);
+  EXPECT_TRUE(converted);
+  return kl;
+}
+
 // A point light whose emission is NaN: next-event estimation at the floor
 // multiplies it into the sample, which must come out NaN, not 0.
 TEST(NonFiniteSamples, NanLightReachesTheSample) {
   std::vector<PackedPrimitive> prims = {grey_prim()};
-  sdf::Light light;
-  light.type = sdf::LightType::Point;
-  light.position = make_f3(0.0f, 1.0f, 0.0f);
-  std::vector<KernelLight> lights(1);
-  ASSERT_TRUE(sdf::convert_light(light, lights[0]));
+  std::vector<KernelLight> lights = {point_light_above_floor()};
   for (float& e : lights[0].emission) e = kNan;
   KernelData kd = floor_kd(prims, lights, 1);
   FloorTracer tracer;
@@ -89,11 +96,7 @@ TEST(NonFiniteSamples, NanLightReachesTheSample) {
 // The same with the light finite: the control, every sample finite.
 TEST(NonFiniteSamples, FiniteLightGivesFiniteSamples) {
   std::vector<PackedPrimitive> prims = {grey_prim()};
-  sdf::Light light;
-  light.type = sdf::LightType::Point;
-  light.position = make_f3(0.0f, 1.0f, 0.0f);
-  std::vector<KernelLight> lights(1);
-  ASSERT_TRUE(sdf::convert_light(light, lights[0]));
+  std::vector<KernelLight> lights = {point_light_above_floor()};
   KernelData kd = floor_kd(prims, lights, 1);
   FloorTracer tracer;
   for (int y = 5; y < 8; ++y)

@@ -27,7 +27,6 @@ using Clock = std::chrono::steady_clock;
 // The traced rectangle's pixels (core/film_accumulate.h): colour sums and
 // counts here, the other layers straight in the Image.
 struct Accumulator {
-  int width, height;
   PixelRect rect;
   std::vector<float> sum;         // RGBA per pixel, summed in sample order (deterministic)
   std::vector<int32_t> samples;   // samples finished per pixel
@@ -56,7 +55,7 @@ struct RenderJob {
 };
 
 void render_tile(RenderJob& job, Accumulator& acc, int tile, int sample) {
-  int tiles_x = (acc.width + kTile - 1) / kTile;
+  int tiles_x = (acc.rect.width() + kTile - 1) / kTile;
   // Full-image pixel coordinates: the sampler hashes them.
   int x0 = acc.rect.x0 + (tile % tiles_x) * kTile, y0 = acc.rect.y0 + (tile / tiles_x) * kTile;
   int x1 = std::min(x0 + kTile, acc.rect.x1), y1 = std::min(y0 + kTile, acc.rect.y1);
@@ -64,14 +63,10 @@ void render_tile(RenderJob& job, Accumulator& acc, int tile, int sample) {
   for (int y = y0; y < y1; ++y) {
     for (int x = x0; x < x1; ++x) {
       PathSample ps = integrate_sample(*job.kd, tracer, x, y, sample);
-      uint32_t i = uint32_t(y - acc.rect.y0) * uint32_t(acc.width) + uint32_t(x - acc.rect.x0);
+      uint32_t i = uint32_t(y - acc.rect.y0) * uint32_t(acc.rect.width()) + uint32_t(x - acc.rect.x0);
       if (!accumulate_sample(acc.buffers, i, sample, ps)) job.nonfinite_samples.fetch_add(1, std::memory_order_relaxed);
     }
   }
-}
-
-void resolve(const Accumulator& acc, bool transparent_background, Image& img) {
-  resolve_frame_color(acc.sum, acc.samples, transparent_background, img);
 }
 
 // Between passes no tile is in flight, so the accumulator is read without
@@ -80,7 +75,7 @@ void offer_preview(RenderJob& job, const Accumulator& acc) {
   auto now = Clock::now();
   if (std::chrono::duration<double>(now - job.last_preview).count() < job.preview_interval) return;
   auto preview = std::make_unique<Image>(*acc.image);
-  resolve(acc, job.transparent_background, *preview);
+  resolve_frame_color(acc.sum, acc.samples, job.transparent_background, *preview);
   preview->stats.seconds = std::chrono::duration<double>(now - job.start).count();
   job.poll->offer_preview(std::move(preview));
   job.last_preview = now;
@@ -110,8 +105,7 @@ Image cpu_render_frame(const CpuAccel& accel, const FrameInputs& in, const Rende
   const PixelRect& r = in.rect;
   Image img = make_frame_image(in);
   size_t npix = size_t(img.width) * size_t(img.height);
-  Accumulator acc{img.width, img.height, r, std::vector<float>(npix * 4, 0.0f), std::vector<int32_t>(npix, 0), &img,
-                  FrameBuffers{}};
+  Accumulator acc{r, std::vector<float>(npix * 4, 0.0f), std::vector<int32_t>(npix, 0), &img, FrameBuffers{}};
   acc.buffers = frame_buffers_of(img, r, acc.sum, acc.samples);
 
   PollState poll;
@@ -136,7 +130,7 @@ Image cpu_render_frame(const CpuAccel& accel, const FrameInputs& in, const Rende
   if (cancelled && !callbacks.keep_partial) throw Cancelled();
   if (!cancelled && callbacks.progress) callbacks.progress(1.0f, RenderPhase::Rendering);
 
-  resolve(acc, in.transparent_background, img);
+  resolve_frame_color(acc.sum, acc.samples, in.transparent_background, img);
   double seconds = std::chrono::duration<double>(Clock::now() - start).count();
   TraceCounters total;
   for (const TraceCounters& c : job.counters) total.add(c);

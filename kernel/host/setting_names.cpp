@@ -1,6 +1,26 @@
+// The names the command line, Python and the add-on use for settings.
 #include "host/device.h"
 
 namespace sdf {
+
+const char* default_light_name(DefaultLight light) {
+  switch (light) {
+    case DefaultLight::Auto: return "auto";
+    case DefaultLight::On: return "on";
+    case DefaultLight::Off: return "off";
+  }
+  return "unknown";
+}
+
+bool parse_default_light_name(const std::string& name, DefaultLight& light) {
+  for (DefaultLight d : {DefaultLight::Auto, DefaultLight::On, DefaultLight::Off}) {
+    if (name == default_light_name(d)) {
+      light = d;
+      return true;
+    }
+  }
+  return false;
+}
 
 const char* device_name(DeviceKind kind) {
   switch (kind) {
