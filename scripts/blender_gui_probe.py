@@ -227,9 +227,14 @@ def run(args, out):
         yield from wait(lambda: any(e["width"] == region.width for e in entries_after(t_view)), mode + " view")
         yield 0.5  # Blender may still settle the view (a second restart): take the newest job's pass
         last_gen = viewport.draw_log[-1]["generation"]
-        yield from wait(lambda: any(e["width"] == region.width and e["generation"] == last_gen
-                                    for e in viewport.draw_log), mode + " view, settled")
-        full = next(e for e in viewport.draw_log if e["width"] == region.width and e["generation"] == last_gen)
+
+        # A full-size pass of the newest job whose pixels the log kept (the first two passes
+        # and the last: a drawn pass 2 or later keeps none when pass 1 was never drawn).
+        def settled(e):
+            return e["width"] == region.width and e["generation"] == last_gen and e["pixels"] is not None
+
+        yield from wait(lambda: any(settled(e) for e in viewport.draw_log), mode + " view, settled")
+        full = next(e for e in viewport.draw_log if settled(e))
         out.setdefault("view_generations", {})[mode] = [e["generation"] for e in entries_after(t_view)]
         c = location_3d_to_region_2d(region, rv3d, suzanne.matrix_world.translation)
         px = full["pixels"]
