@@ -8,6 +8,7 @@
 
 #include <atomic>
 #include <cmath>
+#include <stdexcept>
 
 #include "scene/mesh_ops.h"
 #include "scene/texture.h"
@@ -31,6 +32,7 @@ struct MeshJob {
   Mesh refined;  // used when max_edge > 0
   std::vector<uint32_t> triangles;
   size_t first_prim = 0;
+  size_t first_vertex = 0;  // scene-wide vertex id of the mesh's vertex 0
   uint32_t object = 0;
 };
 
@@ -79,7 +81,7 @@ PackedScene pack_scene(const Scene& scene, const PackOptions& options) {
 
   // Serial set-up: refinement, validation and prim offsets per mesh.
   std::vector<MeshJob> jobs(scene.meshes.size());
-  size_t total = 0;
+  size_t total = 0, vertices = 0;
   for (size_t i = 0; i < scene.meshes.size(); ++i) {
     throw_if_cancelled(options.monitor);
     MeshJob& job = jobs[i];
@@ -96,12 +98,23 @@ PackedScene pack_scene(const Scene& scene, const PackOptions& options) {
     }
     out.dropped_degenerate += n - job.triangles.size();
     job.first_prim = total;
+    job.first_vertex = vertices;
+    vertices += job.mesh->positions.size();
     job.object = uint32_t(i) & 0xffffffu;  // 24 bits above the flag byte
     total += job.triangles.size();
   }
   if (scene.meshes.size() > 0x1000000u)
     out.warnings.push_back("more than 2^24 meshes: object indices wrap around");
   out.prims.resize(total);
+  out.material_ids.assign(total, -1);
+  out.mesh_has_uvs.resize(jobs.size());
+  bool any_uvs = false;
+  for (size_t i = 0; i < jobs.size(); ++i) {
+    out.mesh_has_uvs[i] = jobs[i].mesh->uvs.size() == jobs[i].mesh->positions.size() ? 1 : 0;
+    any_uvs = any_uvs || (out.mesh_has_uvs[i] && !jobs[i].triangles.empty());
+  }
+  if (any_uvs) out.uvs.assign(total * 6, 0.0f);
+  if (options.vertex_ids) out.vertex_ids.resize(total * 3);
   bool any_pass_index = false;
   for (const Mesh& m : scene.meshes) any_pass_index = any_pass_index || m.pass_index != 0;
   for (const Material& m : scene.materials) any_pass_index = any_pass_index || m.pass_index != 0;
@@ -142,18 +155,28 @@ PackedScene pack_scene(const Scene& scene, const PackOptions& options) {
             }
 
             // Material: an empty material list means one default material.
+            const size_t pi = job.first_prim + k;
             const ResolvedMaterial* mat = &fallback;
             const long id = has_ids ? (t < mesh.material_ids.size() ? long(mesh.material_ids[t]) : -1L) : 0L;
-            if (id >= 0 && size_t(id) < materials.size())
+            if (id >= 0 && size_t(id) < materials.size()) {
               mat = &materials[size_t(id)];
-            else if (!(materials.empty() && id == 0))
+              out.material_ids[pi] = int32_t(id);
+            } else if (!(materials.empty() && id == 0)) {
               bad_material = true;
+            }
+            if (!out.vertex_ids.empty()) {
+              out.vertex_ids[3 * pi] = uint32_t(job.first_vertex + i0);
+              out.vertex_ids[3 * pi + 1] = uint32_t(job.first_vertex + i1);
+              out.vertex_ids[3 * pi + 2] = uint32_t(job.first_vertex + i2);
+            }
 
             float3 base = mat->m.base_color, emission = mat->m.emission;
             float roughness = mat->m.roughness, metallic = mat->m.metallic;
             if (has_uvs) {
               // Textures without UVs are ignored: there is nothing to look up.
               const float2 a = mesh.uvs[i0], b = mesh.uvs[i1], c = mesh.uvs[i2];
+              float* uv = &out.uvs[6 * pi];
+              uv[0] = a.x, uv[1] = a.y, uv[2] = b.x, uv[3] = b.y, uv[4] = c.x, uv[5] = c.y;
               const float u = (a.x + b.x + c.x) * (1.0f / 3.0f), v = (a.y + b.y + c.y) * (1.0f / 3.0f);
               if (mat->base_color) base = base * rgb(texture_sample_bilinear(*mat->base_color, u, v));
               if (mat->metallic_roughness) {
@@ -168,8 +191,8 @@ PackedScene pack_scene(const Scene& scene, const PackOptions& options) {
             prim.emission = encode_rgb9e5(emission);
             prim.flags = base_flags;
             if (!out.pass_indices.empty()) {
-              out.pass_indices[2 * (job.first_prim + k)] = mesh.pass_index;
-              out.pass_indices[2 * (job.first_prim + k) + 1] = mat->m.pass_index;
+              out.pass_indices[2 * pi] = mesh.pass_index;
+              out.pass_indices[2 * pi + 1] = mat->m.pass_index;
             }
           }
         });
@@ -183,6 +206,8 @@ PackedScene pack_scene(const Scene& scene, const PackOptions& options) {
     out.bounds.grow(prim_v1(p));
     out.bounds.grow(prim_v2(p));
   }
+  if (vertices > 0xffffffffu && !out.vertex_ids.empty())
+    throw std::length_error("more than 2^32 vertices: surface-space displacement cannot index them");
   if (bad_material)
     out.warnings.push_back("some triangles have material ids out of range: they use the default material");
   if (bad_texture)

@@ -12,11 +12,15 @@
 
 namespace sdf {
 
+// How texture coordinates outside [0, 1] read (glTF sampler wrapS / wrapT).
+enum class TextureWrap { Repeat, ClampToEdge, MirroredRepeat };
+
 // A texture as linear floats, top row first (glTF / OIIO convention).
 struct Texture {
   std::string name;
   int width = 0, height = 0, channels = 0;
   std::vector<float> pixels;  // width * height * channels, linear
+  TextureWrap wrap_s = TextureWrap::Repeat, wrap_t = TextureWrap::Repeat;
 };
 
 struct Material {
@@ -29,6 +33,13 @@ struct Material {
   int metallic_roughness_texture = -1;  // glTF convention: G = roughness, B = metallic
   int emissive_texture = -1;
   int pass_index = 0;  // the material index pass's value for this material (Blender's pass_index), >= 0
+  // Surface-space displacement (RenderSettings::displace_space Surface): the
+  // base surface moved along its normal by (height - midlevel) * scale,
+  // height being channel 0 of this texture at the UV (Cycles' Displacement
+  // node: Height, Midlevel, Scale, object units). -1: none.
+  int height_texture = -1;
+  float height_midlevel = 0.5f;
+  float height_scale = 1.0f;
 };
 
 // A triangle mesh already transformed to world space.
