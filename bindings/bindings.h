@@ -88,8 +88,9 @@ void check_readable_file(const std::string& path, const char* name);
 // A Material as the user describes it: the texture is loaded (and validated)
 // when the Material is made, and copied into a scene when first used there.
 struct PyMaterial {
-  Material material;  // base_color_texture left at -1 until added to a scene
+  Material material;  // base_color_texture and height_texture left at -1 until added to a scene
   std::shared_ptr<const Texture> base_color_texture;
+  std::shared_ptr<const Texture> height_texture;  // surface-space displacement's height map
   std::string texture_path;  // where the texture came from, if a file
 };
 
@@ -103,7 +104,8 @@ struct PyScene {
   std::shared_ptr<std::atomic<int>> busy = std::make_shared<std::atomic<int>>(0);
   // Raises RuntimeError while a render or intersect reads the scene.
   void check_not_busy(const char* what) const;
-  int material_index(const PyMaterial& m);  // appends it (and its texture)
+  int material_index(const PyMaterial& m);  // appends it (and its textures)
+  int texture_slot(const std::shared_ptr<const Texture>& t);  // index in scene.textures, copied once
 };
 
 // Marks a scene as read by another thread (render, Tracer construction) so
@@ -122,7 +124,12 @@ class BusyScope {
 // Only ever made by make_displacement and checked by displacement_check.
 struct PyDisplacement {
   DisplacementParams params;
+  SurfaceDisplacement surface;  // space "surface": the height source (RenderSettings::surface)
 };
+
+// settings with the displacement's space and height map (what Python keeps
+// on Displacement is a build setting of the C++ session).
+RenderSettings with_surface(const RenderSettings& settings, const PyDisplacement& disp);
 
 // Textures, lights (scene_objects.cpp). texture_argument: None, a path or an
 // image array (uint8/uint16 sRGB-encoded if srgb, floats linear).

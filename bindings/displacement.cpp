@@ -14,7 +14,8 @@ constexpr float kScale = 0.01f, kFreq = 40.0f, kLacunarity = 2.0f, kGain = 0.5f;
 constexpr int kOctaves = 4;
 
 PyDisplacement make(const std::string& op, float scale, float freq, const OffsetArg& offset_arg, int octaves,
-                    float lacunarity, float gain, int64_t seed) {
+                    float lacunarity, float gain, int64_t seed, const std::string& space,
+                    const TextureArg& height_map, float midlevel) {
   const py::object& offset = offset_arg.obj;
   int op_id = displacement_op_from_name(op);
   if (op_id < 0)
@@ -33,6 +34,14 @@ PyDisplacement make(const std::string& op, float scale, float freq, const Offset
   d.params = make_displacement(op_id, scale, freq, octaves, lacunarity, gain, r, uint32_t(seed));
   std::string problem = displacement_check(d.params);
   if (!problem.empty()) throw py::value_error(problem);
+  if (!parse_displace_space_name(space, d.surface.space))
+    throw py::value_error("space: unknown space '" + space + "' (use 'world' or 'surface')");
+  if (!std::isfinite(midlevel)) throw py::value_error("midlevel: must be finite, got " + std::to_string(midlevel));
+  d.surface.midlevel = midlevel;
+  d.surface.scale = scale;
+  d.surface.height_map = texture_argument(height_map.obj, "height_map", false);
+  if (d.surface.height_map && d.surface.space != DisplaceSpace::Surface)
+    throw py::value_error("height_map: a height map displaces in space='surface', not space='" + space + "'");
   return d;
 }
 
@@ -60,7 +69,10 @@ py::object evaluate(const PyDisplacement& d, const ArrayArg& points, bool gradie
 
 }  // namespace
 
-PyDisplacement default_displacement() { return make("sinxyz", kScale, kFreq, OffsetArg{py::none()}, kOctaves, kLacunarity, kGain, 0); }
+PyDisplacement default_displacement() {
+  return make("sinxyz", kScale, kFreq, OffsetArg{py::none()}, kOctaves, kLacunarity, kGain, 0, "world",
+              TextureArg{py::none()}, 0.5f);
+}
 
 void init_displacement(py::module_& m) {
   py::class_<PyDisplacement> cls(
@@ -81,9 +93,10 @@ void init_displacement(py::module_& m) {
   cls.attr("ops") = py::tuple(names);
   cls.def(py::init(&make), py::arg("op") = "sinxyz", py::arg("scale") = kScale, py::arg("freq") = kFreq,
            py::arg("offset") = py::none(), py::arg("octaves") = kOctaves, py::arg("lacunarity") = kLacunarity,
-           py::arg("gain") = kGain, py::arg("seed") = 0,
+           py::arg("gain") = kGain, py::arg("seed") = 0, py::arg("space") = "world",
+           py::arg("height_map") = py::none(), py::arg("midlevel") = 0.5f,
            "Displacement(op='sinxyz', scale=0.01, freq=40.0, offset=None, octaves=4, lacunarity=2.0,\n"
-           "             gain=0.5, seed=0)\n\n"
+           "             gain=0.5, seed=0, space='world', height_map=None, midlevel=0.5)\n\n"
            "op: one of Displacement.ops: 'none', 'sinxyz', 'fbm', 'cells', 'ridged'.\n"
            "scale: amplitude in world units, >= 0 (|h| <= scale).\n"
            "freq: frequency per world unit (radians for sinxyz, noise cells for the others), in (0, 1e6].\n"
@@ -93,6 +106,15 @@ void init_displacement(py::module_& m) {
            "lacunarity: fbm / ridged frequency ratio between octaves, in [1, 4].\n"
            "gain: fbm / ridged amplitude ratio between octaves, in (0, 1).\n"
            "seed: noise seed, in [0, 2**32 - 1].\n"
+           "space: 'world' (the operator at the world-space point, as above) or 'surface': displacement\n"
+           "    mapping, as Cycles' Displacement node: the base surface moved along its interpolated vertex\n"
+           "    normal by d, read at the base point under each surface point. d = (height - midlevel) *\n"
+           "    scale from height_map if given (for every displaced mesh), else from each material's\n"
+           "    height_map (Material(height_map=...)), else d = h(base point) of the operator (positive\n"
+           "    outwards). Meshes need UVs for maps.\n"
+           "height_map: None, an image path (any format OpenImageIO reads; channel 0, values as stored)\n"
+           "    or a float array (H, W) or (H, W, C), row 0 at the top (v = 0; Blender images: flip).\n"
+           "midlevel: the height of no displacement (Cycles' Midlevel).\n"
            "Out-of-range values raise ValueError naming the parameter and the allowed range.")
       .def_property_readonly("op", [](const PyDisplacement& d) { return displacement_op_name(d.params.op); }, "The operator name (one of Displacement.ops).")
       .def_property_readonly("scale", [](const PyDisplacement& d) { return nice(d.params.scale); }, "Amplitude in world units: |h| <= scale.")
@@ -103,6 +125,12 @@ void init_displacement(py::module_& m) {
       .def_property_readonly("lacunarity", [](const PyDisplacement& d) { return nice(d.params.lacunarity); }, "Frequency ratio between octaves (fbm, ridged).")
       .def_property_readonly("gain", [](const PyDisplacement& d) { return nice(d.params.gain); }, "Amplitude ratio between octaves (fbm, ridged).")
       .def_property_readonly("seed", [](const PyDisplacement& d) { return d.params.seed; }, "Noise seed.")
+      .def_property_readonly("space", [](const PyDisplacement& d) { return displace_space_name(d.surface.space); },
+                             "'world' or 'surface' (see the class docs).")
+      .def_property_readonly("midlevel", [](const PyDisplacement& d) { return nice(d.surface.midlevel); },
+                             "The height map value of no displacement (space 'surface').")
+      .def_property_readonly("has_height_map", [](const PyDisplacement& d) { return bool(d.surface.height_map); },
+                             "Whether a height map was given.")
       .def_property_readonly("bound", [](const PyDisplacement& d) { return nice(d.params.bound); },
                              "H = sup |h|, the amplitude bound (world units).")
       .def_property_readonly("lipschitz", [](const PyDisplacement& d) { return nice(d.params.lipschitz); },

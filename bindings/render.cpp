@@ -167,13 +167,20 @@ py::object render_py(PyScene& scene, const SettingsArg& settings_arg, const Disp
   Image img;
   {
     py::gil_scoped_release release;
-    RenderSession session(scene.scene, settings, disp.params, callbacks);
-    img = session.render(settings, callbacks);
+    const RenderSettings build = with_surface(settings, disp);
+    RenderSession session(scene.scene, build, disp.params, callbacks);
+    img = session.render(build, callbacks);
   }
   return image_to_python(std::move(img));
 }
 
 }  // namespace
+
+RenderSettings with_surface(const RenderSettings& settings, const PyDisplacement& disp) {
+  RenderSettings s = settings;
+  s.surface = disp.surface;
+  return s;
+}
 
 py::object image_to_python(Image&& image) { return py::cast(wrap(std::move(image))); }
 

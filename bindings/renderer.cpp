@@ -63,7 +63,7 @@ std::unique_ptr<PyRenderer> make_renderer(PyScene& scene, const DisplacementArg&
   auto r = std::make_unique<PyRenderer>();
   BusyScope busy(scene);
   py::gil_scoped_release release;
-  r->session = std::make_unique<RenderSession>(scene.scene, settings, disp.params, callbacks);
+  r->session = std::make_unique<RenderSession>(scene.scene, with_surface(settings, disp), disp.params, callbacks);
   return r;
 }
 
@@ -71,8 +71,10 @@ py::object renderer_render(PyRenderer& r, const SettingsArg& settings_arg, const
                            const PreviewArg& preview, double preview_interval, bool keep_partial,
                            const CameraArg& camera_arg) {
   std::optional<RenderSettings> fallback;
-  const RenderSettings& settings =
+  // The surface space is the Renderer's Displacement's, not a RenderSettings field in Python.
+  RenderSettings settings =
       settings_arg.obj.is_none() ? r.session->build_settings() : settings_from(settings_arg.obj, fallback);
+  settings.surface = r.session->build_settings().surface;
   const Camera* camera = nullptr;
   if (!camera_arg.obj.is_none()) {
     if (!py::isinstance<Camera>(camera_arg.obj))

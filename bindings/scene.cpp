@@ -175,20 +175,19 @@ void PyScene::check_not_busy(const char* what) const {
     throw std::runtime_error(std::string(what) + ": the scene is being rendered or traced in another thread");
 }
 
+int PyScene::texture_slot(const std::shared_ptr<const Texture>& t) {
+  auto found = std::find_if(texture_index.begin(), texture_index.end(),
+                            [&](const auto& e) { return !e.first.owner_before(t) && !t.owner_before(e.first); });
+  if (found != texture_index.end()) return found->second;
+  scene.textures.push_back(*t);
+  texture_index.emplace_back(t, int(scene.textures.size()) - 1);
+  return int(scene.textures.size()) - 1;
+}
+
 int PyScene::material_index(const PyMaterial& pm) {
   Material m = pm.material;
-  if (pm.base_color_texture) {
-    auto found = std::find_if(texture_index.begin(), texture_index.end(), [&](const auto& e) {
-      return !e.first.owner_before(pm.base_color_texture) && !pm.base_color_texture.owner_before(e.first);
-    });
-    if (found != texture_index.end()) {
-      m.base_color_texture = found->second;
-    } else {
-      scene.textures.push_back(*pm.base_color_texture);
-      m.base_color_texture = int(scene.textures.size()) - 1;
-      texture_index.emplace_back(pm.base_color_texture, m.base_color_texture);
-    }
-  }
+  if (pm.base_color_texture) m.base_color_texture = texture_slot(pm.base_color_texture);
+  if (pm.height_texture) m.height_texture = texture_slot(pm.height_texture);
   scene.materials.push_back(m);
   return int(scene.materials.size()) - 1;
 }

@@ -116,7 +116,8 @@ void init_scene_objects(py::module_& m) {
   py::class_<PyMaterial>(m, "Material",
                          "A physically based surface (glTF metallic-roughness). Immutable; colours are linear RGB.")
       .def(py::init([](const Vec3Arg& base_color, float roughness, float metallic, const Vec3Arg& emission,
-                       const TextureArg& texture, const std::string& name, int64_t pass_index) {
+                       const TextureArg& texture, const std::string& name, int64_t pass_index,
+                       const TextureArg& height_map, float height_midlevel, float height_scale) {
              PyMaterial pm;
              pm.material.name = name;
              check_range("pass_index", double(pass_index), 0.0, 16777216.0);
@@ -129,13 +130,20 @@ void init_scene_objects(py::module_& m) {
              pm.material.emission = to_color(emission.obj, "emission", 1e30f);
              pm.base_color_texture = texture_argument(texture.obj, "base_color_texture", true);
              if (pm.base_color_texture && is_path(texture.obj)) pm.texture_path = fspath(texture.obj);
+             if (!std::isfinite(height_midlevel)) throw py::value_error("height_midlevel: must be finite");
+             if (!std::isfinite(height_scale)) throw py::value_error("height_scale: must be finite");
+             pm.height_texture = texture_argument(height_map.obj, "height_map", false);
+             pm.material.height_midlevel = height_midlevel;
+             pm.material.height_scale = height_scale;
              return pm;
            }),
            py::arg("base_color") = py::make_tuple(0.8, 0.8, 0.8), py::arg("roughness") = 0.5f,
            py::arg("metallic") = 0.0f, py::arg("emission") = py::make_tuple(0.0, 0.0, 0.0),
            py::arg("base_color_texture") = py::none(), py::arg("name") = "", py::arg("pass_index") = 0,
+           py::arg("height_map") = py::none(), py::arg("height_midlevel") = 0.5f, py::arg("height_scale") = 1.0f,
            "Material(base_color=(0.8, 0.8, 0.8), roughness=0.5, metallic=0.0, emission=(0, 0, 0),\n"
-           "         base_color_texture=None, name='', pass_index=0)\n\n"
+           "         base_color_texture=None, name='', pass_index=0, height_map=None,\n"
+           "         height_midlevel=0.5, height_scale=1.0)\n\n"
            "base_color: linear RGB albedo, each in [0, 1].\n"
            "roughness: perceptual roughness in [0, 1].\n"
            "metallic: in [0, 1].\n"
@@ -148,8 +156,14 @@ void init_scene_objects(py::module_& m) {
            "name: a label.\n"
            "pass_index: the value of the material index pass (Image.material_index) where this material\n"
            "    is seen, in [0, 2**24] (Blender's material pass_index); 0 is also the value where nothing\n"
-           "    was hit.")
+           "    was hit.\n"
+           "height_map, height_midlevel, height_scale: this material's displacement in space 'surface'\n"
+           "    (Displacement(space='surface')): d = (height - height_midlevel) * height_scale along the\n"
+           "    normal, as Cycles' Displacement node (Height, Midlevel, Scale). height_map: None, an image\n"
+           "    path (channel 0, values as stored) or a float array (H, W) or (H, W, C), row 0 at the top.")
       .def_property_readonly("name", [](const PyMaterial& p) { return p.material.name; }, "The label given when made.")
+      .def_property_readonly("has_height_map", [](const PyMaterial& p) { return bool(p.height_texture); },
+                             "Whether the material has a height map (space 'surface').")
       .def_property_readonly("pass_index", [](const PyMaterial& p) { return p.material.pass_index; },
                              "The material index pass's value for this material.")
       .def_property_readonly("base_color", [](const PyMaterial& p) { return tup(p.material.base_color); },

@@ -2,11 +2,13 @@
 
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdio>
 #include <sstream>
 #include <stdexcept>
 
 #include "scene/displacement_names.h"
+#include "scene/texture.h"
 
 namespace sdf {
 
@@ -20,6 +22,36 @@ void add_displacement_options(CLI::App& app, DisplacementOptions& o) {
   app.add_option("--lacunarity", o.lacunarity, "Frequency ratio between octaves")->capture_default_str();
   app.add_option("--gain", o.gain, "Amplitude ratio between octaves")->capture_default_str();
   app.add_option("--noise-seed", o.seed, "Seed of the noise operators")->capture_default_str();
+  app.add_option("--displace-space", o.space,
+                 "Where the displacement is defined: world (the operator at the world-space point) or surface "
+                 "(the base mesh moved along its normal; the default with --height-map)");
+  app.add_option("--height-map", o.height_map,
+                 "Height map image (any format OIIO reads; channel 0) for surface space: d = (height - midlevel) * "
+                 "scale along the normal, for every displaced mesh");
+  app.add_option("--midlevel", o.midlevel, "Height map value of no displacement (Cycles' Midlevel)")
+      ->capture_default_str();
+}
+
+SurfaceDisplacement make_surface_displacement(const DisplacementOptions& o) {
+  SurfaceDisplacement s;
+  s.space = o.height_map.empty() ? DisplaceSpace::World : DisplaceSpace::Surface;
+  if (!o.space.empty() && !parse_displace_space_name(o.space, s.space))
+    throw std::invalid_argument("--displace-space: unknown space '" + o.space + "' (use world or surface)");
+  if (!o.height_map.empty() && s.space != DisplaceSpace::Surface)
+    throw std::invalid_argument("--height-map: a height map displaces in surface space, not with --displace-space " +
+                                o.space);
+  if (!std::isfinite(o.midlevel)) throw std::invalid_argument("--midlevel must be finite");
+  if (!std::isfinite(o.scale)) throw std::invalid_argument("--scale must be finite");
+  s.midlevel = o.midlevel;
+  s.scale = o.scale;
+  if (!o.height_map.empty()) {
+    try {
+      s.height_map = std::make_shared<Texture>(load_texture_file(o.height_map, false));
+    } catch (const std::exception& e) {
+      throw std::invalid_argument(std::string("--height-map: ") + e.what());
+    }
+  }
+  return s;
 }
 
 DisplacementParams make_displacement_params(const DisplacementOptions& o) {

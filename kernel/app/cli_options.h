@@ -20,12 +20,21 @@ struct DisplacementOptions {
   float lacunarity = 2.0f;
   float gain = 0.5f;
   uint32_t seed = 0;
+  // Surface space (--displace-space, --height-map, --midlevel); "" is world,
+  // or surface when a height map is given.
+  std::string space;
+  std::string height_map;
+  float midlevel = 0.5f;
 };
 
 // Adds --displace/--scale/--freq/--offset/--octaves/--lacunarity/--gain.
 void add_displacement_options(CLI::App& app, DisplacementOptions& o);
 // Throws std::invalid_argument naming the bad option.
 DisplacementParams make_displacement_params(const DisplacementOptions& o);
+// The surface-space settings, the height map read (OIIO, values as stored:
+// a height map is data, never sRGB-decoded). Throws std::invalid_argument
+// naming the option or file.
+SurfaceDisplacement make_surface_displacement(const DisplacementOptions& o);
 
 int parse_de_name(const std::string& name);  // throws std::invalid_argument
 RenderMode parse_mode(const std::string& name);

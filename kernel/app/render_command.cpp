@@ -73,6 +73,7 @@ int run_render(const RenderOptions& o) {
     render_rect(s);  // covers at least one pixel at this size
   }
   DisplacementParams d = make_displacement_params(o.displacement);
+  s.surface = make_surface_displacement(o.displacement);
   if (o.subdivide < 0 || o.subdivide > 8)
     throw std::invalid_argument("--subdivide = " + std::to_string(o.subdivide) + " is out of range [0, 8]");
   if (o.fov_set && !(o.fov > 0.0f && o.fov < 180.0f))

@@ -22,6 +22,7 @@
 #define SDF_BVH_ITEM_PIECE 0u     // shell piece index (the fast path)
 #define SDF_BVH_ITEM_PRIM 1u      // displaced prim marched whole (reference strategy, sphere and box DE)
 #define SDF_BVH_ITEM_TRIANGLE 2u  // plain triangle prim, closed form
+#define SDF_BVH_ITEM_SURFACE 3u   // surface-space prism (surface_prism.h)
 #define SDF_BVH_ITEM_SHIFT 30
 #define SDF_BVH_ITEM_INDEX_MASK 0x3fffffffu
 // Deepest path the traversal's stack holds. The host builder caps the tree

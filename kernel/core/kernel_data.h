@@ -13,6 +13,7 @@
 #include "primitive.h"
 #include "primitive_intersect.h"
 #include "shell_piece.h"
+#include "surface_prism.h"
 
 struct KernelData {
   // Geometry: the packed primitives the tracer's hits index (SurfaceHit::prim).
@@ -62,6 +63,10 @@ struct KernelData {
   uint32_t seed;          // decorrelates renders: the RNG hashes it with pixel and sample
   float scene_scale;      // bounding-box diagonal of the scene (world units), > 0: the scale for epsilons
   float ray_offset_scale; // > 0: multiplies the spawn offset of secondary and shadow rays (<= 0: 1)
+
+  // Surface-space displacement's prisms and height maps (surface_prism.h);
+  // empty in world space. The procedural operator is intersect.disp.
+  KernelSurface surface;
 };
 
 // Light selection for next-event estimation: one choice, uniform over the

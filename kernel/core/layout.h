@@ -136,7 +136,38 @@ SDF_ASSERT_OFFSET(IntersectParams, strategy, 4);
 SDF_ASSERT_OFFSET(IntersectParams, disp, 8);
 SDF_ASSERT_OFFSET(IntersectParams, march, 48);
 
-SDF_ASSERT_SIZE(KernelData, 464);
+SDF_ASSERT_SIZE(KernelHeightMap, 48);
+SDF_ASSERT_OFFSET(KernelHeightMap, texels, 0);
+SDF_ASSERT_OFFSET(KernelHeightMap, minmax, 4);
+SDF_ASSERT_OFFSET(KernelHeightMap, width, 8);
+SDF_ASSERT_OFFSET(KernelHeightMap, height, 12);
+SDF_ASSERT_OFFSET(KernelHeightMap, levels, 16);
+SDF_ASSERT_OFFSET(KernelHeightMap, wrap_s, 20);
+SDF_ASSERT_OFFSET(KernelHeightMap, wrap_t, 24);
+SDF_ASSERT_OFFSET(KernelHeightMap, midlevel, 28);
+SDF_ASSERT_OFFSET(KernelHeightMap, scale, 32);
+
+SDF_ASSERT_SIZE(SurfacePrism, 128);
+SDF_ASSERT_OFFSET(SurfacePrism, corner, 0);
+SDF_ASSERT_OFFSET(SurfacePrism, uv, 72);
+SDF_ASSERT_OFFSET(SurfacePrism, d_lo, 96);
+SDF_ASSERT_OFFSET(SurfacePrism, d_hi, 100);
+SDF_ASSERT_OFFSET(SurfacePrism, prim, 104);
+SDF_ASSERT_OFFSET(SurfacePrism, map, 108);
+SDF_ASSERT_OFFSET(SurfacePrism, order, 112);
+
+SDF_ASSERT_SIZE(KernelSurface, 64);
+SDF_ASSERT_OFFSET(KernelSurface, prisms, 0);
+SDF_ASSERT_OFFSET(KernelSurface, prim_prisms, 8);
+SDF_ASSERT_OFFSET(KernelSurface, maps, 16);
+SDF_ASSERT_OFFSET(KernelSurface, texels, 24);
+SDF_ASSERT_OFFSET(KernelSurface, minmax, 32);
+SDF_ASSERT_OFFSET(KernelSurface, prism_count, 40);
+SDF_ASSERT_OFFSET(KernelSurface, map_count, 44);
+SDF_ASSERT_OFFSET(KernelSurface, layer_lo, 48);
+SDF_ASSERT_OFFSET(KernelSurface, layer_hi, 52);
+
+SDF_ASSERT_SIZE(KernelData, 528);
 SDF_ASSERT_OFFSET(KernelData, prims, 0);
 SDF_ASSERT_OFFSET(KernelData, prim_count, 8);
 SDF_ASSERT_OFFSET(KernelData, pieces, 16);
@@ -163,6 +194,7 @@ SDF_ASSERT_OFFSET(KernelData, height, 444);
 SDF_ASSERT_OFFSET(KernelData, seed, 448);
 SDF_ASSERT_OFFSET(KernelData, scene_scale, 452);
 SDF_ASSERT_OFFSET(KernelData, ray_offset_scale, 456);
+SDF_ASSERT_OFFSET(KernelData, surface, 464);
 
 SDF_ASSERT_SIZE(BvhNode, 64);
 SDF_ASSERT_OFFSET(BvhNode, child_bounds, 0);

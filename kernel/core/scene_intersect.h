@@ -7,6 +7,7 @@
 #include "bvh.h"
 #include "kernel_data.h"
 #include "shell_piece.h"
+#include "surface_prism_intersect.h"
 #include "surface_hit.h"
 
 // Work done by one query, for the render stats.
@@ -32,8 +33,27 @@ SDF_DEVICE RayHSample make_ray_h_sample() {
 
 // The packed prim an item belongs to.
 SDF_DEVICE uint32_t bvh_item_prim(const SDF_GLOBAL KernelData& kd, uint32_t item) {
-  uint32_t index = bvh_item_index(item);
-  return bvh_item_kind(item) == SDF_BVH_ITEM_PIECE ? kd.pieces[index].owner : index;
+  uint32_t index = bvh_item_index(item), kind = bvh_item_kind(item);
+  if (kind == SDF_BVH_ITEM_PIECE) return kd.pieces[index].owner;
+  return kind == SDF_BVH_ITEM_SURFACE ? kd.surface.prisms[index].prim : index;
+}
+
+// What the surface prisms' search reads, copied out of the contract.
+SDF_DEVICE SurfaceShell make_surface_shell(const SDF_GLOBAL KernelData& kd) {
+  SurfaceShell sh;
+  sh.maps = kd.surface.maps;
+  sh.texels = kd.surface.texels;
+  sh.minmax = kd.surface.minmax;
+  sh.octaves = kd.octaves;
+  sh.op = SDF_LOAD(DisplacementParams, kd.intersect.disp);
+  sh.layer_lo = kd.surface.layer_lo;
+  sh.layer_hi = kd.surface.layer_hi;
+  return sh;
+}
+
+// The surface prism of a prim, or SDF_SURFACE_NO_PRISM.
+SDF_DEVICE uint32_t prim_surface_prism(const SDF_GLOBAL KernelData& kd, uint32_t prim) {
+  return kd.surface.prim_prisms != 0 && kd.march_displaced != 0u ? kd.surface.prim_prisms[prim] : SDF_SURFACE_NO_PRISM;
 }
 
 // The item's first surface point on the ray within (tmin, tmax) into t.
@@ -55,7 +75,12 @@ SDF_DEVICE bool intersect_item(const SDF_GLOBAL KernelData& kd, uint32_t item, R
   // The core takes its parameters by thread reference: copies out of the
   // contract (device memory on a GPU).
   MarchResult r;
-  if (kind == SDF_BVH_ITEM_PIECE) {
+  if (kind == SDF_BVH_ITEM_SURFACE) {
+    MarchSettings ms = SDF_LOAD(MarchSettings, kd.intersect.march);
+    ms.any_hit = any_hit ? 1 : 0;
+    const SDF_GLOBAL SurfacePrism& pr = kd.surface.prisms[index];
+    r = intersect_surface_prism(make_surface_shell(kd), pr, kd.prims[pr.prim], ray, ms);
+  } else if (kind == SDF_BVH_ITEM_PIECE) {
     MarchSettings ms = SDF_LOAD(MarchSettings, kd.intersect.march);
     DisplacementParams d = SDF_LOAD(DisplacementParams, kd.intersect.disp);
     ms.any_hit = any_hit ? 1 : 0;
@@ -96,7 +121,11 @@ SDF_DEVICE void finish_hit(const SDF_GLOBAL KernelData& kd, Ray ray, float3 ng_c
   float3 p = ray_at(ray, hit.t);
   bool marched = hit_is_marched(kd, hit.prim);
   hit.grad_h = make_f3(0.0f);
-  if (marched) {
+  uint32_t prism = marched ? prim_surface_prism(kd, hit.prim) : SDF_SURFACE_NO_PRISM;
+  if (prism != SDF_SURFACE_NO_PRISM) {
+    float3 unused;
+    hit.ng = surface_prism_normals(make_surface_shell(kd), kd.surface.prisms[prism], kd.prims[hit.prim], p, unused);
+  } else if (marched) {
     IntersectParams ip = SDF_LOAD(IntersectParams, kd.intersect);
     hit.ng = displaced_hit_normal(ip, kd.prims[hit.prim], p, hit.grad_h);
   } else {
@@ -110,6 +139,12 @@ SDF_DEVICE void finish_hit(const SDF_GLOBAL KernelData& kd, Ray ray, float3 ng_c
 // interpolated at the hit's barycentrics, turned to ng's side.
 SDF_DEVICE float3 hit_shading_normal(const SDF_GLOBAL KernelData& kd, SurfaceHit hit, float3 p) {
   const SDF_GLOBAL PackedPrimitive& prim = kd.prims[hit.prim];
+  uint32_t prism = hit_is_marched(kd, hit.prim) ? prim_surface_prism(kd, hit.prim) : SDF_SURFACE_NO_PRISM;
+  if (prism != SDF_SURFACE_NO_PRISM) {
+    float3 ns;
+    float3 ng = surface_prism_normals(make_surface_shell(kd), kd.surface.prisms[prism], prim, p, ns);
+    return dot(ng, hit.ng) >= 0.0f ? ns : -ns;
+  }
   if (hit_is_marched(kd, hit.prim)) return field_shading_normal(kd.intersect.de_kind, prim, p, hit.ng, hit.grad_h);
   if (!prim_has_normals(prim)) return hit.ng;
   TriangleClosest c = triangle_closest_point(p, prim_v0(prim), prim_v1(prim), prim_v2(prim));

@@ -1,6 +1,7 @@
 #include "host/kernel_geometry.h"
 
 #include <algorithm>
+#include <stdexcept>
 
 namespace sdf {
 
@@ -28,11 +29,21 @@ IntersectParams make_intersect_params(int de_kind, Strategy strategy, const Disp
 }
 
 KernelGeometry build_kernel_geometry(const PackedScene& packed, RenderMode mode, const IntersectParams& params,
-                                     BuildMonitor* monitor) {
+                                     BuildMonitor* monitor, const Scene* scene, const SurfaceDisplacement* surface) {
   KernelGeometry g;
   g.params = params;
   g.march_displaced = mode == RenderMode::Sdf;
   g.octaves = make_octave_table(params.disp);
+  if (g.march_displaced && surface && surface->space == DisplaceSpace::Surface) {
+    if (!scene) throw std::logic_error("build_kernel_geometry: surface space needs the scene");
+    std::vector<uint32_t> displaced;
+    for (uint32_t i = 0; i < packed.prims.size(); ++i)
+      (prim_displaced(packed.prims[i]) ? displaced : g.plain).push_back(i);
+    enter_phase(monitor, RenderPhase::ShellPieces);
+    g.surface = build_surface_geometry(*scene, packed, displaced, *surface, params.disp, g.octaves, g.marched,
+                                       g.plain, monitor);
+    return g;
+  }
   for (uint32_t i = 0; i < packed.prims.size(); ++i)
     (g.march_displaced && prim_displaced(packed.prims[i]) ? g.marched : g.plain).push_back(i);
   // The fast path marches the shell pieces; the bare triangle (r = 0, h = 0)
@@ -59,6 +70,7 @@ void KernelGeometry::bind(KernelData& kd, const PackedScene& packed) const {
   kd.bvh_item_count = uint32_t(bvh_items.size());
   kd.intersect = params;
   kd.march_displaced = march_displaced ? 1u : 0u;
+  surface.bind(kd.surface);
 }
 
 void geometry_items(const KernelGeometry& g, const PackedScene& packed, std::vector<uint32_t>& items,
@@ -69,7 +81,13 @@ void geometry_items(const KernelGeometry& g, const PackedScene& packed, std::vec
     items.push_back(item);
     boxes.insert(boxes.end(), {lo.x, lo.y, lo.z, hi.x, hi.y, hi.z});
   };
-  if (g.use_pieces) {
+  if (!g.surface.empty()) {
+    float box[6];
+    for (uint32_t i = 0; i < g.surface.prisms.size(); ++i) {
+      g.surface.prism_box(i, box);
+      add(make_bvh_item(SDF_BVH_ITEM_SURFACE, i), make_f3(box[0], box[1], box[2]), make_f3(box[3], box[4], box[5]));
+    }
+  } else if (g.use_pieces) {
     for (uint32_t i = 0; i < g.pieces.pieces.size(); ++i) {
       const float* b = &g.pieces.bounds[size_t(i) * 6];
       add(make_bvh_item(SDF_BVH_ITEM_PIECE, i), make_f3(b[0], b[1], b[2]), make_f3(b[3], b[4], b[5]));

@@ -10,6 +10,7 @@
 #include "core/kernel_data.h"
 #include "host/device.h"
 #include "host/render.h"
+#include "host/surface_geometry.h"
 #include "scene/build_monitor.h"
 #include "scene/packing.h"
 #include "scene/shell_pieces.h"
@@ -23,6 +24,8 @@ struct KernelGeometry {
   std::vector<uint32_t> marched;  // prims marched (by pieces when use_pieces, else whole)
   std::vector<uint32_t> plain;    // prims intersected as plain triangles
   ShellPieces pieces;
+  // Surface space: the marched prims' prisms (marched[i] has prisms[i]).
+  SurfaceGeometry surface;
   OctaveTable octaves{};
   // The portable BVH (build_portable_bvh; empty until built).
   std::vector<BvhNode> bvh_nodes;
@@ -39,7 +42,7 @@ struct KernelGeometry {
   void bind(KernelData& kd, const PackedScene& packed) const;
   // Shell pieces with their planes and boxes (the primitives' own are the
   // PackedScene's).
-  size_t piece_bytes() const { return pieces.bytes(); }
+  size_t piece_bytes() const { return pieces.bytes() + surface.bytes(); }
   size_t bvh_bytes() const { return bvh_nodes.size() * sizeof(BvhNode) + bvh_items.size() * sizeof(uint32_t); }
 };
 
@@ -65,6 +68,7 @@ inline void take_geometry_fields(KernelData& frame, const KernelData& geometry) 
   frame.bvh_item_count = geometry.bvh_item_count;
   frame.intersect = geometry.intersect;
   frame.march_displaced = geometry.march_displaced;
+  frame.surface = geometry.surface;
 }
 
 // The marcher's tolerances for a scene of this size.
@@ -77,9 +81,12 @@ IntersectParams make_intersect_params(int de_kind, Strategy strategy, const Disp
 
 // Sorts the prims into marched and plain for `mode` and builds the shell
 // pieces where the fast path marches them. monitor (may be null): enters the
-// ShellPieces phase and throws Cancelled once set.
+// ShellPieces phase and throws Cancelled once set. surface (with its scene,
+// for the materials' height maps): in surface space, the prisms instead
+// (packed with PackOptions::vertex_ids).
 KernelGeometry build_kernel_geometry(const PackedScene& packed, RenderMode mode, const IntersectParams& params,
-                                     BuildMonitor* monitor = nullptr);
+                                     BuildMonitor* monitor = nullptr, const Scene* scene = nullptr,
+                                     const SurfaceDisplacement* surface = nullptr);
 
 // Every BVH item of the geometry (pieces, whole marched prims, plain
 // triangles; bvh.h) with its box, 6 floats (lo xyz, hi xyz) per item: what

@@ -3,6 +3,7 @@
 #pragma once
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -32,6 +33,25 @@ const char* default_light_name(DefaultLight light);
 bool parse_default_light_name(const std::string& name, DefaultLight& light);
 // Blender's mist falloffs: the ramp squared, as is, or its square root.
 enum class MistFalloff { Quadratic, Linear, InverseQuadratic };
+
+// Where the displacement is defined (design.md, "Two displacement spaces"):
+// world: the operator h at the world-space point (the seed's); surface: the
+// base surface moved along its normal by d (surface_prism.h).
+enum class DisplaceSpace { World, Surface };
+const char* displace_space_name(DisplaceSpace space);
+bool parse_displace_space_name(const std::string& name, DisplaceSpace& space);
+
+// Surface space's height source. A height_map here applies to every
+// displaced mesh, d = (height - midlevel) * scale (Cycles' Displacement node);
+// without one, each material's height map (Material::height_texture), and
+// where a material has none, the displacement operator evaluated at the
+// base point (d = h, positive outwards).
+struct SurfaceDisplacement {
+  DisplaceSpace space = DisplaceSpace::World;
+  std::shared_ptr<const Texture> height_map;  // channel 0 is the height
+  float midlevel = 0.5f;
+  float scale = 1.0f;
+};
 
 // A crop window as fractions of the image, pbrt's --cropwindow convention: x
 // left to right, y top to bottom, 0 <= x0 < x1 <= 1, 0 <= y0 < y1 <= 1. It
@@ -80,6 +100,7 @@ struct RenderSettings {
   float mist_start = 5.0f;    // camera distance where the mist starts (>= 0)
   float mist_depth = 25.0f;   // distance over which it rises to 1 (> 0)
   MistFalloff mist_falloff = MistFalloff::Quadratic;
+  SurfaceDisplacement surface;  // a build field
   // At most one of the two is set (the Python setters clear the other; both
   // set is an error): only those pixels are traced, each with exactly the
   // samples of the full render (the sampler hashes full-image coordinates).

@@ -42,4 +42,18 @@ bool parse_device_name(const std::string& name, DeviceKind& kind) {
   return false;
 }
 
+const char* displace_space_name(DisplaceSpace space) {
+  return space == DisplaceSpace::Surface ? "surface" : "world";
+}
+
+bool parse_displace_space_name(const std::string& name, DisplaceSpace& space) {
+  for (DisplaceSpace d : {DisplaceSpace::World, DisplaceSpace::Surface}) {
+    if (name == displace_space_name(d)) {
+      space = d;
+      return true;
+    }
+  }
+  return false;
+}
+
 }  // namespace sdf

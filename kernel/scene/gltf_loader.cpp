@@ -207,8 +207,41 @@ struct Loader {
       m.base_color_texture = texture(pbr.baseColorTexture, true, label);
       m.metallic_roughness_texture = texture(pbr.metallicRoughnessTexture, false, label);
       m.emissive_texture = texture(gm.emissiveTexture, true, label);
+      read_height_extras(gm, label, m);
       scene.materials.push_back(m);
     }
+  }
+
+  // A material's height map for surface-space displacement, from its extras
+  // (README, "Height maps in glTF"):
+  //   "extras": {"sdf_displace": {"height_texture": <texture index>,
+  //                               "midlevel": 0.5, "scale": 1.0}}
+  // read as data (no sRGB decoding), channel 0. A map named but unreadable
+  // is an error: rendering the mesh flat would hide it.
+  void read_height_extras(const tinygltf::Material& gm, const std::string& label, Material& m) {
+    if (!gm.extras.IsObject() || !gm.extras.Has("sdf_displace")) return;
+    const tinygltf::Value& e = gm.extras.Get("sdf_displace");
+    const std::string where = "material " + label + ": extras.sdf_displace";
+    if (!e.IsObject()) fail(where + " is not an object");
+    auto number = [&](const char* key, float& out) {
+      if (!e.Has(key)) return;
+      const tinygltf::Value& v = e.Get(key);
+      if (!v.IsNumber() || !std::isfinite(v.GetNumberAsDouble()))
+        fail(where + "." + key + " is not a finite number");
+      out = float(v.GetNumberAsDouble());
+    };
+    number("midlevel", m.height_midlevel);
+    number("scale", m.height_scale);
+    if (!e.Has("height_texture")) fail(where + " has no height_texture");
+    const tinygltf::Value& t = e.Get("height_texture");
+    if (!t.IsInt()) fail(where + ".height_texture is not a texture index");
+    tinygltf::TextureInfo info;
+    info.index = t.GetNumberAsInt();
+    if (info.index < 0 || size_t(info.index) >= model.textures.size())
+      fail(where + ".height_texture " + std::to_string(info.index) + " does not exist (the file has " +
+           std::to_string(model.textures.size()) + " textures)");
+    m.height_texture = texture(info, false, label);
+    if (m.height_texture < 0) fail(where + ".height_texture " + std::to_string(info.index) + " could not be read");
   }
 
   int32_t material_id(int gltf_material, const std::string& mesh) {

@@ -97,7 +97,8 @@ RenderSession::RenderSession(const Scene& scene, const RenderSettings& settings,
     if (packed->prims.empty() && !scene.camera)
       throw std::invalid_argument("scene has no triangles to render (and no camera to render its environment)");
     IntersectParams ip = make_intersect_params(settings.de, settings.strategy, displacement, packed->bounds);
-    auto geometry = std::make_unique<KernelGeometry>(build_kernel_geometry(*packed, settings.mode, ip, &poll.monitor));
+    auto geometry = std::make_unique<KernelGeometry>(build_kernel_geometry(*packed, settings.mode, ip, &poll.monitor,
+                                                                              &scene, &settings.surface));
     device_ = make_device(settings.device, *packed, *geometry, &poll.monitor);
     geometry_ = std::move(geometry);
     packed_ = std::move(packed);
@@ -113,6 +114,7 @@ PackOptions RenderSession::pack_options(const BuildMonitor* monitor) const {
   o.max_edge = build_settings_.max_edge;
   o.smooth_shading = build_settings_.smooth_shading;
   o.monitor = monitor;
+  o.vertex_ids = build_settings_.surface.space == DisplaceSpace::Surface;
   return o;
 }
 
@@ -139,6 +141,11 @@ void RenderSession::check_build_fields(const RenderSettings& s) const {
   same_field("mode", s.mode, b.mode, mode_text(s.mode), mode_text(b.mode));
   same_field("de", s.de, b.de, std::to_string(s.de), std::to_string(b.de));
   same_field("device", s.device, b.device, device_name(s.device), device_name(b.device));
+  same_field("surface.space", s.surface.space, b.surface.space, displace_space_name(s.surface.space),
+             displace_space_name(b.surface.space));
+  same_field("surface.height_map", s.surface.height_map, b.surface.height_map,
+             s.surface.height_map ? s.surface.height_map->name : "none",
+             b.surface.height_map ? b.surface.height_map->name : "none");
   same_field("strategy", s.strategy, b.strategy, strategy_text(s.strategy), strategy_text(b.strategy));
   same_field("smooth_shading", s.smooth_shading, b.smooth_shading, s.smooth_shading ? "True" : "False",
              b.smooth_shading ? "True" : "False");

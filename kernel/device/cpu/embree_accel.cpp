@@ -145,7 +145,9 @@ EmbreeAccel::EmbreeAccel(const PackedScene& packed, const KernelGeometry& geomet
     if (!geometry.marched.empty()) {
       GeometryData data;
       data.kd = &kd_;
-      if (geometry.use_pieces) {
+      if (!geometry.surface.empty()) {
+        data.item_kind = SDF_BVH_ITEM_SURFACE;  // prism i is item i
+      } else if (geometry.use_pieces) {
         data.item_kind = SDF_BVH_ITEM_PIECE;
       } else {
         data.item_kind = SDF_BVH_ITEM_PRIM;
@@ -188,7 +190,9 @@ EmbreeAccel::~EmbreeAccel() {
 void EmbreeAccel::add_user_geometry(GeometryData data, const KernelGeometry& geometry) {
   std::vector<uint32_t> items;
   geometry_items(geometry, packed_, items, marched_boxes_);
-  unsigned count = unsigned(geometry.use_pieces ? geometry.pieces.pieces.size() : geometry.marched.size());
+  unsigned count = unsigned(!geometry.surface.empty() ? geometry.surface.prisms.size()
+                            : geometry.use_pieces   ? geometry.pieces.pieces.size()
+                                                    : geometry.marched.size());
   marched_boxes_.resize(size_t(count) * 6);  // the marched items come first; drop the plain triangles' boxes
   RTCGeometry geom = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_USER);
   data.boxes = &marched_boxes_;

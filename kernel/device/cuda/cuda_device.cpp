@@ -59,13 +59,26 @@ CudaDevice::CudaDevice(const PackedScene& packed, const KernelGeometry& geometry
   octaves_.upload(&geometry.octaves, 1);
   bvh_nodes_.upload(geometry.bvh_nodes);
   bvh_items_.upload(geometry.bvh_items);
-  geometry.bind(geometry_kd_, packed);  // counts, intersect params, march_displaced
+  const SurfaceGeometry& surface = geometry.surface;
+  surface_prisms_.upload(surface.prisms);
+  prim_prisms_.upload(surface.prim_prisms);
+  height_maps_.upload(surface.maps);
+  height_texels_.upload(surface.texels);
+  height_minmax_.upload(surface.minmax);
+  geometry.bind(geometry_kd_, packed);  // counts, intersect params, march_displaced, layers
   geometry_kd_.prims = prims_.get();
   geometry_kd_.pieces = pieces_.get();
   geometry_kd_.piece_planes = piece_planes_.get();
   geometry_kd_.octaves = octaves_.get();
   geometry_kd_.bvh_nodes = bvh_nodes_.get();
   geometry_kd_.bvh_items = bvh_items_.get();
+  if (!surface.empty()) {
+    geometry_kd_.surface.prisms = surface_prisms_.get();
+    geometry_kd_.surface.prim_prisms = prim_prisms_.get();
+    geometry_kd_.surface.maps = height_maps_.get();
+    geometry_kd_.surface.texels = height_texels_.get();
+    geometry_kd_.surface.minmax = height_minmax_.get();
+  }
   batch_kd_.upload(&geometry_kd_, 1);
 }
 

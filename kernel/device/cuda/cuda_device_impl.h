@@ -20,7 +20,8 @@ class CudaDevice : public Device {
                  TraceCounters& counters) const override;
   size_t bvh_bytes() const override { return bvh_nodes_.bytes() + bvh_items_.bytes(); }
   size_t geometry_bytes() const override {
-    return prims_.bytes() + pieces_.bytes() + piece_planes_.bytes() + octaves_.bytes();
+    return prims_.bytes() + pieces_.bytes() + piece_planes_.bytes() + octaves_.bytes() + surface_prisms_.bytes() +
+           prim_prisms_.bytes() + height_maps_.bytes() + height_texels_.bytes() + height_minmax_.bytes();
   }
   void update_prims(const PackedPrimitive* prims, size_t count) override;
 
@@ -47,6 +48,11 @@ class CudaDevice : public Device {
   DeviceArray<OctaveTable> octaves_;
   DeviceArray<BvhNode> bvh_nodes_;
   DeviceArray<uint32_t> bvh_items_;
+  // Surface space (empty in world space).
+  DeviceArray<SurfacePrism> surface_prisms_;
+  DeviceArray<uint32_t> prim_prisms_;
+  DeviceArray<KernelHeightMap> height_maps_;
+  DeviceArray<float> height_texels_, height_minmax_;
   DeviceArray<KernelData> batch_kd_;  // geometry_kd_ in device memory, for intersect()
 };
 

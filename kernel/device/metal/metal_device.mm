@@ -249,6 +249,17 @@ class MetalDevice final : public Device {
     id<MTLBuffer> octaves = new_buffer(device_, host.octaves, sizeof(OctaveTable), "octave table", buffers_);
     id<MTLBuffer> item_buffer =
         new_buffer(device_, items.data(), items.size() * sizeof(uint32_t), "BVH items", buffers_);
+    const SurfaceGeometry& sg = g.surface;
+    id<MTLBuffer> prisms = new_buffer(device_, sg.prisms.data(), sg.prisms.size() * sizeof(SurfacePrism),
+                                      "surface prisms", buffers_);
+    id<MTLBuffer> prim_prisms = new_buffer(device_, sg.prim_prisms.data(),
+                                           sg.prim_prisms.size() * sizeof(uint32_t), "prim prisms", buffers_);
+    id<MTLBuffer> maps =
+        new_buffer(device_, sg.maps.data(), sg.maps.size() * sizeof(KernelHeightMap), "height maps", buffers_);
+    id<MTLBuffer> texels =
+        new_buffer(device_, sg.texels.data(), sg.texels.size() * sizeof(float), "height texels", buffers_);
+    id<MTLBuffer> minmax =
+        new_buffer(device_, sg.minmax.data(), sg.minmax.size() * sizeof(float), "height pyramids", buffers_);
     for (id<MTLBuffer> b in buffers_) geometry_bytes_ += b.length;
     geometry_kd_ = host;
     geometry_kd_.prims = gpu_pointer<PackedPrimitive>(prims_);
@@ -259,6 +270,11 @@ class MetalDevice final : public Device {
     geometry_kd_.bvh_node_count = 0;
     geometry_kd_.bvh_items = gpu_pointer<uint32_t>(item_buffer);
     geometry_kd_.bvh_item_count = uint32_t(items.size());
+    geometry_kd_.surface.prisms = gpu_pointer<SurfacePrism>(prisms);
+    geometry_kd_.surface.prim_prisms = gpu_pointer<uint32_t>(prim_prisms);
+    geometry_kd_.surface.maps = gpu_pointer<KernelHeightMap>(maps);
+    geometry_kd_.surface.texels = gpu_pointer<float>(texels);
+    geometry_kd_.surface.minmax = gpu_pointer<float>(minmax);
     if (items.empty()) return;  // nothing to build: every ray misses
 
     id<MTLBuffer> box_buffer =

@@ -1,0 +1,183 @@
+// Surface-space displacement (displacement mapping, as Cycles does it): the
+// base triangle moved along its interpolated vertex normal by d, read at the
+// base point under each surface point: an image's (height - midlevel) scale
+// at its UV (height_map.h), or a procedural operator at its position.
+//
+// The shell. Vertex k of a triangle moves to P_k + d N_k, so the layer of
+// all points at displacement d is the triangle (P_k + d N_k): the shell
+// between the layers at the scene's lowest and highest displacement,
+// layer_lo and layer_hi, is a prism with these six corners. A point of it
+// has barycentric weights w over the base triangle and a layer parameter s in
+// [0, 1] (d = layer_lo + s (layer_hi - layer_lo)). The prism is cut into
+// three tetrahedra, and inside each the map from a point to (w, s) is the
+// affine one that is exact at its corners (Thonat et al. 2021; shell mapping).
+// The cut: with the vertices ordered a < b < c by their scene-wide vertex
+// ids, the tetrahedra are (a0 b0 c0 c1), (a0 b0 b1 c1), (a0 a1 b1 c1), corner
+// 0 being the bottom layer, 1 the top: each side quad is split along the
+// diagonal from its lower-id bottom corner to its higher-id top corner, the
+// same diagonal the neighbour sharing that side picks, so neighbouring
+// prisms meet without gaps or overlaps.
+//
+// The surface is where g = d(w, s) - d(w) is zero, d(w, s) the layer's
+// displacement and d(w) the height at w. Along a ray inside one
+// tetrahedron, w and s are affine in the ray distance, so the image's UV is
+// too: the ray is a straight line in texture space against a linear height,
+// searched front to back with bounds over sub-segments (the min-max pyramid,
+// or the operator's range over a box) and, in a single bilinear cell,
+// solved as the quadratic it is. Every root found is a root; none is missed.
+//
+// Where the vertex normals are the face normal (a flat quad) the map is
+// exact and the surface is the heightfield P(w) + d(w) n.
+#pragma once
+#include "displacement.h"
+#include "height_map.h"
+#include "marcher.h"
+#include "primitive.h"
+
+#define SDF_SURFACE_NO_MAP 0xffffffffu
+
+struct SurfacePrism {
+  float corner[6][3];  // bottom a b c (layer_lo), top a b c (layer_hi), a < b < c by vertex id
+  float uv[3][2];      // texture coordinates of a, b, c
+  float d_lo, d_hi;    // the range of d over this triangle: its surface lies between these layers
+  uint32_t prim;       // the packed primitive
+  uint32_t map;        // KernelHeightMap index, or SDF_SURFACE_NO_MAP: the procedural operator
+  uint32_t order;      // the prim's vertex (0..2) of a, b, c in bits 0-1, 2-3, 4-5
+  uint32_t pad[3];
+};
+
+// The contract's part for surface space (KernelData::surface): one prism per
+// displaced prim, the height maps with their texel and min-max pools, and the
+// shell's layer range. All null / 0 in world space.
+struct KernelSurface {
+  const SDF_GLOBAL SurfacePrism* prisms;
+  const SDF_GLOBAL uint32_t* prim_prisms;  // per prim: its prism, or SDF_SURFACE_NO_PRISM
+  const SDF_GLOBAL KernelHeightMap* maps;
+  const SDF_GLOBAL float* texels;
+  const SDF_GLOBAL float* minmax;
+  uint32_t prism_count, map_count;
+  float layer_lo, layer_hi;
+  uint32_t pad[2];
+};
+#define SDF_SURFACE_NO_PRISM 0xffffffffu
+
+// What a prism's search reads besides the prism.
+struct SurfaceShell {
+  const SDF_GLOBAL KernelHeightMap* maps;
+  const SDF_GLOBAL float* texels;
+  const SDF_GLOBAL float* minmax;
+  const SDF_GLOBAL OctaveTable* octaves;
+  DisplacementParams op;  // the procedural operator (where a prism has no map)
+  float layer_lo, layer_hi;
+};
+
+SDF_DEVICE float3 prism_corner(const SDF_GLOBAL SurfacePrism& pr, int i) {
+  return make_f3(pr.corner[i][0], pr.corner[i][1], pr.corner[i][2]);
+}
+SDF_DEVICE uint32_t prism_prim_vertex(const SDF_GLOBAL SurfacePrism& pr, int k) { return (pr.order >> (2 * k)) & 3u; }
+
+// Corner indices of tetrahedron k (0..2): corner i is vertex i % 3 of layer i / 3.
+SDF_DEVICE int prism_tet_corner(int tet, int j) {
+  // (a0 b0 c0 c1), (a0 b0 b1 c1), (a0 a1 b1 c1)
+  const int t0 = 0 | 1 << 4 | 2 << 8 | 5 << 12, t1 = 0 | 1 << 4 | 4 << 8 | 5 << 12, t2 = 0 | 3 << 4 | 4 << 8 | 5 << 12;
+  int packed = tet == 0 ? t0 : (tet == 1 ? t1 : t2);
+  return (packed >> (4 * j)) & 15;
+}
+
+// The affine map of one tetrahedron: beta_j = r_j . (x - v0) for j = 1..3
+// (beta_0 = 1 - the others), and from the betas the weights w of a, b, c and
+// the layer parameter s.
+struct TetFrame {
+  float3 v0;
+  float3 row[3];  // rows of the inverse edge matrix: grad beta_1..3
+  int corner[4];
+  bool valid;
+};
+
+SDF_DEVICE TetFrame make_tet_frame(const SDF_GLOBAL SurfacePrism& pr, int tet) {
+  TetFrame f;
+  for (int j = 0; j < 4; ++j) f.corner[j] = prism_tet_corner(tet, j);
+  f.v0 = prism_corner(pr, f.corner[0]);
+  float3 e1 = prism_corner(pr, f.corner[1]) - f.v0, e2 = prism_corner(pr, f.corner[2]) - f.v0,
+         e3 = prism_corner(pr, f.corner[3]) - f.v0;
+  float3 c23 = cross(e2, e3);
+  float det = dot(e1, c23);
+  float scale = length(e1) * length(e2) * length(e3);
+  f.valid = fabsf(det) > 1e-7f * scale && scale > 0.0f;
+  float inv = f.valid ? 1.0f / det : 0.0f;
+  f.row[0] = c23 * inv;
+  f.row[1] = cross(e3, e1) * inv;
+  f.row[2] = cross(e1, e2) * inv;
+  return f;
+}
+
+// (w_a, w_b, w_c, s) of a point given its betas.
+SDF_DEVICE float4 tet_coords(const SDF_PRIVATE TetFrame& f, const SDF_PRIVATE float* beta) {
+  float c[4] = {0.0f, 0.0f, 0.0f, 0.0f};
+  for (int j = 0; j < 4; ++j) {
+    int i = f.corner[j];
+    c[i % 3] += beta[j];
+    if (i >= 3) c[3] += beta[j];
+  }
+  return make_f4(c[0], c[1], c[2], c[3]);
+}
+
+SDF_DEVICE float4 tet_point_coords(const SDF_PRIVATE TetFrame& f, float3 x) {
+  float beta[4];
+  float3 r = x - f.v0;
+  beta[1] = dot(f.row[0], r);
+  beta[2] = dot(f.row[1], r);
+  beta[3] = dot(f.row[2], r);
+  beta[0] = 1.0f - beta[1] - beta[2] - beta[3];
+  return tet_coords(f, beta);
+}
+
+// Gradients (world) of w_a, w_b, w_c and s inside the tetrahedron.
+SDF_DEVICE void tet_gradients(const SDF_PRIVATE TetFrame& f, SDF_PRIVATE float3* grad_w, SDF_PRIVATE float3& grad_s) {
+  float3 zero = make_f3(0.0f);
+  grad_w[0] = grad_w[1] = grad_w[2] = zero;
+  grad_s = zero;
+  float3 g0 = -(f.row[0] + f.row[1] + f.row[2]);
+  for (int j = 0; j < 4; ++j) {
+    float3 g = j == 0 ? g0 : f.row[j - 1];
+    int i = f.corner[j];
+    grad_w[i % 3] += g;
+    if (i >= 3) grad_s += g;
+  }
+}
+
+// --- the height under a point -------------------------------------------------
+
+SDF_DEVICE float2 prism_uv(const SDF_GLOBAL SurfacePrism& pr, float wa, float wb, float wc) {
+  return make_f2(pr.uv[0][0] * wa + pr.uv[1][0] * wb + pr.uv[2][0] * wc,
+                 pr.uv[0][1] * wa + pr.uv[1][1] * wb + pr.uv[2][1] * wc);
+}
+
+// The base point (the prim's own vertices, which are the bottom layer moved
+// back to d = 0).
+SDF_DEVICE float3 prism_base_vertex(const SDF_GLOBAL SurfacePrism& pr, const SDF_GLOBAL PackedPrimitive& prim, int k) {
+  return prim_vertex(prim, prism_prim_vertex(pr, k));
+}
+
+// d(w) and its derivatives by w_a, w_b, w_c (the weights taken as free).
+SDF_DEVICE float prism_height(const SDF_PRIVATE SurfaceShell& sh, const SDF_GLOBAL SurfacePrism& pr,
+                              const SDF_GLOBAL PackedPrimitive& prim, float wa, float wb, float wc,
+                              SDF_PRIVATE float* dd_dw) {
+  if (pr.map != SDF_SURFACE_NO_MAP) {
+    const SDF_GLOBAL KernelHeightMap& m = sh.maps[pr.map];
+    float2 uv = prism_uv(pr, wa, wb, wc);
+    float dx, dy;
+    float h = height_at(sh.texels, m, uv.x * float(m.width) - 0.5f, uv.y * float(m.height) - 0.5f, dx, dy);
+    for (int k = 0; k < 3; ++k)
+      dd_dw[k] = m.scale * (dx * float(m.width) * pr.uv[k][0] + dy * float(m.height) * pr.uv[k][1]);
+    return height_displacement(m, h);
+  }
+  float3 a = prism_base_vertex(pr, prim, 0), b = prism_base_vertex(pr, prim, 1), c = prism_base_vertex(pr, prim, 2);
+  float3 g;
+  DisplacementParams op = sh.op;
+  float h = displacement_eval_grad(op, a * wa + b * wb + c * wc, g);
+  dd_dw[0] = dot(g, a);
+  dd_dw[1] = dot(g, b);
+  dd_dw[2] = dot(g, c);
+  return h;
+}

@@ -1,0 +1,301 @@
+// Ray against one surface prism (surface_prism.h): the first root of
+// g = layer displacement - height along the ray, tetrahedron by tetrahedron,
+// and the normals at a hit.
+#pragma once
+#include "surface_prism.h"
+
+#define SDF_SURFACE_STACK 48
+#define SDF_SURFACE_MAX_VISITS 4096
+
+// The ray inside one tetrahedron: coords(l) = base + (l - l0) slope, coords
+// being (w_a, w_b, w_c, s), for l in [l0, l1]. Anchored at the entry point:
+// betas taken from the ray's origin are differences of large terms (a thin
+// shell's rows are long), which cost the texture coordinates 1e-4 texel.
+struct PrismSegment {
+  float4 base, slope;
+  float l0, l1;
+};
+
+SDF_DEVICE float4 segment_coords(const SDF_PRIVATE PrismSegment& seg, float l) {
+  float dl = l - seg.l0;
+  return make_f4(seg.base.x + dl * seg.slope.x, seg.base.y + dl * seg.slope.y, seg.base.z + dl * seg.slope.z,
+                 seg.base.w + dl * seg.slope.w);
+}
+
+SDF_DEVICE float shell_layer(const SDF_PRIVATE SurfaceShell& sh, float s) {
+  return sh.layer_lo + s * (sh.layer_hi - sh.layer_lo);
+}
+
+// Clips the ray to tetrahedron `tet` (its betas >= -slack, so neighbours
+// overlap by a hair instead of leaving float gaps) and to the prism's layers
+// [d_lo, d_hi]. False: no part of [t0, t1] is inside.
+SDF_DEVICE bool make_prism_segment(const SDF_PRIVATE SurfaceShell& sh, const SDF_GLOBAL SurfacePrism& pr, int tet,
+                                   Ray ray, float t0, float t1, SDF_PRIVATE PrismSegment& seg) {
+  TetFrame f = make_tet_frame(pr, tet);
+  if (!f.valid) return false;
+  float b0[4], b1[4];
+  float3 r = ray.origin - f.v0;
+  for (int j = 0; j < 3; ++j) {
+    b0[j + 1] = dot(f.row[j], r);
+    b1[j + 1] = dot(f.row[j], ray.dir);
+  }
+  b0[0] = 1.0f - b0[1] - b0[2] - b0[3];
+  b1[0] = -(b1[1] + b1[2] + b1[3]);
+  const float slack = 1e-5f;
+  for (int j = 0; j < 4; ++j) {
+    // b0 + l b1 >= -slack
+    if (fabsf(b1[j]) < 1e-30f) {
+      if (b0[j] < -slack) return false;
+      continue;
+    }
+    float l = (-slack - b0[j]) / b1[j];
+    if (b1[j] > 0.0f)
+      t0 = fmaxf(t0, l);
+    else
+      t1 = fminf(t1, l);
+  }
+  if (!(t0 <= t1)) return false;
+  // The slopes: tet_coords is linear in the betas.
+  seg.slope = tet_coords(f, b1);
+  // The prism's own layers: s in [s(d_lo), s(d_hi)].
+  float4 c0 = tet_coords(f, b0);
+  float span = sh.layer_hi - sh.layer_lo;
+  float s_lo = (pr.d_lo - sh.layer_lo) / span, s_hi = (pr.d_hi - sh.layer_lo) / span;
+  if (fabsf(seg.slope.w) < 1e-30f) {
+    if (c0.w < s_lo || c0.w > s_hi) return false;
+  } else {
+    float la = (s_lo - c0.w) / seg.slope.w, lb = (s_hi - c0.w) / seg.slope.w;
+    t0 = fmaxf(t0, fminf(la, lb));
+    t1 = fminf(t1, fmaxf(la, lb));
+  }
+  if (!(t0 <= t1)) return false;
+  seg.l0 = t0;
+  seg.l1 = t1;
+  seg.base = tet_point_coords(f, ray_at(ray, t0));
+  return true;
+}
+
+// Texel coordinates of the map at segment coords c.
+SDF_DEVICE float2 segment_texel(const SDF_GLOBAL SurfacePrism& pr, const SDF_GLOBAL KernelHeightMap& m, float4 c) {
+  float2 uv = prism_uv(pr, c.x, c.y, c.z);
+  return make_f2(uv.x * float(m.width) - 0.5f, uv.y * float(m.height) - 0.5f);
+}
+
+// Range of d over the part of the segment between coords ca and cb.
+SDF_DEVICE void segment_height_range(const SDF_PRIVATE SurfaceShell& sh, const SDF_GLOBAL SurfacePrism& pr,
+                                     const SDF_GLOBAL PackedPrimitive& prim, float4 ca, float4 cb,
+                                     SDF_PRIVATE float& lo, SDF_PRIVATE float& hi) {
+  if (pr.map != SDF_SURFACE_NO_MAP) {
+    const SDF_GLOBAL KernelHeightMap& m = sh.maps[pr.map];
+    float2 xa = segment_texel(pr, m, ca), xb = segment_texel(pr, m, cb);
+    float h_lo, h_hi;
+    height_range(sh.texels, sh.minmax, m, fminf(xa.x, xb.x), fmaxf(xa.x, xb.x), fminf(xa.y, xb.y),
+                 fmaxf(xa.y, xb.y), h_lo, h_hi);
+    displacement_range(m, h_lo, h_hi, lo, hi);
+    return;
+  }
+  float3 a = prism_base_vertex(pr, prim, 0), b = prism_base_vertex(pr, prim, 1), c = prism_base_vertex(pr, prim, 2);
+  float3 pa = a * ca.x + b * ca.y + c * ca.z, pb = a * cb.x + b * cb.y + c * cb.z;
+  DisplacementParams op = sh.op;
+  displacement_range_with(op, sh.octaves, min(pa, pb), max(pa, pb), lo, hi);
+}
+
+// g = layer - height at segment coords c.
+SDF_DEVICE float segment_g(const SDF_PRIVATE SurfaceShell& sh, const SDF_GLOBAL SurfacePrism& pr,
+                           const SDF_GLOBAL PackedPrimitive& prim, float4 c) {
+  float unused[3];
+  return shell_layer(sh, c.w) - prism_height(sh, pr, prim, c.x, c.y, c.z, unused);
+}
+
+// Smallest root in [0, 1] of c0 + c1 x + c2 x^2, or -1.
+SDF_DEVICE float first_quadratic_root(float c0, float c1, float c2) {
+  float best = -1.0f;
+  float mag = fabsf(c0) + fabsf(c1);
+  if (fabsf(c2) <= 1e-7f * mag) {
+    if (c1 != 0.0f) {
+      float x = -c0 / c1;
+      if (x >= 0.0f && x <= 1.0f) best = x;
+    } else if (c0 == 0.0f) {
+      best = 0.0f;
+    }
+    return best;
+  }
+  float disc = c1 * c1 - 4.0f * c2 * c0;
+  if (disc < 0.0f) return -1.0f;
+  float q = -0.5f * (c1 + (c1 >= 0.0f ? sqrtf(disc) : -sqrtf(disc)));
+  float r1 = q / c2, r2 = q != 0.0f ? c0 / q : r1;
+  float lo = fminf(r1, r2), hi = fmaxf(r1, r2);
+  if (lo >= 0.0f && lo <= 1.0f) return lo;
+  if (hi >= 0.0f && hi <= 1.0f) return hi;
+  return -1.0f;
+}
+
+// Inside one bilinear cell of the map: g on [la, lb] is a quadratic in the
+// ray distance. Its first root there, or -1.
+SDF_DEVICE float cell_root(const SDF_PRIVATE SurfaceShell& sh, const SDF_GLOBAL SurfacePrism& pr,
+                           const SDF_PRIVATE PrismSegment& seg, float la, float lb) {
+  const SDF_GLOBAL KernelHeightMap& m = sh.maps[pr.map];
+  float4 ca = segment_coords(seg, la), cb = segment_coords(seg, lb);
+  float2 xa = segment_texel(pr, m, ca), xb = segment_texel(pr, m, cb);
+  float ci = floorf(0.5f * (xa.x + xb.x)), cj = floorf(0.5f * (xa.y + xb.y));
+  HeightCell c = height_cell(sh.texels, m, int32_t(ci), int32_t(cj));
+  float p = xa.x - ci, q = xb.x - xa.x, r = xa.y - cj, s = xb.y - xa.y;
+  float A = c.h10 - c.h00, B = c.h01 - c.h00, C = c.h00 - c.h10 - c.h01 + c.h11;
+  float ta = shell_layer(sh, ca.w), tb = shell_layer(sh, cb.w);
+  float k0 = c.h00 + A * p + B * r + C * p * r - m.midlevel, k1 = A * q + B * s + C * (p * s + q * r), k2 = C * q * s;
+  float x = first_quadratic_root(ta - m.scale * k0, (tb - ta) - m.scale * k1, -m.scale * k2);
+  return x < 0.0f ? -1.0f : la + x * (lb - la);
+}
+
+// First root of g on the segment within [seg.l0, min(seg.l1, tmax)]: a depth-
+// first search, near half first, pruning sub-segments whose layer range and
+// height range are apart. tol: the world length below which a procedural
+// sub-segment is resolved by the sign of g at its ends. evals: bound tests.
+SDF_DEVICE float segment_first_root(const SDF_PRIVATE SurfaceShell& sh, const SDF_GLOBAL SurfacePrism& pr,
+                                    const SDF_GLOBAL PackedPrimitive& prim, const SDF_PRIVATE PrismSegment& seg,
+                                    float tmax, float tol, SDF_PRIVATE int& evals) {
+  float stack_a[SDF_SURFACE_STACK], stack_b[SDF_SURFACE_STACK];
+  int sp = 0;
+  stack_a[0] = seg.l0;
+  stack_b[0] = fminf(seg.l1, tmax);
+  sp = 1;
+  bool has_map = pr.map != SDF_SURFACE_NO_MAP;
+  float slack = 1e-6f * (fabsf(sh.layer_lo) + fabsf(sh.layer_hi));
+  int visits = 0;
+  while (sp > 0 && visits < SDF_SURFACE_MAX_VISITS) {
+    --sp;
+    ++visits;
+    float la = stack_a[sp], lb = stack_b[sp];
+    float4 ca = segment_coords(seg, la), cb = segment_coords(seg, lb);
+    float ta = shell_layer(sh, ca.w), tb = shell_layer(sh, cb.w);
+    float d_lo, d_hi;
+    segment_height_range(sh, pr, prim, ca, cb, d_lo, d_hi);
+    ++evals;
+    if (fmaxf(ta, tb) < d_lo - slack || fminf(ta, tb) > d_hi + slack) continue;
+    bool deepest = sp + 2 > SDF_SURFACE_STACK;
+    if (has_map) {
+      // One bilinear cell: solved. A sub-segment too short to halve in float
+      // (it straddles a cell border) takes its middle cell's quadratic.
+      const SDF_GLOBAL KernelHeightMap& m = sh.maps[pr.map];
+      float2 xa = segment_texel(pr, m, ca), xb = segment_texel(pr, m, cb);
+      bool one_cell = floorf(xa.x) == floorf(xb.x) && floorf(xa.y) == floorf(xb.y);
+      if (one_cell || deepest || lb - la <= 1e-6f * fmaxf(fabsf(la), fabsf(lb))) {
+        float t = cell_root(sh, pr, seg, la, lb);
+        if (t >= la && t <= lb) return t;
+        continue;
+      }
+    } else if (deepest || lb - la <= tol) {
+      float ga = segment_g(sh, pr, prim, ca), gb = segment_g(sh, pr, prim, cb);
+      evals += 2;
+      if ((ga <= 0.0f) != (gb <= 0.0f) || ga == 0.0f) {
+        float x = ga == gb ? 0.0f : ga / (ga - gb);
+        return la + clamp(x, 0.0f, 1.0f) * (lb - la);
+      }
+      continue;
+    }
+    float mid = 0.5f * (la + lb);
+    // Far half first: the near half is popped next.
+    stack_a[sp] = mid;
+    stack_b[sp] = lb;
+    stack_a[sp + 1] = la;
+    stack_b[sp + 1] = mid;
+    sp += 2;
+  }
+  return -1.0f;
+}
+
+// The prism's first surface point on the ray in (tmin, tmax).
+SDF_DEVICE MarchResult intersect_surface_prism(const SDF_PRIVATE SurfaceShell& sh, const SDF_GLOBAL SurfacePrism& pr,
+                                               const SDF_GLOBAL PackedPrimitive& prim, Ray ray,
+                                               const SDF_PRIVATE MarchSettings& ms) {
+  MarchResult r = march_miss(ray.tmax);
+  float best = ray.tmax;
+  for (int tet = 0; tet < 3; ++tet) {
+    PrismSegment seg;
+    if (!make_prism_segment(sh, pr, tet, ray, ray.tmin, best, seg)) continue;
+    float tol = march_tolerance(ray, ms, seg.l0);
+    float t = segment_first_root(sh, pr, prim, seg, best, tol, r.steps);
+    if (t > ray.tmin && t < best) {
+      best = t;
+      r.hit = true;
+      r.t = t;
+      if (ms.any_hit != 0) break;
+    }
+  }
+  return r;
+}
+
+// --- at a hit -------------------------------------------------------------------
+
+// Where p lies in the prism: the tetrahedron that holds it best, its frame,
+// and the coords (w_a, w_b, w_c, s).
+SDF_DEVICE TetFrame locate_in_prism(const SDF_GLOBAL SurfacePrism& pr, float3 p, SDF_PRIVATE float4& coords) {
+  TetFrame best = make_tet_frame(pr, 0);
+  float best_inside = -SDF_FLT_MAX;
+  coords = make_f4(1.0f / 3.0f, 1.0f / 3.0f, 1.0f / 3.0f, 0.5f);
+  for (int tet = 0; tet < 3; ++tet) {
+    TetFrame f = make_tet_frame(pr, tet);
+    if (!f.valid) continue;
+    float3 r = p - f.v0;
+    float b1 = dot(f.row[0], r), b2 = dot(f.row[1], r), b3 = dot(f.row[2], r);
+    float inside = fminf(fminf(1.0f - b1 - b2 - b3, b1), fminf(b2, b3));
+    if (inside > best_inside) {
+      best_inside = inside;
+      best = f;
+      coords = tet_point_coords(f, p);
+    }
+  }
+  return best;
+}
+
+// The base triangle's barycentric weights of the point under p, in the
+// prim's own vertex order.
+SDF_DEVICE float3 surface_base_weights(const SDF_GLOBAL SurfacePrism& pr, float3 p) {
+  float4 c;
+  locate_in_prism(pr, p, c);
+  float w[3] = {0.0f, 0.0f, 0.0f};
+  w[prism_prim_vertex(pr, 0)] = c.x;
+  w[prism_prim_vertex(pr, 1)] = c.y;
+  w[prism_prim_vertex(pr, 2)] = c.z;
+  return make_f3(w[0], w[1], w[2]);
+}
+
+// Geometric normal at a surface point p: the gradient of g, pointing out of
+// the displaced surface (to larger layers). Also the smooth shading normal:
+// the interpolated vertex normal tilted by the height's gradient over the
+// base triangle (the displaced surface's normal without the tetrahedra's
+// facets), on the geometric normal's side.
+SDF_DEVICE float3 surface_prism_normals(const SDF_PRIVATE SurfaceShell& sh, const SDF_GLOBAL SurfacePrism& pr,
+                                        const SDF_GLOBAL PackedPrimitive& prim, float3 p,
+                                        SDF_PRIVATE float3& shading) {
+  float4 c;
+  TetFrame f = locate_in_prism(pr, p, c);
+  float dd_dw[3];
+  prism_height(sh, pr, prim, c.x, c.y, c.z, dd_dw);
+  float3 grad_w[3], grad_s;
+  tet_gradients(f, grad_w, grad_s);
+  float3 g = grad_s * (sh.layer_hi - sh.layer_lo);
+  for (int k = 0; k < 3; ++k) g -= grad_w[k] * dd_dw[k];
+  float3 face = prim_face_normal(prim);
+  float3 ng = dot(g, g) > 1e-30f ? normalize(g) : face;
+  // Base-triangle gradients of the weights, in a b c order.
+  float3 a = prism_base_vertex(pr, prim, 0), b = prism_base_vertex(pr, prim, 1), cc = prism_base_vertex(pr, prim, 2);
+  float3 n2 = cross(b - a, cc - a);
+  float area2 = dot(n2, n2);
+  float3 ns = face;
+  if (area2 > 0.0f) {
+    float3 gb[3] = {cross(n2, cc - b) / area2, cross(n2, a - cc) / area2, cross(n2, b - a) / area2};
+    float3 n_interp = face;
+    if (prim_has_normals(prim)) {
+      uint32_t enc[3] = {prim.n0, prim.n1, prim.n2};
+      n_interp = decode_octahedral(enc[prism_prim_vertex(pr, 0)]) * c.x +
+                 decode_octahedral(enc[prism_prim_vertex(pr, 1)]) * c.y +
+                 decode_octahedral(enc[prism_prim_vertex(pr, 2)]) * c.z;
+    }
+    float3 tilt = n_interp * (1.0f / fmaxf(length(n_interp), 1e-20f));
+    for (int k = 0; k < 3; ++k) tilt -= gb[k] * dd_dw[k];
+    if (dot(tilt, tilt) > 1e-30f) ns = normalize(tilt);
+  }
+  shading = dot(ns, ng) > 0.0f ? ns : ng;
+  return ng;
+}
