@@ -46,6 +46,7 @@ const std::vector<BenchCase> kCases = {
     {"triangles", RenderMode::Triangles, "none", 0.0f}, {"sdf scale 0", RenderMode::Sdf, "none", 0.0f},
     {"sinxyz small", RenderMode::Sdf, "sinxyz", 0.003f}, {"sinxyz large", RenderMode::Sdf, "sinxyz", 0.012f},
     {"fbm small", RenderMode::Sdf, "fbm", 0.003f},       {"fbm large", RenderMode::Sdf, "fbm", 0.012f},
+    {"map small", RenderMode::Sdf, "map", 0.003f},       {"map large", RenderMode::Sdf, "map", 0.012f},
 };
 constexpr float kWavelengthFraction = 0.05f;
 
@@ -66,11 +67,50 @@ float freq_for_wavelength(int op, float wavelength) {
 }
 
 DisplacementParams case_displacement(const BenchCase& c, float diagonal) {
-  if (c.op == "none") return make_displacement_none();
+  if (c.op == "none" || c.op == "map") return make_displacement_none();
   float wavelength = kWavelengthFraction * diagonal;
   int op = displacement_op_from_name(c.op);
   return make_displacement(op, c.amplitude * diagonal, freq_for_wavelength(op, wavelength), 4,
                            2.0f, 0.5f, -1.0f, 0);
+}
+
+// The height-map cases: surface space with a 1024^2 map of waves 5% of the
+// UV square long (amplitude = half the scale about midlevel 0.5).
+SurfaceDisplacement case_surface(const BenchCase& c, float diagonal) {
+  SurfaceDisplacement s;
+  if (c.op != "map") return s;
+  static const std::shared_ptr<const Texture> map = [] {
+    auto t = std::make_shared<Texture>();
+    t->name = "bench waves";
+    t->width = t->height = 1024;
+    t->channels = 1;
+    t->pixels.resize(size_t(1024) * 1024);
+    const float k = 2.0f * SDF_PI / kWavelengthFraction;
+    for (int j = 0; j < 1024; ++j)
+      for (int i = 0; i < 1024; ++i)
+        t->pixels[size_t(j) * 1024 + i] = 0.5f + 0.5f * std::sin(k * (i + 0.5f) / 1024.0f) *
+                                                      std::sin(k * (j + 0.5f) / 1024.0f);
+    return t;
+  }();
+  s.space = DisplaceSpace::Surface;
+  s.height_map = map;
+  s.midlevel = 0.5f;
+  s.scale = 2.0f * c.amplitude * diagonal;
+  return s;
+}
+
+// Meshes without UVs get a planar projection of the scene's box (x, y) for
+// the height-map cases.
+void add_planar_uvs(Scene& scene) {
+  const Bounds b = scene.bounds();
+  const float3 ext = b.hi - b.lo;
+  const float side = std::max(std::max(ext.x, ext.y), 1e-30f);
+  for (Mesh& m : scene.meshes) {
+    if (m.uvs.size() == m.positions.size()) continue;
+    m.uvs.resize(m.positions.size());
+    for (size_t i = 0; i < m.positions.size(); ++i)
+      m.uvs[i] = make_f2((m.positions[i].x - b.lo.x) / side, (b.hi.y - m.positions[i].y) / side);
+  }
 }
 
 Scene load_bench_scene(const BenchOptions& o, const std::string& model) {
@@ -82,6 +122,7 @@ Scene load_bench_scene(const BenchOptions& o, const std::string& model) {
       m = subdivide_flat(m, levels);
     }
   }
+  add_planar_uvs(scene);
   return scene;
 }
 
@@ -113,6 +154,7 @@ int run_bench(const BenchOptions& o) {
     for (const BenchCase& c : kCases) {
       RenderSettings cs = s;
       cs.mode = c.mode;
+      cs.surface = case_surface(c, diagonal);
       DisplacementParams d = case_displacement(c, diagonal);
       std::vector<double> seconds, paired, ratios, embree_ratios;
       RenderSettings es = cs;

@@ -31,9 +31,7 @@ PyTracer make_tracer(PyScene& scene, const PyDisplacement& disp, const std::stri
   const Strategy strat = parse_strategy(strategy.obj);
   BusyScope busy(scene);
   py::gil_scoped_release release;
-  PackOptions po;
-  po.vertex_ids = disp.surface.space == DisplaceSpace::Surface;
-  t.packed = std::make_unique<PackedScene>(pack_scene(scene.scene, po));
+  t.packed = std::make_unique<PackedScene>(pack_scene(scene.scene, PackOptions{}));
   if (t.packed->prims.empty()) throw std::invalid_argument("scene: has no triangles to trace");
   IntersectParams ip = make_intersect_params(de_kind, strat, disp.params, t.packed->bounds);
   t.geometry =

@@ -14,24 +14,31 @@
 // of level l > 0 holds the min and max of blocks 2i .. 2i + 1, 2j .. 2j + 1 of
 // level l - 1 (those that exist), so it covers texels [i 2^l, (i + 1) 2^l).
 // Levels l > 0 are stored one after another, 2 floats (min, max) per block,
-// from KernelHeightMap::minmax on; level l has ceil(width / 2^l) x
-// ceil(height / 2^l) blocks. Together at most 2/3 of the map's own floats x 2.
+// level l from KernelHeightMap::level_offset[l - 1] on (in floats, in the
+// min-max pool), with ceil(width / 2^l) x ceil(height / 2^l) blocks in rows
+// of level_width(l). Together at most 2/3 of the map's own floats x 2.
 #pragma once
 #include "math.h"
 
 #define SDF_WRAP_REPEAT 0u
 #define SDF_WRAP_CLAMP 1u
 #define SDF_WRAP_MIRROR 2u
+// Pyramid levels above the map: enough for 65536 texels a side.
+#define SDF_HEIGHT_MAX_LEVELS 16
 
 struct KernelHeightMap {
   uint32_t texels;  // offset of texel (0, 0) in the texel pool
-  uint32_t minmax;  // offset (in floats) of level 1's first block in the min-max pool
   int32_t width, height;
   uint32_t levels;  // pyramid levels above the map (0 for a 1 x 1 map)
   uint32_t wrap_s, wrap_t;  // SDF_WRAP_*
   float midlevel, scale;    // displacement d = (height - midlevel) * scale
-  uint32_t pad[3];
+  uint32_t level_offset[SDF_HEIGHT_MAX_LEVELS];  // level l + 1's first block in the min-max pool
 };
+
+// Blocks per row of pyramid level l (level 0: the texels).
+SDF_DEVICE uint32_t level_width(const SDF_GLOBAL KernelHeightMap& map, uint32_t level) {
+  return (uint32_t(map.width) + (1u << level) - 1u) >> level;
+}
 
 // Texel index i (any integer) of an axis of n texels under a wrap mode.
 SDF_DEVICE int32_t wrap_texel(int32_t i, int32_t n, uint32_t wrap) {
@@ -130,25 +137,17 @@ SDF_DEVICE void height_range_inside(const SDF_GLOBAL float* texels, const SDF_GL
     for (int32_t j = y0; j <= y1; ++j)
       for (int32_t i = x0; i <= x1; ++i) {
         float h = texels[map.texels + uint32_t(j) * uint32_t(map.width) + uint32_t(i)];
-        lo = fminf(lo, h);
-        hi = fmaxf(hi, h);
+        lo = min_f(lo, h);
+        hi = max_f(hi, h);
       }
     return;
   }
-  // Offset of `level` in the pyramid: the blocks of levels 1 .. level - 1.
-  uint32_t offset = map.minmax;
-  uint32_t w = uint32_t(map.width), h = uint32_t(map.height);
-  uint32_t lw = (w + 1u) >> 1, lh = (h + 1u) >> 1;
-  for (uint32_t l = 1u; l < level; ++l) {
-    offset += 2u * lw * lh;
-    lw = (lw + 1u) >> 1;
-    lh = (lh + 1u) >> 1;
-  }
+  uint32_t offset = map.level_offset[level - 1u], lw = level_width(map, level);
   for (int32_t j = y0 >> level; j <= (y1 >> level); ++j)
     for (int32_t i = x0 >> level; i <= (x1 >> level); ++i) {
       uint32_t at = offset + 2u * (uint32_t(j) * lw + uint32_t(i));
-      lo = fminf(lo, minmax[at]);
-      hi = fmaxf(hi, minmax[at + 1u]);
+      lo = min_f(lo, minmax[at]);
+      hi = max_f(hi, minmax[at + 1u]);
     }
 }
 
@@ -181,6 +180,6 @@ SDF_DEVICE float height_displacement(const SDF_GLOBAL KernelHeightMap& map, floa
 SDF_DEVICE void displacement_range(const SDF_GLOBAL KernelHeightMap& map, float h_lo, float h_hi,
                                    SDF_PRIVATE float& d_lo, SDF_PRIVATE float& d_hi) {
   float a = height_displacement(map, h_lo), b = height_displacement(map, h_hi);
-  d_lo = fminf(a, b);
-  d_hi = fmaxf(a, b);
+  d_lo = min_f(a, b);
+  d_hi = max_f(a, b);
 }

@@ -136,16 +136,16 @@ SDF_ASSERT_OFFSET(IntersectParams, strategy, 4);
 SDF_ASSERT_OFFSET(IntersectParams, disp, 8);
 SDF_ASSERT_OFFSET(IntersectParams, march, 48);
 
-SDF_ASSERT_SIZE(KernelHeightMap, 48);
+SDF_ASSERT_SIZE(KernelHeightMap, 96);
 SDF_ASSERT_OFFSET(KernelHeightMap, texels, 0);
-SDF_ASSERT_OFFSET(KernelHeightMap, minmax, 4);
-SDF_ASSERT_OFFSET(KernelHeightMap, width, 8);
-SDF_ASSERT_OFFSET(KernelHeightMap, height, 12);
-SDF_ASSERT_OFFSET(KernelHeightMap, levels, 16);
-SDF_ASSERT_OFFSET(KernelHeightMap, wrap_s, 20);
-SDF_ASSERT_OFFSET(KernelHeightMap, wrap_t, 24);
-SDF_ASSERT_OFFSET(KernelHeightMap, midlevel, 28);
-SDF_ASSERT_OFFSET(KernelHeightMap, scale, 32);
+SDF_ASSERT_OFFSET(KernelHeightMap, width, 4);
+SDF_ASSERT_OFFSET(KernelHeightMap, height, 8);
+SDF_ASSERT_OFFSET(KernelHeightMap, levels, 12);
+SDF_ASSERT_OFFSET(KernelHeightMap, wrap_s, 16);
+SDF_ASSERT_OFFSET(KernelHeightMap, wrap_t, 20);
+SDF_ASSERT_OFFSET(KernelHeightMap, midlevel, 24);
+SDF_ASSERT_OFFSET(KernelHeightMap, scale, 28);
+SDF_ASSERT_OFFSET(KernelHeightMap, level_offset, 32);
 
 SDF_ASSERT_SIZE(SurfacePrism, 128);
 SDF_ASSERT_OFFSET(SurfacePrism, corner, 0);

@@ -11,8 +11,8 @@
 // [0, 1] (d = layer_lo + s (layer_hi - layer_lo)). The prism is cut into
 // three tetrahedra, and inside each the map from a point to (w, s) is the
 // affine one that is exact at its corners (Thonat et al. 2021; shell mapping).
-// The cut: with the vertices ordered a < b < c by their scene-wide vertex
-// ids, the tetrahedra are (a0 b0 c0 c1), (a0 b0 b1 c1), (a0 a1 b1 c1), corner
+// The cut: with the vertices ordered a < b < c by position (x, then y, then
+// z), the tetrahedra are (a0 b0 c0 c1), (a0 b0 b1 c1), (a0 a1 b1 c1), corner
 // 0 being the bottom layer, 1 the top: each side quad is split along the
 // diagonal from its lower-id bottom corner to its higher-id top corner, the
 // same diagonal the neighbour sharing that side picks, so neighbouring
@@ -37,7 +37,7 @@
 #define SDF_SURFACE_NO_MAP 0xffffffffu
 
 struct SurfacePrism {
-  float corner[6][3];  // bottom a b c (layer_lo), top a b c (layer_hi), a < b < c by vertex id
+  float corner[6][3];  // bottom a b c (layer_lo), top a b c (layer_hi), a < b < c by position
   float uv[3][2];      // texture coordinates of a, b, c
   float d_lo, d_hi;    // the range of d over this triangle: its surface lies between these layers
   uint32_t prim;       // the packed primitive

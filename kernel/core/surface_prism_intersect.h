@@ -50,9 +50,9 @@ SDF_DEVICE bool make_prism_segment(const SDF_PRIVATE SurfaceShell& sh, const SDF
     }
     float l = (-slack - b0[j]) / b1[j];
     if (b1[j] > 0.0f)
-      t0 = fmaxf(t0, l);
+      t0 = max_f(t0, l);
     else
-      t1 = fminf(t1, l);
+      t1 = min_f(t1, l);
   }
   if (!(t0 <= t1)) return false;
   // The slopes: tet_coords is linear in the betas.
@@ -65,8 +65,8 @@ SDF_DEVICE bool make_prism_segment(const SDF_PRIVATE SurfaceShell& sh, const SDF
     if (c0.w < s_lo || c0.w > s_hi) return false;
   } else {
     float la = (s_lo - c0.w) / seg.slope.w, lb = (s_hi - c0.w) / seg.slope.w;
-    t0 = fmaxf(t0, fminf(la, lb));
-    t1 = fminf(t1, fmaxf(la, lb));
+    t0 = max_f(t0, min_f(la, lb));
+    t1 = min_f(t1, max_f(la, lb));
   }
   if (!(t0 <= t1)) return false;
   seg.l0 = t0;
@@ -89,8 +89,8 @@ SDF_DEVICE void segment_height_range(const SDF_PRIVATE SurfaceShell& sh, const S
     const SDF_GLOBAL KernelHeightMap& m = sh.maps[pr.map];
     float2 xa = segment_texel(pr, m, ca), xb = segment_texel(pr, m, cb);
     float h_lo, h_hi;
-    height_range(sh.texels, sh.minmax, m, fminf(xa.x, xb.x), fmaxf(xa.x, xb.x), fminf(xa.y, xb.y),
-                 fmaxf(xa.y, xb.y), h_lo, h_hi);
+    height_range(sh.texels, sh.minmax, m, min_f(xa.x, xb.x), max_f(xa.x, xb.x), min_f(xa.y, xb.y),
+                 max_f(xa.y, xb.y), h_lo, h_hi);
     displacement_range(m, h_lo, h_hi, lo, hi);
     return;
   }
@@ -124,7 +124,7 @@ SDF_DEVICE float first_quadratic_root(float c0, float c1, float c2) {
   if (disc < 0.0f) return -1.0f;
   float q = -0.5f * (c1 + (c1 >= 0.0f ? sqrtf(disc) : -sqrtf(disc)));
   float r1 = q / c2, r2 = q != 0.0f ? c0 / q : r1;
-  float lo = fminf(r1, r2), hi = fmaxf(r1, r2);
+  float lo = min_f(r1, r2), hi = max_f(r1, r2);
   if (lo >= 0.0f && lo <= 1.0f) return lo;
   if (hi >= 0.0f && hi <= 1.0f) return hi;
   return -1.0f;
@@ -157,7 +157,7 @@ SDF_DEVICE float segment_first_root(const SDF_PRIVATE SurfaceShell& sh, const SD
   float stack_a[SDF_SURFACE_STACK], stack_b[SDF_SURFACE_STACK];
   int sp = 0;
   stack_a[0] = seg.l0;
-  stack_b[0] = fminf(seg.l1, tmax);
+  stack_b[0] = min_f(seg.l1, tmax);
   sp = 1;
   bool has_map = pr.map != SDF_SURFACE_NO_MAP;
   float slack = 1e-6f * (fabsf(sh.layer_lo) + fabsf(sh.layer_hi));
@@ -171,7 +171,7 @@ SDF_DEVICE float segment_first_root(const SDF_PRIVATE SurfaceShell& sh, const SD
     float d_lo, d_hi;
     segment_height_range(sh, pr, prim, ca, cb, d_lo, d_hi);
     ++evals;
-    if (fmaxf(ta, tb) < d_lo - slack || fminf(ta, tb) > d_hi + slack) continue;
+    if (max_f(ta, tb) < d_lo - slack || min_f(ta, tb) > d_hi + slack) continue;
     bool deepest = sp + 2 > SDF_SURFACE_STACK;
     if (has_map) {
       // One bilinear cell: solved. A sub-segment too short to halve in float
@@ -179,7 +179,7 @@ SDF_DEVICE float segment_first_root(const SDF_PRIVATE SurfaceShell& sh, const SD
       const SDF_GLOBAL KernelHeightMap& m = sh.maps[pr.map];
       float2 xa = segment_texel(pr, m, ca), xb = segment_texel(pr, m, cb);
       bool one_cell = floorf(xa.x) == floorf(xb.x) && floorf(xa.y) == floorf(xb.y);
-      if (one_cell || deepest || lb - la <= 1e-6f * fmaxf(fabsf(la), fabsf(lb))) {
+      if (one_cell || deepest || lb - la <= 1e-6f * max_f(fabsf(la), fabsf(lb))) {
         float t = cell_root(sh, pr, seg, la, lb);
         if (t >= la && t <= lb) return t;
         continue;
@@ -238,7 +238,7 @@ SDF_DEVICE TetFrame locate_in_prism(const SDF_GLOBAL SurfacePrism& pr, float3 p,
     if (!f.valid) continue;
     float3 r = p - f.v0;
     float b1 = dot(f.row[0], r), b2 = dot(f.row[1], r), b3 = dot(f.row[2], r);
-    float inside = fminf(fminf(1.0f - b1 - b2 - b3, b1), fminf(b2, b3));
+    float inside = min_f(min_f(1.0f - b1 - b2 - b3, b1), min_f(b2, b3));
     if (inside > best_inside) {
       best_inside = inside;
       best = f;
@@ -292,7 +292,7 @@ SDF_DEVICE float3 surface_prism_normals(const SDF_PRIVATE SurfaceShell& sh, cons
                  decode_octahedral(enc[prism_prim_vertex(pr, 1)]) * c.y +
                  decode_octahedral(enc[prism_prim_vertex(pr, 2)]) * c.z;
     }
-    float3 tilt = n_interp * (1.0f / fmaxf(length(n_interp), 1e-20f));
+    float3 tilt = n_interp * (1.0f / max_f(length(n_interp), 1e-20f));
     for (int k = 0; k < 3; ++k) tilt -= gb[k] * dd_dw[k];
     if (dot(tilt, tilt) > 1e-30f) ns = normalize(tilt);
   }

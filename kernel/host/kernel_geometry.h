@@ -82,8 +82,7 @@ IntersectParams make_intersect_params(int de_kind, Strategy strategy, const Disp
 // Sorts the prims into marched and plain for `mode` and builds the shell
 // pieces where the fast path marches them. monitor (may be null): enters the
 // ShellPieces phase and throws Cancelled once set. surface (with its scene,
-// for the materials' height maps): in surface space, the prisms instead
-// (packed with PackOptions::vertex_ids).
+// for the materials' height maps): in surface space, the prisms instead.
 KernelGeometry build_kernel_geometry(const PackedScene& packed, RenderMode mode, const IntersectParams& params,
                                      BuildMonitor* monitor = nullptr, const Scene* scene = nullptr,
                                      const SurfaceDisplacement* surface = nullptr);

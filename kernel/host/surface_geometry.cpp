@@ -69,7 +69,6 @@ uint32_t add_height_map(SurfaceGeometry& g, const Texture& tex, float midlevel, 
   if (g.texels.size() + n > 0xffffffffu) throw std::invalid_argument(what + ": the height maps together are too large");
   KernelHeightMap m{};
   m.texels = uint32_t(g.texels.size());
-  m.minmax = uint32_t(g.minmax.size());
   m.width = int32_t(w);
   m.height = int32_t(h);
   m.wrap_s = wrap_code(tex.wrap_s);
@@ -92,6 +91,9 @@ uint32_t add_height_map(SurfaceGeometry& g, const Texture& tex, float midlevel, 
   while (lw > 1u || lh > 1u) {
     const uint32_t dw = (lw + 1u) / 2u, dh = (lh + 1u) / 2u;
     const size_t at = g.minmax.size();
+    if (m.levels >= SDF_HEIGHT_MAX_LEVELS || at > 0xffffffffu)
+      throw std::invalid_argument(what + ": the height maps together are too large");
+    m.level_offset[m.levels] = uint32_t(at);
     g.minmax.resize(at + 2 * size_t(dw) * dh);
     const float* src = single ? g.texels.data() + m.texels : g.minmax.data() + prev;
     reduce_level(src, single, lw, lh, g.minmax.data() + at);
@@ -147,8 +149,6 @@ SurfaceGeometry build_surface_geometry(const Scene& scene, const PackedScene& pa
                                        std::vector<uint32_t>& marched_out, std::vector<uint32_t>& plain_out,
                                        BuildMonitor* monitor) {
   SurfaceGeometry g;
-  if (packed.vertex_ids.size() != packed.prims.size() * 3)
-    throw std::logic_error("build_surface_geometry: the scene was packed without vertex ids");
   // Height source per material: a map index, or none (-1: the operator, or no displacement).
   const uint32_t kNone = SDF_SURFACE_NO_MAP;
   uint32_t global_map = kNone;
@@ -206,10 +206,17 @@ SurfaceGeometry build_surface_geometry(const Scene& scene, const PackedScene& pa
       pr = SurfacePrism{};
       pr.prim = prim;
       pr.map = prism_source[i];
-      // Split order: the vertices by scene-wide id (surface_prism.h).
+      // Split order: the vertices by position (surface_prism.h), so that
+      // copies of a vertex (split at a UV seam) sort alike too.
       uint32_t k[3] = {0, 1, 2};
-      const uint32_t* ids = &packed.vertex_ids[3 * size_t(prim)];
-      std::sort(k, k + 3, [&](uint32_t a, uint32_t b) { return ids[a] < ids[b] || (ids[a] == ids[b] && a < b); });
+      auto before = [&](uint32_t a, uint32_t b) {
+        const float3 pa = prim_vertex(p, a), pb = prim_vertex(p, b);
+        if (pa.x != pb.x) return pa.x < pb.x;
+        if (pa.y != pb.y) return pa.y < pb.y;
+        if (pa.z != pb.z) return pa.z < pb.z;
+        return a < b;
+      };
+      std::sort(k, k + 3, before);
       pr.order = k[0] | (k[1] << 2) | (k[2] << 4);
       for (int j = 0; j < 3; ++j) {
         pr.uv[j][0] = packed.uvs.empty() ? 0.0f : packed.uvs[6 * size_t(prim) + 2 * k[j]];

@@ -8,7 +8,6 @@
 
 #include <atomic>
 #include <cmath>
-#include <stdexcept>
 
 #include "scene/mesh_ops.h"
 #include "scene/texture.h"
@@ -32,7 +31,6 @@ struct MeshJob {
   Mesh refined;  // used when max_edge > 0
   std::vector<uint32_t> triangles;
   size_t first_prim = 0;
-  size_t first_vertex = 0;  // scene-wide vertex id of the mesh's vertex 0
   uint32_t object = 0;
 };
 
@@ -81,7 +79,7 @@ PackedScene pack_scene(const Scene& scene, const PackOptions& options) {
 
   // Serial set-up: refinement, validation and prim offsets per mesh.
   std::vector<MeshJob> jobs(scene.meshes.size());
-  size_t total = 0, vertices = 0;
+  size_t total = 0;
   for (size_t i = 0; i < scene.meshes.size(); ++i) {
     throw_if_cancelled(options.monitor);
     MeshJob& job = jobs[i];
@@ -98,8 +96,6 @@ PackedScene pack_scene(const Scene& scene, const PackOptions& options) {
     }
     out.dropped_degenerate += n - job.triangles.size();
     job.first_prim = total;
-    job.first_vertex = vertices;
-    vertices += job.mesh->positions.size();
     job.object = uint32_t(i) & 0xffffffu;  // 24 bits above the flag byte
     total += job.triangles.size();
   }
@@ -114,7 +110,6 @@ PackedScene pack_scene(const Scene& scene, const PackOptions& options) {
     any_uvs = any_uvs || (out.mesh_has_uvs[i] && !jobs[i].triangles.empty());
   }
   if (any_uvs) out.uvs.assign(total * 6, 0.0f);
-  if (options.vertex_ids) out.vertex_ids.resize(total * 3);
   bool any_pass_index = false;
   for (const Mesh& m : scene.meshes) any_pass_index = any_pass_index || m.pass_index != 0;
   for (const Material& m : scene.materials) any_pass_index = any_pass_index || m.pass_index != 0;
@@ -164,11 +159,6 @@ PackedScene pack_scene(const Scene& scene, const PackOptions& options) {
             } else if (!(materials.empty() && id == 0)) {
               bad_material = true;
             }
-            if (!out.vertex_ids.empty()) {
-              out.vertex_ids[3 * pi] = uint32_t(job.first_vertex + i0);
-              out.vertex_ids[3 * pi + 1] = uint32_t(job.first_vertex + i1);
-              out.vertex_ids[3 * pi + 2] = uint32_t(job.first_vertex + i2);
-            }
 
             float3 base = mat->m.base_color, emission = mat->m.emission;
             float roughness = mat->m.roughness, metallic = mat->m.metallic;
@@ -206,8 +196,6 @@ PackedScene pack_scene(const Scene& scene, const PackOptions& options) {
     out.bounds.grow(prim_v1(p));
     out.bounds.grow(prim_v2(p));
   }
-  if (vertices > 0xffffffffu && !out.vertex_ids.empty())
-    throw std::length_error("more than 2^32 vertices: surface-space displacement cannot index them");
   if (bad_material)
     out.warnings.push_back("some triangles have material ids out of range: they use the default material");
   if (bad_texture)

@@ -15,10 +15,6 @@ struct PackOptions {
   // Polled per mesh and per chunk of triangles: pack_scene throws Cancelled
   // once it is set (null: not cancellable).
   const BuildMonitor* monitor = nullptr;
-  // Also fill PackedScene::vertex_ids (surface-space displacement needs the
-  // mesh's vertex sharing to split every shell prism the same way as its
-  // neighbours).
-  bool vertex_ids = false;
 };
 
 struct PackedScene {
@@ -31,11 +27,8 @@ struct PackedScene {
   //   uvs           6 floats (u0 v0 u1 v1 u2 v2, glTF convention); empty when
   //                 no mesh has UVs, zeros for the prims of meshes without
   //   material_ids  the scene material index, -1 for the default material
-  //   vertex_ids    3 per prim, unique over the scene (mesh offset + index);
-  //                 only with PackOptions::vertex_ids
   std::vector<float> uvs;
   std::vector<int32_t> material_ids;
-  std::vector<uint32_t> vertex_ids;
   // Per mesh (PackedPrimitive's object index): whether it has UVs.
   std::vector<uint8_t> mesh_has_uvs;
   uint32_t visibility_flags = 0;  // union of the prims' SDF_PRIM_HIDDEN_CAMERA | NO_SHADOW | HOLDOUT bits

@@ -114,7 +114,6 @@ PackOptions RenderSession::pack_options(const BuildMonitor* monitor) const {
   o.max_edge = build_settings_.max_edge;
   o.smooth_shading = build_settings_.smooth_shading;
   o.monitor = monitor;
-  o.vertex_ids = build_settings_.surface.space == DisplaceSpace::Surface;
   return o;
 }
 

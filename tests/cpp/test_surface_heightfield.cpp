@@ -13,124 +13,33 @@
 
 #include "host/kernel_geometry.h"
 #include "session/device_factory.h"
+#include "surface_brute_force.h"
 
 namespace {
 
 using sdf::DeviceKind;
 
-constexpr int kMapW = 48, kMapH = 40;
-constexpr float kScale = 0.08f, kMidlevel = 0.4f;
+using namespace surface_brute;
 
-// A map with smooth waves, a plateau (flat: one pyramid block clears it)
-// and a few single-texel spikes (what the min-max bounds must not miss).
-std::vector<float> make_map() {
-  std::vector<float> h(size_t(kMapW) * kMapH);
-  for (int j = 0; j < kMapH; ++j)
-    for (int i = 0; i < kMapW; ++i) {
-      float v = 0.5f + 0.3f * std::sin(0.45f * i) * std::cos(0.3f * j);
-      if (i > 30 && j > 24) v = 0.7f;
-      if ((i * 7 + j * 13) % 97 == 0) v = 1.0f;
-      h[size_t(j) * kMapW + i] = v;
-    }
-  return h;
-}
-
-// The definition, independently: texel (i, j) wraps (REPEAT), texel centres
-// at ((i + 0.5) / W, (j + 0.5) / H), v = y here (the quad's UVs are (x, y)).
-struct Heightfield {
-  std::vector<float> map = make_map();
-  float texel(int i, int j) const {
-    i = ((i % kMapW) + kMapW) % kMapW;
-    j = ((j % kMapH) + kMapH) % kMapH;
-    return map[size_t(j) * kMapW + i];
-  }
-  float d(float x, float y) const {
-    double fx = double(x) * kMapW - 0.5, fy = double(y) * kMapH - 0.5;
-    int i = int(std::floor(fx)), j = int(std::floor(fy));
-    double a = fx - i, b = fy - j;
-    double h = (1 - a) * (1 - b) * texel(i, j) + a * (1 - b) * texel(i + 1, j) + (1 - a) * b * texel(i, j + 1) +
-               a * b * texel(i + 1, j + 1);
-    return float((h - kMidlevel) * kScale);
-  }
-  // grad D inside the bilinear cell holding (x, y), analytically.
-  float2 grad(float x, float y) const {
-    double fx = double(x) * kMapW - 0.5, fy = double(y) * kMapH - 0.5;
-    int i = int(std::floor(fx)), j = int(std::floor(fy));
-    double a = fx - i, b = fy - j;
-    double h00 = texel(i, j), h10 = texel(i + 1, j), h01 = texel(i, j + 1), h11 = texel(i + 1, j + 1);
-    double dx = (1 - b) * (h10 - h00) + b * (h11 - h01), dy = (1 - a) * (h01 - h00) + a * (h11 - h10);
-    return make_f2(float(dx * kMapW * kScale), float(dy * kMapH * kScale));
-  }
-  // |grad D| <= scale * max texel step * texels per unit, per axis.
-  float lipschitz() const {
-    float step = 0.0f;
-    for (int j = 0; j < kMapH; ++j)
-      for (int i = 0; i < kMapW; ++i) {
-        step = std::max(step, std::fabs(texel(i + 1, j) - texel(i, j)));
-        step = std::max(step, std::fabs(texel(i, j + 1) - texel(i, j)));
-      }
-    return kScale * step * std::sqrt(float(kMapW * kMapW + kMapH * kMapH));
-  }
-};
-
-struct BruteHit {
-  bool hit = false, grazing = false;
-  float t = 0.0f;
-};
-
-// g(t) = z(t) - D(x(t), y(t)) on the part of the ray over the quad
-// [0, 1]^2, |g'| <= L; cells where |g(a)| + |g(b)| > L (b - a) hold no root.
-BruteHit brute_force(const Heightfield& hf, const Ray& ray, float lip) {
-  BruteHit out;
-  float t0 = ray.tmin, t1 = ray.tmax;
+// g(t) = z(t) - d(x(t), y(t)) on the part of the ray over the quad [0, 1]^2
+// (its UVs are (x, y)).
+Root brute_force(const Heightfield& hf, const Ray& ray, double lip_uv) {
+  double t0 = ray.tmin, t1 = ray.tmax;
   for (int axis = 0; axis < 2; ++axis) {
-    float o = axis == 0 ? ray.origin.x : ray.origin.y, dd = axis == 0 ? ray.dir.x : ray.dir.y;
-    if (std::fabs(dd) < 1e-12f) {
-      if (o < 0.0f || o > 1.0f) return out;
+    double o = axis == 0 ? ray.origin.x : ray.origin.y, dd = axis == 0 ? ray.dir.x : ray.dir.y;
+    if (std::fabs(dd) < 1e-12) {
+      if (o < 0.0 || o > 1.0) return Root{};
       continue;
     }
-    float a = (0.0f - o) / dd, b = (1.0f - o) / dd;
+    double a = (0.0 - o) / dd, b = (1.0 - o) / dd;
     t0 = std::max(t0, std::min(a, b));
     t1 = std::min(t1, std::max(a, b));
   }
-  if (!(t0 < t1)) return out;
   auto g = [&](double t) {
-    float3 p = ray_at(ray, float(t));
-    return double(p.z) - double(hf.d(p.x, p.y));
+    double x = ray.origin.x + t * ray.dir.x, y = ray.origin.y + t * ray.dir.y, z = ray.origin.z + t * ray.dir.z;
+    return z - hf.d(x, y);
   };
-  const double L = 1.0 + lip;
-  struct Cell { double a, b, ga, gb; };
-  std::vector<Cell> stack;
-  const int n = 256;
-  std::vector<double> ts(n + 1), gs(n + 1);
-  for (int k = 0; k <= n; ++k) {
-    ts[k] = t0 + (t1 - t0) * double(k) / n;
-    gs[k] = g(ts[k]);
-  }
-  for (int k = n - 1; k >= 0; --k) stack.push_back({ts[k], ts[k + 1], gs[k], gs[k + 1]});
-  while (!stack.empty()) {
-    Cell c = stack.back();
-    stack.pop_back();
-    if ((c.ga <= 0.0) != (c.gb <= 0.0)) {  // a root: bisect it
-      for (int it = 0; it < 60; ++it) {
-        double m = 0.5 * (c.a + c.b), gm = g(m);
-        ((gm <= 0.0) == (c.ga <= 0.0) ? c.a : c.b) = m;
-        if ((gm <= 0.0) == (c.ga <= 0.0)) c.ga = gm;
-      }
-      out.hit = true;
-      out.t = float(0.5 * (c.a + c.b));
-      return out;
-    }
-    if (std::fabs(c.ga) + std::fabs(c.gb) > L * (c.b - c.a)) continue;
-    if (c.b - c.a < 1e-7) {
-      out.grazing = true;  // a touch within L 1e-7 of zero: not decidable here
-      continue;
-    }
-    double m = 0.5 * (c.a + c.b), gm = g(m);
-    stack.push_back({m, c.b, gm, c.gb});
-    stack.push_back({c.a, m, c.ga, gm});
-  }
-  return out;
+  return first_root(g, t0, t1, 1.0 + lip_uv, 256);
 }
 
 sdf::Scene quad_scene() {
@@ -146,15 +55,9 @@ sdf::Scene quad_scene() {
 }
 
 sdf::SurfaceDisplacement map_settings() {
-  auto tex = std::make_shared<sdf::Texture>();
-  tex->name = "test map";
-  tex->width = kMapW;
-  tex->height = kMapH;
-  tex->channels = 1;
-  tex->pixels = make_map();
   sdf::SurfaceDisplacement s;
   s.space = sdf::DisplaceSpace::Surface;
-  s.height_map = tex;
+  s.height_map = map_texture();
   s.midlevel = kMidlevel;
   s.scale = kScale;
   return s;
@@ -175,9 +78,7 @@ std::vector<Ray> quad_rays(size_t n, uint32_t seed) {
 
 void expect_heightfield(DeviceKind kind) {
   sdf::Scene scene = quad_scene();
-  sdf::PackOptions po;
-  po.vertex_ids = true;
-  sdf::PackedScene packed = sdf::pack_scene(scene, po);
+  sdf::PackedScene packed = sdf::pack_scene(scene, sdf::PackOptions{});
   sdf::SurfaceDisplacement surface = map_settings();
   IntersectParams ip = sdf::make_intersect_params(SDF_DE_TRIANGLE, sdf::Strategy::Fast, make_displacement_none(),
                                                   packed.bounds);
@@ -191,10 +92,10 @@ void expect_heightfield(DeviceKind kind) {
   sdf::TraceCounters counters;
   device->intersect(rays.data(), rays.size(), hits.data(), found.data(), counters);
   Heightfield hf;
-  const float lip = hf.lipschitz();
+  const double lip = hf.lipschitz_uv();
   size_t n_hit = 0, near_root = 0, border = 0, misses = 0, false_hits = 0, t_off = 0, grazing = 0, normal_off = 0;
   for (size_t i = 0; i < rays.size(); ++i) {
-    BruteHit b = brute_force(hf, rays[i], lip);
+    Root b = brute_force(hf, rays[i], lip);
     if (b.grazing && !b.hit) {
       grazing++;
       continue;
@@ -216,7 +117,7 @@ void expect_heightfield(DeviceKind kind) {
     // (1e-3) or a point off the surface by more than float32 allows for the
     // shell map (its betas lose 1e-7 times the triangle-to-shell aspect,
     // here 12, of the triangle's size: |g| up to about 2e-6).
-    const float dt = std::fabs(b.t - hits[i].t), g = q.z - hf.d(q.x, q.y);
+    const float dt = std::fabs(float(b.t) - hits[i].t), g = float(q.z - hf.d(q.x, q.y));
     if (dt > 1e-5f) near_root++;
     if (dt > 1e-3f || (dt > 1e-5f && std::fabs(g) > 4e-6f)) {
       t_off++;
