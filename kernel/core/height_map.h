@@ -42,6 +42,7 @@ SDF_DEVICE uint32_t level_width(const SDF_GLOBAL KernelHeightMap& map, uint32_t 
 
 // Texel index i (any integer) of an axis of n texels under a wrap mode.
 SDF_DEVICE int32_t wrap_texel(int32_t i, int32_t n, uint32_t wrap) {
+  if (i >= 0 && i < n) return i;  // every mode: most lookups (no division)
   if (wrap == SDF_WRAP_CLAMP) return i < 0 ? 0 : (i >= n ? n - 1 : i);
   if (wrap == SDF_WRAP_MIRROR) {
     int32_t period = 2 * n, m = i % period;
@@ -99,6 +100,11 @@ SDF_DEVICE float height_at(const SDF_GLOBAL float* texels, const SDF_GLOBAL Kern
 // cover the axis. Returns the number of ranges (1 or 2) in lo / hi.
 SDF_DEVICE int wrapped_ranges(int32_t a, int32_t b, int32_t n, uint32_t wrap, SDF_PRIVATE int32_t* lo,
                               SDF_PRIVATE int32_t* hi) {
+  if (a >= 0 && b < n) {  // inside the map: most queries
+    lo[0] = a;
+    hi[0] = b;
+    return 1;
+  }
   if (wrap == SDF_WRAP_CLAMP) {
     lo[0] = wrap_texel(a, n, wrap);
     hi[0] = wrap_texel(b, n, wrap);

@@ -147,14 +147,14 @@ SDF_ASSERT_OFFSET(KernelHeightMap, midlevel, 24);
 SDF_ASSERT_OFFSET(KernelHeightMap, scale, 28);
 SDF_ASSERT_OFFSET(KernelHeightMap, level_offset, 32);
 
-SDF_ASSERT_SIZE(SurfacePrism, 128);
-SDF_ASSERT_OFFSET(SurfacePrism, corner, 0);
-SDF_ASSERT_OFFSET(SurfacePrism, uv, 72);
-SDF_ASSERT_OFFSET(SurfacePrism, d_lo, 96);
-SDF_ASSERT_OFFSET(SurfacePrism, d_hi, 100);
-SDF_ASSERT_OFFSET(SurfacePrism, prim, 104);
-SDF_ASSERT_OFFSET(SurfacePrism, map, 108);
-SDF_ASSERT_OFFSET(SurfacePrism, order, 112);
+SDF_ASSERT_SIZE(SurfacePrism, 192);
+SDF_ASSERT_OFFSET(SurfacePrism, tet, 0);
+SDF_ASSERT_OFFSET(SurfacePrism, uv, 144);
+SDF_ASSERT_OFFSET(SurfacePrism, d_lo, 168);
+SDF_ASSERT_OFFSET(SurfacePrism, d_hi, 172);
+SDF_ASSERT_OFFSET(SurfacePrism, prim, 176);
+SDF_ASSERT_OFFSET(SurfacePrism, map, 180);
+SDF_ASSERT_OFFSET(SurfacePrism, order, 184);
 
 SDF_ASSERT_SIZE(KernelSurface, 64);
 SDF_ASSERT_OFFSET(KernelSurface, prisms, 0);

@@ -36,14 +36,19 @@
 
 #define SDF_SURFACE_NO_MAP 0xffffffffu
 
+// Corners: bottom a b c (layer_lo), top a b c (layer_hi), a < b < c by
+// position, corner i being vertex i % 3 of layer i / 3. Each tetrahedron is
+// stored as its affine map (made on the host in double, which the thin
+// tetrahedra's rows need): v0 its first corner, rows r_1..r_3 with
+// beta_j = r_j . (x - v0). A flat one has zero rows and is skipped.
 struct SurfacePrism {
-  float corner[6][3];  // bottom a b c (layer_lo), top a b c (layer_hi), a < b < c by position
-  float uv[3][2];      // texture coordinates of a, b, c
-  float d_lo, d_hi;    // the range of d over this triangle: its surface lies between these layers
-  uint32_t prim;       // the packed primitive
-  uint32_t map;        // KernelHeightMap index, or SDF_SURFACE_NO_MAP: the procedural operator
-  uint32_t order;      // the prim's vertex (0..2) of a, b, c in bits 0-1, 2-3, 4-5
-  uint32_t pad[3];
+  float tet[3][12];  // per tetrahedron: v0 xyz, r_1 xyz, r_2 xyz, r_3 xyz
+  float uv[3][2];    // texture coordinates of a, b, c
+  float d_lo, d_hi;  // the range of d over this triangle: its surface lies between these layers
+  uint32_t prim;     // the packed primitive
+  uint32_t map;      // KernelHeightMap index, or SDF_SURFACE_NO_MAP: the procedural operator
+  uint32_t order;    // the prim's vertex (0..2) of a, b, c in bits 0-1, 2-3, 4-5
+  uint32_t pad;
 };
 
 // The contract's part for surface space (KernelData::surface): one prism per
@@ -71,9 +76,6 @@ struct SurfaceShell {
   float layer_lo, layer_hi;
 };
 
-SDF_DEVICE float3 prism_corner(const SDF_GLOBAL SurfacePrism& pr, int i) {
-  return make_f3(pr.corner[i][0], pr.corner[i][1], pr.corner[i][2]);
-}
 SDF_DEVICE uint32_t prism_prim_vertex(const SDF_GLOBAL SurfacePrism& pr, int k) { return (pr.order >> (2 * k)) & 3u; }
 
 // Corner indices of tetrahedron k (0..2): corner i is vertex i % 3 of layer i / 3.
@@ -97,17 +99,12 @@ struct TetFrame {
 SDF_DEVICE TetFrame make_tet_frame(const SDF_GLOBAL SurfacePrism& pr, int tet) {
   TetFrame f;
   for (int j = 0; j < 4; ++j) f.corner[j] = prism_tet_corner(tet, j);
-  f.v0 = prism_corner(pr, f.corner[0]);
-  float3 e1 = prism_corner(pr, f.corner[1]) - f.v0, e2 = prism_corner(pr, f.corner[2]) - f.v0,
-         e3 = prism_corner(pr, f.corner[3]) - f.v0;
-  float3 c23 = cross(e2, e3);
-  float det = dot(e1, c23);
-  float scale = length(e1) * length(e2) * length(e3);
-  f.valid = fabsf(det) > 1e-7f * scale && scale > 0.0f;
-  float inv = f.valid ? 1.0f / det : 0.0f;
-  f.row[0] = c23 * inv;
-  f.row[1] = cross(e3, e1) * inv;
-  f.row[2] = cross(e1, e2) * inv;
+  const SDF_GLOBAL float* m = pr.tet[tet];
+  f.v0 = make_f3(m[0], m[1], m[2]);
+  f.row[0] = make_f3(m[3], m[4], m[5]);
+  f.row[1] = make_f3(m[6], m[7], m[8]);
+  f.row[2] = make_f3(m[9], m[10], m[11]);
+  f.valid = dot(f.row[0], f.row[0]) > 0.0f;
   return f;
 }
 

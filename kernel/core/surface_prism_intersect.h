@@ -147,6 +147,47 @@ SDF_DEVICE float cell_root(const SDF_PRIVATE SurfaceShell& sh, const SDF_GLOBAL 
   return x < 0.0f ? -1.0f : la + x * (lb - la);
 }
 
+// The first root on [la, lb] where the sub-segment crosses few cells: the
+// cells in order along it (split where x or y crosses an integer), each
+// solved as its quadratic. -1: none; -2: more than SDF_SURFACE_WALK_CELLS
+// cells (the caller halves it instead).
+#define SDF_SURFACE_WALK_CELLS 8
+SDF_DEVICE float walk_cells_root(const SDF_PRIVATE SurfaceShell& sh, const SDF_GLOBAL SurfacePrism& pr,
+                                 const SDF_PRIVATE PrismSegment& seg, float la, float lb, float2 xa, float2 xb) {
+  float ia = floorf(xa.x), ib = floorf(xb.x), ja = floorf(xa.y), jb = floorf(xb.y);
+  int nx = int(fabsf(ib - ia)), ny = int(fabsf(jb - ja));
+  if (nx + ny + 1 > SDF_SURFACE_WALK_CELLS) return -2.0f;
+  // Fractions of [la, lb] where a cell border is crossed, sorted.
+  float cut[SDF_SURFACE_WALK_CELLS + 1];
+  int n = 0;
+  for (int k = 1; k <= nx; ++k) {
+    float border = xb.x > xa.x ? ia + float(k) : ia - float(k - 1);
+    cut[n++] = (border - xa.x) / (xb.x - xa.x);
+  }
+  for (int k = 1; k <= ny; ++k) {
+    float border = xb.y > xa.y ? ja + float(k) : ja - float(k - 1);
+    cut[n++] = (border - xa.y) / (xb.y - xa.y);
+  }
+  for (int i = 1; i < n; ++i)
+    for (int j = i; j > 0 && cut[j] < cut[j - 1]; --j) {
+      float tmp = cut[j];
+      cut[j] = cut[j - 1];
+      cut[j - 1] = tmp;
+    }
+  cut[n++] = 1.0f;
+  float f0 = 0.0f;
+  for (int i = 0; i < n; ++i) {
+    float f1 = clamp(cut[i], f0, 1.0f);
+    if (f1 > f0 || i == n - 1) {
+      float a = la + f0 * (lb - la), b = la + f1 * (lb - la);
+      float t = cell_root(sh, pr, seg, a, b);
+      if (t >= a && t <= b) return t;
+    }
+    f0 = f1;
+  }
+  return -1.0f;
+}
+
 // First root of g on the segment within [seg.l0, min(seg.l1, tmax)]: a depth-
 // first search, near half first, pruning sub-segments whose layer range and
 // height range are apart. tol: the world length below which a procedural
@@ -174,16 +215,18 @@ SDF_DEVICE float segment_first_root(const SDF_PRIVATE SurfaceShell& sh, const SD
     if (max_f(ta, tb) < d_lo - slack || min_f(ta, tb) > d_hi + slack) continue;
     bool deepest = sp + 2 > SDF_SURFACE_STACK;
     if (has_map) {
-      // One bilinear cell: solved. A sub-segment too short to halve in float
-      // (it straddles a cell border) takes its middle cell's quadratic.
+      // A few bilinear cells: solved one by one. A sub-segment too short to
+      // halve in float takes its middle cell's quadratic.
       const SDF_GLOBAL KernelHeightMap& m = sh.maps[pr.map];
       float2 xa = segment_texel(pr, m, ca), xb = segment_texel(pr, m, cb);
-      bool one_cell = floorf(xa.x) == floorf(xb.x) && floorf(xa.y) == floorf(xb.y);
-      if (one_cell || deepest || lb - la <= 1e-6f * max_f(fabsf(la), fabsf(lb))) {
+      if (deepest || lb - la <= 1e-6f * max_f(fabsf(la), fabsf(lb))) {
         float t = cell_root(sh, pr, seg, la, lb);
         if (t >= la && t <= lb) return t;
         continue;
       }
+      float t = walk_cells_root(sh, pr, seg, la, lb, xa, xb);
+      if (t >= la) return t;
+      if (t == -1.0f) continue;
     } else if (deepest || lb - la <= tol) {
       float ga = segment_g(sh, pr, prim, ca), gb = segment_g(sh, pr, prim, cb);
       evals += 2;

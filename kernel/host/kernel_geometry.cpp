@@ -82,9 +82,8 @@ void geometry_items(const KernelGeometry& g, const PackedScene& packed, std::vec
     boxes.insert(boxes.end(), {lo.x, lo.y, lo.z, hi.x, hi.y, hi.z});
   };
   if (!g.surface.empty()) {
-    float box[6];
     for (uint32_t i = 0; i < g.surface.prisms.size(); ++i) {
-      g.surface.prism_box(i, box);
+      const float* box = g.surface.prism_box(i);
       add(make_bvh_item(SDF_BVH_ITEM_SURFACE, i), make_f3(box[0], box[1], box[2]), make_f3(box[3], box[4], box[5]));
     }
   } else if (g.use_pieces) {

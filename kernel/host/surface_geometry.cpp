@@ -50,6 +50,54 @@ float3 vertex_normal(const PackedPrimitive& p, uint32_t k, float3 face) {
   return decode_octahedral(enc);
 }
 
+// Double precision for the prisms' frames: a thin shell's rows are long, and
+// float would cost them (and so the texture coordinates) digits.
+struct Vec {
+  double x, y, z;
+};
+Vec vec(float3 v) { return {v.x, v.y, v.z}; }
+Vec operator+(Vec a, Vec b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
+Vec operator-(Vec a, Vec b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
+Vec operator*(Vec a, double s) { return {a.x * s, a.y * s, a.z * s}; }
+double dot(Vec a, Vec b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+Vec cross(Vec a, Vec b) { return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x}; }
+
+// Tetrahedron t's affine map (surface_prism.h), or zero rows where it is flat.
+void store_tet_frame(const Vec* corner, int t, float* out) {
+  const Vec v0 = corner[prism_tet_corner(t, 0)];
+  const Vec e1 = corner[prism_tet_corner(t, 1)] - v0, e2 = corner[prism_tet_corner(t, 2)] - v0,
+            e3 = corner[prism_tet_corner(t, 3)] - v0;
+  const double det = dot(e1, cross(e2, e3));
+  const double scale2 = dot(e1, e1) * dot(e2, e2) * dot(e3, e3);
+  const bool flat = !(det * det > 1e-14 * scale2 && scale2 > 0.0);
+  const Vec rows[3] = {cross(e2, e3), cross(e3, e1), cross(e1, e2)};
+  out[0] = float(v0.x), out[1] = float(v0.y), out[2] = float(v0.z);
+  for (int j = 0; j < 3; ++j) {
+    const Vec r = flat ? Vec{0, 0, 0} : rows[j] * (1.0 / det);
+    out[3 + 3 * j] = float(r.x), out[4 + 3 * j] = float(r.y), out[5 + 3 * j] = float(r.z);
+  }
+}
+
+// The prism's box between its own layers: tetrahedron by tetrahedron, the
+// hull of where the bottom-to-top edges cross those layers; grown for the
+// tetrahedra's barycentric slack (surface_prism_intersect.h) and round-off.
+void prism_box(const Vec* corner, const SurfacePrism& pr, float layer_lo, float layer_hi, float* box) {
+  const double span = double(layer_hi) - layer_lo;
+  const double s_lo = (pr.d_lo - double(layer_lo)) / span, s_hi = (pr.d_hi - double(layer_lo)) / span;
+  Bounds b;
+  const int edges[6][2] = {{0, 5}, {1, 5}, {2, 5}, {0, 4}, {1, 4}, {0, 3}};
+  for (const auto& e : edges) {
+    const Vec a = corner[e[0]], c = corner[e[1]];
+    for (double s : {s_lo, s_hi}) {
+      const Vec q = a + (c - a) * s;
+      b.grow(make_f3(float(q.x), float(q.y), float(q.z)));
+    }
+  }
+  const float pad = 2e-5f * b.diagonal() + 4e-7f * std::max(max_component(abs(b.lo)), max_component(abs(b.hi)));
+  box[0] = b.lo.x - pad, box[1] = b.lo.y - pad, box[2] = b.lo.z - pad;
+  box[3] = b.hi.x + pad, box[4] = b.hi.y + pad, box[5] = b.hi.z + pad;
+}
+
 }  // namespace
 
 uint32_t add_height_map(SurfaceGeometry& g, const Texture& tex, float midlevel, float scale, const std::string& what) {
@@ -120,27 +168,6 @@ void SurfaceGeometry::bind(KernelSurface& ks) const {
   ks.map_count = uint32_t(maps.size());
   ks.layer_lo = layer_lo;
   ks.layer_hi = layer_hi;
-}
-
-void SurfaceGeometry::prism_box(uint32_t index, float* box) const {
-  const SurfacePrism& pr = prisms[index];
-  const float span = layer_hi - layer_lo;
-  const float s_lo = (pr.d_lo - layer_lo) / span, s_hi = (pr.d_hi - layer_lo) / span;
-  Bounds b;
-  auto corner = [&](int i) { return make_f3(pr.corner[i][0], pr.corner[i][1], pr.corner[i][2]); };
-  // The prism's part between its layers is, tetrahedron by tetrahedron, the
-  // hull of where their bottom-to-top edges cross those layers.
-  const int edges[6][2] = {{0, 5}, {1, 5}, {2, 5}, {0, 4}, {1, 4}, {0, 3}};
-  for (const auto& e : edges) {
-    const float3 a = corner(e[0]), c = corner(e[1]);
-    b.grow(a + (c - a) * s_lo);
-    b.grow(a + (c - a) * s_hi);
-  }
-  // The tetrahedra's barycentric slack (surface_prism_intersect.h) and
-  // float round-off.
-  const float pad = 2e-5f * b.diagonal() + 4e-7f * std::max(max_component(abs(b.lo)), max_component(abs(b.hi)));
-  box[0] = b.lo.x - pad, box[1] = b.lo.y - pad, box[2] = b.lo.z - pad;
-  box[3] = b.hi.x + pad, box[4] = b.hi.y + pad, box[5] = b.hi.z + pad;
 }
 
 SurfaceGeometry build_surface_geometry(const Scene& scene, const PackedScene& packed,
@@ -256,20 +283,21 @@ SurfaceGeometry build_surface_geometry(const Scene& scene, const PackedScene& pa
     g.layer_lo = mid - 0.5f * min_span;
     g.layer_hi = mid + 0.5f * min_span;
   }
+  g.boxes.resize(6 * g.prisms.size());
   tbb::parallel_for(tbb::blocked_range<size_t>(0, g.prisms.size(), 1024), [&](const tbb::blocked_range<size_t>& r) {
     for (size_t i = r.begin(); i != r.end(); ++i) {
       SurfacePrism& pr = g.prisms[i];
       const PackedPrimitive& p = packed.prims[pr.prim];
       const float3 face = prim_face_normal(p);
+      Vec corner[6];
       for (int j = 0; j < 3; ++j) {
         const uint32_t k = prism_prim_vertex(pr, j);
-        const float3 v = prim_vertex(p, k), n = vertex_normal(p, k, face);
-        const float3 bottom = v + n * g.layer_lo, top = v + n * g.layer_hi;
-        for (int c = 0; c < 3; ++c) {
-          pr.corner[j][c] = c == 0 ? bottom.x : (c == 1 ? bottom.y : bottom.z);
-          pr.corner[3 + j][c] = c == 0 ? top.x : (c == 1 ? top.y : top.z);
-        }
+        const Vec v = vec(prim_vertex(p, k)), n = vec(vertex_normal(p, k, face));
+        corner[j] = v + n * double(g.layer_lo);
+        corner[3 + j] = v + n * double(g.layer_hi);
       }
+      for (int t = 0; t < 3; ++t) store_tet_frame(corner, t, pr.tet[t]);
+      prism_box(corner, pr, g.layer_lo, g.layer_hi, &g.boxes[6 * i]);
     }
   });
   g.prim_prisms.assign(packed.prims.size(), SDF_SURFACE_NO_PRISM);

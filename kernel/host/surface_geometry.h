@@ -18,16 +18,16 @@ struct SurfaceGeometry {
   std::vector<uint32_t> prim_prisms;  // per prim: its prism or SDF_SURFACE_NO_PRISM (empty: none)
   std::vector<KernelHeightMap> maps;
   std::vector<float> texels, minmax;
+  std::vector<float> boxes;  // per prism: lo xyz, hi xyz (host only: for the BVH builds)
   float layer_lo = 0.0f, layer_hi = 0.0f;
 
   bool empty() const { return prisms.empty(); }
   size_t bytes() const {
-    return prisms.size() * sizeof(SurfacePrism) + prim_prisms.size() * sizeof(uint32_t) +
+    return prisms.size() * sizeof(SurfacePrism) + prim_prisms.size() * sizeof(uint32_t) + boxes.size() * sizeof(float) +
            maps.size() * sizeof(KernelHeightMap) + (texels.size() + minmax.size()) * sizeof(float);
   }
   void bind(KernelSurface& ks) const;
-  // The prism's box for a BVH (lo xyz, hi xyz).
-  void prism_box(uint32_t prism, float* box) const;
+  const float* prism_box(uint32_t prism) const { return &boxes[6 * size_t(prism)]; }
 };
 
 // Appends texture channel 0 as a height map with its pyramid; returns its

@@ -74,3 +74,96 @@ def test_spot_matches_a_mesh_displaced_vertex_by_vertex(spot, amplitude):
           f"silhouette IoU {iou:.4f}, median relative depth difference {rel:.2e}, mean normal angle {angle:.2f} deg")
     assert iou >= 0.995
     assert rel <= 5e-4
+
+
+def quad_with_uvs(scene, uvs=True, name="quad"):
+    positions = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], dtype=np.float32)
+    indices = np.array([[0, 1, 2], [0, 2, 3]], dtype=np.int32)
+    normals = np.tile(np.array([0, 0, 1], dtype=np.float32), (4, 1))
+    uv = positions[:, :2].copy() if uvs else None
+    scene.add_mesh(positions, indices, uvs=uv, normals=normals, name=name)
+
+
+def test_quad_heights_follow_the_map_through_python():
+    """A ramp map on a quad: straight-down rays see z = (h(u, v) - midlevel) * scale."""
+    height = np.tile(np.linspace(0.0, 1.0, 16, dtype=np.float32), (8, 1))  # h rises with u
+    scene = sd.Scene()
+    quad_with_uvs(scene)
+    disp = sd.Displacement(op="none", space="surface", height_map=height, midlevel=0.25, scale=0.2)
+    assert disp.space == "surface" and disp.has_height_map and disp.midlevel == 0.25
+    xs = np.linspace(0.1, 0.9, 9, dtype=np.float32)
+    origins = np.stack([xs, np.full_like(xs, 0.5), np.full_like(xs, 1.0)], axis=1)
+    directions = np.tile(np.array([0, 0, -1], dtype=np.float32), (len(xs), 1))
+    hits = sd.Tracer(scene, disp).intersect(origins, directions)
+    # Bilinear with texel centres at (i + 0.5) / 16, clamped by REPEAT's wrap near the borders
+    # only outside [0.5 / 16, 15.5 / 16], which xs avoid.
+    h = np.interp(xs * 16 - 0.5, np.arange(16), np.linspace(0.0, 1.0, 16))
+    expected_z = (h - 0.25) * 0.2
+    np.testing.assert_allclose(1.0 - hits["t"], expected_z, atol=2e-6)
+    # The same through a material's own map.
+    scene2 = sd.Scene()
+    positions = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], dtype=np.float32)
+    mat = sd.Material(height_map=height, height_midlevel=0.25, height_scale=0.2)
+    assert mat.has_height_map
+    scene2.add_mesh(positions, np.array([[0, 1, 2], [0, 2, 3]], dtype=np.int32), uvs=positions[:, :2].copy(),
+                    normals=np.tile(np.array([0, 0, 1], dtype=np.float32), (4, 1)), material=mat)
+    hits2 = sd.Tracer(scene2, sd.Displacement(op="none", space="surface")).intersect(origins, directions)
+    np.testing.assert_allclose(hits2["t"], hits["t"], atol=1e-6)
+    # World space ignores the material's map: the plain quad.
+    flat = sd.Tracer(scene2, sd.Displacement(op="none")).intersect(origins, directions)
+    np.testing.assert_allclose(flat["t"], 1.0, atol=1e-6)
+
+
+def test_surface_renders_through_render_and_renderer(tiny):
+    scene = sd.Scene()
+    quad_with_uvs(scene)
+    scene.set_camera(sd.Camera(position=(0.5, 0.5, 2.0), look_at=(0.5, 0.5, 0.0)))
+    height = np.zeros((4, 4), dtype=np.float32)
+    height[:, 2:] = 1.0
+    disp = sd.Displacement(op="none", space="surface", height_map=height, midlevel=0.0, scale=0.3)
+    img = sd.render(scene, tiny, disp)
+    again = sd.Renderer(scene, disp, tiny).render(tiny)
+    np.testing.assert_array_equal(img.depth, again.depth)
+    flat = sd.render(scene, tiny, sd.Displacement(op="none"))
+    assert np.nanmin(np.where(np.isfinite(img.depth), img.depth, np.inf)) < \
+        np.nanmin(np.where(np.isfinite(flat.depth), flat.depth, np.inf)) - 0.2
+
+
+@pytest.mark.parametrize("bad, message", [
+    (np.zeros((0, 4), dtype=np.float32), "empty"),
+    (np.full((4, 4), np.nan, dtype=np.float32), "not finite"),
+    (np.zeros((1, 70000), dtype=np.float32), "over the limit"),
+])
+def test_bad_height_maps_name_the_problem(bad, message):
+    scene = sd.Scene()
+    quad_with_uvs(scene)
+    try:
+        disp = sd.Displacement(op="none", space="surface", height_map=bad, scale=0.1)
+    except ValueError as e:  # rejected when the array is read
+        assert "height_map" in str(e)
+        return
+    with pytest.raises(ValueError, match=message):
+        sd.Tracer(scene, disp)
+
+
+def test_height_map_file_errors_name_the_file(tmp_path):
+    missing = tmp_path / "no_such_map.png"
+    with pytest.raises((ValueError, RuntimeError, OSError), match="no_such_map"):
+        sd.Displacement(op="none", space="surface", height_map=str(missing))
+
+
+def test_height_map_on_a_mesh_without_uvs_names_the_mesh():
+    scene = sd.Scene()
+    quad_with_uvs(scene, uvs=False, name="no-uv quad")
+    disp = sd.Displacement(op="none", space="surface", height_map=np.ones((4, 4), dtype=np.float32), scale=0.1)
+    with pytest.raises(ValueError, match="no-uv quad.*UVs"):
+        sd.Tracer(scene, disp)
+
+
+def test_space_arguments_are_checked():
+    with pytest.raises(ValueError, match="space"):
+        sd.Displacement(space="object")
+    with pytest.raises(ValueError, match="height_map"):
+        sd.Displacement(height_map=np.ones((2, 2), dtype=np.float32))  # world space
+    with pytest.raises(ValueError, match="midlevel"):
+        sd.Displacement(space="surface", midlevel=float("nan"))
