@@ -107,26 +107,28 @@ SDF_DEVICE float segment_g(const SDF_PRIVATE SurfaceShell& sh, const SDF_GLOBAL 
   return shell_layer(sh, c.w) - prism_height(sh, pr, prim, c.x, c.y, c.z, unused);
 }
 
-// Smallest root in [0, 1] of c0 + c1 x + c2 x^2, or -1.
+// Smallest root in [0, 1] of c0 + c1 x + c2 x^2, or -1. Roots up to 1e-5
+// outside count, clamped: a root on a cell border is the float neighbour of
+// both cells' ends and must not fall between them.
 SDF_DEVICE float first_quadratic_root(float c0, float c1, float c2) {
-  float best = -1.0f;
+  const float lo_end = -1e-5f, hi_end = 1.0f + 1e-5f;
   float mag = fabsf(c0) + fabsf(c1);
   if (fabsf(c2) <= 1e-7f * mag) {
     if (c1 != 0.0f) {
       float x = -c0 / c1;
-      if (x >= 0.0f && x <= 1.0f) best = x;
+      if (x >= lo_end && x <= hi_end) return clamp(x, 0.0f, 1.0f);
     } else if (c0 == 0.0f) {
-      best = 0.0f;
+      return 0.0f;
     }
-    return best;
+    return -1.0f;
   }
   float disc = c1 * c1 - 4.0f * c2 * c0;
   if (disc < 0.0f) return -1.0f;
   float q = -0.5f * (c1 + (c1 >= 0.0f ? sqrtf(disc) : -sqrtf(disc)));
   float r1 = q / c2, r2 = q != 0.0f ? c0 / q : r1;
   float lo = min_f(r1, r2), hi = max_f(r1, r2);
-  if (lo >= 0.0f && lo <= 1.0f) return lo;
-  if (hi >= 0.0f && hi <= 1.0f) return hi;
+  if (lo >= lo_end && lo <= hi_end) return clamp(lo, 0.0f, 1.0f);
+  if (hi >= lo_end && hi <= hi_end) return clamp(hi, 0.0f, 1.0f);
   return -1.0f;
 }
 

@@ -102,6 +102,12 @@ void expect_heightfield(DeviceKind kind) {
     }
     if (b.hit != bool(found[i])) {
       (b.hit ? misses : false_hits)++;
+      if (getenv("SDF_DEBUG")) {
+        float3 p = ray_at(rays[i], float(b.t));
+        std::printf("miss/false: brute %d t %.7f at (%.6f %.6f %.6f) texel (%.5f %.5f), dir (%.5f %.5f %.5f)\n",
+                    int(b.hit), b.t, p.x, p.y, p.z, p.x * kMapW - 0.5, p.y * kMapH - 0.5, rays[i].dir.x,
+                    rays[i].dir.y, rays[i].dir.z);
+      }
       continue;
     }
     if (!b.hit) continue;
