@@ -167,3 +167,90 @@ def test_space_arguments_are_checked():
         sd.Displacement(height_map=np.ones((2, 2), dtype=np.float32))  # world space
     with pytest.raises(ValueError, match="midlevel"):
         sd.Displacement(space="surface", midlevel=float("nan"))
+
+
+def _write_pgm16(path, h):
+    a = (np.clip(h, 0, 1) * 65535 + 0.5).astype(">u2")
+    with open(path, "wb") as f:
+        f.write(b"P5\n%d %d\n65535\n" % (h.shape[1], h.shape[0]))
+        f.write(a.tobytes())
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--height-map", "{tmp}/missing.png"], "--height-map: cannot open texture"),
+    (["--displace-space", "orbit"], "--displace-space: unknown space 'orbit'"),
+    (["--displace-space", "world", "--height-map", "{tmp}/h.pgm"], "displaces in surface space"),
+    (["--height-map", "{tmp}/h.pgm", "--midlevel", "nan"], "--midlevel must be finite"),
+])
+def test_cli_surface_errors(tmp_path, args, message):
+    import subprocess
+    from test_kernel_features import _cli
+    _write_pgm16(tmp_path / "h.pgm", np.full((4, 4), 0.5))
+    args = [a.format(tmp=tmp_path) for a in args]
+    r = subprocess.run([_cli(), "render", "--size", "16x12", "--spp", "1", *args, "-o", str(tmp_path / "x.png")],
+                       capture_output=True, text=True)
+    assert r.returncode == 2 and message in r.stderr, r.stderr
+
+
+def test_cli_height_map_on_the_default_scene_names_the_mesh(tmp_path):
+    """The built-in scene has no UVs on some mesh: the error names it (exit 2, no crash)."""
+    import subprocess
+    from test_kernel_features import _cli
+    _write_pgm16(tmp_path / "h.pgm", np.full((4, 4), 0.5))
+    r = subprocess.run([_cli(), "render", "--size", "16x12", "--spp", "1", "--height-map", str(tmp_path / "h.pgm"),
+                        "-o", str(tmp_path / "x.png")], capture_output=True, text=True)
+    assert r.returncode in (0, 2), r.stderr
+    if r.returncode == 2:
+        assert "needs texture coordinates" in r.stderr and "mesh '" in r.stderr
+
+
+def test_gltf_extras_height_map(tmp_path):
+    """A glTF material's extras.sdf_displace height map displaces in surface space only."""
+    import base64
+    import json
+    import struct
+    h = np.tile(np.linspace(0, 1, 8, dtype=np.float32), (8, 1))
+    # A quad with UVs and an external 8-bit grey PNG (written here with zlib) as its height map.
+    pos = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], dtype=np.float32)
+    nrm = np.tile(np.array([0, 0, 1], dtype=np.float32), (4, 1))
+    uv = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], dtype=np.float32)
+    idx = np.array([0, 1, 2, 0, 2, 3], dtype=np.uint16)
+    blob = pos.tobytes() + nrm.tobytes() + uv.tobytes() + idx.tobytes()
+    import zlib
+    raw = b"".join(b"\x00" + bytes((h[j] * 255 + 0.5).astype(np.uint8)) for j in range(8))
+    def chunk(t, d):
+        return struct.pack(">I", len(d)) + t + d + struct.pack(">I", zlib.crc32(t + d) & 0xffffffff)
+    png = b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", 8, 8, 8, 0, 0, 0, 0)) + \
+        chunk(b"IDAT", zlib.compress(raw)) + chunk(b"IEND", b"")
+    (tmp_path / "h.png").write_bytes(png)
+    doc = {
+        "asset": {"version": "2.0"},
+        "buffers": [{"uri": "data:application/octet-stream;base64," + base64.b64encode(blob).decode(),
+                     "byteLength": len(blob)}],
+        "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": 48}, {"buffer": 0, "byteOffset": 48, "byteLength": 48},
+                        {"buffer": 0, "byteOffset": 96, "byteLength": 32}, {"buffer": 0, "byteOffset": 128, "byteLength": 12}],
+        "accessors": [
+            {"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3", "min": [0, 0, 0], "max": [1, 1, 0]},
+            {"bufferView": 1, "componentType": 5126, "count": 4, "type": "VEC3"},
+            {"bufferView": 2, "componentType": 5126, "count": 4, "type": "VEC2"},
+            {"bufferView": 3, "componentType": 5123, "count": 6, "type": "SCALAR"}],
+        "images": [{"uri": "h.png"}],
+        "textures": [{"source": 0}],
+        "materials": [{"name": "ramp", "extras": {"sdf_displace": {"height_texture": 0, "midlevel": 0.0, "scale": 0.2}}}],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 0, "NORMAL": 1, "TEXCOORD_0": 2}, "indices": 3,
+                                    "material": 0}]}],
+        "nodes": [{"mesh": 0}], "scenes": [{"nodes": [0]}], "scene": 0}
+    (tmp_path / "quad.gltf").write_text(json.dumps(doc))
+    scene = sd.Scene.load(str(tmp_path / "quad.gltf"))
+    xs = np.array([0.3, 0.5, 0.7], dtype=np.float32)
+    origins = np.stack([xs, np.full(3, 0.5, np.float32), np.full(3, 1.0, np.float32)], axis=1)
+    down = np.tile(np.array([0, 0, -1], dtype=np.float32), (3, 1))
+    hits = sd.Tracer(scene, sd.Displacement(op="none", space="surface")).intersect(origins, down)
+    texels = np.round(np.linspace(0, 1, 8) * 255) / 255
+    expected = np.interp(xs * 8 - 0.5, np.arange(8), texels) * 0.2
+    np.testing.assert_allclose(1.0 - hits["t"], expected, atol=1e-5)
+    # A material naming a texture that does not exist: an error naming the material.
+    doc["materials"][0]["extras"]["sdf_displace"]["height_texture"] = 5
+    (tmp_path / "bad.gltf").write_text(json.dumps(doc))
+    with pytest.raises(Exception, match="ramp.*height_texture 5 does not exist"):
+        sd.Scene.load(str(tmp_path / "bad.gltf"))
