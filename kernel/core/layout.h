@@ -147,14 +147,15 @@ SDF_ASSERT_OFFSET(KernelHeightMap, midlevel, 24);
 SDF_ASSERT_OFFSET(KernelHeightMap, scale, 28);
 SDF_ASSERT_OFFSET(KernelHeightMap, level_offset, 32);
 
-SDF_ASSERT_SIZE(SurfacePrism, 192);
-SDF_ASSERT_OFFSET(SurfacePrism, tet, 0);
-SDF_ASSERT_OFFSET(SurfacePrism, uv, 144);
-SDF_ASSERT_OFFSET(SurfacePrism, d_lo, 168);
-SDF_ASSERT_OFFSET(SurfacePrism, d_hi, 172);
-SDF_ASSERT_OFFSET(SurfacePrism, prim, 176);
-SDF_ASSERT_OFFSET(SurfacePrism, map, 180);
-SDF_ASSERT_OFFSET(SurfacePrism, order, 184);
+SDF_ASSERT_SIZE(SurfacePrism, 176);
+SDF_ASSERT_OFFSET(SurfacePrism, a0, 0);
+SDF_ASSERT_OFFSET(SurfacePrism, grad, 12);
+SDF_ASSERT_OFFSET(SurfacePrism, uv, 120);
+SDF_ASSERT_OFFSET(SurfacePrism, d_lo, 144);
+SDF_ASSERT_OFFSET(SurfacePrism, d_hi, 148);
+SDF_ASSERT_OFFSET(SurfacePrism, prim, 152);
+SDF_ASSERT_OFFSET(SurfacePrism, map, 156);
+SDF_ASSERT_OFFSET(SurfacePrism, order, 160);
 
 SDF_ASSERT_SIZE(KernelSurface, 64);
 SDF_ASSERT_OFFSET(KernelSurface, prisms, 0);

@@ -37,18 +37,22 @@
 #define SDF_SURFACE_NO_MAP 0xffffffffu
 
 // Corners: bottom a b c (layer_lo), top a b c (layer_hi), a < b < c by
-// position, corner i being vertex i % 3 of layer i / 3. Each tetrahedron is
-// stored as its affine map (made on the host in double, which the thin
-// tetrahedra's rows need): v0 its first corner, rows r_1..r_3 with
-// beta_j = r_j . (x - v0). A flat one has zero rows and is skipped.
+// position, corner i being vertex i % 3 of layer i / 3. Every tetrahedron
+// has corner a0 (w = (1, 0, 0), s = 0), so each is stored as the gradients
+// of w_a, w_b and s from there (made on the host in double): w_a = 1 +
+// g_a . (x - a0), w_b = g_b . (x - a0), s = g_s . (x - a0), w_c = 1 - w_a -
+// w_b. Weights from gradients of length 1 / (triangle size) keep float's
+// digits in a thin shell, where the corners' barycentric rows (length
+// 1 / thickness) would lose them. A flat tetrahedron has g_s = 0.
 struct SurfacePrism {
-  float tet[3][12];  // per tetrahedron: v0 xyz, r_1 xyz, r_2 xyz, r_3 xyz
-  float uv[3][2];    // texture coordinates of a, b, c
-  float d_lo, d_hi;  // the range of d over this triangle: its surface lies between these layers
-  uint32_t prim;     // the packed primitive
-  uint32_t map;      // KernelHeightMap index, or SDF_SURFACE_NO_MAP: the procedural operator
-  uint32_t order;    // the prim's vertex (0..2) of a, b, c in bits 0-1, 2-3, 4-5
-  uint32_t pad;
+  float a0[3];          // corner a0
+  float grad[3][9];     // per tetrahedron: g_a xyz, g_b xyz, g_s xyz
+  float uv[3][2];       // texture coordinates of a, b, c
+  float d_lo, d_hi;     // the range of d over this triangle: its surface lies between these layers
+  uint32_t prim;        // the packed primitive
+  uint32_t map;         // KernelHeightMap index, or SDF_SURFACE_NO_MAP: the procedural operator
+  uint32_t order;       // the prim's vertex (0..2) of a, b, c in bits 0-1, 2-3, 4-5
+  uint32_t pad[3];
 };
 
 // The contract's part for surface space (KernelData::surface): one prism per
@@ -78,7 +82,8 @@ struct SurfaceShell {
 
 SDF_DEVICE uint32_t prism_prim_vertex(const SDF_GLOBAL SurfacePrism& pr, int k) { return (pr.order >> (2 * k)) & 3u; }
 
-// Corner indices of tetrahedron k (0..2): corner i is vertex i % 3 of layer i / 3.
+// Corner indices of tetrahedron k (0..2): corner i is vertex i % 3 of layer
+// i / 3 (the host builds the gradients from them).
 SDF_DEVICE int prism_tet_corner(int tet, int j) {
   // (a0 b0 c0 c1), (a0 b0 b1 c1), (a0 a1 b1 c1)
   const int t0 = 0 | 1 << 4 | 2 << 8 | 5 << 12, t1 = 0 | 1 << 4 | 4 << 8 | 5 << 12, t2 = 0 | 3 << 4 | 4 << 8 | 5 << 12;
@@ -86,61 +91,56 @@ SDF_DEVICE int prism_tet_corner(int tet, int j) {
   return (packed >> (4 * j)) & 15;
 }
 
-// The affine map of one tetrahedron: beta_j = r_j . (x - v0) for j = 1..3
-// (beta_0 = 1 - the others), and from the betas the weights w of a, b, c and
-// the layer parameter s.
+// One tetrahedron's affine map (see SurfacePrism).
 struct TetFrame {
-  float3 v0;
-  float3 row[3];  // rows of the inverse edge matrix: grad beta_1..3
-  int corner[4];
+  float3 a0;
+  float3 g_a, g_b, g_s;
+  int tet;
   bool valid;
 };
 
 SDF_DEVICE TetFrame make_tet_frame(const SDF_GLOBAL SurfacePrism& pr, int tet) {
   TetFrame f;
-  for (int j = 0; j < 4; ++j) f.corner[j] = prism_tet_corner(tet, j);
-  const SDF_GLOBAL float* m = pr.tet[tet];
-  f.v0 = make_f3(m[0], m[1], m[2]);
-  f.row[0] = make_f3(m[3], m[4], m[5]);
-  f.row[1] = make_f3(m[6], m[7], m[8]);
-  f.row[2] = make_f3(m[9], m[10], m[11]);
-  f.valid = dot(f.row[0], f.row[0]) > 0.0f;
+  const SDF_GLOBAL float* g = pr.grad[tet];
+  f.a0 = make_f3(pr.a0[0], pr.a0[1], pr.a0[2]);
+  f.g_a = make_f3(g[0], g[1], g[2]);
+  f.g_b = make_f3(g[3], g[4], g[5]);
+  f.g_s = make_f3(g[6], g[7], g[8]);
+  f.tet = tet;
+  f.valid = dot(f.g_s, f.g_s) > 0.0f;
   return f;
 }
 
-// (w_a, w_b, w_c, s) of a point given its betas.
-SDF_DEVICE float4 tet_coords(const SDF_PRIVATE TetFrame& f, const SDF_PRIVATE float* beta) {
-  float c[4] = {0.0f, 0.0f, 0.0f, 0.0f};
-  for (int j = 0; j < 4; ++j) {
-    int i = f.corner[j];
-    c[i % 3] += beta[j];
-    if (i >= 3) c[3] += beta[j];
-  }
-  return make_f4(c[0], c[1], c[2], c[3]);
+// (w_a, w_b, w_c, s) from the gradients' dot products with x - a0 (ra, rb, rs).
+SDF_DEVICE float4 coords_from_dots(float ra, float rb, float rs) {
+  return make_f4(1.0f + ra, rb, -(ra + rb), rs);
 }
 
 SDF_DEVICE float4 tet_point_coords(const SDF_PRIVATE TetFrame& f, float3 x) {
-  float beta[4];
-  float3 r = x - f.v0;
-  beta[1] = dot(f.row[0], r);
-  beta[2] = dot(f.row[1], r);
-  beta[3] = dot(f.row[2], r);
-  beta[0] = 1.0f - beta[1] - beta[2] - beta[3];
-  return tet_coords(f, beta);
+  float3 r = x - f.a0;
+  return coords_from_dots(dot(f.g_a, r), dot(f.g_b, r), dot(f.g_s, r));
+}
+
+// The barycentric weights of the tetrahedron's four corners at coords c
+// (all >= 0 inside it): (a0 b0 c0 c1): w_a, w_b, w_c - s, s; (a0 b0 b1 c1):
+// w_a, w_b + w_c - s, s - w_c, w_c; (a0 a1 b1 c1): 1 - s, s - w_b - w_c,
+// w_b, w_c. Linear in c, so it maps slopes too (pass unit = 0).
+SDF_DEVICE void tet_betas(int tet, float4 c, float unit, SDF_PRIVATE float* beta) {
+  if (tet == 0) {
+    beta[0] = c.x, beta[1] = c.y, beta[2] = c.z - c.w, beta[3] = c.w;
+  } else if (tet == 1) {
+    beta[0] = c.x, beta[1] = c.y + c.z - c.w, beta[2] = c.w - c.z, beta[3] = c.z;
+  } else {
+    beta[0] = unit - c.w, beta[1] = c.w - c.y - c.z, beta[2] = c.y, beta[3] = c.z;
+  }
 }
 
 // Gradients (world) of w_a, w_b, w_c and s inside the tetrahedron.
 SDF_DEVICE void tet_gradients(const SDF_PRIVATE TetFrame& f, SDF_PRIVATE float3* grad_w, SDF_PRIVATE float3& grad_s) {
-  float3 zero = make_f3(0.0f);
-  grad_w[0] = grad_w[1] = grad_w[2] = zero;
-  grad_s = zero;
-  float3 g0 = -(f.row[0] + f.row[1] + f.row[2]);
-  for (int j = 0; j < 4; ++j) {
-    float3 g = j == 0 ? g0 : f.row[j - 1];
-    int i = f.corner[j];
-    grad_w[i % 3] += g;
-    if (i >= 3) grad_s += g;
-  }
+  grad_w[0] = f.g_a;
+  grad_w[1] = f.g_b;
+  grad_w[2] = -(f.g_a + f.g_b);
+  grad_s = f.g_s;
 }
 
 // --- the height under a point -------------------------------------------------

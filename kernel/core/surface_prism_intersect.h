@@ -26,47 +26,50 @@ SDF_DEVICE float shell_layer(const SDF_PRIVATE SurfaceShell& sh, float s) {
   return sh.layer_lo + s * (sh.layer_hi - sh.layer_lo);
 }
 
-// Clips the ray to tetrahedron `tet` (its betas >= -slack, so neighbours
-// overlap by a hair instead of leaving float gaps) and to the prism's layers
-// [d_lo, d_hi]. False: no part of [t0, t1] is inside.
+// Clips the ray to tetrahedron `tet`, grown by `slack` (world units, along
+// the ray) so that neighbours overlap by a hair instead of leaving float
+// gaps, and to the prism's layers [d_lo, d_hi]. False: no part of [t0, t1]
+// is inside.
 SDF_DEVICE bool make_prism_segment(const SDF_PRIVATE SurfaceShell& sh, const SDF_GLOBAL SurfacePrism& pr, int tet,
-                                   Ray ray, float t0, float t1, SDF_PRIVATE PrismSegment& seg) {
+                                   Ray ray, float t0, float t1, float slack, SDF_PRIVATE PrismSegment& seg) {
   TetFrame f = make_tet_frame(pr, tet);
   if (!f.valid) return false;
+  // Coordinates are taken at the ray's point nearest a0 (ray distance
+  // `anchor`), not at its origin: g_s is long in a thin shell, and
+  // g_s . (origin - a0) would lose the layer to float round-off.
+  float anchor = dot(f.a0 - ray.origin, ray.dir);
+  float3 r = ray_at(ray, anchor) - f.a0;
+  float4 c0 = coords_from_dots(dot(f.g_a, r), dot(f.g_b, r), dot(f.g_s, r));
+  float da = dot(f.g_a, ray.dir), db = dot(f.g_b, ray.dir);
+  seg.slope = make_f4(da, db, -(da + db), dot(f.g_s, ray.dir));
   float b0[4], b1[4];
-  float3 r = ray.origin - f.v0;
-  for (int j = 0; j < 3; ++j) {
-    b0[j + 1] = dot(f.row[j], r);
-    b1[j + 1] = dot(f.row[j], ray.dir);
-  }
-  b0[0] = 1.0f - b0[1] - b0[2] - b0[3];
-  b1[0] = -(b1[1] + b1[2] + b1[3]);
-  const float slack = 1e-5f;
+  tet_betas(tet, c0, 1.0f, b0);
+  tet_betas(tet, seg.slope, 0.0f, b1);
+  float in = -SDF_FLT_MAX, out = SDF_FLT_MAX;
   for (int j = 0; j < 4; ++j) {
-    // b0 + l b1 >= -slack
+    // b0 + l b1 >= 0
     if (fabsf(b1[j]) < 1e-30f) {
-      if (b0[j] < -slack) return false;
+      if (b0[j] < 0.0f) return false;
       continue;
     }
-    float l = (-slack - b0[j]) / b1[j];
+    float l = anchor - b0[j] / b1[j];
     if (b1[j] > 0.0f)
-      t0 = max_f(t0, l);
+      in = max_f(in, l);
     else
-      t1 = min_f(t1, l);
+      out = min_f(out, l);
   }
+  t0 = max_f(t0, in - slack);
+  t1 = min_f(t1, out + slack);
   if (!(t0 <= t1)) return false;
-  // The slopes: tet_coords is linear in the betas.
-  seg.slope = tet_coords(f, b1);
   // The prism's own layers: s in [s(d_lo), s(d_hi)].
-  float4 c0 = tet_coords(f, b0);
   float span = sh.layer_hi - sh.layer_lo;
   float s_lo = (pr.d_lo - sh.layer_lo) / span, s_hi = (pr.d_hi - sh.layer_lo) / span;
   if (fabsf(seg.slope.w) < 1e-30f) {
     if (c0.w < s_lo || c0.w > s_hi) return false;
   } else {
-    float la = (s_lo - c0.w) / seg.slope.w, lb = (s_hi - c0.w) / seg.slope.w;
-    t0 = max_f(t0, min_f(la, lb));
-    t1 = min_f(t1, max_f(la, lb));
+    float la = anchor + (s_lo - c0.w) / seg.slope.w, lb = anchor + (s_hi - c0.w) / seg.slope.w;
+    t0 = max_f(t0, min_f(la, lb) - slack);
+    t1 = min_f(t1, max_f(la, lb) + slack);
   }
   if (!(t0 <= t1)) return false;
   seg.l0 = t0;
@@ -257,7 +260,7 @@ SDF_DEVICE MarchResult intersect_surface_prism(const SDF_PRIVATE SurfaceShell& s
   float best = ray.tmax;
   for (int tet = 0; tet < 3; ++tet) {
     PrismSegment seg;
-    if (!make_prism_segment(sh, pr, tet, ray, ray.tmin, best, seg)) continue;
+    if (!make_prism_segment(sh, pr, tet, ray, ray.tmin, best, 4.0f * ms.abs_eps, seg)) continue;
     float tol = march_tolerance(ray, ms, seg.l0);
     float t = segment_first_root(sh, pr, prim, seg, best, tol, r.steps);
     if (t > ray.tmin && t < best) {
@@ -281,13 +284,14 @@ SDF_DEVICE TetFrame locate_in_prism(const SDF_GLOBAL SurfacePrism& pr, float3 p,
   for (int tet = 0; tet < 3; ++tet) {
     TetFrame f = make_tet_frame(pr, tet);
     if (!f.valid) continue;
-    float3 r = p - f.v0;
-    float b1 = dot(f.row[0], r), b2 = dot(f.row[1], r), b3 = dot(f.row[2], r);
-    float inside = min_f(min_f(1.0f - b1 - b2 - b3, b1), min_f(b2, b3));
+    float4 c = tet_point_coords(f, p);
+    float beta[4];
+    tet_betas(tet, c, 1.0f, beta);
+    float inside = min_f(min_f(beta[0], beta[1]), min_f(beta[2], beta[3]));
     if (inside > best_inside) {
       best_inside = inside;
       best = f;
-      coords = tet_point_coords(f, p);
+      coords = c;
     }
   }
   return best;

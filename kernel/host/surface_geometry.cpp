@@ -62,19 +62,33 @@ Vec operator*(Vec a, double s) { return {a.x * s, a.y * s, a.z * s}; }
 double dot(Vec a, Vec b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
 Vec cross(Vec a, Vec b) { return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x}; }
 
-// Tetrahedron t's affine map (surface_prism.h), or zero rows where it is flat.
-void store_tet_frame(const Vec* corner, int t, float* out) {
-  const Vec v0 = corner[prism_tet_corner(t, 0)];
-  const Vec e1 = corner[prism_tet_corner(t, 1)] - v0, e2 = corner[prism_tet_corner(t, 2)] - v0,
-            e3 = corner[prism_tet_corner(t, 3)] - v0;
+// Tetrahedron t's gradients of w_a, w_b and s (SurfacePrism), from its
+// corners' barycentric rows; zeros where it is flat.
+void store_tet_gradients(const Vec* corner, int t, float* out) {
+  int c[4];
+  for (int j = 0; j < 4; ++j) c[j] = prism_tet_corner(t, j);
+  const Vec v0 = corner[c[0]];
+  const Vec e1 = corner[c[1]] - v0, e2 = corner[c[2]] - v0, e3 = corner[c[3]] - v0;
   const double det = dot(e1, cross(e2, e3));
   const double scale2 = dot(e1, e1) * dot(e2, e2) * dot(e3, e3);
-  const bool flat = !(det * det > 1e-14 * scale2 && scale2 > 0.0);
-  const Vec rows[3] = {cross(e2, e3), cross(e3, e1), cross(e1, e2)};
-  out[0] = float(v0.x), out[1] = float(v0.y), out[2] = float(v0.z);
-  for (int j = 0; j < 3; ++j) {
-    const Vec r = flat ? Vec{0, 0, 0} : rows[j] * (1.0 / det);
-    out[3 + 3 * j] = float(r.x), out[4 + 3 * j] = float(r.y), out[5 + 3 * j] = float(r.z);
+  for (int k = 0; k < 9; ++k) out[k] = 0.0f;
+  if (!(det * det > 1e-20 * scale2 && scale2 > 0.0)) return;
+  Vec grad_beta[4];
+  grad_beta[1] = cross(e2, e3) * (1.0 / det);
+  grad_beta[2] = cross(e3, e1) * (1.0 / det);
+  grad_beta[3] = cross(e1, e2) * (1.0 / det);
+  grad_beta[0] = (grad_beta[1] + grad_beta[2] + grad_beta[3]) * -1.0;
+  Vec ga{0, 0, 0}, gb{0, 0, 0}, gs{0, 0, 0};
+  for (int j = 0; j < 4; ++j) {
+    if (c[j] % 3 == 0) ga = ga + grad_beta[j];
+    if (c[j] % 3 == 1) gb = gb + grad_beta[j];
+    if (c[j] >= 3) gs = gs + grad_beta[j];
+  }
+  const Vec g[3] = {ga, gb, gs};
+  for (int k = 0; k < 3; ++k) {
+    out[3 * k] = float(g[k].x);
+    out[3 * k + 1] = float(g[k].y);
+    out[3 * k + 2] = float(g[k].z);
   }
 }
 
@@ -296,7 +310,8 @@ SurfaceGeometry build_surface_geometry(const Scene& scene, const PackedScene& pa
         corner[j] = v + n * double(g.layer_lo);
         corner[3 + j] = v + n * double(g.layer_hi);
       }
-      for (int t = 0; t < 3; ++t) store_tet_frame(corner, t, pr.tet[t]);
+      pr.a0[0] = float(corner[0].x), pr.a0[1] = float(corner[0].y), pr.a0[2] = float(corner[0].z);
+      for (int t = 0; t < 3; ++t) store_tet_gradients(corner, t, pr.grad[t]);
       prism_box(corner, pr, g.layer_lo, g.layer_hi, &g.boxes[6 * i]);
     }
   });

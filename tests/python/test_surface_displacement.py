@@ -254,3 +254,33 @@ def test_gltf_extras_height_map(tmp_path):
     (tmp_path / "bad.gltf").write_text(json.dumps(doc))
     with pytest.raises(Exception, match="ramp.*height_texture 5 does not exist"):
         sd.Scene.load(str(tmp_path / "bad.gltf"))
+
+
+def isolated_holes(t):
+    """Pixels that miss, or see more than 2% farther than all four neighbours, while those hit."""
+    hit = np.isfinite(t)
+    nb = np.stack([hit[:-2, 1:-1], hit[2:, 1:-1], hit[1:-1, :-2], hit[1:-1, 2:]]).all(0)
+    centre = np.where(hit, t, 0)[1:-1, 1:-1]
+    around = np.stack([t[:-2, 1:-1], t[2:, 1:-1], t[1:-1, :-2], t[1:-1, 2:]])
+    deeper = hit[1:-1, 1:-1] & (centre > np.where(nb, around, 0).max(0) * 1.02)
+    return int((nb & (~hit[1:-1, 1:-1] | deeper)).sum())
+
+
+@pytest.mark.parametrize("name, height, scale", [
+    ("uniform offset", np.ones((8, 8), dtype=np.float32), 0.06),  # a shell of no thickness
+    ("tiny waves", wave_map(), 1e-5),
+])
+def test_thin_shells_have_no_holes(spot, name, height, scale):
+    """Where the shell is thin next to its triangles the tetrahedra are slivers: float round-off in
+    their clipping once left pinholes (hundreds per frame). The mesh displaced per vertex has none."""
+    positions, normals, uvs, indices = spot
+    scene = sd.Scene()
+    scene.add_mesh(positions.astype(np.float32), indices.astype(np.int32), uvs=uvs.astype(np.float32),
+                   normals=normals.astype(np.float32))
+    tracer = sd.Tracer(scene, sd.Displacement(op="none", space="surface", height_map=height, scale=scale))
+    diagonal = float(np.linalg.norm(positions.max(0) - positions.min(0)))
+    center = (positions.max(0) + positions.min(0)) / 2
+    o, d = camera_rays(center, 1.6 * diagonal, [0.3, 0.2, 1.0], 480, 360)
+    t = tracer.intersect(o, d)["t"].reshape(360, 480)
+    assert np.isfinite(t).sum() > 20000
+    assert isolated_holes(t) == 0, name
