@@ -284,3 +284,19 @@ def test_thin_shells_have_no_holes(spot, name, height, scale):
     t = tracer.intersect(o, d)["t"].reshape(360, 480)
     assert np.isfinite(t).sum() > 20000
     assert isolated_holes(t) == 0, name
+
+
+@pytest.mark.parametrize("op", ["fbm", "cells", "ridged"])
+def test_procedural_in_surface_space_is_evaluated_at_the_base_point(op):
+    """Without a map, d = h(base point): straight down onto a quad the surface is z = h(x, y, 0),
+    h from Displacement.evaluate (the operator alone, no marcher)."""
+    scene = sd.Scene()
+    quad_with_uvs(scene)
+    disp = sd.Displacement(op=op, scale=0.05, freq=3.0, space="surface")
+    rng = np.random.default_rng(3)
+    xy = rng.uniform(0.05, 0.95, size=(500, 2)).astype(np.float32)
+    origins = np.column_stack([xy, np.ones(len(xy), np.float32)])
+    down = np.tile(np.array([0, 0, -1], dtype=np.float32), (len(xy), 1))
+    hits = sd.Tracer(scene, disp).intersect(origins, down)
+    h = disp.evaluate(np.column_stack([xy, np.zeros(len(xy), np.float32)]))
+    np.testing.assert_allclose(1.0 - hits["t"], h, atol=2e-5)
