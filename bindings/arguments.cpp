@@ -226,6 +226,13 @@ Strategy parse_strategy(const py::object& name) {
   throw py::value_error("strategy: unknown strategy '" + s + "' (use 'fast', 'reference' or None)");
 }
 
+TextureMode parse_texture_mode(const std::string& name) {
+  TextureMode mode;
+  if (!parse_texture_mode_name(name, mode))
+    throw py::value_error("texture_mode: unknown value '" + name + "' (use 'hit' or 'centroid')");
+  return mode;
+}
+
 DefaultLight parse_default_light(const std::string& name) {
   DefaultLight light;
   if (!parse_default_light_name(name, light))

@@ -138,6 +138,7 @@ int parse_de(const std::string& name);
 Strategy parse_strategy(const py::object& name);  // None: fast
 DeviceKind parse_device(const std::string& name);
 DefaultLight parse_default_light(const std::string& name);
+TextureMode parse_texture_mode(const std::string& name);
 const char* mode_name(RenderMode mode);
 const char* strategy_name(Strategy strategy);
 std::string de_name(int de);

@@ -116,8 +116,9 @@ RenderSettings make_settings(int64_t width, int64_t height, int64_t spp, int64_t
                              const RegionArg& region, const PixelRegionArg& pixel_region, const std::string& filter,
                              float filter_width, float exposure, float mist_start, float mist_depth,
                              const std::string& mist_falloff, bool film_transparent, const std::string& device,
-                             const std::string& default_light) {
+                             const std::string& default_light, const std::string& texture_mode) {
   RenderSettings s;
+  s.texture_mode = parse_texture_mode(texture_mode);
   s.device = parse_device(device);
   s.default_light = parse_default_light(default_light);
   s.film_transparent = film_transparent;
@@ -202,13 +203,13 @@ void init_render(py::module_& m) {
          py::arg("region") = py::none(), py::arg("pixel_region") = py::none(), py::arg("filter") = "box",
          py::arg("filter_width") = 1.0f, py::arg("exposure") = 0.0f, py::arg("mist_start") = 5.0f,
          py::arg("mist_depth") = 25.0f, py::arg("mist_falloff") = "quadratic", py::arg("film_transparent") = false,
-         py::arg("device") = "embree", py::arg("default_light") = "auto",
+         py::arg("device") = "embree", py::arg("default_light") = "auto", py::arg("texture_mode") = "hit",
          (std::string("RenderSettings(width=640, height=480, spp=4, bounces=4, mode='sdf', de='triangle', seed=0,\n"
          "               threads=0, strategy=None, smooth_shading=True, max_edge=0.0, time_limit=0.0,\n"
          "               transparent_background=False, region=None, pixel_region=None, filter='box',\n"
          "               filter_width=1.0, exposure=0.0, mist_start=5.0, mist_depth=25.0,\n"
          "               mist_falloff='quadratic', film_transparent=False, device='embree',\n"
-         "               default_light='auto')\n\n"
+         "               default_light='auto', texture_mode='hit')\n\n"
          "width, height: image size in pixels, each in [1, 16384].\n"
          "spp: samples per pixel, in [1, 65536].\n"
          "bounces: maximum path bounces, in [0, 64].\n"
@@ -223,6 +224,9 @@ void init_render(py::module_& m) {
          "default_light: the default sun and sky: 'auto' adds them to a scene without lights and\n"
          "    without an environment (emissive surfaces do not count), 'on' always (the sky only\n"
          "    where the scene has no environment), 'off' never.\n"
+         "texture_mode: where material textures are read: 'hit' (at every hit's UV, mip-mapped by\n"
+         "    the pixel footprint; normal maps and alpha masks too) or 'centroid' (once per triangle\n"
+         "    at its centroid UV, the renderer's behaviour before textures at hits).\n"
          "device: where rays are traced: 'embree' (CPU, the default), 'portable' (the BVH traversal\n"
          "    the GPU backends share, run on the CPU), 'cuda' or 'metal' (when built; an error names\n"
          "    the device when this build or machine lacks it).\n"
@@ -266,6 +270,9 @@ void init_render(py::module_& m) {
       .def_property("strategy", [](const RenderSettings& s) { return strategy_name(s.strategy); },
                     [](RenderSettings& s, const py::object& v) { s.strategy = parse_strategy(v); },
                     "'fast' or 'reference' (None sets 'fast').")
+      .def_property("texture_mode", [](const RenderSettings& s) { return texture_mode_name(s.texture_mode); },
+                    [](RenderSettings& s, const std::string& v) { s.texture_mode = parse_texture_mode(v); },
+                    "'hit' or 'centroid' (see the constructor).")
       .def_property("default_light", [](const RenderSettings& s) { return default_light_name(s.default_light); },
                     [](RenderSettings& s, const std::string& v) { s.default_light = parse_default_light(v); },
                     "'auto', 'on' or 'off': the default sun and sky.")

@@ -23,6 +23,13 @@ bool parse_rgb(const std::string& text, float3& rgb) {
   return true;
 }
 
+TextureMode parse_texture_mode(const std::string& name) {
+  TextureMode mode;
+  if (!parse_texture_mode_name(name, mode))
+    throw std::invalid_argument("--texture-mode: unknown value '" + name + "' (use hit or centroid)");
+  return mode;
+}
+
 DefaultLight parse_default_light(const std::string& name) {
   DefaultLight light;
   if (!parse_default_light_name(name, light))
@@ -43,10 +50,15 @@ void add_lighting_options(CLI::App& cmd, LightingOptions& o) {
                  "Default sun and sky: auto (when the scene has no lights and no environment; emission does "
                  "not count), on (always), off (never)")
       ->capture_default_str();
+  cmd.add_option("--texture-mode", o.texture_mode,
+                 "Where material textures are read: hit (at every hit's UV, mip-mapped by the pixel footprint; "
+                 "normal maps and alpha masks too) or centroid (once per triangle at its centroid UV)")
+      ->capture_default_str();
 }
 
 void apply_lighting_options(const LightingOptions& o, Scene& scene, RenderSettings& settings) {
   settings.default_light = parse_default_light(o.default_light);
+  settings.texture_mode = parse_texture_mode(o.texture_mode);
   if (o.strength_set && !(o.environment_strength >= 0.0f && o.environment_strength <= 1e30f))
     throw std::invalid_argument("--environment-strength = " + std::to_string(o.environment_strength) +
                                 " is out of range [0, 1e30]");

@@ -15,6 +15,7 @@ struct LightingOptions {
   float environment_strength = 1.0f;
   bool strength_set = false;
   std::string default_light = "auto";
+  std::string texture_mode = "hit";  // --texture-mode (kept with the scene-wide options)
 };
 
 void add_lighting_options(CLI::App& cmd, LightingOptions& o);

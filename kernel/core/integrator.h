@@ -59,6 +59,7 @@
 #include "primitive.h"
 #include "sampling.h"
 #include "surface_hit.h"
+#include "surface_shade.h"
 
 #define SDF_RR_START_BOUNCE 3
 #define SDF_RR_MAX_SURVIVAL 0.95f
@@ -69,6 +70,9 @@
 #define SDF_RNG_DIM_VERTEX 2u
 #define SDF_RNG_DIMS_PER_VERTEX 8u
 #define SDF_RNG_DIM_LENS 0x10000u
+// Alpha-masked surfaces a ray passes through before the next one counts as
+// a hit, whatever its alpha (bounds the work on stacks of cut-out cards).
+#define SDF_ALPHA_MAX_LAYERS 16
 
 // One sample's radiance and its primary-hit passes. "none": the camera ray
 // hit nothing. Radiance and emission are scaled by the film's exposure.
@@ -107,6 +111,37 @@ SDF_DEVICE float3 area_lights_along(const SDF_GLOBAL KernelData& kd, Ray ray, fl
   return sum;
 }
 
+// The next hit past alpha-masked holes (surface_shade.h hit_alpha_culled):
+// the ray goes on from just beyond each hole, the same origin and cone.
+template <class Tracer>
+SDF_DEVICE bool intersect_past_holes(const SDF_GLOBAL KernelData& kd, const SDF_PRIVATE Tracer& tracer,
+                                     SDF_PRIVATE Ray& ray, SDF_PRIVATE SurfaceHit& hit) {
+  bool found = tracer.intersect(ray, hit);
+  for (int k = 0; found && k < SDF_ALPHA_MAX_LAYERS && hit_alpha_culled(kd, hit, ray); ++k) {
+    ray.tmin = hit.t + fmaxf(hit.eps, 1e-7f * kd.scene_scale);
+    found = tracer.intersect(ray, hit);
+  }
+  return found;
+}
+
+// Whether the shadow ray is blocked; with alpha-masked materials, by a
+// surface that is not a hole there.
+template <class Tracer>
+SDF_DEVICE bool shadow_blocked(const SDF_GLOBAL KernelData& kd, const SDF_PRIVATE Tracer& tracer, Ray shadow) {
+  if (kd.alpha_masked == 0u || kd.texture_mode != SDF_TEXTURE_MODE_HIT) return tracer.occluded(shadow);
+  for (int k = 0; k < SDF_ALPHA_MAX_LAYERS; ++k) {
+    SurfaceHit h;
+    h.t = 0.0f;
+    h.prim = 0u;
+    h.ng = make_f3(0.0f, 0.0f, 1.0f);
+    h.eps = 0.0f;
+    if (!tracer.intersect(shadow, h)) return false;
+    if (!hit_alpha_culled(kd, h, shadow)) return true;  // broken hits (bad index) block too
+    shadow.tmin = h.t + fmaxf(h.eps, 1e-7f * kd.scene_scale);
+  }
+  return true;
+}
+
 // NEE from p: picks one source uniformly (kernel_data.h), samples it, traces
 // the shadow ray and returns its MIS-weighted contribution (not yet times the
 // path throughput).
@@ -140,7 +175,7 @@ SDF_DEVICE float3 sample_direct(const SDF_GLOBAL KernelData& kd, const SDF_PRIVA
   shadow.skip_flags = kd.visibility_flags & SDF_PRIM_NO_SHADOW;
   shadow.cone_width = cone.cone_width;
   shadow.cone_spread = cone.cone_spread;
-  if (tracer.occluded(shadow)) return make_f3(0.0f);
+  if (shadow_blocked(kd, tracer, shadow)) return make_f3(0.0f);
   float p_select = 1.0f / float(n);
   float w = ls.nee_only ? 1.0f : power_heuristic(p_select * ls.pdf, bsdf_pdf(bp, ns, wo, ls.wi));
   return f * ls.weight * (w / p_select);
@@ -203,7 +238,7 @@ SDF_DEVICE PathSample integrate_sample(const SDF_GLOBAL KernelData& kd, const SD
     hit.prim = 0u;
     hit.ng = make_f3(0.0f, 0.0f, 1.0f);
     hit.eps = 0.0f;
-    bool found = tracer.intersect(ray, hit);
+    bool found = intersect_past_holes(kd, tracer, ray, hit);
     if (found && (!(hit.t >= 0.0f && hit.t <= SDF_FLT_MAX) || hit.prim >= kd.prim_count))
       break;  // a broken hit (NaN distance, bad index): end the path rather than read garbage
     float t_end = found ? hit.t : ray.tmax;
@@ -225,11 +260,23 @@ SDF_DEVICE PathSample integrate_sample(const SDF_GLOBAL KernelData& kd, const SD
     float3 wo = -ray.dir;
     float3 ng = dot(hit.ng, wo) < 0.0f ? -hit.ng : hit.ng;
     float3 ns = tracer.shading_normal(hit, p);
+    // Centroid mode: the prim's packed colours; hit mode: the material's
+    // textures at the hit, filtered by the cone's width there, and its normal map.
+    float3 base_color = prim_base_color(prim);
+    float roughness = prim_roughness(prim), metallic = prim_metallic(prim);
+    float3 le = prim_emission(prim);
+    if (kd.texture_mode == SDF_TEXTURE_MODE_HIT) {
+      HitShading sh = shade_hit(kd, hit, p, ray.cone_width + ray.cone_spread * hit.t, ns);
+      base_color = sh.base_color;
+      roughness = sh.roughness;
+      metallic = sh.metallic;
+      le = sh.emission;
+      ns = sh.ns;
+    }
     if (dot(ns, ng) < 0.0f) ns = -ns;
     if (!(dot(ns, wo) > 0.0f) || !(fabsf(dot(ns, ns) - 1.0f) < 1e-2f)) ns = ng;
-    BsdfParams bp = make_bsdf_params(prim_base_color(prim), prim_roughness(prim), prim_metallic(prim));
+    BsdfParams bp = make_bsdf_params(base_color, roughness, metallic);
 
-    float3 le = prim_emission(prim);
     if (s == 0) {
       out.alpha = 1.0f;
       out.depth = hit.t;

@@ -10,9 +10,11 @@
 #include "camera.h"
 #include "film.h"
 #include "lights.h"
+#include "material.h"
 #include "primitive.h"
 #include "primitive_intersect.h"
 #include "shell_piece.h"
+#include "texture_sample.h"
 
 struct KernelData {
   // Geometry: the packed primitives the tracer's hits index (SurfaceHit::prim).
@@ -62,6 +64,31 @@ struct KernelData {
   uint32_t seed;          // decorrelates renders: the RNG hashes it with pixel and sample
   float scene_scale;      // bounding-box diagonal of the scene (world units), > 0: the scale for epsilons
   float ray_offset_scale; // > 0: multiplies the spawn offset of secondary and shadow rays (<= 0: 1)
+
+  // Materials at hits (material.h, texture_sample.h, surface_shade.h).
+  // SDF_TEXTURE_MODE_CENTROID (0, a zero-initialised KernelData) reads none
+  // of the arrays below: the prims' packed colours, as before.
+  uint32_t texture_mode;
+  // Per prim: UVs (6 floats u0 v0 u1 v1 u2 v2, glTF convention; null when no
+  // mesh has UVs), material (-1: the default), and 4 uint32 of vertex
+  // tangents (3 octahedral units, then bit k set: vertex k's bitangent sign
+  // is -1, bit 3 + k: vertex k has none; null when no material has a normal map).
+  const SDF_GLOBAL float* prim_uvs;
+  const SDF_GLOBAL int32_t* prim_materials;
+  const SDF_GLOBAL uint32_t* prim_tangents;
+  // Per object (prim_object): 1 where its mesh has UVs (else its textures are ignored).
+  const SDF_GLOBAL uint32_t* object_uvs;
+  // The scene's materials then the default one (material_count >= 1 when
+  // texture_mode is hit), the textures they name and every texel of every
+  // mip level (RGBA8).
+  const SDF_GLOBAL KernelMaterial* materials;
+  const SDF_GLOBAL KernelTexture* textures;
+  const SDF_GLOBAL uint32_t* texels;
+  uint32_t material_count;
+  uint32_t texture_count;
+  uint32_t alpha_masked;  // 1: some material is SDF_ALPHA_MASK: hits are alpha-tested
+  uint32_t texel_count;   // of texels (for a backend's copy)
+  uint32_t object_count;  // of object_uvs
 };
 
 // Light selection for next-event estimation: one choice, uniform over the

@@ -136,7 +136,27 @@ SDF_ASSERT_OFFSET(IntersectParams, strategy, 4);
 SDF_ASSERT_OFFSET(IntersectParams, disp, 8);
 SDF_ASSERT_OFFSET(IntersectParams, march, 48);
 
-SDF_ASSERT_SIZE(KernelData, 464);
+SDF_ASSERT_SIZE(KernelMaterial, 64);
+SDF_ASSERT_OFFSET(KernelMaterial, base_color, 0);
+SDF_ASSERT_OFFSET(KernelMaterial, emission, 16);
+SDF_ASSERT_OFFSET(KernelMaterial, roughness, 28);
+SDF_ASSERT_OFFSET(KernelMaterial, metallic, 32);
+SDF_ASSERT_OFFSET(KernelMaterial, normal_scale, 36);
+SDF_ASSERT_OFFSET(KernelMaterial, alpha_cutoff, 40);
+SDF_ASSERT_OFFSET(KernelMaterial, alpha_mode, 44);
+SDF_ASSERT_OFFSET(KernelMaterial, base_color_texture, 48);
+SDF_ASSERT_OFFSET(KernelMaterial, metallic_roughness_texture, 52);
+SDF_ASSERT_OFFSET(KernelMaterial, emissive_texture, 56);
+SDF_ASSERT_OFFSET(KernelMaterial, normal_texture, 60);
+
+SDF_ASSERT_SIZE(KernelTexture, 80);
+SDF_ASSERT_OFFSET(KernelTexture, width, 0);
+SDF_ASSERT_OFFSET(KernelTexture, height, 4);
+SDF_ASSERT_OFFSET(KernelTexture, level_count, 8);
+SDF_ASSERT_OFFSET(KernelTexture, flags, 12);
+SDF_ASSERT_OFFSET(KernelTexture, level_offset, 16);
+
+SDF_ASSERT_SIZE(KernelData, 544);
 SDF_ASSERT_OFFSET(KernelData, prims, 0);
 SDF_ASSERT_OFFSET(KernelData, prim_count, 8);
 SDF_ASSERT_OFFSET(KernelData, pieces, 16);
@@ -163,6 +183,19 @@ SDF_ASSERT_OFFSET(KernelData, height, 444);
 SDF_ASSERT_OFFSET(KernelData, seed, 448);
 SDF_ASSERT_OFFSET(KernelData, scene_scale, 452);
 SDF_ASSERT_OFFSET(KernelData, ray_offset_scale, 456);
+SDF_ASSERT_OFFSET(KernelData, texture_mode, 460);
+SDF_ASSERT_OFFSET(KernelData, prim_uvs, 464);
+SDF_ASSERT_OFFSET(KernelData, prim_materials, 472);
+SDF_ASSERT_OFFSET(KernelData, prim_tangents, 480);
+SDF_ASSERT_OFFSET(KernelData, object_uvs, 488);
+SDF_ASSERT_OFFSET(KernelData, materials, 496);
+SDF_ASSERT_OFFSET(KernelData, textures, 504);
+SDF_ASSERT_OFFSET(KernelData, texels, 512);
+SDF_ASSERT_OFFSET(KernelData, material_count, 520);
+SDF_ASSERT_OFFSET(KernelData, texture_count, 524);
+SDF_ASSERT_OFFSET(KernelData, alpha_masked, 528);
+SDF_ASSERT_OFFSET(KernelData, texel_count, 532);
+SDF_ASSERT_OFFSET(KernelData, object_count, 536);
 
 SDF_ASSERT_SIZE(BvhNode, 64);
 SDF_ASSERT_OFFSET(BvhNode, child_bounds, 0);

@@ -59,6 +59,23 @@ void KernelGeometry::bind(KernelData& kd, const PackedScene& packed) const {
   kd.bvh_item_count = uint32_t(bvh_items.size());
   kd.intersect = params;
   kd.march_displaced = march_displaced ? 1u : 0u;
+  bind_hit_textures(kd, packed);
+}
+
+void bind_hit_textures(KernelData& kd, const PackedScene& packed) {
+  auto data_or_null = [](const auto& v) { return v.empty() ? nullptr : v.data(); };
+  kd.prim_uvs = data_or_null(packed.uvs);
+  kd.prim_materials = data_or_null(packed.material_ids);
+  kd.prim_tangents = data_or_null(packed.tangents);
+  kd.object_uvs = data_or_null(packed.object_uvs);
+  kd.object_count = uint32_t(packed.object_uvs.size());
+  kd.materials = data_or_null(packed.materials);
+  kd.material_count = uint32_t(packed.materials.size());
+  kd.textures = data_or_null(packed.textures);
+  kd.texture_count = uint32_t(packed.textures.size());
+  kd.texels = data_or_null(packed.texels);
+  kd.texel_count = uint32_t(packed.texels.size());
+  kd.alpha_masked = packed.alpha_masked ? 1u : 0u;
 }
 
 void geometry_items(const KernelGeometry& g, const PackedScene& packed, std::vector<uint32_t>& items,

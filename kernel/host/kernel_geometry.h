@@ -35,7 +35,8 @@ struct KernelGeometry {
   KernelGeometry& operator=(KernelGeometry&&) = default;
 
   // Points kd's geometry fields (prims, pieces, planes, octaves, BVH,
-  // intersect, march_displaced) into this and packed; both must outlive kd.
+  // intersect, march_displaced) and the hit-texture fields
+  // (bind_hit_textures) into this and packed; both must outlive kd.
   void bind(KernelData& kd, const PackedScene& packed) const;
   // Shell pieces with their planes and boxes (the primitives' own are the
   // PackedScene's).
@@ -48,6 +49,14 @@ struct KernelGeometry {
 inline size_t primitive_bytes(const PackedScene& packed, const KernelGeometry& geometry, const Device& device) {
   return packed.prims.size() * sizeof(PackedPrimitive) + geometry.piece_bytes() + device.geometry_bytes();
 }
+
+// Points kd's texture-mode-hit arrays (UVs, materials, tangents, object
+// UVs, material and texture tables, texels) into packed; texture_mode is the
+// render's to set. They are frame fields, not geometry fields: the
+// integrator reads them, never the traversal, so take_geometry_fields leaves
+// them and a GPU device copies them with the frame (update_shading replaces
+// them without a new device).
+void bind_hit_textures(KernelData& kd, const PackedScene& packed);
 
 // Copies the geometry fields (prims, pieces, planes, octaves, BVH, intersect,
 // march_displaced) of `geometry` into `frame`, leaving its other fields: how a

@@ -30,6 +30,13 @@ enum class DefaultLight { Auto, On, Off };
 // "auto", "on", "off" (host/setting_names.cpp); false for any other name.
 const char* default_light_name(DefaultLight light);
 bool parse_default_light_name(const std::string& name, DefaultLight& light);
+// Where material textures are read: at every hit's UV, filtered by the ray's
+// footprint (hit), or once per triangle at its centroid UV when the scene is
+// packed (centroid, the renderer's behaviour before textures at hits).
+enum class TextureMode { Hit, Centroid };
+// "hit", "centroid" (host/setting_names.cpp); false for any other name.
+const char* texture_mode_name(TextureMode mode);
+bool parse_texture_mode_name(const std::string& name, TextureMode& mode);
 // Blender's mist falloffs: the ramp squared, as is, or its square root.
 enum class MistFalloff { Quadratic, Linear, InverseQuadratic };
 
@@ -63,6 +70,7 @@ struct RenderSettings {
   double time_limit = 0.0;     // seconds of sample passes (the build is not counted), 0: none; stops with
                                // the samples finished so far
   DefaultLight default_light = DefaultLight::Auto;
+  TextureMode texture_mode = TextureMode::Hit;
   bool transparent_background = false;  // alpha 0 where the camera sees the environment
   // Film > Transparent: camera rays that miss add no environment (colour 0 there,
   // premultiplied as Cycles' film); the environment still lights the scene.

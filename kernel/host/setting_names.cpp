@@ -22,6 +22,24 @@ bool parse_default_light_name(const std::string& name, DefaultLight& light) {
   return false;
 }
 
+const char* texture_mode_name(TextureMode mode) {
+  switch (mode) {
+    case TextureMode::Hit: return "hit";
+    case TextureMode::Centroid: return "centroid";
+  }
+  return "unknown";
+}
+
+bool parse_texture_mode_name(const std::string& name, TextureMode& mode) {
+  for (TextureMode m : {TextureMode::Hit, TextureMode::Centroid}) {
+    if (name == texture_mode_name(m)) {
+      mode = m;
+      return true;
+    }
+  }
+  return false;
+}
+
 const char* device_name(DeviceKind kind) {
   switch (kind) {
     case DeviceKind::Embree: return "embree";

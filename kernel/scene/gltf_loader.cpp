@@ -107,6 +107,7 @@ constexpr int kMaxNodeDepth = 1000;
 struct Part {
   std::vector<float3> positions, normals;
   std::vector<float2> uvs;
+  std::vector<float4> tangents;  // xyz world space, w the bitangent sign
   std::vector<uint32_t> indices;
   int32_t material = 0;
 };
@@ -153,12 +154,17 @@ struct Loader {
 
   // Scene texture for a glTF texture in a colour space, decoded once per pair.
   int texture(const tinygltf::TextureInfo& info, bool srgb, const std::string& material) {
-    if (info.index < 0) return -1;
-    if (info.texCoord != 0) {
-      warn("material " + material + ": texture uses TEXCOORD_" + std::to_string(info.texCoord) +
+    return texture(info.index, info.texCoord, srgb, material);
+  }
+  int texture(int index, int tex_coord, bool srgb, const std::string& material) {
+    if (index < 0) return -1;
+    if (tex_coord != 0) {
+      warn("material " + material + ": texture uses TEXCOORD_" + std::to_string(tex_coord) +
            ", only TEXCOORD_0 is supported; texture ignored");
       return -1;
     }
+    tinygltf::TextureInfo info;
+    info.index = index;
     auto key = std::make_pair(info.index, srgb);
     if (auto it = texture_cache.find(key); it != texture_cache.end()) return it->second;
     int result = -1;
@@ -176,12 +182,24 @@ struct Loader {
         scene.textures.push_back(texture_from_pixels(name, img.width, img.height, img.component, img.bits,
                                                      img.image.data(), img.image.size(), srgb));
         result = int(scene.textures.size()) - 1;
+        const int sampler = model.textures[size_t(info.index)].sampler;
+        if (sampler >= 0 && size_t(sampler) < model.samplers.size()) {
+          scene.textures.back().wrap_s = wrap_mode(model.samplers[size_t(sampler)].wrapS);
+          scene.textures.back().wrap_t = wrap_mode(model.samplers[size_t(sampler)].wrapT);
+        }
       } catch (const SceneError& e) {
         warn(std::string(e.what()) + "; texture ignored");
       }
     }
     texture_cache[key] = result;
     return result;
+  }
+
+  // glTF sampler wrap codes (OpenGL's); anything else is REPEAT, glTF's default.
+  static TextureWrap wrap_mode(int gl) {
+    if (gl == TINYGLTF_TEXTURE_WRAP_CLAMP_TO_EDGE) return TextureWrap::ClampToEdge;
+    if (gl == TINYGLTF_TEXTURE_WRAP_MIRRORED_REPEAT) return TextureWrap::MirroredRepeat;
+    return TextureWrap::Repeat;
   }
 
   void load_materials() {
@@ -207,6 +225,15 @@ struct Loader {
       m.base_color_texture = texture(pbr.baseColorTexture, true, label);
       m.metallic_roughness_texture = texture(pbr.metallicRoughnessTexture, false, label);
       m.emissive_texture = texture(gm.emissiveTexture, true, label);
+      m.normal_texture = texture(gm.normalTexture.index, gm.normalTexture.texCoord, false, label);
+      m.normal_scale = std::isfinite(gm.normalTexture.scale) ? float(gm.normalTexture.scale) : 1.0f;
+      if (pbr.baseColorFactor.size() >= 4) m.alpha = clamp(float(pbr.baseColorFactor[3]), 0.0f, 1.0f);
+      if (gm.alphaMode == "MASK") {
+        m.alpha_mask = true;
+        m.alpha_cutoff = std::isfinite(gm.alphaCutoff) ? float(gm.alphaCutoff) : 0.5f;
+      } else if (gm.alphaMode == "BLEND") {
+        warn("material " + label + ": alphaMode BLEND is rendered as OPAQUE");
+      }
       scene.materials.push_back(m);
     }
   }
@@ -253,6 +280,23 @@ struct Loader {
         warn(label + ": NORMAL count differs from POSITION count; normals ignored");
       }
     }
+    if (auto it = p.attributes.find("TANGENT"); it != p.attributes.end()) {
+      const std::vector<float> T = read_floats(it->second, 4, false, "TANGENT");
+      if (T.size() / 4 == n) {
+        // Tangents lie in the surface: they move with the world matrix. A
+        // mirroring one flips the bitangent cross(n, t) relative to the
+        // transformed surface, hence the sign.
+        for (size_t i = 0; i < n; ++i) {
+          float3 t = xform_dir(world, make_f3(T[4 * i], T[4 * i + 1], T[4 * i + 2]));
+          float w = (T[4 * i + 3] < 0.0f ? -1.0f : 1.0f) * (flip ? -1.0f : 1.0f);
+          float len = length(t);
+          t = len > 0.0f && std::isfinite(len) ? t / len : make_f3(0.0f);
+          part.tangents.push_back(make_f4(t.x, t.y, t.z, w));
+        }
+      } else {
+        warn(label + ": TANGENT count differs from POSITION count; tangents computed instead");
+      }
+    }
     if (auto it = p.attributes.find("TEXCOORD_0"); it != p.attributes.end()) {
       const std::vector<float> T = read_floats(it->second, 2, true, "TEXCOORD_0");
       if (T.size() / 2 == n) {
@@ -296,8 +340,9 @@ struct Loader {
       part.material = material_id(p.material, label);
       parts.push_back(std::move(part));
     }
-    bool all_normals = !parts.empty(), any_normals = false, any_uvs = false;
+    bool all_normals = !parts.empty(), any_normals = false, any_uvs = false, all_tangents = !parts.empty();
     for (const Part& p : parts) {
+      all_tangents = all_tangents && !p.tangents.empty();
       all_normals = all_normals && !p.normals.empty();
       any_normals = any_normals || !p.normals.empty();
       any_uvs = any_uvs || !p.uvs.empty();
@@ -309,6 +354,8 @@ struct Loader {
       const uint32_t base = uint32_t(mesh.positions.size());
       mesh.positions.insert(mesh.positions.end(), p.positions.begin(), p.positions.end());
       if (all_normals) mesh.normals.insert(mesh.normals.end(), p.normals.begin(), p.normals.end());
+      // Tangents everywhere or nowhere (packing computes them where absent).
+      if (all_tangents) mesh.tangents.insert(mesh.tangents.end(), p.tangents.begin(), p.tangents.end());
       if (any_uvs) {
         if (p.uvs.empty())
           mesh.uvs.resize(mesh.positions.size(), make_f2(0.0f, 0.0f));

@@ -8,10 +8,13 @@
 
 #include <atomic>
 #include <cmath>
+#include <map>
 #include <stdexcept>
 
 #include "scene/mesh_ops.h"
+#include "scene/tangents.h"
 #include "scene/texture.h"
+#include "scene/texture_pool.h"
 
 namespace sdf {
 
@@ -48,6 +51,58 @@ void store(float* dst, float3 p) {
 }
 
 float3 rgb(float4 c) { return make_f3(c.x, c.y, c.z); }
+
+KernelMaterial kernel_material(const Material& m) {
+  KernelMaterial k{};
+  k.base_color[0] = m.base_color.x, k.base_color[1] = m.base_color.y, k.base_color[2] = m.base_color.z;
+  k.base_color[3] = m.alpha;
+  k.emission[0] = m.emission.x, k.emission[1] = m.emission.y, k.emission[2] = m.emission.z;
+  k.roughness = m.roughness;
+  k.metallic = m.metallic;
+  k.normal_scale = m.normal_scale;
+  k.alpha_cutoff = m.alpha_cutoff;
+  k.alpha_mode = m.alpha_mask ? SDF_ALPHA_MASK : SDF_ALPHA_OPAQUE;
+  k.base_color_texture = k.metallic_roughness_texture = k.emissive_texture = k.normal_texture = -1;
+  return k;
+}
+
+// The tables texture mode "hit" reads: one KernelMaterial per scene
+// material then the default, and the textures they use (each scene texture
+// once per colour space) with their mip levels.
+void build_hit_tables(const Scene& scene, PackedScene& out) {
+  std::map<std::pair<int, bool>, int32_t> made;  // (scene texture, sRGB) -> kernel texture
+  auto kernel_texture = [&](int index, bool srgb, const Material& m, const char* role) -> int32_t {
+    if (index < 0 || size_t(index) >= scene.textures.size()) return -1;  // warned about by the caller
+    auto key = std::make_pair(index, srgb);
+    if (auto it = made.find(key); it != made.end()) return it->second;
+    const Texture& tex = scene.textures[size_t(index)];
+    int32_t result = -1;
+    if (tex.width > 0 && tex.height > 0 && tex.channels > 0 &&
+        tex.pixels.size() >= size_t(tex.width) * size_t(tex.height) * size_t(tex.channels)) {
+      out.textures.push_back(append_texture_levels(tex, srgb, out.texels));
+      result = int32_t(out.textures.size()) - 1;
+    } else {
+      out.warnings.push_back("material " + m.name + ": " + role + " texture " + tex.name +
+                             " has no pixels: ignored");
+    }
+    made[key] = result;
+    return result;
+  };
+  for (const Material& m : scene.materials) {
+    KernelMaterial k = kernel_material(m);
+    k.base_color_texture = kernel_texture(m.base_color_texture, true, m, "base colour");
+    k.metallic_roughness_texture = kernel_texture(m.metallic_roughness_texture, false, m, "metallic-roughness");
+    k.emissive_texture = kernel_texture(m.emissive_texture, true, m, "emissive");
+    k.normal_texture = kernel_texture(m.normal_texture, false, m, "normal");
+    out.materials.push_back(k);
+  }
+  out.materials.push_back(kernel_material(Material{}));  // prims with material id -1
+}
+
+bool material_has_textures(const Material& m) {
+  return m.base_color_texture >= 0 || m.metallic_roughness_texture >= 0 || m.emissive_texture >= 0 ||
+         m.normal_texture >= 0;
+}
 
 uint32_t visibility_flags(const Mesh& m) {
   return (m.visible_camera ? 0u : SDF_PRIM_HIDDEN_CAMERA) | (m.visible_shadow ? 0u : SDF_PRIM_NO_SHADOW) |
@@ -114,6 +169,14 @@ PackedScene pack_scene(const Scene& scene, const PackOptions& options) {
     any_uvs = any_uvs || (out.mesh_has_uvs[i] && !jobs[i].triangles.empty());
   }
   if (any_uvs) out.uvs.assign(total * 6, 0.0f);
+  bool normal_maps = false;
+  if (options.hit_textures) {
+    build_hit_tables(scene, out);
+    for (const KernelMaterial& k : out.materials) normal_maps = normal_maps || k.normal_texture >= 0;
+    for (const KernelMaterial& k : out.materials) out.alpha_masked = out.alpha_masked || k.alpha_mode == SDF_ALPHA_MASK;
+    out.object_uvs.assign(out.mesh_has_uvs.begin(), out.mesh_has_uvs.end());
+    if (normal_maps && any_uvs) out.tangents.assign(total * 4, 0u);
+  }
   if (options.vertex_ids) out.vertex_ids.resize(total * 3);
   bool any_pass_index = false;
   for (const Mesh& m : scene.meshes) any_pass_index = any_pass_index || m.pass_index != 0;
@@ -129,6 +192,36 @@ PackedScene pack_scene(const Scene& scene, const PackOptions& options) {
     const uint32_t base_flags = (job.object << 8) | (mesh.displaced ? SDF_PRIM_DISPLACED : 0u) |
                                 (has_normals ? SDF_PRIM_HAS_NORMALS : 0u) | visibility_flags(mesh);
     out.visibility_flags |= visibility_flags(mesh);
+    // Vertex tangents for the normal maps (only meshes with UVs can have them).
+    std::vector<uint32_t> tangent_codes;
+    std::vector<uint8_t> tangent_signs;
+    if (!out.tangents.empty() && has_uvs) {
+      const std::vector<float4> tangents = mesh_vertex_tangents(mesh);
+      tangent_codes.resize(tangents.size());
+      tangent_signs.resize(tangents.size());
+      for (size_t v = 0; v < tangents.size(); ++v) {
+        const float4 t = tangents[v];
+        const float3 d = make_f3(t.x, t.y, t.z);
+        // No tangent (degenerate UVs): flagged (bit 3 + k), the kernel leaves it out.
+        const bool usable = dot(d, d) > 0.0f;
+        tangent_codes[v] = usable ? encode_octahedral(d) : 0u;
+        tangent_signs[v] = uint8_t((t.w < 0.0f ? 1 : 0) | (usable ? 0 : 8));
+      }
+    }
+    if (!has_uvs && options.hit_textures) {
+      // Textures need UVs: say which material of which mesh loses them.
+      std::vector<char> named(scene.materials.size(), 0);
+      for (size_t t = 0; t < mesh.triangle_count(); ++t) {
+        const long id = has_ids ? (t < mesh.material_ids.size() ? long(mesh.material_ids[t]) : -1L) : 0L;
+        if (id < 0 || size_t(id) >= scene.materials.size() || named[size_t(id)]) continue;
+        named[size_t(id)] = 1;
+        const Material& m = scene.materials[size_t(id)];
+        if (material_has_textures(m))
+          out.warnings.push_back("mesh " + mesh.name + ": material " + m.name + " has " +
+                                 (m.normal_texture >= 0 ? "a normal map and other textures" : "textures") +
+                                 " but the mesh has no UVs (TEXCOORD_0): the textures are ignored");
+      }
+    }
 
     tbb::parallel_for(
         tbb::blocked_range<size_t>(0, job.triangles.size(), 1024),
@@ -177,6 +270,12 @@ PackedScene pack_scene(const Scene& scene, const PackOptions& options) {
               const float2 a = mesh.uvs[i0], b = mesh.uvs[i1], c = mesh.uvs[i2];
               float* uv = &out.uvs[6 * pi];
               uv[0] = a.x, uv[1] = a.y, uv[2] = b.x, uv[3] = b.y, uv[4] = c.x, uv[5] = c.y;
+              if (!tangent_codes.empty()) {
+                uint32_t* tw = &out.tangents[4 * pi];
+                tw[0] = tangent_codes[i0], tw[1] = tangent_codes[i1], tw[2] = tangent_codes[i2];
+                tw[3] = uint32_t(tangent_signs[i0]) | (uint32_t(tangent_signs[i1]) << 1) |
+                        (uint32_t(tangent_signs[i2]) << 2);  // sign bits 0..2, missing bits 3..5
+              }
               const float u = (a.x + b.x + c.x) * (1.0f / 3.0f), v = (a.y + b.y + c.y) * (1.0f / 3.0f);
               if (mat->base_color) base = base * rgb(texture_sample_bilinear(*mat->base_color, u, v));
               if (mat->metallic_roughness) {

@@ -3,7 +3,9 @@
 #include <string>
 #include <vector>
 
+#include "core/material.h"
 #include "core/primitive.h"
+#include "core/texture_sample.h"
 #include "scene/build_monitor.h"
 #include "scene/scene.h"
 
@@ -19,6 +21,9 @@ struct PackOptions {
   // mesh's vertex sharing to split every shell prism the same way as its
   // neighbours).
   bool vertex_ids = false;
+  // Also build the tables texture mode "hit" reads (materials, textures with
+  // their mip levels, tangents): off for a centroid-only render.
+  bool hit_textures = true;
 };
 
 struct PackedScene {
@@ -38,6 +43,19 @@ struct PackedScene {
   std::vector<uint32_t> vertex_ids;
   // Per mesh (PackedPrimitive's object index): whether it has UVs.
   std::vector<uint8_t> mesh_has_uvs;
+  // Texture mode "hit" (core/material.h, core/texture_sample.h; empty without
+  // PackOptions::hit_textures): the scene's materials then the default one,
+  // the textures they use with every mip level in one RGBA8 texel pool,
+  // 4 uint32 of vertex tangents per prim (only when some material has a
+  // normal map: 3 octahedral, then bit k: vertex k's bitangent sign is -1,
+  // bit 3 + k: vertex k has no tangent),
+  // mesh_has_uvs as uint32 (the kernel's object_uvs).
+  std::vector<KernelMaterial> materials;
+  std::vector<KernelTexture> textures;
+  std::vector<uint32_t> texels;
+  std::vector<uint32_t> tangents;
+  std::vector<uint32_t> object_uvs;
+  bool alpha_masked = false;  // some used material is alpha-masked
   uint32_t visibility_flags = 0;  // union of the prims' SDF_PRIM_HIDDEN_CAMERA | NO_SHADOW | HOLDOUT bits
   Bounds bounds;
   size_t dropped_degenerate = 0;  // zero-area or non-finite triangles left out

@@ -32,6 +32,12 @@ struct Material {
   int base_color_texture = -1;          // index into Scene::textures; RGB(A) multiplied into base_color
   int metallic_roughness_texture = -1;  // glTF convention: G = roughness, B = metallic
   int emissive_texture = -1;
+  // Read at hits only (texture mode hit; centroid packing ignores them):
+  int normal_texture = -1;   // tangent-space normal map (glTF normalTexture), linear
+  float normal_scale = 1.0f;  // normalTexture.scale
+  float alpha = 1.0f;         // baseColorFactor's alpha, times the base colour texture's
+  bool alpha_mask = false;    // glTF alphaMode MASK: where alpha < alpha_cutoff there is no surface
+  float alpha_cutoff = 0.5f;
   int pass_index = 0;  // the material index pass's value for this material (Blender's pass_index), >= 0
   // Surface-space displacement (RenderSettings::displace_space Surface): the
   // base surface moved along its normal by (height - midlevel) * scale,
@@ -48,6 +54,7 @@ struct Mesh {
   std::vector<float3> positions;
   std::vector<float3> normals;  // empty, or one unit normal per position
   std::vector<float2> uvs;      // empty, or one per position; v = 0 is the top of the image (glTF)
+  std::vector<float4> tangents; // empty, or one per position: xyz unit tangent, w = +-1 bitangent sign (glTF TANGENT)
   std::vector<uint32_t> indices;      // 3 per triangle
   std::vector<int32_t> material_ids;  // empty (material 0 / default), or one per triangle
   bool displaced = true;              // false: rendered as plain triangles in sdf mode

@@ -198,6 +198,10 @@ Image RenderSession::render(const RenderSettings& settings, const RenderCallback
   storage.data.ray_offset_scale = settings.ray_offset_scale > 0.0f ? settings.ray_offset_scale : FLT_MIN;
   storage.data.film = make_kernel_film(settings);
   geometry_->bind(storage.data, *packed_);
+  // Hit mode needs the tables (a packing without them renders centroid colours).
+  storage.data.texture_mode = settings.texture_mode == TextureMode::Hit && !packed_->materials.empty()
+                                  ? SDF_TEXTURE_MODE_HIT
+                                  : SDF_TEXTURE_MODE_CENTROID;
 
   FrameInputs in;
   in.kd = &storage.data;

@@ -275,6 +275,8 @@ class RenderSettings:
     """'embree', 'portable', 'cuda' or 'metal'."""
     default_light: str
     """'auto', 'on' or 'off': the default sun and sky."""
+    texture_mode: str
+    """'hit' or 'centroid': material textures at every hit, or once per triangle."""
     smooth_shading: bool
     max_edge: float
     time_limit: float
@@ -316,6 +318,7 @@ class RenderSettings:
         film_transparent: bool = False,
         device: str = "embree",
         default_light: str = "auto",
+        texture_mode: str = "hit",
     ) -> None: ...
 
 class Image:

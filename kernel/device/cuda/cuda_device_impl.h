@@ -33,6 +33,13 @@ class CudaDevice : public Device {
     DeviceArray<float> emitter_cdf;
     DeviceArray<float> env_pixels, env_marginal, env_conditional;
     DeviceArray<int32_t> pass_indices;
+    // Materials at hits (texture mode hit): copied per frame like the rest,
+    // so an update_shading's new tables need no separate path.
+    DeviceArray<float> prim_uvs;
+    DeviceArray<int32_t> prim_materials;
+    DeviceArray<uint32_t> prim_tangents, object_uvs, texels;
+    DeviceArray<KernelMaterial> materials;
+    DeviceArray<KernelTexture> textures;
     DeviceArray<KernelData> kd;  // one element
   };
   void upload_frame(const KernelData& host, FrameArrays& frame) const;

@@ -109,6 +109,23 @@ void CudaDevice::upload_frame(const KernelData& host, FrameArrays& f) const {
   kd.env.conditional = f.env_conditional.get();
   f.pass_indices.upload(host.pass_indices, size_t(geometry_kd_.prim_count) * 2);
   kd.pass_indices = f.pass_indices.get();
+  // Materials at hits; in centroid mode the kernel reads none of them.
+  const size_t prims = geometry_kd_.prim_count;
+  const bool hit_mode = host.texture_mode == SDF_TEXTURE_MODE_HIT;
+  f.prim_uvs.upload(hit_mode ? host.prim_uvs : nullptr, prims * 6);
+  f.prim_materials.upload(hit_mode ? host.prim_materials : nullptr, prims);
+  f.prim_tangents.upload(hit_mode ? host.prim_tangents : nullptr, prims * 4);
+  f.object_uvs.upload(hit_mode ? host.object_uvs : nullptr, host.object_count);
+  f.materials.upload(hit_mode ? host.materials : nullptr, host.material_count);
+  f.textures.upload(hit_mode ? host.textures : nullptr, host.texture_count);
+  f.texels.upload(hit_mode ? host.texels : nullptr, host.texel_count);
+  kd.prim_uvs = f.prim_uvs.get();
+  kd.prim_materials = f.prim_materials.get();
+  kd.prim_tangents = f.prim_tangents.get();
+  kd.object_uvs = f.object_uvs.get();
+  kd.materials = f.materials.get();
+  kd.textures = f.textures.get();
+  kd.texels = f.texels.get();
   f.kd.upload(&kd, 1);
 }
 

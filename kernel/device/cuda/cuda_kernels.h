@@ -48,7 +48,9 @@ void launch_intersect(const KernelData* kd, const Ray* rays, size_t n, SurfaceHi
   X(sizeof(IntersectParams)) X(sizeof(Ray)) X(sizeof(SurfaceHit))                                \
   X(offsetof(KernelData, intersect)) X(offsetof(KernelData, lights)) X(offsetof(KernelData, emitters)) \
   X(offsetof(KernelData, env)) X(offsetof(KernelData, camera)) X(offsetof(KernelData, film))     \
-  X(offsetof(KernelData, pass_indices)) X(offsetof(KernelData, ray_offset_scale))
+  X(offsetof(KernelData, pass_indices)) X(offsetof(KernelData, ray_offset_scale))                \
+  X(sizeof(KernelMaterial)) X(sizeof(KernelTexture)) X(offsetof(KernelData, texture_mode))       \
+  X(offsetof(KernelData, prim_uvs)) X(offsetof(KernelData, texels)) X(offsetof(KernelData, object_count))
 
 #define SDF_CONTRACT_LAYOUT_COUNT(expr) +1
 struct ContractLayout {

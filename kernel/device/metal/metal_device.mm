@@ -311,6 +311,36 @@ class MetalDevice final : public Device {
         "environment CDF", frame));
     kd.pass_indices = gpu_pointer<int32_t>(new_buffer(
         device_, host.pass_indices, 2 * size_t(host.prim_count) * sizeof(int32_t), "pass indices", frame));
+    // Materials at hits (texture mode hit; centroid mode reads none of them).
+    // Per frame, as the CUDA device does: update_shading's new tables need
+    // no separate path.
+    const bool hit_mode = host.texture_mode == SDF_TEXTURE_MODE_HIT;
+    const size_t prims = host.prim_count;
+    kd.prim_uvs = hit_mode ? gpu_pointer<float>(new_buffer(device_, host.prim_uvs, prims * 6 * sizeof(float),
+                                                           "prim UVs", frame))
+                           : nullptr;
+    kd.prim_materials = hit_mode ? gpu_pointer<int32_t>(new_buffer(device_, host.prim_materials,
+                                                                   prims * sizeof(int32_t), "prim materials", frame))
+                                 : nullptr;
+    kd.prim_tangents = hit_mode ? gpu_pointer<uint32_t>(new_buffer(device_, host.prim_tangents,
+                                                                   prims * 4 * sizeof(uint32_t), "tangents", frame))
+                                : nullptr;
+    kd.object_uvs = hit_mode ? gpu_pointer<uint32_t>(new_buffer(device_, host.object_uvs,
+                                                                host.object_count * sizeof(uint32_t), "object UVs",
+                                                                frame))
+                             : nullptr;
+    kd.materials = hit_mode ? gpu_pointer<KernelMaterial>(new_buffer(device_, host.materials,
+                                                                     host.material_count * sizeof(KernelMaterial),
+                                                                     "materials", frame))
+                            : nullptr;
+    kd.textures = hit_mode ? gpu_pointer<KernelTexture>(new_buffer(device_, host.textures,
+                                                                   host.texture_count * sizeof(KernelTexture),
+                                                                   "textures", frame))
+                           : nullptr;
+    kd.texels = hit_mode ? gpu_pointer<uint32_t>(new_buffer(device_, host.texels,
+                                                            size_t(host.texel_count) * sizeof(uint32_t), "texels",
+                                                            frame))
+                         : nullptr;
     // The geometry is this device's, whatever the host's fields point to;
     // Metal's acceleration structure stands in for the portable BVH's nodes.
     take_geometry_fields(kd, geometry_kd_);
