@@ -201,8 +201,9 @@ TEST(TexturesAtHit, CentroidModeKeepsOneColourPerTriangle) {
   const double want = bilinear(tex, 0, 2.0 / 3.0, 2.0 / 3.0);
   for (int y = 0; y < kSize; ++y)
     for (int x = 0; x < kSize; ++x)
-      if (x + y > kSize + 2)
+      if (x + y > kSize + 2) {
         ASSERT_NEAR(img.albedo[(size_t(y) * kSize + size_t(x)) * 3], want, 2e-2) << x << "," << y;
+      }
 }
 
 sdf::Texture constant_normal_map(uint8_t r, uint8_t g, uint8_t b) {
@@ -272,8 +273,12 @@ TEST(TexturesAtHit, AlphaCutoffMakesAHoleForCameraRays) {
   for (int y = 0; y < kSize; ++y)
     for (int x = 0; x < kSize; ++x) {
       const size_t i = size_t(y) * kSize + size_t(x);
-      if (x < kSize / 2 - 1) ASSERT_EQ(hit.color[i * 4 + 3], 0.0f) << x << "," << y;
-      if (x > kSize / 2) ASSERT_EQ(hit.color[i * 4 + 3], 1.0f) << x << "," << y;
+      if (x < kSize / 2 - 1) {
+        ASSERT_EQ(hit.color[i * 4 + 3], 0.0f) << x << "," << y;
+      }
+      if (x > kSize / 2) {
+        ASSERT_EQ(hit.color[i * 4 + 3], 1.0f) << x << "," << y;
+      }
       ASSERT_EQ(centroid.color[i * 4 + 3], 1.0f);  // no alpha test in centroid mode
     }
 }
