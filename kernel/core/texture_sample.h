@@ -9,15 +9,19 @@
 // footprint. The footprint is the ray cone's width at the hit (Ray's
 // cone_width + cone_spread * t) times the triangle's texels per world unit
 // (the square root of its UV area over its world area, so isotropic).
-// The cone's foreshortening (1 / cos) is left out on purpose: the film
-// averages many jittered samples per pixel, so a footprint on the small side
-// only leaves some aliasing for the samples to average, while a large one
-// blurs what every sample sees.
+// The cone's foreshortening (1 / cos) is left out, and the width halved
+// (SDF_TEX_FOOTPRINT_SCALE), on purpose: the film averages jittered samples
+// over the pixel, which is already the pixel's box filter, so the texture
+// filter only has to bridge the gaps between samples. A footprint on the
+// small side leaves some aliasing for the samples to average; a large one
+// blurs what every sample sees (measured against Cycles' unfiltered lookups
+// on DamagedHelmet: the full width blurred texture edges visibly).
 #pragma once
 #include "math.h"
 #include "primitive.h"
 
 #define SDF_TEX_MAX_LEVELS 16u
+#define SDF_TEX_FOOTPRINT_SCALE 0.5f  // of the cone's width (see above)
 
 // KernelTexture::flags: the colour space and the two wrap modes.
 #define SDF_TEX_SRGB 1u  // rgb are sRGB-encoded (base colour, emission); alpha is always linear
@@ -109,7 +113,7 @@ SDF_DEVICE float tex_level_of_footprint(const SDF_GLOBAL KernelTexture& kt, floa
 // UV area over world area is uv_per_area (both of the base triangle).
 SDF_DEVICE float tex_footprint_texels(const SDF_GLOBAL KernelTexture& kt, float world_width, float uv_per_area) {
   float texels_per_unit = sqrtf(fmaxf(uv_per_area, 0.0f) * float(kt.width) * float(kt.height));
-  return world_width * texels_per_unit;
+  return SDF_TEX_FOOTPRINT_SCALE * world_width * texels_per_unit;
 }
 
 // Trilinear lookup at level `level` (fractional).

@@ -99,9 +99,10 @@ TEST(TexturesAtHit, FootprintCountsTexelsOverTheTrianglesUvDensity) {
   kt.height = 64;
   kt.level_count = 9;
   // A triangle of world area 2 whose UVs cover area 0.5: 0.25 UV per world
-  // unit^2, so sqrt(0.25 * 256 * 64) = 64 texels per world unit.
-  EXPECT_NEAR(tex_footprint_texels(kt, 0.5f, 0.25f), 32.0f, 1e-4f);
-  EXPECT_NEAR(tex_level_of_footprint(kt, tex_footprint_texels(kt, 0.5f, 0.25f)), 5.0f, 1e-5f);
+  // unit^2, so sqrt(0.25 * 256 * 64) = 64 texels per world unit; the filter
+  // is SDF_TEX_FOOTPRINT_SCALE (half) of the width: 0.5 * 0.5 * 64 = 16.
+  EXPECT_NEAR(tex_footprint_texels(kt, 0.5f, 0.25f), 16.0f, 1e-4f);
+  EXPECT_NEAR(tex_level_of_footprint(kt, tex_footprint_texels(kt, 0.5f, 0.25f)), 4.0f, 1e-5f);
 }
 
 TEST(TexturesAtHit, WrapModes) {
