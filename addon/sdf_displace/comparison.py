@@ -163,6 +163,20 @@ def displaced_objects(scene):
     return sorted(names)
 
 
+def write_height_maps(maps, folder):
+    """The height maps SDF Displace rendered (scene_build.height_maps), each written to a float
+    EXR for the Cycles child: both renderers then read one map. Returns the child's entries."""
+    entries = []
+    for i, (key, h) in enumerate(sorted(maps.items())):
+        path = os.path.join(folder, "height_%d.exr" % i)
+        px = np.ascontiguousarray(h["pixels"], dtype=np.float32)
+        imageio.write_exr(path, {"R": px, "G": px, "B": px})  # grey: Cycles' colour-to-float is then exact
+        entries.append({"key": key, "exr": path, "material": h["material"], "object": h["object"],
+                        "kind": h["kind"], "midlevel": h["midlevel"], "node_scale": h["node_scale"],
+                        "space": h["space"]})
+    return entries
+
+
 class Comparison:
     def __init__(self, scene, out_dir=None):
         self.scene = scene
@@ -212,6 +226,10 @@ class Comparison:
         blend = os.path.join(self.tmp, "scene.blend")
         bpy.ops.wm.save_as_mainfile(filepath=blend, copy=True, relative_remap=True, check_existing=False)
         self.cfg.update(exr=os.path.join(self.out_dir, "cycles.exr"), report=os.path.join(self.tmp, "cycles.json"))
+        self.cfg["height_maps"] = write_height_maps(self.sdf.get("height_maps") or {}, self.tmp)
+        if self.cfg["height_maps"]:
+            self.cfg["displacement"] = {"space": "surface", "materials": sorted({e["material"] for e in
+                                                                                 self.cfg["height_maps"]})}
         cfg_path = os.path.join(self.tmp, "config.json")
         with open(cfg_path, "w") as f:
             json.dump(self.cfg, f, indent=1)

@@ -130,13 +130,57 @@ def configure_render(scene, cfg):
         scene.camera.data.dof.use_dof = False
 
 
-def displace_objects(scene, names, cfg):
-    """True displacement on the named objects: unique material copies with the operator's
-    graph, then triangulation as SDF Displace sees the mesh and subdivision (a Subdivision
-    Surface modifier at cfg levels, last in the stack, or Cycles' adaptive subdivision)."""
-    graph = nodespec.displacement_graph(**cfg["displacement"])
-    adaptive = bool(cfg.get("adaptive"))
-    # Objects without materials get the renderer's default, displaced or not.
+def add_height_displacement(material, exr, midlevel, scale, space):
+    """Material output Displacement <- Displacement(Height = Image Texture of `exr` (the map SDF
+    Displace rendered, Non-Color, bilinear, repeat, the render UV map), Midlevel, Scale, space)."""
+    tree = compat.node_tree(material, create=True)
+    out = _active_output(tree)
+    img = bpy.data.images.load(exr, check_existing=False)
+    img.colorspace_settings.name = "Non-Color"
+    img.pack()  # the child's copy of the file outlives nothing, but a packed map cannot go missing
+    tex = tree.nodes.new("ShaderNodeTexImage")
+    tex.name = tex.label = "SDF Height Map"
+    tex.image, tex.interpolation, tex.extension = img, "Linear", "REPEAT"
+    disp = tree.nodes.new("ShaderNodeDisplacement")
+    disp.name = disp.label = "SDF Displacement"
+    disp.space = space
+    disp.inputs["Midlevel"].default_value = float(midlevel)
+    disp.inputs["Scale"].default_value = float(scale)
+    tex.location = (out.location[0] - 500.0, out.location[1] - 300.0)
+    disp.location = (out.location[0] - 200.0, out.location[1] - 300.0)
+    tree.links.new(tex.outputs["Color"], disp.inputs["Height"])
+    target = out.inputs["Displacement"]
+    for link in list(target.links):
+        tree.links.remove(link)
+    tree.links.new(disp.outputs["Displacement"], target)
+    compat.set_displacement_method(material, "DISPLACEMENT")
+
+
+def _subdivide(scene, ob, cfg):
+    """Triangulation as SDF Displace sees the mesh, then a Subdivision Surface modifier at cfg
+    levels, last in the stack, or Cycles' adaptive subdivision."""
+    if ob.type != "MESH":
+        return
+    if cfg.get("triangulate", True):
+        # The triangles SDF Displace marches (loop triangles split quads on their first
+        # and third vertices): a non-planar quad's bilinear subdivision would tilt the
+        # base surface (about 2 degrees of normal on Suzanne).
+        tri = ob.modifiers.new("SDF Triangulate", "TRIANGULATE")
+        tri.quad_method = "FIXED"
+        tri.ngon_method = "BEAUTY"
+        tri.min_vertices = 4
+        tri.keep_custom_normals = True
+    mod = ob.modifiers.new("SDF Subdivision", "SUBSURF")
+    mod.subdivision_type = cfg.get("subdivision_type", "SIMPLE")
+    mod.levels = 0
+    mod.render_levels = int(cfg.get("subdivision", 5))
+    mod.quality = 3
+    if cfg.get("adaptive"):
+        compat.use_adaptive_subdivision(scene, ob, mod, cfg.get("dicing_rate", 1.0))
+
+
+def _default_materials(scene):
+    """Objects without materials get the renderer's default, displaced or not."""
     for ob in scene.objects:
         if ob.type in {"MESH", "CURVE", "SURFACE", "FONT", "META"} and not any(s.material for s in ob.material_slots):
             if not ob.material_slots:
@@ -144,40 +188,63 @@ def displace_objects(scene, names, cfg):
             for slot in ob.material_slots:
                 slot.link = "OBJECT"
                 slot.material = default_material()
-    done = {}
-    for name in names:
-        ob = bpy.data.objects.get(name)
-        if ob is None:
-            continue
-        for slot in ob.material_slots:
-            original = slot.material
-            if original is None:
+
+
+def _height_objects(scene, names, cfg):
+    """Surface space: each material's height map (cfg["height_maps"]: the maps SDF Displace
+    rendered, written to EXRs) through an Image Texture into a Displacement node; a baked map
+    belongs to its object, an image's to every displaced object with that material. Objects
+    without a map keep their materials, undisplaced and unsubdivided, as SDF Displace renders them."""
+    copies, displaced = {}, set()
+    for entry in cfg["height_maps"]:
+        targets = [entry["object"]] if entry["kind"] == "bake" else names
+        for name in targets:
+            ob = bpy.data.objects.get(name)
+            if ob is None or name not in names:
                 continue
-            if original.name not in done:
-                copy = original.copy()
-                copy.name = original.name + " (SDF displaced)"
-                add_true_displacement(copy, graph)
-                done[original.name] = copy
-            slot.link = "OBJECT"
-            slot.material = done[original.name]
-        if ob.type != "MESH":
-            continue
-        if cfg.get("triangulate", True):
-            # The triangles SDF Displace marches (loop triangles split quads on their first
-            # and third vertices): a non-planar quad's bilinear subdivision would tilt the
-            # base surface (about 2 degrees of normal on Suzanne).
-            tri = ob.modifiers.new("SDF Triangulate", "TRIANGULATE")
-            tri.quad_method = "FIXED"
-            tri.ngon_method = "BEAUTY"
-            tri.min_vertices = 4
-            tri.keep_custom_normals = True
-        mod = ob.modifiers.new("SDF Subdivision", "SUBSURF")
-        mod.subdivision_type = cfg.get("subdivision_type", "SIMPLE")
-        mod.levels = 0
-        mod.render_levels = int(cfg.get("subdivision", 5))
-        mod.quality = 3
-        if adaptive:
-            compat.use_adaptive_subdivision(scene, ob, mod, cfg.get("dicing_rate", 1.0))
+            for slot in ob.material_slots:
+                if slot.material is None or slot.material.name != entry["material"]:
+                    continue
+                if entry["exr"] not in copies:
+                    copy = slot.material.copy()
+                    copy.name = entry["material"] + " (SDF height map)"
+                    add_height_displacement(copy, entry["exr"], entry["midlevel"], entry["node_scale"],
+                                            entry["space"])
+                    copies[entry["exr"]] = copy
+                slot.link = "OBJECT"
+                slot.material = copies[entry["exr"]]
+                displaced.add(name)
+    return sorted(displaced)
+
+
+def displace_objects(scene, names, cfg):
+    """True displacement on the named objects, then triangulation and subdivision (_subdivide):
+    world space, unique material copies with the operator's graph; surface space
+    (cfg["height_maps"]), the materials' height maps (_height_objects)."""
+    _default_materials(scene)
+    if cfg.get("height_maps"):
+        subdivided = _height_objects(scene, names, cfg)
+    else:
+        graph = nodespec.displacement_graph(**cfg["displacement"])
+        done, subdivided = {}, []
+        for name in names:
+            ob = bpy.data.objects.get(name)
+            if ob is None:
+                continue
+            for slot in ob.material_slots:
+                original = slot.material
+                if original is None:
+                    continue
+                if original.name not in done:
+                    copy = original.copy()
+                    copy.name = original.name + " (SDF displaced)"
+                    add_true_displacement(copy, graph)
+                    done[original.name] = copy
+                slot.link = "OBJECT"
+                slot.material = done[original.name]
+            subdivided.append(name)
+    for name in subdivided:
+        _subdivide(scene, bpy.data.objects[name], cfg)
     for ob in scene.objects:
         for slot in getattr(ob, "material_slots", ()):
             if slot.material is not None:

@@ -7,8 +7,14 @@ sdfdisplace.Scene:
                    normals (N,3) | None, uvs (N,2) glTF convention | None,
                    material_ids (M,) i32, materials [material key], displaced, matrix (4,4)}]
                    pass_index, visibility {camera, shadow, holdout}}]
-    materials:   {key: {base_color, roughness, metallic, emission, texture | None, pass_index}}
+    materials:   {key: {base_color, roughness, metallic, emission, texture | None, pass_index,
+                        displacement (displacement_material.read) | None, height | None}}
                  texture: {name, pixels (H,W,C) top row first: uint8 sRGB-encoded or float32 linear}
+                 height: {pixels (H,W) f32 top row first, midlevel, scale (world units), space,
+                          material (Blender's name), object, uv_map}: the material's true displacement
+                 on one mesh (key "MATERIAL [MESH]" where the map or the scale depends on the mesh)
+    surface_displacement: whether any displaced mesh has a height map (the render is then in
+                 surface space: materials' displacement, the panel's operator off)
     lights:      [{type POINT|SPOT|SUN|AREA, ... in the renderer's units (helpers/units.py)}]
     environment: export_world.py (colour or equirectangular map; black without a World)
     camera:      export_camera.py (matrix (4,4) no scale, projection, fov_y_deg,
@@ -22,13 +28,13 @@ import math
 
 import numpy as np
 
-from . import compat, export_camera, export_world
+from . import compat, displacement_material, export_camera, export_world, height_bake
 from .nodes import active_output, color, linked_node
-from .helpers import meshdata, units
+from .helpers import heightmap, meshdata, units
 
 GEOMETRY_TYPES = {"MESH", "CURVE", "SURFACE", "FONT", "META"}
 DEFAULT_MATERIAL = {"base_color": (0.8, 0.8, 0.8), "roughness": 0.5, "metallic": 0.0,
-                    "emission": (0.0, 0.0, 0.0), "texture": None}
+                    "emission": (0.0, 0.0, 0.0), "texture": None, "displacement": None, "height": None}
 
 
 class Stopped(Exception):
@@ -84,6 +90,7 @@ def material_values(mat, textures, warnings):
     out["base_color"] = tuple(float(c) for c in mat.diffuse_color[:3])
     out["roughness"] = float(mat.roughness)
     out["metallic"] = float(mat.metallic)
+    out["displacement"] = displacement_material.read(mat, warnings)
     tree = compat.node_tree(mat)
     if tree is None:
         return out
@@ -239,6 +246,67 @@ def _visibility(ob):
     return {"camera": bool(ob.visible_camera), "shadow": bool(ob.visible_shadow), "holdout": bool(ob.is_holdout)}
 
 
+def _base_heights(ob, keys, materials, arrays, resolution, warnings, should_stop):
+    """{material key: (H, W) height map} of one mesh's displaced materials: image pixels,
+    a constant, or Cycles' bake of the tree on this mesh (height_bake.py)."""
+    out, to_bake = {}, []
+    for k in dict.fromkeys(keys):
+        info = materials[k]["displacement"]
+        if info is None:
+            continue
+        if arrays["uvs"] is None:
+            raise ExportError("mesh '%s' (object '%s') has no UV map, which material '%s' needs for its "
+                              "displacement: add one (UV > Unwrap) or remove the displacement"
+                              % (ob.data.name, ob.name, info["material"]))
+        if info["kind"] == "image":
+            if "pixels" not in info:
+                try:
+                    info["pixels"] = displacement_material.height_pixels(info["image"], info["output"], warnings)
+                except displacement_material.DisplacementError as e:
+                    raise ExportError("material '%s': %s" % (info["material"], e)) from None
+            out[k] = info["pixels"]
+        elif info["kind"] == "constant":
+            out[k] = np.full((1, 1), info["value"], dtype=np.float32)
+        else:
+            to_bake.append(k)
+    if to_bake:
+        digest = heightmap.array_digest(arrays["positions"], arrays["indices"], arrays["uvs"], arrays["material_index"])
+        mats = [next(sl.material for sl in ob.original.material_slots
+                     if sl.material is not None and sl.material.name_full == k) for k in to_bake]
+        try:
+            baked = height_bake.bake(ob, mats, digest, resolution, should_stop)
+        except height_bake.BakeError as e:
+            raise ExportError(str(e)) from None
+        for k, mat in zip(to_bake, mats):
+            out[k] = baked[mat.name]
+    return out
+
+
+def _height_keys(desc, ob, m, keys, heights, warnings):
+    """The mesh's material keys with its height maps attached: a material whose map or world
+    scale is this mesh's own gets a key of its own ("MATERIAL [MESH xS]")."""
+    new_keys = []
+    for k in keys:
+        if k not in heights:
+            new_keys.append(k)
+            continue
+        info = desc["materials"][k]["displacement"]
+        s, uniform = heightmap.uniform_scale(m) if info["space"] == "OBJECT" else (1.0, True)
+        if not uniform:
+            warnings.append("object '%s': scaled unevenly, so its object-space displacement (material '%s') is "
+                            "scaled by the mean factor %.4g" % (ob.name, info["material"], s))
+        own = info["kind"] == "bake" or abs(s - 1.0) > 1e-6
+        key = "%s [%s x%.6g]" % (k, ob.data.name, s) if own else k
+        if key not in desc["materials"] or desc["materials"][key]["height"] is None:
+            mat = dict(desc["materials"][k])
+            mat["height"] = {"pixels": heights[k], "midlevel": info["midlevel"], "scale": info["scale"] * s,
+                             "node_scale": info["scale"], "space": info["space"], "material": info["material"],
+                             "object": ob.original.name, "kind": info["kind"]}
+            desc["materials"][key] = mat
+        new_keys.append(key)
+    return new_keys
+
+
 def export_scene(depsgraph, smooth_shading=True, should_stop=None):
     """The SceneDescription of an evaluated depsgraph (see the module doc). should_stop() is
     asked between objects; True raises Stopped."""
@@ -255,7 +323,8 @@ def export_scene(depsgraph, smooth_shading=True, should_stop=None):
         raise ExportError(str(e)) from None
     desc = {"meshes": [], "materials": {}, "lights": [], "width": width, "height": height, "warnings": warnings,
             "camera": camera, "environment": environment}
-    textures, cache = {}, {}
+    textures, cache, height_cache = {}, {}, {}
+    resolution = int(scene.sdf_displace.height_bake_resolution)
     for inst in depsgraph.object_instances:
         if should_stop is not None and should_stop():
             raise Stopped()
@@ -273,7 +342,11 @@ def export_scene(depsgraph, smooth_shading=True, should_stop=None):
                 desc["materials"][key] = material_values(mat, textures, warnings)
             keys.append(key)
         original = ob.original
-        need_uvs = any(desc["materials"][k]["texture"] is not None for k in keys)
+        if not original.sdf_displace.displace:  # Object > SDF Displace > Displace off: plain triangles
+            disp_keys = []
+        else:
+            disp_keys = [k for k in keys if desc["materials"][k]["displacement"] is not None]
+        need_uvs = bool(disp_keys) or any(desc["materials"][k]["texture"] is not None for k in keys)
         data_key = (ob.type, ob.data.as_pointer() if ob.data else ob.as_pointer(), tuple(keys), need_uvs)
         if data_key not in cache:
             cache[data_key] = _mesh_arrays(ob, need_uvs, smooth_shading, should_stop)
@@ -283,6 +356,13 @@ def export_scene(depsgraph, smooth_shading=True, should_stop=None):
         m = np.array(inst.matrix_world, dtype=np.float64)
         if not abs(np.linalg.det(m[:3, :3])) > 1e-30:  # scaled to nothing: invisible
             continue
+        if disp_keys:
+            if data_key not in height_cache:
+                height_cache[data_key] = _base_heights(ob, disp_keys, desc["materials"], arrays, resolution,
+                                                       warnings, should_stop)
+            keys_here = _height_keys(desc, ob, m, keys, height_cache[data_key], warnings)
+        else:
+            keys_here = keys
         normals = arrays["normals"]
         desc["meshes"].append({
             "name": ob.name, "object": original.name, "is_instance": bool(inst.is_instance), "matrix": m,
@@ -290,9 +370,14 @@ def export_scene(depsgraph, smooth_shading=True, should_stop=None):
             "normals": meshdata.transform_normals(m, normals) if normals is not None else None,
             "uvs": arrays["uvs"], "indices": arrays["indices"],
             "material_ids": np.clip(arrays["material_index"], 0, len(keys) - 1).astype(np.int32),
-            "materials": keys, "displaced": bool(original.sdf_displace.displace),
+            "materials": keys_here, "displaced": bool(original.sdf_displace.displace),
+            "has_height": bool(disp_keys),
             "pass_index": int(original.pass_index), "visibility": _visibility(original),
         })
+    desc["surface_displacement"] = any(mesh["has_height"] for mesh in desc["meshes"])
+    if desc["surface_displacement"]:  # only the meshes with a map displace: the others stay plain triangles
+        for mesh in desc["meshes"]:
+            mesh["displaced"] = mesh["displaced"] and mesh["has_height"]
     return desc
 
 

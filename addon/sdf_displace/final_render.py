@@ -11,7 +11,7 @@ import time
 
 import numpy as np
 
-from . import export, passes, properties, scene_build
+from . import export, passes, scene_build
 from .helpers import frame as framing
 from .helpers import memory, units
 
@@ -82,7 +82,7 @@ class FinalRender:
             self.warn(w)
         frame = _Frame(scene.render, desc["camera"])
         sd_scene = scene_build.build_scene(sd, desc)
-        displacement = sd.Displacement(**properties.displacement_kwargs(settings))
+        displacement = sd.Displacement(**scene_build.displacement_kwargs(settings, desc))
         rs = scene_build.render_settings(sd, scene, frame, self.depsgraph.view_layer)
         self.triangles = export.triangle_count(desc)
         t_export = time.perf_counter() - self.t0
@@ -118,4 +118,4 @@ class FinalRender:
                 "region": frame.region, "full_size": (frame.width, frame.height), "stats": stats,
                 "export_seconds": t_export, "render_seconds": t_render, "total_seconds": total,
                 "peak_memory_bytes": peak.peak_increase(), "triangles": self.triangles,
-                "environment": desc["environment"]}
+                "environment": desc["environment"], "height_maps": scene_build.height_maps(desc)}

@@ -24,3 +24,62 @@ def linked_node(socket):
 def color(socket):
     """The RGB of a colour socket's own value."""
     return tuple(float(c) for c in socket.default_value[:3])
+
+
+_SKIPPED_PROPS = {"rna_type", "location", "width", "height", "dimensions", "select", "label", "show_options",
+                  "show_preview", "hide", "show_texture", "color", "use_custom_color"}
+
+
+def _value(v):
+    try:
+        return tuple(v)
+    except TypeError:
+        return v
+
+
+def tree_fingerprint_parts(tree, _seen=None):
+    """Texts that change whenever what a node tree computes can change: every node's settings and
+    input values, the links, image files (with their modification times) and node groups' trees."""
+    import os
+
+    import bpy
+
+    seen = set() if _seen is None else _seen
+    parts = []
+    if tree is None or tree.name_full in seen:
+        return parts
+    seen.add(tree.name_full)
+    for node in sorted(tree.nodes, key=lambda n: n.name):
+        parts.append("%s|%s" % (node.bl_idname, node.name))
+        for prop in node.bl_rna.properties:
+            if prop.identifier in _SKIPPED_PROPS or prop.type == "COLLECTION":
+                continue
+            value = getattr(node, prop.identifier, None)
+            if prop.type == "POINTER":
+                if isinstance(value, bpy.types.NodeTree):
+                    parts.append("group:%s" % value.name_full)
+                    parts += tree_fingerprint_parts(value, seen)
+                    continue
+                value = getattr(value, "filepath", None) or getattr(value, "name", None)
+                if isinstance(value, str) and os.path.isfile(bpy.path.abspath(value)):
+                    value = "%s@%s" % (value, os.path.getmtime(bpy.path.abspath(value)))
+            parts.append("%s=%r" % (prop.identifier, _value(value)))
+        for sock in node.inputs:
+            if hasattr(sock, "default_value"):
+                parts.append("in:%s=%r" % (sock.identifier, _value(sock.default_value)))
+    for link in tree.links:
+        parts.append("link:%s.%s>%s.%s%s" % (link.from_node.name, link.from_socket.identifier, link.to_node.name,
+                                             link.to_socket.identifier, " muted" if link.is_muted else ""))
+    return parts
+
+
+def linked_socket(socket):
+    """The output socket feeding `socket`, through reroutes (None if unlinked or muted)."""
+    while socket is not None and socket.is_linked:
+        link = socket.links[0]
+        if not link.is_valid or link.is_muted:
+            return None
+        if link.from_node.type != "REROUTE":
+            return link.from_socket
+        socket = link.from_node.inputs[0]
+    return None

@@ -73,6 +73,13 @@ class SDFDisplaceSceneSettings(bpy.types.PropertyGroup):
     strategy: EnumProperty(name="Strategy", default="fast", description="Marching strategy",
                            items=[("fast", "Fast", "Clipped, ordered marching"),
                                   ("reference", "Reference", "March the whole box (the seed technique, slow)")])
+    # Materials' true displacement (Material Output > Displacement) that is not a plain Image
+    # Texture is baked by Cycles to a square height map of this size per mesh (height_bake.py).
+    height_bake_resolution: IntProperty(name="Bake Resolution", default=1024, min=16, max=8192, soft_max=4096,
+                                        subtype="PIXEL",
+                                        description="Size of the height map Cycles bakes from a procedural "
+                                                    "material displacement (cached: an unchanged tree and mesh "
+                                                    "are not baked again)")
     # Comparison with Cycles.
     cycles_subdivision: IntProperty(name="Subdivision Levels", default=5, min=0, max=8, soft_max=7,
                                     description="Render levels of the Subdivision Surface modifier that Cycles "

@@ -15,10 +15,32 @@ def _clamp01(c):
 
 def _material(sd, key, m):
     tex = m["texture"]["pixels"] if m["texture"] is not None else None
+    height = m.get("height")
+    kw = {}
+    if height is not None:  # Cycles' Displacement node: d = (height - midlevel) * scale along the normal
+        kw = dict(height_map=height["pixels"], height_midlevel=float(height["midlevel"]),
+                  height_scale=float(height["scale"]))
     return sd.Material(base_color=_clamp01(m["base_color"]), roughness=min(max(m["roughness"], 0.0), 1.0),
                        metallic=min(max(m["metallic"], 0.0), 1.0),
                        emission=tuple(max(float(e), 0.0) for e in m["emission"]), base_color_texture=tex,
-                       name=key, pass_index=int(m.get("pass_index", 0)))
+                       name=key, pass_index=int(m.get("pass_index", 0)), **kw)
+
+
+def displacement_kwargs(settings, desc):
+    """The sdfdisplace.Displacement arguments of a render: the panel's world-space operator, or,
+    when a displaced mesh has a material with true displacement (desc["surface_displacement"]),
+    surface space with no procedural operator, so that only the materials' maps displace, as in
+    Cycles (a material without displacement stays flat)."""
+    if desc.get("surface_displacement"):
+        return {"op": "none", "space": "surface"}
+    from . import properties  # bpy's: this module stays importable without it
+
+    return properties.displacement_kwargs(settings)
+
+
+def height_maps(desc):
+    """The height maps of a render, for the Cycles comparison: {material key: height dict}."""
+    return {key: m["height"] for key, m in desc["materials"].items() if m.get("height") is not None}
 
 
 def _add_light(sd, scene, light):

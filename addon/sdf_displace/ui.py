@@ -48,6 +48,39 @@ class SDF_DISPLACE_PT_displacement(_EnginePanel, bpy.types.Panel):
             col.prop(s, "noise_seed")
 
 
+def _material_displacements():
+    """Names of the materials with a true displacement (Material Output > Displacement, method
+    Displacement or Both), at most a few: the panel says they take over from the operator."""
+    from . import displacement_material
+
+    names = []
+    for mat in bpy.data.materials:
+        if mat.users and displacement_material.has_true_displacement(mat):
+            names.append(mat.name)
+    return names
+
+
+class SDF_DISPLACE_PT_material_displacement(_EnginePanel, bpy.types.Panel):
+    """Materials' own displacement (Cycles' Displacement node): surface space, the maps' heights."""
+    bl_label = "Material Displacement"
+    bl_parent_id = "SDF_DISPLACE_PT_displacement"
+
+    def draw(self, context):
+        s = context.scene.sdf_displace
+        layout = self.split_layout()
+        names = _material_displacements()
+        col = layout.column(align=True)
+        if names:
+            col.label(text="%d material%s displace%s: %s" % (len(names), "s" if len(names) > 1 else "",
+                                                            "" if len(names) > 1 else "s", ", ".join(names[:3])
+                                                            + (", ..." if len(names) > 3 else "")), icon="INFO")
+            col.label(text="Their meshes move along the normal; the operator above is off")
+        else:
+            col.label(text="No material has true displacement (Displacement method", icon="INFO")
+            col.label(text="Displacement or Both): the operator above applies")
+        layout.prop(s, "height_bake_resolution")
+
+
 class SDF_DISPLACE_PT_primitives(_EnginePanel, bpy.types.Panel):
     bl_label = "Primitives"
     bl_parent_id = "SDF_DISPLACE_PT_displacement"
@@ -200,7 +233,7 @@ def _compiled_devices():
         return None
 
 
-classes = (SDF_DISPLACE_PT_displacement, SDF_DISPLACE_PT_primitives, SDF_DISPLACE_PT_sampling,
+classes = (SDF_DISPLACE_PT_displacement, SDF_DISPLACE_PT_material_displacement, SDF_DISPLACE_PT_primitives, SDF_DISPLACE_PT_sampling,
            SDF_DISPLACE_PT_film, SDF_DISPLACE_PT_passes, SDF_DISPLACE_PT_mist, SDF_DISPLACE_PT_performance,
            SDF_DISPLACE_PT_compare, SDF_DISPLACE_PT_object)
 

@@ -21,7 +21,7 @@ import weakref
 import bpy
 import numpy as np
 
-from . import export, properties
+from . import export, scene_build
 from . import viewport_updates as updates
 from .helpers import viewplan
 from .viewport_worker import Job, Worker
@@ -186,7 +186,7 @@ class Session:
         try:
             desc = export.export_scene(depsgraph, smooth_shading=s.smooth_shading)
             scene = engine.build_scene(self.sd, desc)
-            displacement = self.sd.Displacement(**properties.displacement_kwargs(s)) if rebuild else None
+            displacement = self.sd.Displacement(**scene_build.displacement_kwargs(s, desc)) if rebuild else None
         except Exception as e:  # shown in the viewport until an edit makes the scene renderable
             self.export_error = "SDF Displace: %s" % engine.explain(e)
             self.scene = None

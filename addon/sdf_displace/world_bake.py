@@ -17,7 +17,7 @@ import time
 
 import bpy
 
-from . import compat
+from . import compat, nodes
 from .helpers import imageio
 
 SIZE = (1024, 512)  # 0.35 degrees a pixel: the sun disc (0.545 degrees) spans a pixel or two
@@ -30,38 +30,10 @@ class BakeError(RuntimeError):
     pass
 
 
-def _value(v):
-    try:
-        return tuple(v)
-    except TypeError:
-        return v
-
-
 def fingerprint(world):
     """A text that changes whenever what the world renders can change."""
     parts = [bpy.app.version_string, str(SIZE), str(SAMPLES), world.name]
-    tree = compat.node_tree(world)
-    for node in sorted(tree.nodes, key=lambda n: n.name) if tree else ():
-        parts.append("%s|%s" % (node.bl_idname, node.name))
-        for prop in node.bl_rna.properties:
-            if prop.identifier in ("rna_type", "location", "width", "height", "dimensions", "select", "label",
-                                   "show_options", "show_preview", "hide", "show_texture", "color", "use_custom_color"):
-                continue
-            value = getattr(node, prop.identifier, None)
-            if prop.type == "POINTER":
-                value = getattr(value, "filepath", None) or getattr(value, "name", None)
-                if isinstance(value, str) and os.path.isfile(bpy.path.abspath(value)):
-                    value = "%s@%s" % (value, os.path.getmtime(bpy.path.abspath(value)))
-            elif prop.type == "COLLECTION":
-                continue
-            parts.append("%s=%r" % (prop.identifier, _value(value)))
-        for sock in node.inputs:
-            if hasattr(sock, "default_value"):
-                parts.append("in:%s=%r" % (sock.identifier, _value(sock.default_value)))
-    for link in tree.links if tree else ():
-        parts.append("link:%s.%s>%s.%s" % (link.from_node.name, link.from_socket.identifier, link.to_node.name,
-                                           link.to_socket.identifier))
-    return hashlib.sha1("\n".join(parts).encode()).hexdigest()
+    return hashlib.sha1("\n".join(parts + nodes.tree_fingerprint_parts(compat.node_tree(world))).encode()).hexdigest()
 
 
 def cache_dir():

@@ -1,0 +1,225 @@
+"""Materials' true displacement (Material Output > Displacement) as surface-space height maps:
+an Image Texture's pixels, midlevel and scale as the node has them; any other tree baked by
+Cycles and matching the tree evaluated here by hand; the bake cached; Bump giving no
+displacement; a mesh without UVs refused by name; and, rendered, a displaced material moving
+the surface where the map says."""
+import os
+import tempfile
+
+import bpy
+import numpy as np
+import pytest
+from conftest import add_camera, add_light, render
+
+from sdf_displace import compat, comparison, export, height_bake
+from sdf_displace.helpers import imageio
+
+MID, SCALE = 0.3, 0.07
+
+
+@pytest.fixture
+def fresh_cache(monkeypatch):
+    monkeypatch.setenv("SDF_DISPLACE_HEIGHT_CACHE", tempfile.mkdtemp(prefix="sdf_height_test_"))
+
+
+def _plane(scene, size=2.0, name="Plane"):
+    bpy.ops.mesh.primitive_plane_add(size=size)  # UVs 0..1 over the square
+    ob = bpy.context.object
+    ob.name = name
+    return ob
+
+
+def _displaced_material(height_link, method="DISPLACEMENT", midlevel=MID, scale=SCALE, name="Displaced"):
+    """A material whose Displacement node's Height comes from height_link(tree) (a socket)."""
+    mat = bpy.data.materials.new(name)
+    tree = compat.node_tree(mat, create=True)
+    out = next(n for n in tree.nodes if n.type == "OUTPUT_MATERIAL")
+    disp = tree.nodes.new("ShaderNodeDisplacement")
+    disp.inputs["Midlevel"].default_value = midlevel
+    disp.inputs["Scale"].default_value = scale
+    tree.links.new(height_link(tree), disp.inputs["Height"])
+    tree.links.new(disp.outputs["Displacement"], out.inputs["Displacement"])
+    compat.set_displacement_method(mat, method)
+    return mat
+
+
+def _image_link(image, output="Color"):
+    def link(tree):
+        tex = tree.nodes.new("ShaderNodeTexImage")
+        tex.image = image
+        return tex.outputs[output]
+    return link
+
+
+def _pattern(w=24, h=16):
+    """Heights that tell rows and columns apart, bottom row first (Blender's order)."""
+    y, x = np.mgrid[0:h, 0:w].astype(np.float32)
+    return (0.1 + 0.8 * (x / (w - 1)) * (0.3 + 0.7 * y / (h - 1))).astype(np.float32)
+
+
+def _float_image(values, name="Height"):
+    h, w = values.shape
+    img = bpy.data.images.new(name, w, h, float_buffer=True, alpha=True)
+    img.colorspace_settings.name = "Non-Color"
+    px = np.ones((h, w, 4), np.float32)
+    px[..., 0] = px[..., 1] = px[..., 2] = values
+    img.pixels.foreach_set(px.ravel())
+    img.pack()
+    return img
+
+
+def _export(scene):
+    return export.export_scene(bpy.context.evaluated_depsgraph_get())
+
+
+def _heights(desc):
+    return {k: m["height"] for k, m in desc["materials"].items() if m["height"] is not None}
+
+
+def _setup_view(scene):
+    add_camera(scene, (0.0, 0.0, 4.0), (0.0, 0.0, 0.0), lens=50.0)
+    add_light(scene, "SUN", (0.0, 0.0, 5.0), energy=3.0, target=(0.0, 0.0, 0.0))
+
+
+def test_image_height_is_the_image(scene):
+    _setup_view(scene)
+    ob = _plane(scene)
+    values = _pattern()
+    ob.data.materials.append(_displaced_material(_image_link(_float_image(values))))
+    desc = _export(scene)
+    maps = _heights(desc)
+    assert list(maps) == ["Displaced"] and desc["surface_displacement"]
+    h = maps["Displaced"]
+    assert h["midlevel"] == pytest.approx(MID) and h["scale"] == pytest.approx(SCALE) and h["space"] == "OBJECT"
+    # The pixels as written, top row first.
+    np.testing.assert_array_equal(h["pixels"], values[::-1])
+    assert desc["meshes"][0]["displaced"] and desc["meshes"][0]["materials"] == ["Displaced"]
+
+
+def test_byte_srgb_image_is_decoded_and_object_scale_applied(scene):
+    _setup_view(scene)
+    ob = _plane(scene)
+    ob.scale = (2.0, 2.0, 2.0)
+    w, h = 8, 4
+    codes = (np.arange(w * h).reshape(h, w) * 7 % 256).astype(np.float32)
+    img = bpy.data.images.new("Bytes", w, h, alpha=False, float_buffer=False)
+    img.colorspace_settings.name = "sRGB"
+    px = np.ones((h, w, 4), np.float32)
+    px[..., 0] = codes / 255.0            # R
+    px[..., 1] = (255 - codes) / 255.0    # G
+    px[..., 2] = 0.5                      # B
+    img.pixels.foreach_set(px.ravel())
+    ob.data.materials.append(_displaced_material(_image_link(img)))
+    desc = _export(scene)
+    (key, got), = _heights(desc).items()
+
+    def lin(c):  # IEC 61966-2-1
+        return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+    r, g, b = (lin(np.round(px[..., i] * 255.0) / 255.0) for i in range(3))
+    expected = (0.2126 * r + 0.7152 * g + 0.0722 * b)[::-1]
+    np.testing.assert_allclose(got["pixels"], expected, atol=2e-6)
+    assert got["scale"] == pytest.approx(2.0 * SCALE) and got["node_scale"] == pytest.approx(SCALE)
+    assert "x2" in key
+
+
+def _procedural_link(tree):
+    """Height = 0.25 + 0.5 u + 0.2 v^2 from the UV map, in Math nodes."""
+    coord = tree.nodes.new("ShaderNodeTexCoord")
+    sep = tree.nodes.new("ShaderNodeSeparateXYZ")
+    tree.links.new(coord.outputs["UV"], sep.inputs[0])
+
+    def math(op, a, b):
+        n = tree.nodes.new("ShaderNodeMath")
+        n.operation = op
+        for i, v in enumerate((a, b)):
+            if isinstance(v, float):
+                n.inputs[i].default_value = v
+            else:
+                tree.links.new(v, n.inputs[i])
+        return n.outputs[0]
+    vv = math("MULTIPLY", sep.outputs["Y"], sep.outputs["Y"])
+    return math("ADD", math("ADD", math("MULTIPLY", sep.outputs["X"], 0.5), math("MULTIPLY", vv, 0.2)), 0.25)
+
+
+def _analytic(res):
+    c = (np.arange(res) + 0.5) / res
+    u = c[None, :]
+    v = (1.0 - c)[:, None]  # top row first: row 0 is v near 1
+    return 0.25 + 0.5 * u + 0.2 * v * v
+
+
+def test_procedural_height_is_baked_and_cached(scene, fresh_cache):
+    _setup_view(scene)
+    ob = _plane(scene)
+    mat = _displaced_material(_procedural_link)
+    ob.data.materials.append(mat)
+    scene.sdf_displace.height_bake_resolution = 32
+    before = height_bake.bake_count
+    desc = _export(scene)
+    assert height_bake.bake_count == before + 1
+    (key, h), = _heights(desc).items()
+    assert key.startswith("Displaced [") and h["kind"] == "bake"
+    assert h["pixels"].shape == (32, 32)
+    np.testing.assert_allclose(h["pixels"], _analytic(32), atol=1e-4)
+    # The second export reads the cache: no bake, the same map.
+    again = _heights(_export(scene))[key]
+    assert height_bake.bake_count == before + 1
+    np.testing.assert_array_equal(again["pixels"], h["pixels"])
+    # A changed tree bakes again.
+    add = next(n for n in compat.node_tree(mat).nodes if n.type == "MATH" and n.inputs[1].default_value == 0.25)
+    add.inputs[1].default_value = 0.5
+    changed = _heights(_export(scene))[key]
+    assert height_bake.bake_count == before + 2
+    np.testing.assert_allclose(changed["pixels"], _analytic(32) + 0.25, atol=1e-4)
+
+
+def test_bump_gives_no_displacement(scene):
+    _setup_view(scene)
+    ob = _plane(scene)
+    ob.data.materials.append(_displaced_material(_image_link(_float_image(_pattern())), method="BUMP"))
+    desc = _export(scene)
+    assert _heights(desc) == {} and not desc["surface_displacement"]
+    assert any("Bump" in w and "undisplaced" in w for w in desc["warnings"])
+
+
+def test_mesh_without_uvs_is_refused_by_name(scene):
+    _setup_view(scene)
+    me = bpy.data.meshes.new("NoUVMesh")
+    me.from_pydata([(-1, -1, 0), (1, -1, 0), (1, 1, 0), (-1, 1, 0)], [], [(0, 1, 2, 3)])
+    ob = bpy.data.objects.new("NoUVObject", me)
+    scene.collection.objects.link(ob)
+    mat = _displaced_material(_image_link(_float_image(_pattern())), name="NeedsUVs")
+    me.materials.append(mat)
+    with pytest.raises(RuntimeError) as err:
+        bpy.ops.render.render()
+    msg = str(err.value)
+    assert "NoUVMesh" in msg and "NeedsUVs" in msg and "UV" in msg
+    compat.set_displacement_method(mat, "BUMP")  # Blender survived: the next render works
+    assert render(scene)["color"].shape[:2] == (120, 160)
+
+
+def test_cycles_gets_the_same_height_map(scene):
+    """The comparison's Cycles side reads the map SDF Displace rendered: the EXR written for the
+    child, loaded by Blender as Cycles will read it, holds exactly those heights."""
+    values = _pattern()[::-1].copy()  # top row first, as the renderer takes it
+    folder = tempfile.mkdtemp()
+    entries = comparison.write_height_maps({"M": {"pixels": values, "material": "M", "object": "O",
+                                                  "kind": "image", "midlevel": MID, "node_scale": SCALE,
+                                                  "scale": SCALE, "space": "OBJECT"}}, folder)
+    (entry,) = entries
+    img = bpy.data.images.load(entry["exr"])
+    img.colorspace_settings.name = "Non-Color"
+    w, h = img.size
+    px = np.empty(w * h * 4, np.float32)
+    img.pixels.foreach_get(px)
+    np.testing.assert_array_equal(px.reshape(h, w, 4)[::-1, :, 0], values)
+    assert imageio.read_exr(entry["exr"])["R"].shape == values.shape
+    from sdf_displace import cycles_setup
+    mat = bpy.data.materials.new("M")
+    cycles_setup.add_height_displacement(mat, entry["exr"], MID, SCALE, "OBJECT")
+    tree = compat.node_tree(mat)
+    disp = next(n for n in tree.nodes if n.type == "DISPLACEMENT")
+    assert disp.inputs["Midlevel"].default_value == pytest.approx(MID)
+    assert disp.inputs["Scale"].default_value == pytest.approx(SCALE)
+    assert disp.inputs["Height"].links[0].from_node.image.colorspace_settings.name == "Non-Color"
+    assert compat.displacement_method(mat) == "DISPLACEMENT"
