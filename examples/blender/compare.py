@@ -3,7 +3,14 @@
     blender -b --factory-startup --python examples/blender/compare.py -- SCENE --out DIR \\
         [--op sinxyz] [--scale S] [--freq F] [--offset R] [--octaves N] [--subdivision N] \\
         [--subdivision-type SIMPLE|CATMULL_CLARK] [--adaptive [--dicing-rate PX]] \\
-        [--size WxH] [--samples N] [--cycles-samples N] [--bounces N] [--seed N]
+        [--size WxH] [--samples N] [--cycles-samples N] [--bounces N] [--seed N] \\
+        [--height-map IMAGE | --height-waves N] [--amplitude FRACTION] [--midlevel M] [--bake-resolution N]
+
+--height-map / --height-waves render surface-space displacement instead of an operator: every
+mesh material gets Cycles' Displacement node (examples/blender/height_materials.py) fed by the
+image or by a procedural sin(f x) sin(f y) sin(f z) of N waves across the object (which SDF
+Displace bakes), with the amplitude a fraction of the bounding-box diagonal (default 0.003);
+Cycles renders the same height maps through an Image Texture on its subdivided mesh.
 
 SCENE is a .blend file or a glTF file (.glb / .gltf). A scene without a camera gets the
 command line's automatic camera, one without lights and World its sun and sky. Writes
@@ -18,9 +25,11 @@ import os
 import sys
 
 import bpy
+import numpy as np
 
 CLONE = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", ".."))
 sys.path.insert(0, os.path.join(CLONE, "addon"))
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))  # height_materials.py
 
 
 def parse_args(argv):
@@ -41,6 +50,13 @@ def parse_args(argv):
     p.add_argument("--cycles-samples", type=int, default=None)
     p.add_argument("--bounces", type=int, default=None)
     p.add_argument("--seed", type=int, default=None)
+    p.add_argument("--height-map", default=None, help="surface space: this image (Non-Color) as every material's height")
+    p.add_argument("--height-waves", type=float, default=None,
+                   help="surface space: a procedural height of this many waves across the object (baked)")
+    p.add_argument("--amplitude", type=float, default=0.003,
+                   help="surface space: max |displacement| as a fraction of the bounding-box diagonal")
+    p.add_argument("--midlevel", type=float, default=0.5)
+    p.add_argument("--bake-resolution", type=int, default=None, help="height map size of a baked procedural")
     return p.parse_args(argv)
 
 
@@ -88,7 +104,22 @@ def main():
         s.use_auto_offset, s.offset = False, args.offset
     if args.adaptive:
         s.cycles_adaptive = True
+    height_setup = None
+    if args.height_map or args.height_waves is not None:
+        import height_materials
+
+        if args.bake_resolution:
+            s.height_bake_resolution = args.bake_resolution
+        lo, hi = comparison._mesh_bounds(scene)
+        height_setup = height_materials.add_displacement(
+            scene, float(np.linalg.norm(hi - lo)), args.amplitude, args.midlevel,
+            image_path=os.path.abspath(args.height_map) if args.height_map else None, waves=args.height_waves)
+        print("compare.py: surface displacement", json.dumps(height_setup))
     report = comparison.Comparison(scene, out_dir=os.path.abspath(args.out)).run()
+    if height_setup is not None:
+        report["height_setup"] = height_setup
+        with open(os.path.join(os.path.abspath(args.out), "report.json"), "w") as f:
+            json.dump(report, f, indent=1)
     m = report["metrics"]
     print(json.dumps({"metrics": m, "sdf_displace": {k: report["sdf_displace"][k] for k in
                                                      ("total_seconds", "render_seconds", "peak_memory_mb")},

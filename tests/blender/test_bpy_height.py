@@ -223,3 +223,46 @@ def test_cycles_gets_the_same_height_map(scene):
     assert disp.inputs["Scale"].default_value == pytest.approx(SCALE)
     assert disp.inputs["Height"].links[0].from_node.image.colorspace_settings.name == "Non-Color"
     assert compat.displacement_method(mat) == "DISPLACEMENT"
+
+
+def _bump(res=64):
+    """A smooth bump in the middle of the UV square, 0 at its border; top row first = bottom
+    row first (symmetric)."""
+    c = (np.arange(res) + 0.5) / res
+    return np.exp(-((c[None, :] - 0.5) ** 2 + (c[:, None] - 0.5) ** 2) / 0.02).astype(np.float32)
+
+
+def test_bump_renders_as_undisplaced(scene):
+    _setup_view(scene)
+    ob = _plane(scene)
+    mat = _displaced_material(_image_link(_float_image(_bump())), method="BUMP", midlevel=0.0, scale=0.2)
+    ob.data.materials.append(mat)
+    bump = render(scene)["depth"]
+    tree = compat.node_tree(mat)
+    out = next(n for n in tree.nodes if n.type == "OUTPUT_MATERIAL")
+    tree.links.remove(out.inputs["Displacement"].links[0])
+    plain = render(scene)["depth"]
+    np.testing.assert_array_equal(bump, plain)
+
+
+def test_displaced_material_moves_the_surface(scene):
+    """Camera 4 units above a plane; a bump of height 1 at the centre, midlevel 0, scale 0.2:
+    the centre comes 0.2 closer, the border (height ~0) stays; undisplaced everything is at 4."""
+    _setup_view(scene)
+    ob = _plane(scene)
+    mat = _displaced_material(_image_link(_float_image(_bump())), midlevel=0.0, scale=0.2)
+    ob.data.materials.append(mat)
+    displaced = render(scene)["depth"]
+    compat.set_displacement_method(mat, "BUMP")
+    plain = render(scene)["depth"]
+    h, w = plain.shape
+    centre = (h // 2, w // 2)
+    assert plain[centre] == pytest.approx(4.0, abs=1e-3)
+    assert displaced[centre] == pytest.approx(4.0 - 0.2, abs=4e-3)
+    # The view is 2 * 4 * 18 / 50 = 2.88 units wide: x = 0.94 (u = 0.97, height 2e-5) is at 65 % of
+    # the half width, where the surface has not moved.
+    edge = (h // 2, int(round(w * 0.5 + 0.65 * w * 0.5)))
+    moved = np.abs(displaced - plain)
+    assert moved[edge] < 1e-3 and plain[edge] == pytest.approx(4.0, abs=1e-3)
+    hit = np.isfinite(plain) & (plain < 100)
+    assert np.count_nonzero(moved[hit] > 1e-3) < 0.5 * np.count_nonzero(hit)  # the bump, not the whole plane

@@ -8,7 +8,7 @@ import pytest
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "addon"))
 
-from sdf_displace.helpers import imageio, locate, meshdata, metrics, nodespec, sidebyside, statsline, units  # noqa: E402
+from sdf_displace.helpers import heightmap, imageio, locate, meshdata, metrics, nodespec, sidebyside, statsline, units  # noqa: E402,E501
 
 
 # --- units ---------------------------------------------------------------------------------
@@ -337,3 +337,37 @@ def test_device_peak_from_stats_texts():
 def test_numpy_2_is_refused_by_name():
     assert locate.numpy_problem("1.26.4") is None and locate.numpy_problem("1.24.2") is None
     assert "numpy 2.4.6" in locate.numpy_problem("2.4.6")
+
+
+# --- height maps ---------------------------------------------------------------------------
+
+def test_height_from_pixels_flips_and_weighs():
+    px = np.zeros((2, 3, 4), np.float32)  # bottom row first, as Blender's buffers
+    px[0, :, 0] = 1.0                       # bottom row red
+    px[1, :, 1] = 1.0                       # top row green
+    px[..., 3] = 0.25
+    h = heightmap.height_from_pixels(px)
+    np.testing.assert_allclose(h[0], 0.7152, rtol=1e-6)  # top row first: green's luminance weight
+    np.testing.assert_allclose(h[1], 0.2126, rtol=1e-6)
+    np.testing.assert_array_equal(heightmap.height_from_pixels(px, "Alpha"), np.full((2, 3), 0.25, np.float32))
+    grey = np.repeat(np.array([[0.1], [0.7]], np.float32)[:, :, None], 3, axis=2)
+    np.testing.assert_array_equal(heightmap.height_from_pixels(grey)[:, 0], np.float32([0.7, 0.1]))
+
+
+def test_srgb_decode_and_scale():
+    assert heightmap.srgb_to_linear(np.float32(0.5)) == pytest.approx(0.21404, abs=1e-5)
+    assert heightmap.srgb_to_linear(np.float32(0.02)) == pytest.approx(0.02 / 12.92)
+    px = np.full((1, 1, 3), 0.5, np.float32)
+    assert heightmap.decode(px, False, "Non-Color")[0] is px
+    assert heightmap.decode(px, True, "sRGB")[0] is px  # float buffers are linear already
+    assert heightmap.decode(px, False, "Filmic Log")[1]
+    m = np.diag([2.0, 2.0, 2.0, 1.0])
+    assert heightmap.uniform_scale(m) == (pytest.approx(2.0), True)
+    assert heightmap.uniform_scale(np.diag([1.0, 2.0, 4.0, 1.0]))[1] is False
+
+
+def test_bilinear_sampling_at_texel_centres():
+    h = np.arange(12, dtype=np.float32).reshape(3, 4)
+    assert heightmap.sample_bilinear(h, 0.5 / 4, 1.0 - 0.5 / 3) == pytest.approx(0.0)
+    assert heightmap.sample_bilinear(h, 1.0 / 4, 1.0 - 0.5 / 3) == pytest.approx(0.5)
+    assert heightmap.array_digest(h) != heightmap.array_digest(h + 1) and heightmap.array_digest(None)
