@@ -115,6 +115,20 @@ def height_pixels(image, output, warnings):
     return heightmap.height_from_pixels(decoded, output)
 
 
+def signature(mat):
+    """None without true displacement, else a digest of the method and the whole node tree: the
+    viewport rebuilds (new height maps, new shell bounds) when it changes."""
+    info = read(mat, [])
+    if info is None:
+        return None
+    import hashlib
+
+    from .nodes import tree_fingerprint_parts
+
+    parts = [info["method"]] + tree_fingerprint_parts(compat.node_tree(mat))
+    return hashlib.sha1("\n".join(parts).encode()).hexdigest()
+
+
 def has_true_displacement(mat):
     """Whether `mat` displaces (for the panel's note): no warnings, no pixels read."""
     return read(mat, []) is not None

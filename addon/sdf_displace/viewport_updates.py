@@ -1,7 +1,8 @@
 """What a viewport edit needs: the depsgraph's updates -> NONE, RESTART, SHADING or REBUILD.
 
 - REBUILD (export and build the scene again): geometry or transform of a mesh-like object,
-  its mesh data, objects shown or hidden, their Displace toggle or material slots, and
+  its mesh data, objects shown or hidden, their Displace toggle or material slots, any edit of
+  a material with true displacement (its height map and the shell bounds change), and
   the displacement and primitive settings (scene.sdf_displace: displacement_kwargs(), mode,
   estimator, strategy, device, smooth shading; smooth shading changes the exported normals).
 - SHADING (export again; the module's Renderer keeps its triangles and takes the new
@@ -18,7 +19,7 @@ view_draw to check it on every redraw too.
 """
 import bpy
 
-from . import export, properties
+from . import displacement_material, export, properties
 
 NONE, RESTART, SHADING, REBUILD = range(4)
 NAMES = ("NONE", "RESTART", "SHADING", "REBUILD")
@@ -32,7 +33,8 @@ def settings_key(scene):
     """(rebuild part, restart part, shading part) of the scene's settings: plain values."""
     s = scene.sdf_displace
     kwargs = properties.displacement_kwargs(s)
-    build = (tuple(sorted(kwargs.items())), s.mode, s.de, s.strategy, s.device, bool(s.smooth_shading))
+    build = (tuple(sorted(kwargs.items())), s.mode, s.de, s.strategy, s.device, bool(s.smooth_shading),
+             int(s.height_bake_resolution))
     render = (int(getattr(s, "viewport_samples", s.samples)), int(s.bounces), int(s.seed),
               bool(scene.render.film_transparent), scene.render.threads_mode, int(scene.render.threads),
               getattr(scene.render, "preview_pixel_size", "AUTO"))
@@ -46,7 +48,8 @@ def objects_key(depsgraph):
     out = []
     for ob in depsgraph.objects:
         if ob.type in export.GEOMETRY_TYPES:
-            mats = tuple(slot.material.name_full if slot.material is not None else "" for slot in ob.material_slots)
+            mats = tuple((slot.material.name_full, displacement_material.signature(slot.material.original))
+                         if slot.material is not None else "" for slot in ob.material_slots)
             out.append((ob.original.name_full, bool(ob.original.sdf_displace.displace), mats))
     return frozenset(out)
 
@@ -106,5 +109,5 @@ def classify(depsgraph, before):
     reasons += why
     if after["objects"] != before["objects"]:
         action = REBUILD
-        reasons.append("objects shown or hidden, their Displace toggle or material slots")
+        reasons.append("objects shown or hidden, their Displace toggle, material slots or material displacement")
     return action, reasons, after

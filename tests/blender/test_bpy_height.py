@@ -266,3 +266,20 @@ def test_displaced_material_moves_the_surface(scene):
     assert moved[edge] < 1e-3 and plain[edge] == pytest.approx(4.0, abs=1e-3)
     hit = np.isfinite(plain) & (plain < 100)
     assert np.count_nonzero(moved[hit] > 1e-3) < 0.5 * np.count_nonzero(hit)  # the bump, not the whole plane
+
+
+def test_viewport_rebuilds_on_a_displacement_edit(scene):
+    from sdf_displace import viewport_updates as updates
+
+    _setup_view(scene)
+    ob = _plane(scene)
+    mat = _displaced_material(_image_link(_float_image(_pattern())))
+    ob.data.materials.append(mat)
+    before = updates.objects_key(bpy.context.evaluated_depsgraph_get())
+    disp = next(n for n in compat.node_tree(mat).nodes if n.type == "DISPLACEMENT")
+    disp.inputs["Scale"].default_value = 2.0 * SCALE
+    assert updates.objects_key(bpy.context.evaluated_depsgraph_get()) != before
+    compat.set_displacement_method(mat, "BUMP")
+    bumped = updates.objects_key(bpy.context.evaluated_depsgraph_get())
+    disp.inputs["Scale"].default_value = 3.0 * SCALE  # Bump: not a true displacement, nothing to rebuild
+    assert updates.objects_key(bpy.context.evaluated_depsgraph_get()) == bumped
