@@ -283,3 +283,56 @@ def test_viewport_rebuilds_on_a_displacement_edit(scene):
     bumped = updates.objects_key(bpy.context.evaluated_depsgraph_get())
     disp.inputs["Scale"].default_value = 3.0 * SCALE  # Bump: not a true displacement, nothing to rebuild
     assert updates.objects_key(bpy.context.evaluated_depsgraph_get()) == bumped
+
+
+def _cycles_depth(scene):
+    path = os.path.join(tempfile.mkdtemp(), "cycles.exr")
+    compat.set_multilayer_exr(scene.render.image_settings)
+    bpy.data.images["Render Result"].save_render(path, scene=scene)
+    exr = imageio.read_exr(path)
+    return exr[next(k for k in exr if k.endswith(".Depth.Z"))]
+
+
+def test_cycles_side_displaces_by_the_same_map(scene):
+    """The comparison's Cycles set-up (cycles_setup.displace_objects with the maps SDF Displace
+    rendered) on the bump plane: Cycles' surface comes 0.2 closer at the centre, not at the border."""
+    from sdf_displace import cycles_setup
+
+    _setup_view(scene)
+    ob = _plane(scene)
+    ob.data.materials.append(bpy.data.materials.new("Plain"))
+    maps = {"Plain": {"pixels": _bump(), "material": "Plain", "object": ob.name, "kind": "image",
+                      "midlevel": 0.0, "node_scale": 0.2, "scale": 0.2, "space": "OBJECT"}}
+    cfg = {"samples": 1, "seed": 0, "bounces": 1, "subdivision": 6, "subdivision_type": "SIMPLE",
+           "height_maps": comparison.write_height_maps(maps, tempfile.mkdtemp()), "displacement": {}}
+    cycles_setup.configure_render(scene, cfg)
+    cycles_setup.displace_objects(scene, [ob.name], cfg)
+    assert [m.type for m in ob.modifiers] == ["TRIANGULATE", "SUBSURF"]
+    bpy.ops.render.render()
+    depth = _cycles_depth(scene)
+    h, w = depth.shape
+    assert depth[h // 2, w // 2] == pytest.approx(3.8, abs=4e-3)
+    assert depth[h // 2, int(round(w * 0.5 + 0.65 * w * 0.5))] == pytest.approx(4.0, abs=1e-3)
+    scene.render.engine = "SDF_DISPLACE"
+
+
+def test_compare_operator_with_material_displacement(scene):
+    """Compare with Cycles on the bump plane: both renderers displace by one map, so the
+    geometry agrees closely (a plane, 8 samples; the targets of the real models are looser)."""
+    _setup_view(scene)
+    ob = _plane(scene)
+    ob.data.materials.append(_displaced_material(_image_link(_float_image(_bump())), midlevel=0.0, scale=0.2))
+    s = scene.sdf_displace
+    s.samples, s.cycles_subdivision = 4, 6
+    s.compare_dir = tempfile.mkdtemp(prefix="sdf_cmp_height_")
+    assert bpy.ops.sdf_displace.compare_cycles() == {"FINISHED"}
+    import json
+
+    with open(os.path.join(s.compare_dir, "report.json")) as f:
+        report = json.load(f)
+    m = report["metrics"]
+    print("COMPARE bump plane:", json.dumps(m))
+    assert report["displacement"]["space"] == "surface"
+    assert m["silhouette_iou"] > 0.99
+    assert m["median_relative_depth_difference"] < 1e-3
+    assert m["mean_normal_angle_deg"] < 3.0
