@@ -59,7 +59,8 @@ def read(mat, warnings):
     node = linked_node(output.inputs["Displacement"])
     if node is None:
         return None
-    method = compat.displacement_method(mat)
+    # The original: a script setting this Cycles property does not tag the evaluated copy.
+    method = compat.displacement_method(mat.original)
     if method not in METHODS_DISPLACING:
         warnings.append("material '%s': Displacement method is '%s' (Material > Settings > Surface): no true "
                         "displacement, so SDF Displace renders it undisplaced (and without bump); choose "

@@ -27,6 +27,7 @@ import numpy as np
 from . import compat, nodes
 from .helpers import heightmap
 
+BAKE_FORMAT = 2  # bumped when the worker's output changes, so older cached maps are not read
 MARGIN = 16  # texels the bake extends past UV islands, so bilinear reads at seams stay inside
 POLL_SECONDS = 0.05
 TIMEOUT_SECONDS = 600.0
@@ -61,7 +62,7 @@ def _reads_world(tree):
 
 def cache_key(mat, ob, mesh_digest, resolution, uv_name):
     tree = compat.node_tree(mat)
-    extra = "uv=%s" % uv_name
+    extra = "uv=%s;format=%d" % (uv_name, BAKE_FORMAT)
     if _reads_world(tree):
         extra += ";matrix=%r" % (np.round(np.array(ob.matrix_world), 7).tolist(),)
     return heightmap.bake_key("\n".join(nodes.tree_fingerprint_parts(tree)), mesh_digest, resolution, MARGIN,

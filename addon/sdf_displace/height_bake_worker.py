@@ -51,6 +51,37 @@ def _active_image(tree, image):
     tree.nodes.active = tex
 
 
+def _bake_uvs(mesh, uv_name):
+    """The UV map the bake writes through: the render map with each face moved by whole tiles
+    into [0, 1]^2 (Cycles' bake clips UVs outside it, the renderer repeats the map), made the
+    active map while the render map, which the nodes read, stays the render map."""
+    source = mesh.uv_layers.get(uv_name) or next((l for l in mesh.uv_layers if l.active_render), None)
+    if source is None:
+        return
+    name = source.name
+    uv = np.empty(len(mesh.loops) * 2, dtype=np.float32)
+    source.data.foreach_get("uv", uv)
+    uv = uv.reshape(-1, 2)
+    start = np.empty(len(mesh.polygons), dtype=np.int64)
+    count = np.empty(len(mesh.polygons), dtype=np.int64)
+    mesh.polygons.foreach_get("loop_start", start)
+    mesh.polygons.foreach_get("loop_total", count)
+    face = np.repeat(np.arange(len(mesh.polygons)), count)
+    first = np.repeat(np.cumsum(count) - count, count)
+    loops = np.repeat(start, count) + (np.arange(int(count.sum())) - first)  # each face's loops
+    centre = np.zeros((len(mesh.polygons), 2), np.float64)
+    np.add.at(centre, face, uv[loops])
+    shift = np.floor(centre / np.maximum(count, 1)[:, None])
+    moved = uv.astype(np.float64)
+    moved[loops] -= shift[face]
+    mesh.uv_layers.new(name="SDF bake UV")  # invalidates references to the other layers
+    bake = mesh.uv_layers["SDF bake UV"]
+    bake.data.foreach_set("uv", moved.astype(np.float32).ravel())
+    mesh.uv_layers.active = bake
+    mesh.uv_layers[name].active_render = True
+    mesh.update()  # the bake reads the evaluated mesh
+
+
 def main():
     args = sys.argv[sys.argv.index("--") + 1:]
     library, ob_name, out_dir, res, margin, uv_name = args[0], args[1], args[2], int(args[3]), int(args[4]), args[5]
@@ -67,8 +98,7 @@ def main():
     ob = dst.objects[0]
     scene.collection.objects.link(ob)
     ob.hide_render = ob.hide_viewport = False
-    if uv_name and uv_name in ob.data.uv_layers:
-        ob.data.uv_layers.active = ob.data.uv_layers[uv_name]  # the bake writes through the active map
+    _bake_uvs(ob.data, uv_name)
     images, spare = {}, bpy.data.images.new("SDF spare", 4, 4)
     for slot in ob.material_slots:
         mat = slot.material

@@ -84,7 +84,8 @@ def test_panels_draw(scene, op):
         assert calls, panel.__name__
         drawn += calls
     assert "sdf_displace.compare_cycles" in drawn and "displace" in drawn and "samples" in drawn
-    assert {"filter_type", "filter_width", "exposure", "use_pass_mist", "use_denoising_passes", "depth"} <= set(drawn)
+    assert {"filter_type", "filter_width", "exposure", "use_pass_mist", "use_denoising_passes", "depth",
+            "height_bake_resolution"} <= set(drawn)
     assert ("octaves" in drawn) == (op == "fbm")
 
 

@@ -173,6 +173,21 @@ def test_procedural_height_is_baked_and_cached(scene, fresh_cache):
     np.testing.assert_allclose(changed["pixels"], _analytic(32) + 0.25, atol=1e-4)
 
 
+def test_bake_wraps_uvs_outside_the_unit_square(scene, fresh_cache):
+    """UVs one tile to the right (u in [1, 2], as some glTF files have them): the renderer repeats
+    the map, so the bake must fill the texels of u - 1 with the tree evaluated at u."""
+    _setup_view(scene)
+    ob = _plane(scene)
+    uv = np.empty(len(ob.data.loops) * 2, np.float32)
+    ob.data.uv_layers[0].data.foreach_get("uv", uv)
+    uv[0::2] += 1.0
+    ob.data.uv_layers[0].data.foreach_set("uv", uv)
+    ob.data.materials.append(_displaced_material(_procedural_link))
+    scene.sdf_displace.height_bake_resolution = 32
+    (h,) = _heights(_export(scene)).values()
+    np.testing.assert_allclose(h["pixels"], _analytic(32) + 0.5, atol=1e-4)
+
+
 def test_bump_gives_no_displacement(scene):
     _setup_view(scene)
     ob = _plane(scene)
