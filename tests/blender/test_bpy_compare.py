@@ -124,3 +124,26 @@ def test_cycles_graph_builds_for_every_operator(scene, op):
     assert disp.inputs["Height"].is_linked
     assert all(link.is_valid for link in tree.links)
     assert len([n for n in tree.nodes if n.name.startswith("SDF ")]) == len(graph["nodes"]) + 1
+
+
+def test_headless_script_with_material_displacement(tmp_path):
+    """compare.py --height-waves: a procedural material displacement SDF Displace bakes and
+    Cycles reads back as the same map; both sides displace (surface space)."""
+    glb = os.path.join(MODELS, "suzanne.glb")
+    if not os.path.isfile(glb):
+        pytest.skip("no %s" % glb)
+    cmd = blender_command(os.path.join(CLONE, "examples", "blender", "compare.py"),
+                          [glb, "--out", str(tmp_path), "--height-waves", "4", "--amplitude", "0.01",
+                           "--bake-resolution", "256", "--subdivision", "3", "--size", "120x90", "--samples", "4"])
+    env = dict(os.environ)
+    env.pop("BLENDER_USER_SCRIPTS", None)
+    env["SDF_DISPLACE_HEIGHT_CACHE"] = str(tmp_path / "cache")
+    proc = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=280)
+    sys.stdout.write(proc.stdout[-3000:])
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    with open(tmp_path / "report.json") as f:
+        report = json.load(f)
+    assert report["displacement"]["space"] == "surface"
+    assert report["height_setup"]["amplitude_fraction"] == pytest.approx(0.01)
+    assert len(os.listdir(tmp_path / "cache")) == 1  # one baked map, read by both renderers
+    assert report["metrics"]["silhouette_iou"] >= 0.95
