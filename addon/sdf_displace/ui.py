@@ -233,7 +233,8 @@ def _compiled_devices():
         return None
 
 
-classes = (SDF_DISPLACE_PT_displacement, SDF_DISPLACE_PT_material_displacement, SDF_DISPLACE_PT_primitives, SDF_DISPLACE_PT_sampling,
+classes = (SDF_DISPLACE_PT_displacement, SDF_DISPLACE_PT_material_displacement, SDF_DISPLACE_PT_primitives,
+           SDF_DISPLACE_PT_sampling,
            SDF_DISPLACE_PT_film, SDF_DISPLACE_PT_passes, SDF_DISPLACE_PT_mist, SDF_DISPLACE_PT_performance,
            SDF_DISPLACE_PT_compare, SDF_DISPLACE_PT_object)
 

@@ -50,7 +50,8 @@ def parse_args(argv):
     p.add_argument("--cycles-samples", type=int, default=None)
     p.add_argument("--bounces", type=int, default=None)
     p.add_argument("--seed", type=int, default=None)
-    p.add_argument("--height-map", default=None, help="surface space: this image (Non-Color) as every material's height")
+    p.add_argument("--height-map", default=None,
+                   help="surface space: this image (Non-Color) as every material's height")
     p.add_argument("--height-waves", type=float, default=None,
                    help="surface space: a procedural height of this many waves across the object (baked)")
     p.add_argument("--amplitude", type=float, default=0.003,

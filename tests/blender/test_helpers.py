@@ -8,7 +8,8 @@ import pytest
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "addon"))
 
-from sdf_displace.helpers import heightmap, imageio, locate, meshdata, metrics, nodespec, sidebyside, statsline, units  # noqa: E402,E501
+from sdf_displace.helpers import (heightmap, imageio, locate, meshdata, metrics, nodespec,  # noqa: E402
+                                  sidebyside, statsline, units)
 
 
 # --- units ---------------------------------------------------------------------------------
