@@ -77,6 +77,7 @@ def _heights(desc):
 
 
 def _setup_view(scene):
+    scene.sdf_displace.op = "none"  # no world-space operator: only materials displace
     add_camera(scene, (0.0, 0.0, 4.0), (0.0, 0.0, 0.0), lens=50.0)
     add_light(scene, "SUN", (0.0, 0.0, 5.0), energy=3.0, target=(0.0, 0.0, 0.0))
 
@@ -278,7 +279,7 @@ def test_displaced_material_moves_the_surface(scene):
     # the half width, where the surface has not moved.
     edge = (h // 2, int(round(w * 0.5 + 0.65 * w * 0.5)))
     moved = np.abs(displaced - plain)
-    assert moved[edge] < 1e-3 and plain[edge] == pytest.approx(4.0, abs=1e-3)
+    assert moved[edge] < 1e-3 and plain[edge] == pytest.approx(4.0, abs=3e-3)  # the depth pass averages over the pixel
     hit = np.isfinite(plain) & (plain < 100)
     assert np.count_nonzero(moved[hit] > 1e-3) < 0.5 * np.count_nonzero(hit)  # the bump, not the whole plane
 
@@ -335,10 +336,13 @@ def test_compare_operator_with_material_displacement(scene):
     """Compare with Cycles on the bump plane: both renderers displace by one map, so the
     geometry agrees closely (a plane, 8 samples; the targets of the real models are looser)."""
     _setup_view(scene)
+    # A quarter pixel off centre: the plane's edges would otherwise halve pixels, which either
+    # side's few samples then count in or out by chance.
+    scene.camera.location.x += 0.25 * 2.88 / 160
     ob = _plane(scene)
     ob.data.materials.append(_displaced_material(_image_link(_float_image(_bump())), midlevel=0.0, scale=0.2))
     s = scene.sdf_displace
-    s.samples, s.cycles_subdivision = 4, 6
+    s.samples, s.cycles_subdivision = 16, 6
     s.compare_dir = tempfile.mkdtemp(prefix="sdf_cmp_height_")
     assert bpy.ops.sdf_displace.compare_cycles() == {"FINISHED"}
     import json
