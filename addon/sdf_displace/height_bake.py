@@ -10,8 +10,8 @@ That is Cycles' own evaluation of the same nodes at the same base-surface points
 normal, generated coordinates) that its true displacement reads, which is why it is preferred
 to evaluating the nodes ourselves.
 
-The cache key (helpers/heightmap.bake_key) covers the node tree (every node, value, link,
-image file and node group), the mesh SDF Displace exports (positions in object space,
+The cache key (helpers/heightmap.bake_key) covers the nodes that feed the Height (every node,
+value, link, image file and node group; not the Midlevel or Scale, which the map does not hold), the mesh SDF Displace exports (positions in object space,
 triangles, UVs, material indices), the resolution, the margin and the Blender version; and the
 object's world matrix when the tree reads world-space data (Geometry, Object Info, ...). Files
 are .npy in cache_dir(); an unchanged scene costs a file read per map.
@@ -56,17 +56,30 @@ def _trees(tree, seen):
             yield from _trees(node.node_tree, seen)
 
 
-def _reads_world(tree):
-    return any(n.type in _WORLD_DEPENDENT for t in _trees(tree, set()) for n in t.nodes)
+def _reads_world(tree, names):
+    """Whether the nodes `names` of `tree` (with the node groups among them) read world-space data."""
+    seen = set()
+    for node in tree.nodes:
+        if node.name not in names:
+            continue
+        if node.type in _WORLD_DEPENDENT:
+            return True
+        if any(n.type in _WORLD_DEPENDENT for t in _trees(getattr(node, "node_tree", None), seen) for n in t.nodes):
+            return True
+    return False
 
 
 def cache_key(mat, ob, mesh_digest, resolution, uv_name):
+    """Only the nodes feeding the Height count: a new Midlevel or Scale reuses the map."""
     tree = compat.node_tree(mat)
+    disp = nodes.linked_node(nodes.active_output(tree, "OUTPUT_MATERIAL").inputs["Displacement"])
+    height = disp.inputs["Height"]
+    upstream = nodes.upstream_nodes(height)
     extra = "uv=%s;format=%d" % (uv_name, BAKE_FORMAT)
-    if _reads_world(tree):
+    if _reads_world(tree, upstream):
         extra += ";matrix=%r" % (np.round(np.array(ob.matrix_world), 7).tolist(),)
-    return heightmap.bake_key("\n".join(nodes.tree_fingerprint_parts(tree)), mesh_digest, resolution, MARGIN,
-                              bpy.app.version_string, extra)
+    parts = nodes.tree_fingerprint_parts(tree, only=upstream)
+    return heightmap.bake_key("\n".join(parts), mesh_digest, resolution, MARGIN, bpy.app.version_string, extra)
 
 
 def _render_uv_name(ob):

@@ -37,9 +37,22 @@ def _value(v):
         return v
 
 
-def tree_fingerprint_parts(tree, _seen=None):
+def upstream_nodes(socket):
+    """Names of the nodes whose outputs reach `socket` (through any number of links)."""
+    names, todo = set(), [socket]
+    while todo:
+        for link in todo.pop().links:
+            node = link.from_node
+            if node.name not in names:
+                names.add(node.name)
+                todo.extend(node.inputs)
+    return names
+
+
+def tree_fingerprint_parts(tree, _seen=None, only=None):
     """Texts that change whenever what a node tree computes can change: every node's settings and
-    input values, the links, image files (with their modification times) and node groups' trees."""
+    input values, the links, image files (with their modification times) and node groups' trees.
+    only: a set of node names to cover (those feeding one socket), None for the whole tree."""
     import os
 
     import bpy
@@ -50,6 +63,8 @@ def tree_fingerprint_parts(tree, _seen=None):
         return parts
     seen.add(tree.name_full)
     for node in sorted(tree.nodes, key=lambda n: n.name):
+        if only is not None and node.name not in only:
+            continue
         parts.append("%s|%s" % (node.bl_idname, node.name))
         for prop in node.bl_rna.properties:
             if prop.identifier in _SKIPPED_PROPS or prop.type == "COLLECTION":
@@ -68,6 +83,8 @@ def tree_fingerprint_parts(tree, _seen=None):
             if hasattr(sock, "default_value"):
                 parts.append("in:%s=%r" % (sock.identifier, _value(sock.default_value)))
     for link in tree.links:
+        if only is not None and link.to_node.name not in only:
+            continue
         parts.append("link:%s.%s>%s.%s%s" % (link.from_node.name, link.from_socket.identifier, link.to_node.name,
                                              link.to_socket.identifier, " muted" if link.is_muted else ""))
     return parts

@@ -166,7 +166,12 @@ def test_procedural_height_is_baked_and_cached(scene, fresh_cache):
     again = _heights(_export(scene))[key]
     assert height_bake.bake_count == before + 1
     np.testing.assert_array_equal(again["pixels"], h["pixels"])
-    # A changed tree bakes again.
+    # A new Scale or surface colour is not a new map: no bake.
+    tree = compat.node_tree(mat)
+    next(n for n in tree.nodes if n.type == "DISPLACEMENT").inputs["Scale"].default_value = 3.0 * SCALE
+    rescaled = _heights(_export(scene))[key]
+    assert height_bake.bake_count == before + 1 and rescaled["scale"] == pytest.approx(3.0 * SCALE)
+    # A changed Height tree bakes again.
     add = next(n for n in compat.node_tree(mat).nodes if n.type == "MATH" and n.inputs[1].default_value == 0.25)
     add.inputs[1].default_value = 0.5
     changed = _heights(_export(scene))[key]
