@@ -195,6 +195,7 @@ class Comparison:
             "exposure": s.exposure,
             "subdivision": s.cycles_subdivision, "subdivision_type": s.cycles_subdivision_type,
             "adaptive": s.cycles_adaptive, "dicing_rate": s.cycles_dicing_rate,
+            "interpolated_normals": bool(s.cycles_interpolated_normals),
             "addon_parent": os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
         }
 
@@ -327,7 +328,8 @@ class Comparison:
             "samples": {"sdf_displace": self.scene.sdf_displace.samples, "cycles": self.cfg["samples"]},
             "displacement": self.cfg["displacement"],
             "displaced_objects": self.cfg["objects"],
-            "cycles_setup": {k: self.cfg[k] for k in ("subdivision", "subdivision_type", "adaptive", "dicing_rate")},
+            "cycles_setup": {k: self.cfg[k] for k in ("subdivision", "subdivision_type", "adaptive", "dicing_rate",
+                                                      "interpolated_normals")},
             "sdf_displace": {"render_seconds": s["render_seconds"], "total_seconds": s["total_seconds"],
                              "export_seconds": s["export_seconds"],
                              "peak_memory_mb": to_mb(s["peak_memory_bytes"]), "triangles": s["triangles"],

@@ -130,9 +130,54 @@ def configure_render(scene, cfg):
         scene.camera.data.dof.use_dof = False
 
 
-def add_height_displacement(material, exr, midlevel, scale, space):
+BASE_NORMAL_ATTRIBUTE = "SDF base normal"
+
+
+def add_base_normals(ob):
+    """The base mesh's corner normals (object space, what SDF Displace interpolates) as a corner
+    attribute, which Simple subdivision interpolates linearly onto the new vertices."""
+    me = ob.data
+    if BASE_NORMAL_ATTRIBUTE in me.attributes:
+        return
+    normals = compat.corner_normals(me)
+    attr = me.attributes.new(BASE_NORMAL_ATTRIBUTE, "FLOAT_VECTOR", "CORNER")
+    attr.data.foreach_set("vector", normals.ravel())
+
+
+def _interpolated_normal_displacement(tree, height, midlevel, scale, space):
+    """Vector Displacement = normalize(interpolated base normal) * (height - midlevel) * scale:
+    the surface SDF Displace defines. Cycles' Displacement node moves a Simple-subdivided vertex
+    along the subdivided mesh's own normal instead, the face normal inside each base triangle."""
+    attr = tree.nodes.new("ShaderNodeAttribute")
+    attr.attribute_name = BASE_NORMAL_ATTRIBUTE
+    unit = tree.nodes.new("ShaderNodeVectorMath")
+    unit.operation = "NORMALIZE"
+    tree.links.new(attr.outputs["Vector"], unit.inputs[0])
+    sub = tree.nodes.new("ShaderNodeMath")
+    sub.operation, sub.use_clamp = "SUBTRACT", False
+    tree.links.new(height, sub.inputs[0])
+    sub.inputs[1].default_value = float(midlevel)
+    mul = tree.nodes.new("ShaderNodeMath")
+    mul.operation, mul.use_clamp = "MULTIPLY", False
+    tree.links.new(sub.outputs[0], mul.inputs[0])
+    mul.inputs[1].default_value = float(scale)
+    vec = tree.nodes.new("ShaderNodeVectorMath")
+    vec.operation = "SCALE"
+    tree.links.new(unit.outputs["Vector"], vec.inputs[0])
+    tree.links.new(mul.outputs[0], vec.inputs["Scale"])
+    disp = tree.nodes.new("ShaderNodeVectorDisplacement")
+    disp.name = disp.label = "SDF Displacement"
+    disp.space = space
+    disp.inputs["Midlevel"].default_value = 0.0
+    disp.inputs["Scale"].default_value = 1.0
+    tree.links.new(vec.outputs["Vector"], disp.inputs["Vector"])
+    return disp
+
+
+def add_height_displacement(material, exr, midlevel, scale, space, interpolated_normals=False):
     """Material output Displacement <- Displacement(Height = Image Texture of `exr` (the map SDF
-    Displace rendered, Non-Color, bilinear, repeat, the render UV map), Midlevel, Scale, space)."""
+    Displace rendered, Non-Color, bilinear, repeat, the render UV map), Midlevel, Scale, space);
+    interpolated_normals: a Vector Displacement along the interpolated base normal instead."""
     tree = compat.node_tree(material, create=True)
     out = _active_output(tree)
     img = bpy.data.images.load(exr, check_existing=False)
@@ -141,14 +186,17 @@ def add_height_displacement(material, exr, midlevel, scale, space):
     tex = tree.nodes.new("ShaderNodeTexImage")
     tex.name = tex.label = "SDF Height Map"
     tex.image, tex.interpolation, tex.extension = img, "Linear", "REPEAT"
-    disp = tree.nodes.new("ShaderNodeDisplacement")
-    disp.name = disp.label = "SDF Displacement"
-    disp.space = space
-    disp.inputs["Midlevel"].default_value = float(midlevel)
-    disp.inputs["Scale"].default_value = float(scale)
+    if interpolated_normals:
+        disp = _interpolated_normal_displacement(tree, tex.outputs["Color"], midlevel, scale, space)
+    else:
+        disp = tree.nodes.new("ShaderNodeDisplacement")
+        disp.name = disp.label = "SDF Displacement"
+        disp.space = space
+        disp.inputs["Midlevel"].default_value = float(midlevel)
+        disp.inputs["Scale"].default_value = float(scale)
+        tree.links.new(tex.outputs["Color"], disp.inputs["Height"])
     tex.location = (out.location[0] - 500.0, out.location[1] - 300.0)
     disp.location = (out.location[0] - 200.0, out.location[1] - 300.0)
-    tree.links.new(tex.outputs["Color"], disp.inputs["Height"])
     target = out.inputs["Displacement"]
     for link in list(target.links):
         tree.links.remove(link)
@@ -209,11 +257,13 @@ def _height_objects(scene, names, cfg):
                     copy = slot.material.copy()
                     copy.name = entry["material"] + " (SDF height map)"
                     add_height_displacement(copy, entry["exr"], entry["midlevel"], entry["node_scale"],
-                                            entry["space"])
+                                            entry["space"], bool(cfg.get("interpolated_normals")))
                     copies[entry["exr"]] = copy
                 slot.link = "OBJECT"
                 slot.material = copies[entry["exr"]]
                 displaced.add(name)
+                if cfg.get("interpolated_normals") and ob.type == "MESH":
+                    add_base_normals(ob)
     return sorted(displaced)
 
 

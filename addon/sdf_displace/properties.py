@@ -92,6 +92,11 @@ class SDFDisplaceSceneSettings(bpy.types.PropertyGroup):
                                   description="Cycles' experimental adaptive subdivision instead of fixed levels")
     cycles_dicing_rate: FloatProperty(name="Dicing Rate", default=1.0, min=0.1, max=1000.0,
                                       description="Adaptive subdivision: micropolygon size in pixels")
+    cycles_interpolated_normals: BoolProperty(
+        name="Interpolated Normals", default=False,
+        description="Material displacement: Cycles moves each subdivided vertex along the interpolated base normal "
+                    "(a Vector Displacement, SDF Displace's definition) instead of its Displacement node's own "
+                    "normal (the face normal inside each Simple-subdivided triangle)")
     cycles_samples: IntProperty(name="Cycles Samples", default=0, min=0,
                                 description="Samples for Cycles (0: the same as SDF Displace)")
     compare_dir: StringProperty(name="Output", default="//sdf_compare/", subtype="DIR_PATH",

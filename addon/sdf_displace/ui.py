@@ -191,6 +191,7 @@ class SDF_DISPLACE_PT_compare(_EnginePanel, bpy.types.Panel):
         else:
             col.prop(s, "cycles_subdivision")
         col.prop(s, "cycles_subdivision_type")
+        layout.prop(s, "cycles_interpolated_normals")
         layout.prop(s, "cycles_samples")
         layout.prop(s, "compare_dir")
         layout.operator("sdf_displace.compare_cycles", icon="IMAGE_REFERENCE")

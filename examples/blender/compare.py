@@ -58,6 +58,8 @@ def parse_args(argv):
                    help="surface space: max |displacement| as a fraction of the bounding-box diagonal")
     p.add_argument("--midlevel", type=float, default=0.5)
     p.add_argument("--bake-resolution", type=int, default=None, help="height map size of a baked procedural")
+    p.add_argument("--cycles-interpolated-normals", action="store_true",
+                   help="surface space: Cycles displaces along the interpolated base normal (Vector Displacement)")
     return p.parse_args(argv)
 
 
@@ -105,6 +107,7 @@ def main():
         s.use_auto_offset, s.offset = False, args.offset
     if args.adaptive:
         s.cycles_adaptive = True
+    s.cycles_interpolated_normals = args.cycles_interpolated_normals
     height_setup = None
     if args.height_map or args.height_waves is not None:
         import height_materials

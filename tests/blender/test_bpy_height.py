@@ -314,9 +314,11 @@ def _cycles_depth(scene):
     return exr[next(k for k in exr if k.endswith(".Depth.Z"))]
 
 
-def test_cycles_side_displaces_by_the_same_map(scene):
+@pytest.mark.parametrize("interpolated", [False, True])
+def test_cycles_side_displaces_by_the_same_map(scene, interpolated):
     """The comparison's Cycles set-up (cycles_setup.displace_objects with the maps SDF Displace
-    rendered) on the bump plane: Cycles' surface comes 0.2 closer at the centre, not at the border."""
+    rendered) on the bump plane: Cycles' surface comes 0.2 closer at the centre, not at the border,
+    with its Displacement node or along the interpolated base normals (Vector Displacement)."""
     from sdf_displace import cycles_setup
 
     _setup_view(scene)
@@ -325,10 +327,13 @@ def test_cycles_side_displaces_by_the_same_map(scene):
     maps = {"Plain": {"pixels": _bump(), "material": "Plain", "object": ob.name, "kind": "image",
                       "midlevel": 0.0, "node_scale": 0.2, "scale": 0.2, "space": "OBJECT"}}
     cfg = {"samples": 1, "seed": 0, "bounces": 1, "subdivision": 6, "subdivision_type": "SIMPLE",
-           "height_maps": comparison.write_height_maps(maps, tempfile.mkdtemp()), "displacement": {}}
+           "height_maps": comparison.write_height_maps(maps, tempfile.mkdtemp()), "displacement": {},
+           "interpolated_normals": interpolated}
     cycles_setup.configure_render(scene, cfg)
     cycles_setup.displace_objects(scene, [ob.name], cfg)
     assert [m.type for m in ob.modifiers] == ["TRIANGULATE", "SUBSURF"]
+    kinds = {n.type for n in compat.node_tree(ob.material_slots[0].material).nodes}
+    assert ("VECTOR_DISPLACEMENT" in kinds) == interpolated and ("DISPLACEMENT" in kinds) != interpolated
     bpy.ops.render.render()
     depth = _cycles_depth(scene)
     h, w = depth.shape
