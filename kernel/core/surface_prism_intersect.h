@@ -50,9 +50,9 @@ SDF_DEVICE bool make_prism_segment(const SDF_PRIVATE SurfaceShell& sh, const SDF
     }
     float l = (-slack - b0[j]) / b1[j];
     if (b1[j] > 0.0f)
-      t0 = fmaxf(t0, l);
+      t0 = max_f(t0, l);
     else
-      t1 = fminf(t1, l);
+      t1 = min_f(t1, l);
   }
   if (!(t0 <= t1)) return false;
   // The slopes: tet_coords is linear in the betas.
@@ -65,8 +65,8 @@ SDF_DEVICE bool make_prism_segment(const SDF_PRIVATE SurfaceShell& sh, const SDF
     if (c0.w < s_lo || c0.w > s_hi) return false;
   } else {
     float la = (s_lo - c0.w) / seg.slope.w, lb = (s_hi - c0.w) / seg.slope.w;
-    t0 = fmaxf(t0, fminf(la, lb));
-    t1 = fminf(t1, fmaxf(la, lb));
+    t0 = max_f(t0, min_f(la, lb));
+    t1 = min_f(t1, max_f(la, lb));
   }
   if (!(t0 <= t1)) return false;
   seg.l0 = t0;
@@ -89,8 +89,8 @@ SDF_DEVICE void segment_height_range(const SDF_PRIVATE SurfaceShell& sh, const S
     const SDF_GLOBAL KernelHeightMap& m = sh.maps[pr.map];
     float2 xa = segment_texel(pr, m, ca), xb = segment_texel(pr, m, cb);
     float h_lo, h_hi;
-    height_range(sh.texels, sh.minmax, m, fminf(xa.x, xb.x), fmaxf(xa.x, xb.x), fminf(xa.y, xb.y),
-                 fmaxf(xa.y, xb.y), h_lo, h_hi);
+    height_range(sh.texels, sh.minmax, m, min_f(xa.x, xb.x), max_f(xa.x, xb.x), min_f(xa.y, xb.y),
+                 max_f(xa.y, xb.y), h_lo, h_hi);
     displacement_range(m, h_lo, h_hi, lo, hi);
     return;
   }
@@ -107,26 +107,28 @@ SDF_DEVICE float segment_g(const SDF_PRIVATE SurfaceShell& sh, const SDF_GLOBAL 
   return shell_layer(sh, c.w) - prism_height(sh, pr, prim, c.x, c.y, c.z, unused);
 }
 
-// Smallest root in [0, 1] of c0 + c1 x + c2 x^2, or -1.
+// Smallest root in [0, 1] of c0 + c1 x + c2 x^2, or -1. Roots up to 1e-5
+// outside count, clamped: a root on a cell border is the float neighbour of
+// both cells' ends and must not fall between them.
 SDF_DEVICE float first_quadratic_root(float c0, float c1, float c2) {
-  float best = -1.0f;
+  const float lo_end = -1e-5f, hi_end = 1.0f + 1e-5f;
   float mag = fabsf(c0) + fabsf(c1);
   if (fabsf(c2) <= 1e-7f * mag) {
     if (c1 != 0.0f) {
       float x = -c0 / c1;
-      if (x >= 0.0f && x <= 1.0f) best = x;
+      if (x >= lo_end && x <= hi_end) return clamp(x, 0.0f, 1.0f);
     } else if (c0 == 0.0f) {
-      best = 0.0f;
+      return 0.0f;
     }
-    return best;
+    return -1.0f;
   }
   float disc = c1 * c1 - 4.0f * c2 * c0;
   if (disc < 0.0f) return -1.0f;
   float q = -0.5f * (c1 + (c1 >= 0.0f ? sqrtf(disc) : -sqrtf(disc)));
   float r1 = q / c2, r2 = q != 0.0f ? c0 / q : r1;
-  float lo = fminf(r1, r2), hi = fmaxf(r1, r2);
-  if (lo >= 0.0f && lo <= 1.0f) return lo;
-  if (hi >= 0.0f && hi <= 1.0f) return hi;
+  float lo = min_f(r1, r2), hi = max_f(r1, r2);
+  if (lo >= lo_end && lo <= hi_end) return clamp(lo, 0.0f, 1.0f);
+  if (hi >= lo_end && hi <= hi_end) return clamp(hi, 0.0f, 1.0f);
   return -1.0f;
 }
 
@@ -147,6 +149,47 @@ SDF_DEVICE float cell_root(const SDF_PRIVATE SurfaceShell& sh, const SDF_GLOBAL 
   return x < 0.0f ? -1.0f : la + x * (lb - la);
 }
 
+// The first root on [la, lb] where the sub-segment crosses few cells: the
+// cells in order along it (split where x or y crosses an integer), each
+// solved as its quadratic. -1: none; -2: more than SDF_SURFACE_WALK_CELLS
+// cells (the caller halves it instead).
+#define SDF_SURFACE_WALK_CELLS 8
+SDF_DEVICE float walk_cells_root(const SDF_PRIVATE SurfaceShell& sh, const SDF_GLOBAL SurfacePrism& pr,
+                                 const SDF_PRIVATE PrismSegment& seg, float la, float lb, float2 xa, float2 xb) {
+  float ia = floorf(xa.x), ib = floorf(xb.x), ja = floorf(xa.y), jb = floorf(xb.y);
+  int nx = int(fabsf(ib - ia)), ny = int(fabsf(jb - ja));
+  if (nx + ny + 1 > SDF_SURFACE_WALK_CELLS) return -2.0f;
+  // Fractions of [la, lb] where a cell border is crossed, sorted.
+  float cut[SDF_SURFACE_WALK_CELLS + 1];
+  int n = 0;
+  for (int k = 1; k <= nx; ++k) {
+    float border = xb.x > xa.x ? ia + float(k) : ia - float(k - 1);
+    cut[n++] = (border - xa.x) / (xb.x - xa.x);
+  }
+  for (int k = 1; k <= ny; ++k) {
+    float border = xb.y > xa.y ? ja + float(k) : ja - float(k - 1);
+    cut[n++] = (border - xa.y) / (xb.y - xa.y);
+  }
+  for (int i = 1; i < n; ++i)
+    for (int j = i; j > 0 && cut[j] < cut[j - 1]; --j) {
+      float tmp = cut[j];
+      cut[j] = cut[j - 1];
+      cut[j - 1] = tmp;
+    }
+  cut[n++] = 1.0f;
+  float f0 = 0.0f;
+  for (int i = 0; i < n; ++i) {
+    float f1 = clamp(cut[i], f0, 1.0f);
+    if (f1 > f0 || i == n - 1) {
+      float a = la + f0 * (lb - la), b = la + f1 * (lb - la);
+      float t = cell_root(sh, pr, seg, a, b);
+      if (t >= a && t <= b) return t;
+    }
+    f0 = f1;
+  }
+  return -1.0f;
+}
+
 // First root of g on the segment within [seg.l0, min(seg.l1, tmax)]: a depth-
 // first search, near half first, pruning sub-segments whose layer range and
 // height range are apart. tol: the world length below which a procedural
@@ -157,7 +200,7 @@ SDF_DEVICE float segment_first_root(const SDF_PRIVATE SurfaceShell& sh, const SD
   float stack_a[SDF_SURFACE_STACK], stack_b[SDF_SURFACE_STACK];
   int sp = 0;
   stack_a[0] = seg.l0;
-  stack_b[0] = fminf(seg.l1, tmax);
+  stack_b[0] = min_f(seg.l1, tmax);
   sp = 1;
   bool has_map = pr.map != SDF_SURFACE_NO_MAP;
   float slack = 1e-6f * (fabsf(sh.layer_lo) + fabsf(sh.layer_hi));
@@ -171,19 +214,21 @@ SDF_DEVICE float segment_first_root(const SDF_PRIVATE SurfaceShell& sh, const SD
     float d_lo, d_hi;
     segment_height_range(sh, pr, prim, ca, cb, d_lo, d_hi);
     ++evals;
-    if (fmaxf(ta, tb) < d_lo - slack || fminf(ta, tb) > d_hi + slack) continue;
+    if (max_f(ta, tb) < d_lo - slack || min_f(ta, tb) > d_hi + slack) continue;
     bool deepest = sp + 2 > SDF_SURFACE_STACK;
     if (has_map) {
-      // One bilinear cell: solved. A sub-segment too short to halve in float
-      // (it straddles a cell border) takes its middle cell's quadratic.
+      // A few bilinear cells: solved one by one. A sub-segment too short to
+      // halve in float takes its middle cell's quadratic.
       const SDF_GLOBAL KernelHeightMap& m = sh.maps[pr.map];
       float2 xa = segment_texel(pr, m, ca), xb = segment_texel(pr, m, cb);
-      bool one_cell = floorf(xa.x) == floorf(xb.x) && floorf(xa.y) == floorf(xb.y);
-      if (one_cell || deepest || lb - la <= 1e-6f * fmaxf(fabsf(la), fabsf(lb))) {
+      if (deepest || lb - la <= 1e-6f * max_f(fabsf(la), fabsf(lb))) {
         float t = cell_root(sh, pr, seg, la, lb);
         if (t >= la && t <= lb) return t;
         continue;
       }
+      float t = walk_cells_root(sh, pr, seg, la, lb, xa, xb);
+      if (t >= la) return t;
+      if (t == -1.0f) continue;
     } else if (deepest || lb - la <= tol) {
       float ga = segment_g(sh, pr, prim, ca), gb = segment_g(sh, pr, prim, cb);
       evals += 2;
@@ -238,7 +283,7 @@ SDF_DEVICE TetFrame locate_in_prism(const SDF_GLOBAL SurfacePrism& pr, float3 p,
     if (!f.valid) continue;
     float3 r = p - f.v0;
     float b1 = dot(f.row[0], r), b2 = dot(f.row[1], r), b3 = dot(f.row[2], r);
-    float inside = fminf(fminf(1.0f - b1 - b2 - b3, b1), fminf(b2, b3));
+    float inside = min_f(min_f(1.0f - b1 - b2 - b3, b1), min_f(b2, b3));
     if (inside > best_inside) {
       best_inside = inside;
       best = f;
@@ -292,7 +337,7 @@ SDF_DEVICE float3 surface_prism_normals(const SDF_PRIVATE SurfaceShell& sh, cons
                  decode_octahedral(enc[prism_prim_vertex(pr, 1)]) * c.y +
                  decode_octahedral(enc[prism_prim_vertex(pr, 2)]) * c.z;
     }
-    float3 tilt = n_interp * (1.0f / fmaxf(length(n_interp), 1e-20f));
+    float3 tilt = n_interp * (1.0f / max_f(length(n_interp), 1e-20f));
     for (int k = 0; k < 3; ++k) tilt -= gb[k] * dd_dw[k];
     if (dot(tilt, tilt) > 1e-30f) ns = normalize(tilt);
   }

@@ -50,6 +50,54 @@ float3 vertex_normal(const PackedPrimitive& p, uint32_t k, float3 face) {
   return decode_octahedral(enc);
 }
 
+// Double precision for the prisms' frames: a thin shell's rows are long, and
+// float would cost them (and so the texture coordinates) digits.
+struct Vec {
+  double x, y, z;
+};
+Vec vec(float3 v) { return {v.x, v.y, v.z}; }
+Vec operator+(Vec a, Vec b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
+Vec operator-(Vec a, Vec b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
+Vec operator*(Vec a, double s) { return {a.x * s, a.y * s, a.z * s}; }
+double dot(Vec a, Vec b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+Vec cross(Vec a, Vec b) { return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x}; }
+
+// Tetrahedron t's affine map (surface_prism.h), or zero rows where it is flat.
+void store_tet_frame(const Vec* corner, int t, float* out) {
+  const Vec v0 = corner[prism_tet_corner(t, 0)];
+  const Vec e1 = corner[prism_tet_corner(t, 1)] - v0, e2 = corner[prism_tet_corner(t, 2)] - v0,
+            e3 = corner[prism_tet_corner(t, 3)] - v0;
+  const double det = dot(e1, cross(e2, e3));
+  const double scale2 = dot(e1, e1) * dot(e2, e2) * dot(e3, e3);
+  const bool flat = !(det * det > 1e-14 * scale2 && scale2 > 0.0);
+  const Vec rows[3] = {cross(e2, e3), cross(e3, e1), cross(e1, e2)};
+  out[0] = float(v0.x), out[1] = float(v0.y), out[2] = float(v0.z);
+  for (int j = 0; j < 3; ++j) {
+    const Vec r = flat ? Vec{0, 0, 0} : rows[j] * (1.0 / det);
+    out[3 + 3 * j] = float(r.x), out[4 + 3 * j] = float(r.y), out[5 + 3 * j] = float(r.z);
+  }
+}
+
+// The prism's box between its own layers: tetrahedron by tetrahedron, the
+// hull of where the bottom-to-top edges cross those layers; grown for the
+// tetrahedra's barycentric slack (surface_prism_intersect.h) and round-off.
+void prism_box(const Vec* corner, const SurfacePrism& pr, float layer_lo, float layer_hi, float* box) {
+  const double span = double(layer_hi) - layer_lo;
+  const double s_lo = (pr.d_lo - double(layer_lo)) / span, s_hi = (pr.d_hi - double(layer_lo)) / span;
+  Bounds b;
+  const int edges[6][2] = {{0, 5}, {1, 5}, {2, 5}, {0, 4}, {1, 4}, {0, 3}};
+  for (const auto& e : edges) {
+    const Vec a = corner[e[0]], c = corner[e[1]];
+    for (double s : {s_lo, s_hi}) {
+      const Vec q = a + (c - a) * s;
+      b.grow(make_f3(float(q.x), float(q.y), float(q.z)));
+    }
+  }
+  const float pad = 2e-5f * b.diagonal() + 4e-7f * std::max(max_component(abs(b.lo)), max_component(abs(b.hi)));
+  box[0] = b.lo.x - pad, box[1] = b.lo.y - pad, box[2] = b.lo.z - pad;
+  box[3] = b.hi.x + pad, box[4] = b.hi.y + pad, box[5] = b.hi.z + pad;
+}
+
 }  // namespace
 
 uint32_t add_height_map(SurfaceGeometry& g, const Texture& tex, float midlevel, float scale, const std::string& what) {
@@ -69,7 +117,6 @@ uint32_t add_height_map(SurfaceGeometry& g, const Texture& tex, float midlevel, 
   if (g.texels.size() + n > 0xffffffffu) throw std::invalid_argument(what + ": the height maps together are too large");
   KernelHeightMap m{};
   m.texels = uint32_t(g.texels.size());
-  m.minmax = uint32_t(g.minmax.size());
   m.width = int32_t(w);
   m.height = int32_t(h);
   m.wrap_s = wrap_code(tex.wrap_s);
@@ -92,6 +139,9 @@ uint32_t add_height_map(SurfaceGeometry& g, const Texture& tex, float midlevel, 
   while (lw > 1u || lh > 1u) {
     const uint32_t dw = (lw + 1u) / 2u, dh = (lh + 1u) / 2u;
     const size_t at = g.minmax.size();
+    if (m.levels >= SDF_HEIGHT_MAX_LEVELS || at > 0xffffffffu)
+      throw std::invalid_argument(what + ": the height maps together are too large");
+    m.level_offset[m.levels] = uint32_t(at);
     g.minmax.resize(at + 2 * size_t(dw) * dh);
     const float* src = single ? g.texels.data() + m.texels : g.minmax.data() + prev;
     reduce_level(src, single, lw, lh, g.minmax.data() + at);
@@ -120,35 +170,12 @@ void SurfaceGeometry::bind(KernelSurface& ks) const {
   ks.layer_hi = layer_hi;
 }
 
-void SurfaceGeometry::prism_box(uint32_t index, float* box) const {
-  const SurfacePrism& pr = prisms[index];
-  const float span = layer_hi - layer_lo;
-  const float s_lo = (pr.d_lo - layer_lo) / span, s_hi = (pr.d_hi - layer_lo) / span;
-  Bounds b;
-  auto corner = [&](int i) { return make_f3(pr.corner[i][0], pr.corner[i][1], pr.corner[i][2]); };
-  // The prism's part between its layers is, tetrahedron by tetrahedron, the
-  // hull of where their bottom-to-top edges cross those layers.
-  const int edges[6][2] = {{0, 5}, {1, 5}, {2, 5}, {0, 4}, {1, 4}, {0, 3}};
-  for (const auto& e : edges) {
-    const float3 a = corner(e[0]), c = corner(e[1]);
-    b.grow(a + (c - a) * s_lo);
-    b.grow(a + (c - a) * s_hi);
-  }
-  // The tetrahedra's barycentric slack (surface_prism_intersect.h) and
-  // float round-off.
-  const float pad = 2e-5f * b.diagonal() + 4e-7f * std::max(max_component(abs(b.lo)), max_component(abs(b.hi)));
-  box[0] = b.lo.x - pad, box[1] = b.lo.y - pad, box[2] = b.lo.z - pad;
-  box[3] = b.hi.x + pad, box[4] = b.hi.y + pad, box[5] = b.hi.z + pad;
-}
-
 SurfaceGeometry build_surface_geometry(const Scene& scene, const PackedScene& packed,
                                        const std::vector<uint32_t>& displaced, const SurfaceDisplacement& settings,
                                        const DisplacementParams& op, const OctaveTable& octaves,
                                        std::vector<uint32_t>& marched_out, std::vector<uint32_t>& plain_out,
                                        BuildMonitor* monitor) {
   SurfaceGeometry g;
-  if (packed.vertex_ids.size() != packed.prims.size() * 3)
-    throw std::logic_error("build_surface_geometry: the scene was packed without vertex ids");
   // Height source per material: a map index, or none (-1: the operator, or no displacement).
   const uint32_t kNone = SDF_SURFACE_NO_MAP;
   uint32_t global_map = kNone;
@@ -206,10 +233,17 @@ SurfaceGeometry build_surface_geometry(const Scene& scene, const PackedScene& pa
       pr = SurfacePrism{};
       pr.prim = prim;
       pr.map = prism_source[i];
-      // Split order: the vertices by scene-wide id (surface_prism.h).
+      // Split order: the vertices by position (surface_prism.h), so that
+      // copies of a vertex (split at a UV seam) sort alike too.
       uint32_t k[3] = {0, 1, 2};
-      const uint32_t* ids = &packed.vertex_ids[3 * size_t(prim)];
-      std::sort(k, k + 3, [&](uint32_t a, uint32_t b) { return ids[a] < ids[b] || (ids[a] == ids[b] && a < b); });
+      auto before = [&](uint32_t a, uint32_t b) {
+        const float3 pa = prim_vertex(p, a), pb = prim_vertex(p, b);
+        if (pa.x != pb.x) return pa.x < pb.x;
+        if (pa.y != pb.y) return pa.y < pb.y;
+        if (pa.z != pb.z) return pa.z < pb.z;
+        return a < b;
+      };
+      std::sort(k, k + 3, before);
       pr.order = k[0] | (k[1] << 2) | (k[2] << 4);
       for (int j = 0; j < 3; ++j) {
         pr.uv[j][0] = packed.uvs.empty() ? 0.0f : packed.uvs[6 * size_t(prim) + 2 * k[j]];
@@ -249,20 +283,21 @@ SurfaceGeometry build_surface_geometry(const Scene& scene, const PackedScene& pa
     g.layer_lo = mid - 0.5f * min_span;
     g.layer_hi = mid + 0.5f * min_span;
   }
+  g.boxes.resize(6 * g.prisms.size());
   tbb::parallel_for(tbb::blocked_range<size_t>(0, g.prisms.size(), 1024), [&](const tbb::blocked_range<size_t>& r) {
     for (size_t i = r.begin(); i != r.end(); ++i) {
       SurfacePrism& pr = g.prisms[i];
       const PackedPrimitive& p = packed.prims[pr.prim];
       const float3 face = prim_face_normal(p);
+      Vec corner[6];
       for (int j = 0; j < 3; ++j) {
         const uint32_t k = prism_prim_vertex(pr, j);
-        const float3 v = prim_vertex(p, k), n = vertex_normal(p, k, face);
-        const float3 bottom = v + n * g.layer_lo, top = v + n * g.layer_hi;
-        for (int c = 0; c < 3; ++c) {
-          pr.corner[j][c] = c == 0 ? bottom.x : (c == 1 ? bottom.y : bottom.z);
-          pr.corner[3 + j][c] = c == 0 ? top.x : (c == 1 ? top.y : top.z);
-        }
+        const Vec v = vec(prim_vertex(p, k)), n = vec(vertex_normal(p, k, face));
+        corner[j] = v + n * double(g.layer_lo);
+        corner[3 + j] = v + n * double(g.layer_hi);
       }
+      for (int t = 0; t < 3; ++t) store_tet_frame(corner, t, pr.tet[t]);
+      prism_box(corner, pr, g.layer_lo, g.layer_hi, &g.boxes[6 * i]);
     }
   });
   g.prim_prisms.assign(packed.prims.size(), SDF_SURFACE_NO_PRISM);
