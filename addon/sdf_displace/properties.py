@@ -73,6 +73,13 @@ class SDFDisplaceSceneSettings(bpy.types.PropertyGroup):
     strategy: EnumProperty(name="Strategy", default="fast", description="Marching strategy",
                            items=[("fast", "Fast", "Clipped, ordered marching"),
                                   ("reference", "Reference", "March the whole box (the seed technique, slow)")])
+    # Materials' true displacement (Material Output > Displacement) that is not a plain Image
+    # Texture is baked by Cycles to a square height map of this size per mesh (height_bake.py).
+    height_bake_resolution: IntProperty(name="Bake Resolution", default=1024, min=16, max=8192, soft_max=4096,
+                                        subtype="PIXEL",
+                                        description="Size of the height map Cycles bakes from a procedural "
+                                                    "material displacement (cached: an unchanged tree and mesh "
+                                                    "are not baked again)")
     # Comparison with Cycles.
     cycles_subdivision: IntProperty(name="Subdivision Levels", default=5, min=0, max=8, soft_max=7,
                                     description="Render levels of the Subdivision Surface modifier that Cycles "
@@ -85,6 +92,11 @@ class SDFDisplaceSceneSettings(bpy.types.PropertyGroup):
                                   description="Cycles' experimental adaptive subdivision instead of fixed levels")
     cycles_dicing_rate: FloatProperty(name="Dicing Rate", default=1.0, min=0.1, max=1000.0,
                                       description="Adaptive subdivision: micropolygon size in pixels")
+    cycles_interpolated_normals: BoolProperty(
+        name="Interpolated Normals", default=False,
+        description="Material displacement: Cycles moves each subdivided vertex along the interpolated base normal "
+                    "(a Vector Displacement, SDF Displace's definition) instead of its Displacement node's own "
+                    "normal (the face normal inside each Simple-subdivided triangle)")
     cycles_samples: IntProperty(name="Cycles Samples", default=0, min=0,
                                 description="Samples for Cycles (0: the same as SDF Displace)")
     compare_dir: StringProperty(name="Output", default="//sdf_compare/", subtype="DIR_PATH",
