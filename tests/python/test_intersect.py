@@ -121,7 +121,9 @@ def test_result_layout_and_units():
     s = sd.Scene()
     p, i = quad_arrays(2.0)
     s.add_mesh(p, i)
-    origins = np.array([[0, 0, 2], [0.2, 0.1, 2], [5, 5, 2], [0, 0, -3]], np.float32)
+    # Rays 0 and 3 aim inside triangle 0 (y < x), off the diagonal both triangles share: a ray on
+    # it ties, and Embree and the portable device break that tie differently.
+    origins = np.array([[0.3, -0.2, 2], [0.2, 0.1, 2], [5, 5, 2], [0.3, -0.2, -3]], np.float32)
     dirs = np.array([[0, 0, -1], [0, 0, -4], [0, 0, -1], [0, 0, 1]], np.float32)  # not all unit length
     r = sd.intersect(s, sd.Displacement("none"), origins, dirs)
     assert set(r) == {"t", "prim", "normal"}
