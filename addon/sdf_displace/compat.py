@@ -110,6 +110,27 @@ def child_blender_command(blend, script, script_args, threads=0):
     return [sys.executable, script] + opened + ["--threads", str(int(threads)), "--"] + list(script_args)
 
 
+def run_child(cmd, log_path, should_stop, timeout_seconds, poll_seconds=0.05):
+    """Runs a child (child_blender_command), its output in log_path; polls should_stop (None: never)
+    and kills the child when it says so or after timeout_seconds, raising export.Stopped. Returns
+    the child's exit code."""
+    import subprocess
+    import time
+
+    with open(log_path, "w") as log:
+        proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT)
+        start = time.perf_counter()
+        while proc.poll() is None:
+            if (should_stop is not None and should_stop()) or time.perf_counter() - start > timeout_seconds:
+                proc.kill()
+                proc.wait()
+                from .export import Stopped
+
+                raise Stopped()
+            time.sleep(poll_seconds)
+    return proc.returncode
+
+
 def open_from_child_arguments(argv):
     """In a child started by child_blender_command as a Python module: open its file and set its
     thread count (a Blender binary did both from its own command line)."""

@@ -17,9 +17,7 @@ object's world matrix when the tree reads world-space data (Geometry, Object Inf
 are .npy in cache_dir(); an unchanged scene costs a file read per map.
 """
 import os
-import subprocess
 import tempfile
-import time
 
 import bpy
 import numpy as np
@@ -118,22 +116,12 @@ def _bake_to(ob, names, paths, resolution, uv_name, should_stop):
         args = [library, ob.name, tmp, str(int(resolution)), str(MARGIN), uv_name] + list(names)
         cmd = compat.child_blender_command(None, worker, args)
         log_path = os.path.join(tmp, "bake.log")
-        with open(log_path, "w") as log:
-            proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT)
-            start = time.perf_counter()
-            while proc.poll() is None:
-                if (should_stop is not None and should_stop()) or time.perf_counter() - start > TIMEOUT_SECONDS:
-                    proc.kill()
-                    proc.wait()
-                    from .export import Stopped
-
-                    raise Stopped()
-                time.sleep(POLL_SECONDS)
+        returncode = compat.run_child(cmd, log_path, should_stop, TIMEOUT_SECONDS, POLL_SECONDS)
         outs = [os.path.join(tmp, "%d.npy" % i) for i in range(len(names))]
-        if proc.returncode != 0 or not all(os.path.isfile(p) for p in outs):
+        if returncode != 0 or not all(os.path.isfile(p) for p in outs):
             with open(log_path) as f:
                 tail = f.read()[-1500:]
             raise BakeError("baking the displacement of material '%s' on object '%s' with Cycles failed (exit "
-                            "code %d): %s" % ("', '".join(names), ob.name, proc.returncode, tail))
+                            "code %d): %s" % ("', '".join(names), ob.name, returncode, tail))
         for name, out in zip(names, outs):
             os.replace(out, paths[name])

@@ -11,9 +11,7 @@ bake kills the child within POLL_SECONDS.
 """
 import hashlib
 import os
-import subprocess
 import tempfile
-import time
 
 import bpy
 
@@ -61,20 +59,10 @@ def _bake_to(world, path, should_stop):
         cmd = compat.child_blender_command(None, worker, [library, world.name, out, str(SIZE[0]), str(SIZE[1]),
                                                           str(SAMPLES)])
         log_path = os.path.join(tmp, "bake.log")
-        with open(log_path, "w") as log:
-            proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT)
-            start = time.perf_counter()
-            while proc.poll() is None:
-                if (should_stop is not None and should_stop()) or time.perf_counter() - start > TIMEOUT_SECONDS:
-                    proc.kill()
-                    proc.wait()
-                    from .export import Stopped
-
-                    raise Stopped()
-                time.sleep(POLL_SECONDS)
-        if proc.returncode != 0 or not os.path.isfile(out):
+        returncode = compat.run_child(cmd, log_path, should_stop, TIMEOUT_SECONDS, POLL_SECONDS)
+        if returncode != 0 or not os.path.isfile(out):
             with open(log_path) as f:
                 tail = f.read()[-1500:]
-            raise BakeError("baking World '%s' with Cycles failed (exit code %d): %s" % (world.name, proc.returncode,
+            raise BakeError("baking World '%s' with Cycles failed (exit code %d): %s" % (world.name, returncode,
                                                                                           tail))
         os.replace(out, path)

@@ -19,10 +19,8 @@
 // of level_width(l). Together at most 2/3 of the map's own floats x 2.
 #pragma once
 #include "math.h"
+#include "texture_wrap.h"
 
-#define SDF_WRAP_REPEAT 0u
-#define SDF_WRAP_CLAMP 1u
-#define SDF_WRAP_MIRROR 2u
 // Pyramid levels above the map: enough for 65536 texels a side.
 #define SDF_HEIGHT_MAX_LEVELS 16
 
@@ -38,19 +36,6 @@ struct KernelHeightMap {
 // Blocks per row of pyramid level l (level 0: the texels).
 SDF_DEVICE uint32_t level_width(const SDF_GLOBAL KernelHeightMap& map, uint32_t level) {
   return (uint32_t(map.width) + (1u << level) - 1u) >> level;
-}
-
-// Texel index i (any integer) of an axis of n texels under a wrap mode.
-SDF_DEVICE int32_t wrap_texel(int32_t i, int32_t n, uint32_t wrap) {
-  if (i >= 0 && i < n) return i;  // every mode: most lookups (no division)
-  if (wrap == SDF_WRAP_CLAMP) return i < 0 ? 0 : (i >= n ? n - 1 : i);
-  if (wrap == SDF_WRAP_MIRROR) {
-    int32_t period = 2 * n, m = i % period;
-    if (m < 0) m += period;
-    return m < n ? m : period - 1 - m;
-  }
-  int32_t m = i % n;
-  return m < 0 ? m + n : m;
 }
 
 SDF_DEVICE float height_texel(const SDF_GLOBAL float* texels, const SDF_GLOBAL KernelHeightMap& map, int32_t i,

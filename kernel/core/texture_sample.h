@@ -19,15 +19,13 @@
 #pragma once
 #include "math.h"
 #include "primitive.h"
+#include "texture_wrap.h"
 
 #define SDF_TEX_MAX_LEVELS 16u
 #define SDF_TEX_FOOTPRINT_SCALE 0.5f  // of the cone's width (see above)
 
 // KernelTexture::flags: the colour space and the two wrap modes.
 #define SDF_TEX_SRGB 1u  // rgb are sRGB-encoded (base colour, emission); alpha is always linear
-#define SDF_TEX_WRAP_REPEAT 0u
-#define SDF_TEX_WRAP_CLAMP 1u
-#define SDF_TEX_WRAP_MIRROR 2u
 #define SDF_TEX_WRAP_S_SHIFT 1u  // 2 bits each
 #define SDF_TEX_WRAP_T_SHIFT 3u
 
@@ -43,25 +41,13 @@ SDF_DEVICE uint32_t tex_level_size(uint32_t size0, uint32_t level) {
   return s > 0u ? s : 1u;
 }
 
-// Texel index i wrapped into [0, n).
-SDF_DEVICE int32_t tex_wrap_index(int32_t i, int32_t n, uint32_t mode) {
-  if (mode == SDF_TEX_WRAP_CLAMP) return i < 0 ? 0 : (i >= n ? n - 1 : i);
-  if (mode == SDF_TEX_WRAP_MIRROR) {
-    int32_t period = 2 * n, r = i % period;
-    if (r < 0) r += period;
-    return r < n ? r : period - 1 - r;
-  }
-  int32_t r = i % n;
-  return r < 0 ? r + n : r;
-}
-
 // A texture coordinate brought near [0, 1] in a way the wrap mode does not
 // notice, so that multiplying by the size keeps the sub-texel fraction for
 // large UVs (tiled meshes); non-finite coordinates read as 0.
 SDF_DEVICE float tex_reduce_coord(float u, uint32_t mode) {
   if (!(fabsf(u) <= 1e30f)) return 0.0f;
-  if (mode == SDF_TEX_WRAP_CLAMP) return clamp(u, -1.0f, 2.0f);
-  float period = mode == SDF_TEX_WRAP_MIRROR ? 2.0f : 1.0f;
+  if (mode == SDF_WRAP_CLAMP) return clamp(u, -1.0f, 2.0f);
+  float period = mode == SDF_WRAP_MIRROR ? 2.0f : 1.0f;
   return u - period * floorf(u / period);
 }
 
@@ -91,8 +77,8 @@ SDF_DEVICE float4 tex_sample_level(const SDF_GLOBAL KernelTexture& kt, const SDF
   float x = tex_reduce_coord(u, ws) * float(w) - 0.5f, y = tex_reduce_coord(v, wt) * float(h) - 0.5f;
   float fx = floorf(x), fy = floorf(y);
   float tx = x - fx, ty = y - fy;
-  int32_t x0 = tex_wrap_index(int32_t(fx), w, ws), x1 = tex_wrap_index(int32_t(fx) + 1, w, ws);
-  int32_t y0 = tex_wrap_index(int32_t(fy), h, wt), y1 = tex_wrap_index(int32_t(fy) + 1, h, wt);
+  int32_t x0 = wrap_texel(int32_t(fx), w, ws), x1 = wrap_texel(int32_t(fx) + 1, w, ws);
+  int32_t y0 = wrap_texel(int32_t(fy), h, wt), y1 = wrap_texel(int32_t(fy) + 1, h, wt);
   float4 a = tex_decode_texel(base[uint32_t(y0 * w + x0)], srgb);
   float4 b = tex_decode_texel(base[uint32_t(y0 * w + x1)], srgb);
   float4 c = tex_decode_texel(base[uint32_t(y1 * w + x0)], srgb);

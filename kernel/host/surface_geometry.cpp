@@ -7,6 +7,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "scene/texture.h"
+
 namespace sdf {
 
 namespace {
@@ -15,14 +17,6 @@ namespace {
 // 2^28 texels already takes 1 GiB as floats.
 constexpr int64_t kMaxHeightMapSide = 65536;
 constexpr int64_t kMaxHeightMapTexels = int64_t(1) << 28;
-
-uint32_t wrap_code(TextureWrap w) {
-  switch (w) {
-    case TextureWrap::ClampToEdge: return SDF_WRAP_CLAMP;
-    case TextureWrap::MirroredRepeat: return SDF_WRAP_MIRROR;
-    default: return SDF_WRAP_REPEAT;
-  }
-}
 
 // Level l + 1 of the min-max pyramid from level l (`src` holds min, max
 // pairs, or single texels when `single`).
@@ -133,8 +127,8 @@ uint32_t add_height_map(SurfaceGeometry& g, const Texture& tex, float midlevel, 
   m.texels = uint32_t(g.texels.size());
   m.width = int32_t(w);
   m.height = int32_t(h);
-  m.wrap_s = wrap_code(tex.wrap_s);
-  m.wrap_t = wrap_code(tex.wrap_t);
+  m.wrap_s = texture_wrap_code(tex.wrap_s);
+  m.wrap_t = texture_wrap_code(tex.wrap_t);
   m.midlevel = midlevel;
   m.scale = scale;
   g.texels.resize(g.texels.size() + n);

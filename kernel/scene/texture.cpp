@@ -148,4 +148,12 @@ Texture texture_from_pixels(const std::string& name, int width, int height, int 
   return tex;
 }
 
+uint32_t texture_wrap_code(TextureWrap wrap) {
+  switch (wrap) {
+    case TextureWrap::ClampToEdge: return SDF_WRAP_CLAMP;
+    case TextureWrap::MirroredRepeat: return SDF_WRAP_MIRROR;
+    default: return SDF_WRAP_REPEAT;
+  }
+}
+
 }  // namespace sdf

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <string>
 
+#include "core/texture_wrap.h"
 #include "scene/scene.h"
 
 namespace sdf {
@@ -19,6 +20,9 @@ float4 texture_fetch(const Texture& tex, int x, int y);
 // at ((i + 0.5) / width, (j + 0.5) / height), REPEAT wrap in both directions.
 // Non-finite coordinates read as (0, 0).
 float4 texture_sample_bilinear(const Texture& tex, float u, float v);
+
+// The kernel's SDF_WRAP_* code of a wrap mode.
+uint32_t texture_wrap_code(TextureWrap wrap);
 
 // Reads an image file through OpenImageIO into linear floats. srgb: the file
 // holds sRGB-encoded colour (glTF base colour and emissive textures); the

@@ -77,13 +77,8 @@ KernelTexture append_texture_levels(const Texture& tex, bool srgb, std::vector<u
   KernelTexture kt{};
   kt.width = uint32_t(tex.width);
   kt.height = uint32_t(tex.height);
-  auto wrap_code = [](TextureWrap w) {
-    return w == TextureWrap::ClampToEdge      ? SDF_TEX_WRAP_CLAMP
-           : w == TextureWrap::MirroredRepeat ? SDF_TEX_WRAP_MIRROR
-                                              : SDF_TEX_WRAP_REPEAT;
-  };
-  kt.flags = (srgb ? SDF_TEX_SRGB : 0u) | (wrap_code(tex.wrap_s) << SDF_TEX_WRAP_S_SHIFT) |
-             (wrap_code(tex.wrap_t) << SDF_TEX_WRAP_T_SHIFT);
+  kt.flags = (srgb ? SDF_TEX_SRGB : 0u) | (texture_wrap_code(tex.wrap_s) << SDF_TEX_WRAP_S_SHIFT) |
+             (texture_wrap_code(tex.wrap_t) << SDF_TEX_WRAP_T_SHIFT);
 
   // Level 0 as linear RGBA (texture_fetch's channel expansion).
   int w = tex.width, h = tex.height;

@@ -106,13 +106,13 @@ TEST(TexturesAtHit, FootprintCountsTexelsOverTheTrianglesUvDensity) {
 }
 
 TEST(TexturesAtHit, WrapModes) {
-  EXPECT_EQ(tex_wrap_index(-1, 4, SDF_TEX_WRAP_REPEAT), 3);
-  EXPECT_EQ(tex_wrap_index(5, 4, SDF_TEX_WRAP_REPEAT), 1);
-  EXPECT_EQ(tex_wrap_index(-1, 4, SDF_TEX_WRAP_CLAMP), 0);
-  EXPECT_EQ(tex_wrap_index(9, 4, SDF_TEX_WRAP_CLAMP), 3);
-  EXPECT_EQ(tex_wrap_index(4, 4, SDF_TEX_WRAP_MIRROR), 3);
-  EXPECT_EQ(tex_wrap_index(-1, 4, SDF_TEX_WRAP_MIRROR), 0);
-  EXPECT_EQ(tex_wrap_index(8, 4, SDF_TEX_WRAP_MIRROR), 0);
+  EXPECT_EQ(wrap_texel(-1, 4, SDF_WRAP_REPEAT), 3);
+  EXPECT_EQ(wrap_texel(5, 4, SDF_WRAP_REPEAT), 1);
+  EXPECT_EQ(wrap_texel(-1, 4, SDF_WRAP_CLAMP), 0);
+  EXPECT_EQ(wrap_texel(9, 4, SDF_WRAP_CLAMP), 3);
+  EXPECT_EQ(wrap_texel(4, 4, SDF_WRAP_MIRROR), 3);
+  EXPECT_EQ(wrap_texel(-1, 4, SDF_WRAP_MIRROR), 0);
+  EXPECT_EQ(wrap_texel(8, 4, SDF_WRAP_MIRROR), 0);
 }
 
 // --- renders -----------------------------------------------------------------
