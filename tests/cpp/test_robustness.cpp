@@ -155,7 +155,9 @@ TEST(Robustness, TimeLimitStopsCleanlyWithFinishedSamples) {
   const DisplacementParams d = make_displacement(SDF_OP_FBM, 0.1f, 4.0f, 8, 2.0f, 0.5f, -1.0f, 0);
   const auto start = Clock::now();
   sdf::Image img = sdf::render(scene, s, d);
-  EXPECT_LT(std::chrono::duration<double>(Clock::now() - start).count(), 0.4 + 1.0);
+  // The limit counts sample passes only; the build (seconds under ASan) is not in it.
+  const double passes = std::chrono::duration<double>(Clock::now() - start).count() - img.stats.build_seconds;
+  EXPECT_LT(passes, 0.4 + 1.0);
   EXPECT_TRUE(img.stats.time_limited);
   EXPECT_LT(img.stats.samples_done, s.spp);
   expect_finite(img, "time limited");
