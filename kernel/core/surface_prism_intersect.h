@@ -60,6 +60,25 @@ SDF_DEVICE bool make_prism_segment(const SDF_PRIVATE SurfaceShell& sh, const SDF
   }
   t0 = max_f(t0, in - slack);
   t1 = min_f(t1, out + slack);
+  // In a shell thinner than the slack, the faces that bound one base weight
+  // through s (w_c - s and s, say) are slivers, and a slack along the ray
+  // spans the whole shell past them: the prism would spill onto its
+  // neighbours. That weight is clipped on its own, `slack` world units past
+  // the triangle's edge.
+  int k = tet == 0 ? 2 : (tet == 1 ? 1 : 0);
+  float3 g_w = k == 0 ? f.g_a : (k == 1 ? f.g_b : -(f.g_a + f.g_b));
+  float w_at = k == 0 ? c0.x : (k == 1 ? c0.y : c0.z);
+  float w_slope = k == 0 ? seg.slope.x : (k == 1 ? seg.slope.y : seg.slope.z);
+  float w_lo = -slack * length(g_w);
+  if (fabsf(w_slope) < 1e-30f) {
+    if (w_at < w_lo) return false;
+  } else {
+    float l = anchor + (w_lo - w_at) / w_slope;
+    if (w_slope > 0.0f)
+      t0 = max_f(t0, l);
+    else
+      t1 = min_f(t1, l);
+  }
   if (!(t0 <= t1)) return false;
   // The prism's own layers: s in [s(d_lo), s(d_hi)].
   float span = sh.layer_hi - sh.layer_lo;

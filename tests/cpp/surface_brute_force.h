@@ -44,6 +44,7 @@ inline std::shared_ptr<sdf::Texture> map_texture() {
 
 struct Heightfield {
   std::vector<float> map = make_map();
+  double scale = kScale;
   float texel(int i, int j) const {
     i = ((i % kMapW) + kMapW) % kMapW;
     j = ((j % kMapH) + kMapH) % kMapH;
@@ -56,7 +57,7 @@ struct Heightfield {
     double a = fx - i, b = fy - j;
     double h = (1 - a) * (1 - b) * texel(i, j) + a * (1 - b) * texel(i + 1, j) + (1 - a) * b * texel(i, j + 1) +
                a * b * texel(i + 1, j + 1);
-    return (h - kMidlevel) * kScale;
+    return (h - kMidlevel) * scale;
   }
   // grad d by (u, v) inside the bilinear cell holding (u, v).
   float2 grad(double u, double v) const {
@@ -65,7 +66,7 @@ struct Heightfield {
     double a = fx - i, b = fy - j;
     double h00 = texel(i, j), h10 = texel(i + 1, j), h01 = texel(i, j + 1), h11 = texel(i + 1, j + 1);
     double dx = (1 - b) * (h10 - h00) + b * (h11 - h01), dy = (1 - a) * (h01 - h00) + a * (h11 - h10);
-    return make_f2(float(dx * kMapW * kScale), float(dy * kMapH * kScale));
+    return make_f2(float(dx * kMapW * scale), float(dy * kMapH * scale));
   }
   // |grad d| by (u, v) is at most this.
   double lipschitz_uv() const {
@@ -75,7 +76,7 @@ struct Heightfield {
         step = std::max(step, double(std::fabs(texel(i + 1, j) - texel(i, j))));
         step = std::max(step, double(std::fabs(texel(i, j + 1) - texel(i, j))));
       }
-    return kScale * step * std::sqrt(double(kMapW * kMapW + kMapH * kMapH));
+    return scale * step * std::sqrt(double(kMapW * kMapW + kMapH * kMapH));
   }
 };
 

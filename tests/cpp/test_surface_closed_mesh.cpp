@@ -149,14 +149,14 @@ Root brute_force(const sdf::PackedScene& packed, const std::vector<std::array<D3
   return best;
 }
 
-void expect_closed_mesh(sdf::DeviceKind kind) {
+void expect_closed_mesh(sdf::DeviceKind kind, double scale) {
   sdf::Scene scene;
   scene.meshes.push_back(icosphere(3));
   sdf::SurfaceDisplacement surface;
   surface.space = sdf::DisplaceSpace::Surface;
   surface.height_map = map_texture();
   surface.midlevel = kMidlevel;
-  surface.scale = kScale;
+  surface.scale = float(scale);
   sdf::PackedScene packed = sdf::pack_scene(scene, sdf::PackOptions{});
   IntersectParams ip = sdf::make_intersect_params(SDF_DE_TRIANGLE, sdf::Strategy::Fast, make_displacement_none(),
                                                   packed.bounds);
@@ -203,6 +203,7 @@ void expect_closed_mesh(sdf::DeviceKind kind) {
   sdf::TraceCounters counters;
   device->intersect(rays.data(), rays.size(), hits.data(), found.data(), counters);
   Heightfield hf;
+  hf.scale = float(scale);
   size_t n_hit = 0, misses = 0, false_hits = 0, t_off = 0, grazing = 0;
   for (size_t i = 0; i < rays.size(); ++i) {
     Root b = brute_force(packed, corners, uvs, hf, lo, hi, rays[i]);
@@ -218,8 +219,8 @@ void expect_closed_mesh(sdf::DeviceKind kind) {
     n_hit++;
     if (std::fabs(b.t - hits[i].t) > 2e-5) t_off++;
   }
-  std::printf("  %s: %zu rays, %zu hits, %zu misses, %zu false hits, %zu t off by > 2e-5, %zu grazing\n",
-              sdf::device_name(kind), rays.size(), n_hit, misses, false_hits, t_off, grazing);
+  std::printf("  %s, scale %g: %zu rays, %zu hits, %zu misses, %zu false hits, %zu t off by > 2e-5, %zu grazing\n",
+              sdf::device_name(kind), scale, rays.size(), n_hit, misses, false_hits, t_off, grazing);
   EXPECT_GT(n_hit, rays.size() / 4);
   EXPECT_EQ(misses, 0u);
   EXPECT_EQ(false_hits, 0u);
@@ -229,5 +230,12 @@ void expect_closed_mesh(sdf::DeviceKind kind) {
 
 }  // namespace
 
-TEST(SurfaceDisplacement, ClosedMeshEqualsBruteForceOnEmbree) { expect_closed_mesh(sdf::DeviceKind::Embree); }
-TEST(SurfaceDisplacement, ClosedMeshEqualsBruteForceOnPortable) { expect_closed_mesh(sdf::DeviceKind::Portable); }
+TEST(SurfaceDisplacement, ClosedMeshEqualsBruteForceOnEmbree) { expect_closed_mesh(sdf::DeviceKind::Embree, kScale); }
+TEST(SurfaceDisplacement, ClosedMeshEqualsBruteForceOnPortable) { expect_closed_mesh(sdf::DeviceKind::Portable, kScale); }
+// A shell far thinner than the clipping's float slack (4 abs_eps, about 1.6e-5
+// here): a slack given along the ray would let a tetrahedron's sliver faces
+// reach past the triangle, and prisms would spill onto their neighbours.
+TEST(SurfaceDisplacement, ThinClosedShellEqualsBruteForceOnEmbree) { expect_closed_mesh(sdf::DeviceKind::Embree, 2e-6); }
+TEST(SurfaceDisplacement, ThinClosedShellEqualsBruteForceOnPortable) {
+  expect_closed_mesh(sdf::DeviceKind::Portable, 2e-6);
+}
