@@ -31,6 +31,7 @@ struct BenchOptions {
   std::string device = "embree";
   bool vs_embree = false;  // also time each case on the Embree device, paired
   std::string json_path;
+  std::vector<std::string> cases;  // case names to run; empty: all
   int suzanne_target = 15000;  // triangles after flat subdivision
 };
 
@@ -152,6 +153,7 @@ int run_bench(const BenchOptions& o) {
     ts.mode = RenderMode::Triangles;
     DisplacementParams none = make_displacement_none();
     for (const BenchCase& c : kCases) {
+      if (!o.cases.empty() && std::find(o.cases.begin(), o.cases.end(), c.name) == o.cases.end()) continue;
       RenderSettings cs = s;
       cs.mode = c.mode;
       cs.surface = case_surface(c, diagonal);
@@ -232,6 +234,10 @@ void register_bench_command(CLI::App& app, std::function<int()>& action) {
   cmd->add_option("--device", o->device, "embree, portable, cuda or metal")->capture_default_str();
   cmd->add_flag("--vs-embree", o->vs_embree,
                 "Also time every case on the Embree device right after it: the 'vs embree' column");
+  std::vector<std::string> case_names;
+  for (const BenchCase& c : kCases) case_names.push_back(c.name);
+  cmd->add_option("--cases", o->cases, "Only these cases (quoted names, e.g. \"map large\"); default: all")
+      ->check(CLI::IsMember(case_names));
   cmd->add_option("--json", o->json_path, "Also write the results as JSON to this file");
   cmd->callback([o, &action] { action = [o] { return run_bench(*o); }; });
 }

@@ -206,11 +206,13 @@ class Comparison:
         if self.scene.render.engine != engine.SDFDisplaceRenderEngine.bl_idname:
             raise ComparisonError("select SDF Displace as the render engine first")
         engine.LAST_RENDER = None
-        # Both sides use a one-pixel box filter (cycles_setup.configure_render): the geometry is
-        # compared pixel by pixel, and the two renderers' wider filters are not the same shape.
+        # Both sides sample the pixel centres only (cycles_setup.configure_render): the geometry
+        # is compared ray for ray. With a wider filter Cycles averages its normal and depth over
+        # the pixel while the SDF side's come from its first sample, which alone gave a mean
+        # normal angle of 3-6 degrees on flat-faceted meshes.
         s = self.scene.sdf_displace
         film = s.filter_type, s.filter_width
-        s.filter_type, s.filter_width = "BOX", 1.0
+        s.filter_type, s.filter_width = "BOX", 0.01  # the smallest width
         try:
             bpy.ops.render.render(scene=self.scene.name)
         finally:

@@ -94,7 +94,8 @@ def default_material(name="SDF Default"):
 def configure_render(scene, cfg):
     """Cycles on the CPU with the SDF side's samples, seed and path length; no denoiser (not
     built into Debian's Blender), no clamping or glossy filter (the path tracer has neither),
-    a one-pixel box filter (the SDF side renders with one too), the SDF side's exposure, a
+    samples at the pixel centres (a Gaussian 0.01 px wide: Cycles' Box filter ignores its
+    width; the SDF side uses a Box 0.01 px wide), the SDF side's exposure, a
     transparent film (the alpha is the pixel coverage) and the Standard view transform."""
     scene.render.engine = "CYCLES"
     c = scene.cycles
@@ -110,8 +111,8 @@ def configure_render(scene, cfg):
     c.sample_clamp_direct = 0.0
     c.sample_clamp_indirect = 0.0
     c.blur_glossy = 0.0
-    c.pixel_filter_type = "BOX"
-    c.filter_width = 1.0
+    c.pixel_filter_type = "GAUSSIAN"
+    c.filter_width = 0.01
     c.film_exposure = 2.0 ** float(cfg.get("exposure", 0.0))  # Cycles' exposure is a factor, ours stops
     scene.render.film_transparent = True
     scene.render.use_motion_blur = False
