@@ -26,67 +26,81 @@ SDF_DEVICE float shell_layer(const SDF_PRIVATE SurfaceShell& sh, float s) {
   return sh.layer_lo + s * (sh.layer_hi - sh.layer_lo);
 }
 
+// Where a ray meets a prism's frame: the ray distance of its point nearest
+// a0 and that point less a0. Coordinates are taken there, not at the ray's
+// origin: g_s is long in a thin shell, and g_s . (origin - a0) would lose
+// the layer to float round-off. a0 is shared by the three tetrahedra.
+struct PrismAnchor {
+  float t;
+  float3 r;
+};
+
+SDF_DEVICE PrismAnchor make_prism_anchor(const SDF_GLOBAL SurfacePrism& pr, Ray ray) {
+  PrismAnchor an;
+  float3 a0 = make_f3(pr.a0[0], pr.a0[1], pr.a0[2]);
+  an.t = dot(a0 - ray.origin, ray.dir);
+  an.r = ray_at(ray, an.t) - a0;
+  return an;
+}
+
+// Narrows [t0, t1] to where b0 + (l - anchor) b1 >= lo. False: empty.
+SDF_DEVICE bool clip_linear(float b0, float b1, float lo, float anchor, SDF_PRIVATE float& t0, SDF_PRIVATE float& t1) {
+  if (fabsf(b1) < 1e-30f) return b0 >= lo;
+  float l = anchor + (lo - b0) / b1;
+  if (b1 > 0.0f)
+    t0 = max_f(t0, l);
+  else
+    t1 = min_f(t1, l);
+  return t0 <= t1;  // false for NaN too
+}
+
 // Clips the ray to tetrahedron `tet`, grown by `slack` (world units, along
 // the ray) so that neighbours overlap by a hair instead of leaving float
 // gaps, and to the prism's layers [d_lo, d_hi]. False: no part of [t0, t1]
-// is inside.
+// is inside. Each constraint returns as soon as the interval is empty: most
+// rays that reach a prism's box miss the tetrahedron.
 SDF_DEVICE bool make_prism_segment(const SDF_PRIVATE SurfaceShell& sh, const SDF_GLOBAL SurfacePrism& pr, int tet,
-                                   Ray ray, float t0, float t1, float slack, SDF_PRIVATE PrismSegment& seg) {
+                                   Ray ray, PrismAnchor an, float t0, float t1, float slack,
+                                   SDF_PRIVATE PrismSegment& seg) {
   TetFrame f = make_tet_frame(pr, tet);
   if (!f.valid) return false;
-  // Coordinates are taken at the ray's point nearest a0 (ray distance
-  // `anchor`), not at its origin: g_s is long in a thin shell, and
-  // g_s . (origin - a0) would lose the layer to float round-off.
-  float anchor = dot(f.a0 - ray.origin, ray.dir);
-  float3 r = ray_at(ray, anchor) - f.a0;
-  float4 c0 = coords_from_dots(dot(f.g_a, r), dot(f.g_b, r), dot(f.g_s, r));
+  float4 c0 = coords_from_dots(dot(f.g_a, an.r), dot(f.g_b, an.r), dot(f.g_s, an.r));
   float da = dot(f.g_a, ray.dir), db = dot(f.g_b, ray.dir);
   seg.slope = make_f4(da, db, -(da + db), dot(f.g_s, ray.dir));
-  float b0[4], b1[4];
-  tet_betas(tet, c0, 1.0f, b0);
-  tet_betas(tet, seg.slope, 0.0f, b1);
-  float in = -SDF_FLT_MAX, out = SDF_FLT_MAX;
-  for (int j = 0; j < 4; ++j) {
-    // b0 + l b1 >= 0
-    if (fabsf(b1[j]) < 1e-30f) {
-      if (b0[j] < 0.0f) return false;
-      continue;
-    }
-    float l = anchor - b0[j] / b1[j];
-    if (b1[j] > 0.0f)
-      in = max_f(in, l);
-    else
-      out = min_f(out, l);
-  }
-  t0 = max_f(t0, in - slack);
-  t1 = min_f(t1, out + slack);
   // In a shell thinner than the slack, the faces that bound one base weight
   // through s (w_c - s and s, say) are slivers, and a slack along the ray
   // spans the whole shell past them: the prism would spill onto its
-  // neighbours. That weight is clipped on its own, `slack` world units past
-  // the triangle's edge.
+  // neighbours. That weight is clipped on its own first, `slack` world
+  // units past the triangle's edge (|g|_1 >= |g|_2: a little more).
   int k = tet == 0 ? 2 : (tet == 1 ? 1 : 0);
   float3 g_w = k == 0 ? f.g_a : (k == 1 ? f.g_b : -(f.g_a + f.g_b));
   float w_at = k == 0 ? c0.x : (k == 1 ? c0.y : c0.z);
   float w_slope = k == 0 ? seg.slope.x : (k == 1 ? seg.slope.y : seg.slope.z);
-  float w_lo = -slack * length(g_w);
-  if (fabsf(w_slope) < 1e-30f) {
-    if (w_at < w_lo) return false;
-  } else {
-    float l = anchor + (w_lo - w_at) / w_slope;
-    if (w_slope > 0.0f)
-      t0 = max_f(t0, l);
+  float w_lo = -slack * (fabsf(g_w.x) + fabsf(g_w.y) + fabsf(g_w.z));
+  if (!clip_linear(w_at, w_slope, w_lo, an.t, t0, t1)) return false;
+  float b0[4], b1[4];
+  tet_betas(tet, c0, 1.0f, b0);
+  tet_betas(tet, seg.slope, 0.0f, b1);
+  // The tetrahedron's faces, each grown by the slack along the ray.
+  for (int j = 0; j < 4; ++j) {
+    if (fabsf(b1[j]) < 1e-30f) {
+      if (b0[j] < 0.0f) return false;
+      continue;
+    }
+    float l = an.t - b0[j] / b1[j];
+    if (b1[j] > 0.0f)
+      t0 = max_f(t0, l - slack);
     else
-      t1 = min_f(t1, l);
+      t1 = min_f(t1, l + slack);
+    if (t0 > t1) return false;
   }
-  if (!(t0 <= t1)) return false;
   // The prism's own layers: s in [s(d_lo), s(d_hi)].
   float span = sh.layer_hi - sh.layer_lo;
   float s_lo = (pr.d_lo - sh.layer_lo) / span, s_hi = (pr.d_hi - sh.layer_lo) / span;
   if (fabsf(seg.slope.w) < 1e-30f) {
     if (c0.w < s_lo || c0.w > s_hi) return false;
   } else {
-    float la = anchor + (s_lo - c0.w) / seg.slope.w, lb = anchor + (s_hi - c0.w) / seg.slope.w;
+    float la = an.t + (s_lo - c0.w) / seg.slope.w, lb = an.t + (s_hi - c0.w) / seg.slope.w;
     t0 = max_f(t0, min_f(la, lb) - slack);
     t1 = min_f(t1, max_f(la, lb) + slack);
   }
@@ -277,9 +291,10 @@ SDF_DEVICE MarchResult intersect_surface_prism(const SDF_PRIVATE SurfaceShell& s
                                                const SDF_PRIVATE MarchSettings& ms) {
   MarchResult r = march_miss(ray.tmax);
   float best = ray.tmax;
+  PrismAnchor an = make_prism_anchor(pr, ray);
   for (int tet = 0; tet < 3; ++tet) {
     PrismSegment seg;
-    if (!make_prism_segment(sh, pr, tet, ray, ray.tmin, best, 4.0f * ms.abs_eps, seg)) continue;
+    if (!make_prism_segment(sh, pr, tet, ray, an, ray.tmin, best, 4.0f * ms.abs_eps, seg)) continue;
     float tol = march_tolerance(ray, ms, seg.l0);
     float t = segment_first_root(sh, pr, prim, seg, best, tol, r.steps);
     if (t > ray.tmin && t < best) {

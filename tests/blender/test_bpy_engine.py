@@ -11,6 +11,7 @@ from conftest import render as _render
 from conftest import saved_result as _saved_passes
 
 import sdf_displace.engine as engine
+import sdf_displace.final_render as final_render
 from sdf_displace import compat
 
 
@@ -148,15 +149,25 @@ def test_row_order_and_depth_of_a_plane(scene):
     assert np.allclose(n[:28], (0.0, -1.0, 0.0), atol=1e-4)
 
 
-def test_cancel_within_a_second(scene):
+def test_cancel_within_a_second(scene, monkeypatch):
     _suzanne_scene(scene)
     scene.render.resolution_x, scene.render.resolution_y = 320, 240
     scene.sdf_displace.samples = 4096  # minutes if not cancelled
-    start = time.perf_counter()
+    # Esc 0.5 s after the first sample was reported (not after the start: on a loaded machine
+    # the build alone can take longer, and then no sample would be kept).
+    sampling_since = []
+    report = final_render.FinalRender.progress
+
+    def progress(self, fraction, phase=None):
+        if phase not in final_render._PHASES and fraction > 0.0 and not sampling_since:
+            sampling_since.append(time.perf_counter())
+        return report(self, fraction, phase)
+
+    monkeypatch.setattr(final_render.FinalRender, "progress", progress)
     pressed = []
 
     def esc():
-        if time.perf_counter() - start > 0.5:
+        if sampling_since and time.perf_counter() - sampling_since[0] > 0.5:
             pressed.append(pressed[0] if pressed else time.perf_counter())
             return True
         return False
