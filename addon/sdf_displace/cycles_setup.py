@@ -145,6 +145,18 @@ def add_base_normals(ob):
     attr.data.foreach_set("vector", normals.ravel())
 
 
+def math_node(tree, op, a, b):
+    """A Math node (no clamp) of `op` on a and b, each a float or an output socket; its output."""
+    n = tree.nodes.new("ShaderNodeMath")
+    n.operation, n.use_clamp = op, False
+    for i, v in enumerate((a, b)):
+        if isinstance(v, (int, float)):
+            n.inputs[i].default_value = float(v)
+        else:
+            tree.links.new(v, n.inputs[i])
+    return n.outputs[0]
+
+
 def _interpolated_normal_displacement(tree, height, midlevel, scale, space):
     """Vector Displacement = normalize(interpolated base normal) * (height - midlevel) * scale:
     the surface SDF Displace defines. Cycles' Displacement node moves a Simple-subdivided vertex
@@ -154,18 +166,11 @@ def _interpolated_normal_displacement(tree, height, midlevel, scale, space):
     unit = tree.nodes.new("ShaderNodeVectorMath")
     unit.operation = "NORMALIZE"
     tree.links.new(attr.outputs["Vector"], unit.inputs[0])
-    sub = tree.nodes.new("ShaderNodeMath")
-    sub.operation, sub.use_clamp = "SUBTRACT", False
-    tree.links.new(height, sub.inputs[0])
-    sub.inputs[1].default_value = float(midlevel)
-    mul = tree.nodes.new("ShaderNodeMath")
-    mul.operation, mul.use_clamp = "MULTIPLY", False
-    tree.links.new(sub.outputs[0], mul.inputs[0])
-    mul.inputs[1].default_value = float(scale)
+    amount = math_node(tree, "MULTIPLY", math_node(tree, "SUBTRACT", height, midlevel), scale)
     vec = tree.nodes.new("ShaderNodeVectorMath")
     vec.operation = "SCALE"
     tree.links.new(unit.outputs["Vector"], vec.inputs[0])
-    tree.links.new(mul.outputs[0], vec.inputs["Scale"])
+    tree.links.new(amount, vec.inputs["Scale"])
     disp = tree.nodes.new("ShaderNodeVectorDisplacement")
     disp.name = disp.label = "SDF Displacement"
     disp.space = space

@@ -13,6 +13,7 @@ import math
 
 import bpy
 import numpy as np
+from sdf_displace import cycles_setup
 
 GEOMETRY = {"MESH"}
 
@@ -70,14 +71,7 @@ def _procedural_height(tree, freq):
     tree.links.new(coord.outputs["Object"], sep.inputs[0])
 
     def math_node(op, a, b):
-        n = tree.nodes.new("ShaderNodeMath")
-        n.operation, n.use_clamp = op, False
-        for i, v in enumerate((a, b)):
-            if isinstance(v, float):
-                n.inputs[i].default_value = v
-            else:
-                tree.links.new(v, n.inputs[i])
-        return n.outputs[0]
+        return cycles_setup.math_node(tree, op, a, b)
 
     sines = [math_node("SINE", math_node("MULTIPLY", sep.outputs[c], float(freq)), 0.0) for c in "XYZ"]
     prod = math_node("MULTIPLY", math_node("MULTIPLY", sines[0], sines[1]), sines[2])

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from conftest import add_camera, add_light, render
 
-from sdf_displace import compat, comparison, export, height_bake
+from sdf_displace import compat, comparison, cycles_setup, export, height_bake
 from sdf_displace.helpers import imageio
 
 MID, SCALE = 0.3, 0.07
@@ -130,14 +130,7 @@ def _procedural_link(tree):
     tree.links.new(coord.outputs["UV"], sep.inputs[0])
 
     def math(op, a, b):
-        n = tree.nodes.new("ShaderNodeMath")
-        n.operation = op
-        for i, v in enumerate((a, b)):
-            if isinstance(v, float):
-                n.inputs[i].default_value = v
-            else:
-                tree.links.new(v, n.inputs[i])
-        return n.outputs[0]
+        return cycles_setup.math_node(tree, op, a, b)
     vv = math("MULTIPLY", sep.outputs["Y"], sep.outputs["Y"])
     return math("ADD", math("ADD", math("MULTIPLY", sep.outputs["X"], 0.5), math("MULTIPLY", vv, 0.2)), 0.25)
 
@@ -235,7 +228,6 @@ def test_cycles_gets_the_same_height_map(scene):
     img.pixels.foreach_get(px)
     np.testing.assert_array_equal(px.reshape(h, w, 4)[::-1, :, 0], values)
     assert imageio.read_exr(entry["exr"])["R"].shape == values.shape
-    from sdf_displace import cycles_setup
     mat = bpy.data.materials.new("M")
     cycles_setup.add_height_displacement(mat, entry["exr"], MID, SCALE, "OBJECT")
     tree = compat.node_tree(mat)
@@ -319,7 +311,6 @@ def test_cycles_side_displaces_by_the_same_map(scene, interpolated):
     """The comparison's Cycles set-up (cycles_setup.displace_objects with the maps SDF Displace
     rendered) on the bump plane: Cycles' surface comes 0.2 closer at the centre, not at the border,
     with its Displacement node or along the interpolated base normals (Vector Displacement)."""
-    from sdf_displace import cycles_setup
 
     _setup_view(scene)
     ob = _plane(scene)

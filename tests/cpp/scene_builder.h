@@ -41,4 +41,17 @@ inline sdf::Camera camera(float3 from, float3 to, float3 up, float fov_deg) {
   return c;
 }
 
+// A sun straight down (-y) of the given intensity, a black environment and a
+// camera looking down from (0, 4, 0) at the origin with -z up: the set-up of
+// the tests that look at quads lying in the y = 0 plane.
+inline void sun_from_above(sdf::Scene& s, float intensity) {
+  sdf::Light sun;
+  sun.type = sdf::LightType::Sun;
+  sun.direction = make_f3(0.0f, -1.0f, 0.0f);
+  sun.intensity = intensity;
+  s.lights.push_back(sun);
+  black_environment(s);
+  s.camera = camera(make_f3(0.0f, 4.0f, 0.0f), make_f3(0.0f), make_f3(0.0f, 0.0f, -1.0f), 60.0f);
+}
+
 }  // namespace testscene

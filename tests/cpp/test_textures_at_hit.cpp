@@ -301,13 +301,7 @@ TEST(TexturesAtHit, AlphaCutoffLetsShadowRaysThrough) {
       s.meshes[size_t(c)].uvs = {make_f2(0, 0), make_f2(1, 0), make_f2(1, 1), make_f2(0, 1)};
       s.meshes[size_t(c)].visible_camera = false;
     }
-    sdf::Light sun;
-    sun.type = sdf::LightType::Sun;
-    sun.direction = make_f3(0.0f, -1.0f, 0.0f);
-    sun.intensity = 3.0f;
-    s.lights.push_back(sun);
-    testscene::black_environment(s);
-    s.camera = testscene::camera(make_f3(0.0f, 4.0f, 0.0f), make_f3(0.0f), make_f3(0.0f, 0.0f, -1.0f), 60.0f);
+    testscene::sun_from_above(s, 3.0f);
     return s;
   };
   sdf::RenderSettings rs;

@@ -43,13 +43,7 @@ sdf::Scene floor_scene(bool with_blocker, bool blocker_camera, bool blocker_shad
     s.meshes[size_t(b)].holdout = blocker_holdout;
   }
   for (sdf::Mesh& m : s.meshes) m.displaced = displaced;
-  sdf::Light sun;
-  sun.type = sdf::LightType::Sun;
-  sun.direction = make_f3(0.0f, -1.0f, 0.0f);
-  sun.intensity = 3.0f;
-  s.lights.push_back(sun);
-  testscene::black_environment(s);
-  s.camera = testscene::camera(make_f3(0.0f, 4.0f, 0.0f), make_f3(0.0f), make_f3(0.0f, 0.0f, -1.0f), 60.0f);
+  testscene::sun_from_above(s, 3.0f);
   return s;
 }
 
