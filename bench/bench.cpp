@@ -12,12 +12,14 @@
 
 #include "app/cli_options.h"
 #include "app/commands.h"
-#include "scene/displacement_names.h"
+#include "bench_cases.h"
+#include "ttfp.h"
 #include "scene/gltf_loader.h"
-#include "scene/mesh_ops.h"
 
 namespace sdf {
 namespace {
+
+using namespace bench;
 
 struct BenchOptions {
   std::string models_dir = SDF_DEFAULT_MODELS_DIR;
@@ -33,107 +35,28 @@ struct BenchOptions {
   std::string json_path;
   std::vector<std::string> cases;  // case names to run; empty: all
   int suzanne_target = 15000;  // triangles after flat subdivision
+  bool ttfp = false;           // the time-to-first-pixel table instead (ttfp.cpp)
+  size_t ttfp_triangles = 1000000;
 };
-
-struct BenchCase {
-  std::string name;
-  RenderMode mode;
-  std::string op;
-  float amplitude;  // fraction of the bounding-box diagonal
-};
-
-// Wavelength 5% of the diagonal; amplitudes 0.3% ("small") and 1.2% ("large").
-const std::vector<BenchCase> kCases = {
-    {"triangles", RenderMode::Triangles, "none", 0.0f}, {"sdf scale 0", RenderMode::Sdf, "none", 0.0f},
-    {"sinxyz small", RenderMode::Sdf, "sinxyz", 0.003f}, {"sinxyz large", RenderMode::Sdf, "sinxyz", 0.012f},
-    {"fbm small", RenderMode::Sdf, "fbm", 0.003f},       {"fbm large", RenderMode::Sdf, "fbm", 0.012f},
-    {"map small", RenderMode::Sdf, "map", 0.003f},       {"map large", RenderMode::Sdf, "map", 0.012f},
-};
-constexpr float kWavelengthFraction = 0.05f;
-
-// Peak resident memory since the last reset, in bytes (Linux).
-size_t peak_rss_bytes() {
-  std::ifstream status("/proc/self/status");
-  std::string line;
-  while (std::getline(status, line))
-    if (line.rfind("VmHWM:", 0) == 0) return size_t(std::stoull(line.substr(6))) * 1024;
-  return 0;
-}
-void reset_peak_rss() { std::ofstream("/proc/self/clear_refs") << "5"; }
-
-// freq is radians per unit for sinxyz (period 2 pi / freq) and noise cells
-// per unit for the noise operators (feature size 1 / freq).
-float freq_for_wavelength(int op, float wavelength) {
-  return op == SDF_OP_SINXYZ ? 2.0f * SDF_PI / wavelength : 1.0f / wavelength;
-}
-
-DisplacementParams case_displacement(const BenchCase& c, float diagonal) {
-  if (c.op == "none" || c.op == "map") return make_displacement_none();
-  float wavelength = kWavelengthFraction * diagonal;
-  int op = displacement_op_from_name(c.op);
-  return make_displacement(op, c.amplitude * diagonal, freq_for_wavelength(op, wavelength), 4,
-                           2.0f, 0.5f, -1.0f, 0);
-}
-
-// The height-map cases: surface space with a 1024^2 map of waves 5% of the
-// UV square long (amplitude = half the scale about midlevel 0.5).
-SurfaceDisplacement case_surface(const BenchCase& c, float diagonal) {
-  SurfaceDisplacement s;
-  if (c.op != "map") return s;
-  static const std::shared_ptr<const Texture> map = [] {
-    auto t = std::make_shared<Texture>();
-    t->name = "bench waves";
-    t->width = t->height = 1024;
-    t->channels = 1;
-    t->pixels.resize(size_t(1024) * 1024);
-    const float k = 2.0f * SDF_PI / kWavelengthFraction;
-    for (int j = 0; j < 1024; ++j)
-      for (int i = 0; i < 1024; ++i)
-        t->pixels[size_t(j) * 1024 + i] = 0.5f + 0.5f * std::sin(k * (i + 0.5f) / 1024.0f) *
-                                                      std::sin(k * (j + 0.5f) / 1024.0f);
-    return t;
-  }();
-  s.space = DisplaceSpace::Surface;
-  s.height_map = map;
-  s.midlevel = 0.5f;
-  s.scale = 2.0f * c.amplitude * diagonal;
-  return s;
-}
-
-// Meshes without UVs get a planar projection of the scene's box (x, y) for
-// the height-map cases.
-void add_planar_uvs(Scene& scene) {
-  const Bounds b = scene.bounds();
-  const float3 ext = b.hi - b.lo;
-  const float side = std::max(std::max(ext.x, ext.y), 1e-30f);
-  for (Mesh& m : scene.meshes) {
-    if (m.uvs.size() == m.positions.size()) continue;
-    m.uvs.resize(m.positions.size());
-    for (size_t i = 0; i < m.positions.size(); ++i)
-      m.uvs[i] = make_f2((m.positions[i].x - b.lo.x) / side, (b.hi.y - m.positions[i].y) / side);
-  }
-}
 
 Scene load_bench_scene(const BenchOptions& o, const std::string& model) {
   Scene scene = load_gltf(o.models_dir + "/" + model + ".glb");
-  if (model == "suzanne") {
-    for (Mesh& m : scene.meshes) {
-      int levels = 0;
-      while (m.triangle_count() * (size_t(1) << (2 * (levels + 1))) <= size_t(o.suzanne_target) * 5 / 4) ++levels;
-      m = subdivide_flat(m, levels);
-    }
-  }
+  if (model == "suzanne") subdivide_to(scene, size_t(o.suzanne_target));
   add_planar_uvs(scene);
   return scene;
 }
 
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-
 int run_bench(const BenchOptions& o) {
+  if (o.ttfp) {
+    TtfpOptions t;
+    t.models_dir = o.models_dir;
+    t.triangles = o.ttfp_triangles;
+    t.runs = o.runs;
+    t.threads = o.threads;
+    t.cases = o.cases;
+    t.json_path = o.json_path;
+    return run_ttfp(t);
+  }
   RenderSettings s;
   parse_size(o.size, s.width, s.height);
   s.spp = o.spp;
@@ -152,8 +75,8 @@ int run_bench(const BenchOptions& o) {
     RenderSettings ts = s;
     ts.mode = RenderMode::Triangles;
     DisplacementParams none = make_displacement_none();
-    for (const BenchCase& c : kCases) {
-      if (!o.cases.empty() && std::find(o.cases.begin(), o.cases.end(), c.name) == o.cases.end()) continue;
+    for (const BenchCase& c : bench_cases()) {
+      if (!case_selected(c, o.cases)) continue;
       RenderSettings cs = s;
       cs.mode = c.mode;
       cs.surface = case_surface(c, diagonal);
@@ -235,9 +158,15 @@ void register_bench_command(CLI::App& app, std::function<int()>& action) {
   cmd->add_flag("--vs-embree", o->vs_embree,
                 "Also time every case on the Embree device right after it: the 'vs embree' column");
   std::vector<std::string> case_names;
-  for (const BenchCase& c : kCases) case_names.push_back(c.name);
+  for (const BenchCase& c : bench_cases()) case_names.push_back(c.name);
   cmd->add_option("--cases", o->cases, "Only these cases (quoted names, e.g. \"map large\"); default: all")
       ->check(CLI::IsMember(case_names));
+  cmd->add_flag("--ttfp", o->ttfp,
+                "Time to first pixel and memory instead: every case on Suzanne subdivided to --ttfp-triangles, "
+                "16x16, 1 spp, against triangles mode");
+  cmd->add_option("--ttfp-triangles", o->ttfp_triangles, "Triangles of the --ttfp scene (about)")
+      ->capture_default_str()
+      ->check(CLI::Range(size_t(1000), size_t(64) << 20));
   cmd->add_option("--json", o->json_path, "Also write the results as JSON to this file");
   cmd->callback([o, &action] { action = [o] { return run_bench(*o); }; });
 }

@@ -1,0 +1,105 @@
+// `sdfdisplace bench --ttfp`: time to first pixel and memory of a render of
+// Suzanne flat-subdivided to about a million triangles, every bench case
+// against triangles mode. One render is what an F12 in Blender or a
+// `sdfdisplace render` pays before its first sample is done: packing, the
+// shell pieces or prisms, the BVH and one sample of a tiny image.
+#include <malloc.h>
+
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "app/cli_options.h"
+#include "bench_cases.h"
+#include "scene/gltf_loader.h"
+#include "ttfp.h"
+
+namespace sdf::bench {
+
+namespace {
+
+struct TtfpRun {
+  double seconds = 0.0, build_seconds = 0.0;
+  size_t added_bytes = 0;  // peak resident memory during the render less that before it
+  size_t primitive_bytes = 0, bvh_bytes = 0;
+};
+
+TtfpRun time_first_pixel(const Scene& scene, const RenderSettings& s, const DisplacementParams& d) {
+  using Clock = std::chrono::steady_clock;
+  malloc_trim(0);  // what earlier cases freed goes back to the system, so the peak is this render's
+  const size_t before = rss_bytes();
+  reset_peak_rss();
+  const auto start = Clock::now();
+  Image img = render(scene, s, d);
+  TtfpRun r;
+  r.seconds = std::chrono::duration<double>(Clock::now() - start).count();
+  const size_t peak = peak_rss_bytes();
+  r.added_bytes = peak > before ? peak - before : 0;
+  r.build_seconds = img.stats.build_seconds;
+  r.primitive_bytes = img.stats.primitive_bytes;
+  r.bvh_bytes = img.stats.bvh_bytes;
+  return r;
+}
+
+}  // namespace
+
+int run_ttfp(const TtfpOptions& o) {
+  Scene scene = load_gltf(o.models_dir + "/suzanne.glb");
+  subdivide_to(scene, o.triangles);
+  add_planar_uvs(scene);
+  const float diagonal = scene.bounds().diagonal();
+  RenderSettings s;
+  s.width = s.height = 16;
+  s.spp = 1;
+  s.bounces = 1;
+  s.threads = o.threads;
+  std::printf("time to first pixel: suzanne flat-subdivided, %zu triangles, 16x16, 1 spp; medians of %d runs\n",
+              scene.triangle_count(), o.runs);
+  std::printf("%-13s %9s %9s %7s %11s %10s %10s %7s\n", "case", "seconds", "build", "ratio", "added RSS", "prim",
+              "bvh", "memory");
+  time_first_pixel(scene, s, make_displacement_none());  // untimed: thread pools and Embree start once
+  nlohmann::json report = nlohmann::json::array();
+  double tri_seconds = 0.0, tri_bytes = 0.0;
+  for (const BenchCase& c : bench_cases()) {
+    if (c.mode != RenderMode::Triangles && !case_selected(c, o.cases)) continue;
+    RenderSettings cs = s;
+    cs.mode = c.mode;
+    cs.surface = case_surface(c, diagonal);
+    const DisplacementParams d = case_displacement(c, diagonal);
+    std::vector<double> seconds, build, bytes;
+    TtfpRun last;
+    for (int r = 0; r < o.runs; ++r) {
+      last = time_first_pixel(scene, cs, d);
+      seconds.push_back(last.seconds);
+      build.push_back(last.build_seconds);
+      bytes.push_back(double(last.added_bytes));
+    }
+    const double sec = median(seconds), mem = median(bytes);
+    if (c.mode == RenderMode::Triangles) tri_seconds = sec, tri_bytes = mem;
+    const double ratio = tri_seconds > 0.0 ? sec / tri_seconds : 1.0;
+    const double mem_ratio = tri_bytes > 0.0 ? mem / tri_bytes : 1.0;
+    std::printf("%-13s %9.3f %9.3f %6.2fx %11s %10s %10s %6.2fx\n", c.name.c_str(), sec, median(build), ratio,
+                format_bytes(size_t(mem)).c_str(), format_bytes(last.primitive_bytes).c_str(),
+                format_bytes(last.bvh_bytes).c_str(), mem_ratio);
+    std::fflush(stdout);
+    report.push_back({{"case", c.name},
+                      {"triangles", scene.triangle_count()},
+                      {"seconds_median", sec},
+                      {"seconds_runs", seconds},
+                      {"build_seconds_median", median(build)},
+                      {"ratio_to_triangles", ratio},
+                      {"added_rss_bytes_median", mem},
+                      {"memory_ratio_to_triangles", mem_ratio},
+                      {"primitive_bytes", last.primitive_bytes},
+                      {"bvh_bytes", last.bvh_bytes}});
+  }
+  if (!o.json_path.empty()) {
+    std::ofstream out(o.json_path);
+    if (!out) throw std::runtime_error("cannot write " + o.json_path);
+    out << report.dump(2) << "\n";
+  }
+  return 0;
+}
+
+}  // namespace sdf::bench

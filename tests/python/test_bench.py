@@ -1,0 +1,50 @@
+"""`sdfdisplace bench`: its ratio table and its time-to-first-pixel table (--ttfp) run, pick the
+cases asked for and write what they print as JSON. Timings are not checked (tests check
+correctness); the sizes and counts are."""
+import json
+import subprocess
+
+import pytest
+
+from conftest import MODELS
+from test_kernel_features import _cli
+
+
+def _bench(tmp_path, *args):
+    if not (MODELS / "fandisk.glb").exists() or not (MODELS / "suzanne.glb").exists():
+        pytest.skip(f"bench models not found in {MODELS}")
+    out = tmp_path / "bench.json"
+    r = subprocess.run([_cli(), "bench", "--models-dir", str(MODELS), *args, "--json", str(out)],
+                       capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    return json.loads(out.read_text()), r.stdout
+
+
+def test_ratio_table_runs_only_the_cases_asked_for(tmp_path):
+    rows, text = _bench(tmp_path, "--models", "fandisk", "--size", "32x24", "--runs", "1", "--cases", "map small")
+    assert [(r["model"], r["case"]) for r in rows] == [("fandisk", "map small")]
+    row = rows[0]
+    assert row["triangles"] == 12946 and row["rays"] >= 32 * 24
+    assert row["ratio_to_triangles"] > 0 and len(row["paired_triangles_seconds"]) == 1
+    assert "map small" in text and "sinxyz" not in text
+
+
+def test_ttfp_table_measures_against_triangles_mode(tmp_path):
+    rows, text = _bench(tmp_path, "--ttfp", "--ttfp-triangles", "4000", "--runs", "2", "--cases", "map small",
+                        "fbm small")
+    assert [r["case"] for r in rows] == ["triangles", "fbm small", "map small"]  # triangles always: the reference
+    tris = rows[0]["triangles"]
+    assert tris == 968 * 4 and all(r["triangles"] == tris for r in rows)  # 968 * 4^k <= 5/4 of the target
+    assert rows[0]["ratio_to_triangles"] == 1.0
+    for r in rows:
+        assert len(r["seconds_runs"]) == 2 and 0 < r["build_seconds_median"] <= r["seconds_median"]
+        assert r["primitive_bytes"] > 0 and r["bvh_bytes"] > 0
+    # fbm builds shell pieces, the surface-space map case prisms: both hold more than the triangles.
+    assert rows[1]["primitive_bytes"] > rows[0]["primitive_bytes"]
+    assert rows[2]["primitive_bytes"] > rows[0]["primitive_bytes"]
+    assert "time to first pixel" in text
+
+
+def test_unknown_case_is_refused(tmp_path):
+    r = subprocess.run([_cli(), "bench", "--cases", "map huge"], capture_output=True, text=True)
+    assert r.returncode != 0 and "map huge" in r.stderr
