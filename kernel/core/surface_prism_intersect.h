@@ -60,24 +60,27 @@ SDF_DEVICE bool clip_linear(float b0, float b1, float lo, float anchor, SDF_PRIV
 // is inside. Each constraint returns as soon as the interval is empty: most
 // rays that reach a prism's box miss the tetrahedron.
 SDF_DEVICE bool make_prism_segment(const SDF_PRIVATE SurfaceShell& sh, const SDF_GLOBAL SurfacePrism& pr, int tet,
-                                   Ray ray, PrismAnchor an, float t0, float t1, float slack,
+                                   Ray ray, PrismAnchor an, float t0, float t1, float slack, bool thin_shell,
                                    SDF_PRIVATE PrismSegment& seg) {
   TetFrame f = make_tet_frame(pr, tet);
   if (!f.valid) return false;
   float4 c0 = coords_from_dots(dot(f.g_a, an.r), dot(f.g_b, an.r), dot(f.g_s, an.r));
   float da = dot(f.g_a, ray.dir), db = dot(f.g_b, ray.dir);
   seg.slope = make_f4(da, db, -(da + db), dot(f.g_s, ray.dir));
-  // In a shell thinner than the slack, the faces that bound one base weight
-  // through s (w_c - s and s, say) are slivers, and a slack along the ray
-  // spans the whole shell past them: the prism would spill onto its
-  // neighbours. That weight is clipped on its own first, `slack` world
-  // units past the triangle's edge (|g|_1 >= |g|_2: a little more).
-  int k = tet == 0 ? 2 : (tet == 1 ? 1 : 0);
-  float3 g_w = k == 0 ? f.g_a : (k == 1 ? f.g_b : -(f.g_a + f.g_b));
-  float w_at = k == 0 ? c0.x : (k == 1 ? c0.y : c0.z);
-  float w_slope = k == 0 ? seg.slope.x : (k == 1 ? seg.slope.y : seg.slope.z);
-  float w_lo = -slack * (fabsf(g_w.x) + fabsf(g_w.y) + fabsf(g_w.z));
-  if (!clip_linear(w_at, w_slope, w_lo, an.t, t0, t1)) return false;
+  // In a shell not much thicker than the slack, the faces that bound one
+  // base weight through s (w_c - s and s, say) are slivers, and a slack
+  // along the ray reaches far past them: the prism would spill onto its
+  // neighbours (by slack / thickness of the triangle). That weight is then
+  // clipped on its own first, `slack` world units past the triangle's edge
+  // (|g|_1 >= |g|_2: a little more).
+  if (thin_shell) {
+    int k = tet == 0 ? 2 : (tet == 1 ? 1 : 0);
+    float3 g_w = k == 0 ? f.g_a : (k == 1 ? f.g_b : -(f.g_a + f.g_b));
+    float w_at = k == 0 ? c0.x : (k == 1 ? c0.y : c0.z);
+    float w_slope = k == 0 ? seg.slope.x : (k == 1 ? seg.slope.y : seg.slope.z);
+    float w_lo = -slack * (fabsf(g_w.x) + fabsf(g_w.y) + fabsf(g_w.z));
+    if (!clip_linear(w_at, w_slope, w_lo, an.t, t0, t1)) return false;
+  }
   float b0[4], b1[4];
   tet_betas(tet, c0, 1.0f, b0);
   tet_betas(tet, seg.slope, 0.0f, b1);
@@ -292,9 +295,13 @@ SDF_DEVICE MarchResult intersect_surface_prism(const SDF_PRIVATE SurfaceShell& s
   MarchResult r = march_miss(ray.tmax);
   float best = ray.tmax;
   PrismAnchor an = make_prism_anchor(pr, ray);
+  const float slack = 4.0f * ms.abs_eps;
+  // Thicker than this, a spill stays under 1/256 of a triangle: not worth
+  // the extra clip (5-13 % of a height-map render).
+  const bool thin_shell = sh.layer_hi - sh.layer_lo < 256.0f * slack;
   for (int tet = 0; tet < 3; ++tet) {
     PrismSegment seg;
-    if (!make_prism_segment(sh, pr, tet, ray, an, ray.tmin, best, 4.0f * ms.abs_eps, seg)) continue;
+    if (!make_prism_segment(sh, pr, tet, ray, an, ray.tmin, best, slack, thin_shell, seg)) continue;
     float tol = march_tolerance(ray, ms, seg.l0);
     float t = segment_first_root(sh, pr, prim, seg, best, tol, r.steps);
     if (t > ray.tmin && t < best) {
