@@ -158,11 +158,21 @@ SDF_DEVICE float3 sample_direct(const SDF_GLOBAL KernelData& kd, const SDF_PRIVA
   k = k < n - 1u ? k : n - 1u;
   bool has_emitters = kd.emitters.count > 0u && kd.emitters.total_weight > 0.0f;
   LightSample ls;
+  ls.prim = SDF_NO_EMITTER;
   bool ok;
   if (k < kd.light_count) {
     ok = light_sample(kd.lights[k], p, u, ls);
   } else if (has_emitters && k == kd.light_count) {
     ok = emitter_sample(kd.emitters, kd.prims, p, u_emitter, u, ls);
+    // Hit mode: the emission a BSDF ray would see there (its texture at the
+    // point), not the centroid's the pdf is built from; else NEE is biased.
+    if (ok && kd.texture_mode == SDF_TEXTURE_MODE_HIT && kd.material_count > 0u) {
+      BaseWeights w;
+      w.w0 = ls.bary[0];
+      w.w1 = ls.bary[1];
+      w.w2 = ls.bary[2];
+      ls.weight = emission_at(kd, ls.prim, w, cone.cone_width + cone.cone_spread * ls.dist) / ls.pdf;
+    }
   } else {
     ok = env_sample(kd.env, u, ls);
   }

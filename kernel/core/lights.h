@@ -69,7 +69,12 @@ struct LightSample {
   float3 weight;  // radiance along wi / pdf
   float pdf;      // solid-angle pdf of wi under this light's strategy; 0 for NEE-only lights
   bool nee_only;  // true: no BSDF ray can find this light, the MIS weight is 1
+  // An emissive prim's sample: the prim and the point's weights of its
+  // vertices 0, 1, 2 (for textures read there); prim = SDF_NO_EMITTER else.
+  uint32_t prim;
+  float bary[3];
 };
+#define SDF_NO_EMITTER 0xffffffffu
 
 SDF_DEVICE float3 light_emission(const SDF_GLOBAL KernelLight& l) { return f3_load(l.emission); }
 
@@ -229,6 +234,10 @@ SDF_DEVICE bool emitter_sample(const SDF_GLOBAL KernelEmitters& e, const SDF_GLO
   float3 v0 = prim_v0(prim), v1 = prim_v1(prim), v2 = prim_v2(prim);
   float2 b = sample_uniform_triangle(u);
   float3 q = v0 * b.x + v1 * b.y + v2 * (1.0f - b.x - b.y);
+  ls.prim = e.prims[i];
+  ls.bary[0] = b.x;
+  ls.bary[1] = b.y;
+  ls.bary[2] = 1.0f - b.x - b.y;
   float3 to = q - p;
   float d2 = dot(to, to);
   if (!(d2 > 1e-30f)) return false;

@@ -141,6 +141,16 @@ SDF_DEVICE float3 apply_normal_map(const SDF_GLOBAL KernelData& kd, uint32_t pri
   return flip ? -m : m;
 }
 
+// An emissive prim's radiance at the point of weights w (a light sample on
+// it): the material's emission times its emissive texture there. The flat
+// triangle is the emitter (displaced ones are never light-sampled), so w is
+// the point's own.
+SDF_DEVICE float3 emission_at(const SDF_GLOBAL KernelData& kd, uint32_t prim, BaseWeights w, float cone_width) {
+  const SDF_GLOBAL KernelMaterial& m = hit_material(kd, prim);
+  float4 em = hit_texture(kd, m.emissive_texture, hit_tex_coord(kd, prim, w, cone_width));
+  return make_f3(m.emission[0] * em.x, m.emission[1] * em.y, m.emission[2] * em.z);
+}
+
 // The material at a hit: factors times textures at the base point's UV for
 // a footprint of cone_width (the ray cone's width at the hit), and ns with
 // the normal map applied.
