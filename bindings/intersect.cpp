@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "bindings.h"
+#include "core/integrator.h"
 #include "host/kernel_geometry.h"
 #include "scene/packing.h"
 #include "session/device_factory.h"
@@ -20,7 +21,42 @@ struct PyTracer {
   std::unique_ptr<KernelGeometry> geometry;  // reads *packed
   std::unique_ptr<Device> device;            // reads both
   RenderMode mode = RenderMode::Sdf;
+  // Alpha-masked materials (glTF MASK): the materials and textures as a render
+  // in texture mode hit reads them, for hit_alpha_culled. Unused otherwise.
+  KernelData alpha_kd{};
 };
+
+// Rays whose hit is a hole of an alpha-masked material go on from just
+// beyond it, as camera rays do (integrator.h intersect_past_holes), in
+// batches of the rays still in a hole.
+void trace_past_holes(const PyTracer& tr, std::vector<Ray>& rays, std::vector<SurfaceHit>& hits,
+                      std::vector<uint8_t>& found, TraceCounters& counters) {
+  const KernelData& kd = tr.alpha_kd;
+  std::vector<size_t> again;
+  std::vector<Ray> next;
+  std::vector<SurfaceHit> next_hits;
+  std::vector<uint8_t> next_found;
+  for (int layer = 0; layer < SDF_ALPHA_MAX_LAYERS; ++layer) {
+    again.clear();
+    next.clear();
+    for (size_t k = 0; k < rays.size(); ++k)
+      if (found[k] && hit_alpha_culled(kd, hits[k], rays[k])) {
+        Ray r = rays[k];
+        r.tmin = hits[k].t + std::fmax(hits[k].eps, 1e-7f * kd.scene_scale);
+        again.push_back(k);
+        next.push_back(r);
+      }
+    if (again.empty()) return;
+    next_hits.resize(next.size());
+    next_found.assign(next.size(), 0);
+    tr.device->intersect(next.data(), next.size(), next_hits.data(), next_found.data(), counters);
+    for (size_t j = 0; j < again.size(); ++j) {
+      rays[again[j]] = next[j];
+      hits[again[j]] = next_hits[j];
+      found[again[j]] = next_found[j];
+    }
+  }
+}
 
 PyTracer make_tracer(PyScene& scene, const PyDisplacement& disp, const std::string& mode, const std::string& de,
                      const StrategyArg& strategy, const std::string& device) {
@@ -37,6 +73,12 @@ PyTracer make_tracer(PyScene& scene, const PyDisplacement& disp, const std::stri
   t.geometry =
       std::make_unique<KernelGeometry>(build_kernel_geometry(*t.packed, t.mode, ip, nullptr, &scene.scene, &disp.surface));
   t.device = make_device(kind, *t.packed, *t.geometry);
+  if (t.packed->alpha_masked) {
+    t.geometry->bind(t.alpha_kd, *t.packed);
+    t.alpha_kd.texture_mode = SDF_TEXTURE_MODE_HIT;
+    const float diag = t.packed->bounds.diagonal();
+    t.alpha_kd.scene_scale = diag > 0.0f && std::isfinite(diag) ? diag : 1.0f;
+  }
   return t;
 }
 
@@ -110,6 +152,7 @@ py::dict trace(const PyTracer& tr, const ArrayArg& origins, const ArrayArg& dire
     {
       py::gil_scoped_release release;
       tr.device->intersect(rays.data(), rays.size(), hits.data(), found.data(), counters);
+      if (tr.packed->alpha_masked) trace_past_holes(tr, rays, hits, found, counters);
     }
     for (size_t k = 0; k < rays.size(); ++k) {
       if (!found[k]) continue;
@@ -144,6 +187,8 @@ const char* kTraceDoc =
     "packed primitive (the scene's triangles in mesh order, less any degenerate ones; see\n"
     "Tracer.triangles()), -1 for a miss; 'normal' (N, 3) float32, the unit geometric normal (the\n"
     "field gradient for displaced triangles) turned to face the ray, 0 for a miss.\n"
+    "Alpha-masked materials (glTF alphaMode MASK) are holes where their base colour alpha is\n"
+    "below the cutoff, as for a render's camera rays: rays go on through them.\n"
     "Rays run in parallel with the GIL released; Ctrl-C interrupts between chunks of 32768 rays.";
 
 }  // namespace

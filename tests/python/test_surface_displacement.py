@@ -208,7 +208,7 @@ def test_gltf_extras_height_map(tmp_path):
     """A glTF material's extras.sdf_displace height map displaces in surface space only."""
     import base64
     import json
-    import struct
+    from gltf_fixtures import png_bytes
     h = np.tile(np.linspace(0, 1, 8, dtype=np.float32), (8, 1))
     # A quad with UVs and an external 8-bit grey PNG (written here with zlib) as its height map.
     pos = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], dtype=np.float32)
@@ -216,13 +216,7 @@ def test_gltf_extras_height_map(tmp_path):
     uv = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], dtype=np.float32)
     idx = np.array([0, 1, 2, 0, 2, 3], dtype=np.uint16)
     blob = pos.tobytes() + nrm.tobytes() + uv.tobytes() + idx.tobytes()
-    import zlib
-    raw = b"".join(b"\x00" + bytes((h[j] * 255 + 0.5).astype(np.uint8)) for j in range(8))
-    def chunk(t, d):
-        return struct.pack(">I", len(d)) + t + d + struct.pack(">I", zlib.crc32(t + d) & 0xffffffff)
-    png = b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", 8, 8, 8, 0, 0, 0, 0)) + \
-        chunk(b"IDAT", zlib.compress(raw)) + chunk(b"IEND", b"")
-    (tmp_path / "h.png").write_bytes(png)
+    (tmp_path / "h.png").write_bytes(png_bytes(h))
     doc = {
         "asset": {"version": "2.0"},
         "buffers": [{"uri": "data:application/octet-stream;base64," + base64.b64encode(blob).decode(),
