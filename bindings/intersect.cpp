@@ -9,6 +9,7 @@
 
 #include "bindings.h"
 #include "core/integrator.h"
+#include "host/kernel_data_builder.h"
 #include "host/kernel_geometry.h"
 #include "scene/packing.h"
 #include "session/device_factory.h"
@@ -42,7 +43,7 @@ void trace_past_holes(const PyTracer& tr, std::vector<Ray>& rays, std::vector<Su
     for (size_t k = 0; k < rays.size(); ++k)
       if (found[k] && hit_alpha_culled(kd, hits[k], rays[k])) {
         Ray r = rays[k];
-        r.tmin = hits[k].t + std::fmax(hits[k].eps, 1e-7f * kd.scene_scale);
+        r.tmin = past_hole_tmin(kd, hits[k]);
         again.push_back(k);
         next.push_back(r);
       }
@@ -76,8 +77,7 @@ PyTracer make_tracer(PyScene& scene, const PyDisplacement& disp, const std::stri
   if (t.packed->alpha_masked) {
     t.geometry->bind(t.alpha_kd, *t.packed);
     t.alpha_kd.texture_mode = SDF_TEXTURE_MODE_HIT;
-    const float diag = t.packed->bounds.diagonal();
-    t.alpha_kd.scene_scale = diag > 0.0f && std::isfinite(diag) ? diag : 1.0f;
+    t.alpha_kd.scene_scale = scene_scale_of(t.packed->bounds);
   }
   return t;
 }

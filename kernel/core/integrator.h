@@ -111,6 +111,11 @@ SDF_DEVICE float3 area_lights_along(const SDF_GLOBAL KernelData& kd, Ray ray, fl
   return sum;
 }
 
+// Where a ray goes on from past a hole at `hit`: just beyond it.
+SDF_DEVICE float past_hole_tmin(const SDF_GLOBAL KernelData& kd, SurfaceHit hit) {
+  return hit.t + fmaxf(hit.eps, 1e-7f * kd.scene_scale);
+}
+
 // The next hit past alpha-masked holes (surface_shade.h hit_alpha_culled):
 // the ray goes on from just beyond each hole, the same origin and cone.
 template <class Tracer>
@@ -118,7 +123,7 @@ SDF_DEVICE bool intersect_past_holes(const SDF_GLOBAL KernelData& kd, const SDF_
                                      SDF_PRIVATE Ray& ray, SDF_PRIVATE SurfaceHit& hit) {
   bool found = tracer.intersect(ray, hit);
   for (int k = 0; found && k < SDF_ALPHA_MAX_LAYERS && hit_alpha_culled(kd, hit, ray); ++k) {
-    ray.tmin = hit.t + fmaxf(hit.eps, 1e-7f * kd.scene_scale);
+    ray.tmin = past_hole_tmin(kd, hit);
     found = tracer.intersect(ray, hit);
   }
   return found;
@@ -137,7 +142,7 @@ SDF_DEVICE bool shadow_blocked(const SDF_GLOBAL KernelData& kd, const SDF_PRIVAT
     h.eps = 0.0f;
     if (!tracer.intersect(shadow, h)) return false;
     if (!hit_alpha_culled(kd, h, shadow)) return true;  // broken hits (bad index) block too
-    shadow.tmin = h.t + fmaxf(h.eps, 1e-7f * kd.scene_scale);
+    shadow.tmin = past_hole_tmin(kd, h);
   }
   return true;
 }

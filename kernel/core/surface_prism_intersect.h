@@ -43,14 +43,16 @@ SDF_DEVICE PrismAnchor make_prism_anchor(const SDF_GLOBAL SurfacePrism& pr, Ray 
   return an;
 }
 
-// Narrows [t0, t1] to where b0 + (l - anchor) b1 >= lo. False: empty.
-SDF_DEVICE bool clip_linear(float b0, float b1, float lo, float anchor, SDF_PRIVATE float& t0, SDF_PRIVATE float& t1) {
+// Narrows [t0, t1] to where b0 + (l - anchor) b1 >= lo, that interval
+// grown by `grow` along the ray. False: empty.
+SDF_DEVICE bool clip_linear(float b0, float b1, float lo, float grow, float anchor, SDF_PRIVATE float& t0,
+                            SDF_PRIVATE float& t1) {
   if (fabsf(b1) < 1e-30f) return b0 >= lo;
   float l = anchor + (lo - b0) / b1;
   if (b1 > 0.0f)
-    t0 = max_f(t0, l);
+    t0 = max_f(t0, l - grow);
   else
-    t1 = min_f(t1, l);
+    t1 = min_f(t1, l + grow);
   return t0 <= t1;  // false for NaN too
 }
 
@@ -79,24 +81,14 @@ SDF_DEVICE bool make_prism_segment(const SDF_PRIVATE SurfaceShell& sh, const SDF
     float w_at = k == 0 ? c0.x : (k == 1 ? c0.y : c0.z);
     float w_slope = k == 0 ? seg.slope.x : (k == 1 ? seg.slope.y : seg.slope.z);
     float w_lo = -slack * (fabsf(g_w.x) + fabsf(g_w.y) + fabsf(g_w.z));
-    if (!clip_linear(w_at, w_slope, w_lo, an.t, t0, t1)) return false;
+    if (!clip_linear(w_at, w_slope, w_lo, 0.0f, an.t, t0, t1)) return false;
   }
   float b0[4], b1[4];
   tet_betas(tet, c0, 1.0f, b0);
   tet_betas(tet, seg.slope, 0.0f, b1);
   // The tetrahedron's faces, each grown by the slack along the ray.
-  for (int j = 0; j < 4; ++j) {
-    if (fabsf(b1[j]) < 1e-30f) {
-      if (b0[j] < 0.0f) return false;
-      continue;
-    }
-    float l = an.t - b0[j] / b1[j];
-    if (b1[j] > 0.0f)
-      t0 = max_f(t0, l - slack);
-    else
-      t1 = min_f(t1, l + slack);
-    if (t0 > t1) return false;
-  }
+  for (int j = 0; j < 4; ++j)
+    if (!clip_linear(b0[j], b1[j], 0.0f, slack, an.t, t0, t1)) return false;
   // The prism's own layers: s in [s(d_lo), s(d_hi)].
   float span = sh.layer_hi - sh.layer_lo;
   float s_lo = (pr.d_lo - sh.layer_lo) / span, s_hi = (pr.d_hi - sh.layer_lo) / span;

@@ -141,14 +141,17 @@ SDF_DEVICE float3 apply_normal_map(const SDF_GLOBAL KernelData& kd, uint32_t pri
   return flip ? -m : m;
 }
 
-// An emissive prim's radiance at the point of weights w (a light sample on
-// it): the material's emission times its emissive texture there. The flat
-// triangle is the emitter (displaced ones are never light-sampled), so w is
-// the point's own.
-SDF_DEVICE float3 emission_at(const SDF_GLOBAL KernelData& kd, uint32_t prim, BaseWeights w, float cone_width) {
-  const SDF_GLOBAL KernelMaterial& m = hit_material(kd, prim);
-  float4 em = hit_texture(kd, m.emissive_texture, hit_tex_coord(kd, prim, w, cone_width));
+// The material's emission times its emissive texture at tc.
+SDF_DEVICE float3 material_emission(const SDF_GLOBAL KernelData& kd, const SDF_GLOBAL KernelMaterial& m, TexCoord tc) {
+  float4 em = hit_texture(kd, m.emissive_texture, tc);
   return make_f3(m.emission[0] * em.x, m.emission[1] * em.y, m.emission[2] * em.z);
+}
+
+// An emissive prim's radiance at the point of weights w (a light sample on
+// it). The flat triangle is the emitter (displaced ones are never
+// light-sampled), so w is the point's own.
+SDF_DEVICE float3 emission_at(const SDF_GLOBAL KernelData& kd, uint32_t prim, BaseWeights w, float cone_width) {
+  return material_emission(kd, hit_material(kd, prim), hit_tex_coord(kd, prim, w, cone_width));
 }
 
 // The material at a hit: factors times textures at the base point's UV for
@@ -165,8 +168,7 @@ SDF_DEVICE HitShading shade_hit(const SDF_GLOBAL KernelData& kd, SurfaceHit hit,
   float4 mr = hit_texture(kd, m.metallic_roughness_texture, tc);
   s.roughness = saturate(m.roughness * mr.y);
   s.metallic = saturate(m.metallic * mr.z);
-  float4 em = hit_texture(kd, m.emissive_texture, tc);
-  s.emission = make_f3(m.emission[0] * em.x, m.emission[1] * em.y, m.emission[2] * em.z);
+  s.emission = material_emission(kd, m, tc);
   s.ns = ns;
   if (tc.textured && m.normal_texture >= 0 && uint32_t(m.normal_texture) < kd.texture_count)
     s.ns = apply_normal_map(kd, hit.prim, w, ns, hit_texture(kd, m.normal_texture, tc), m.normal_scale);

@@ -244,9 +244,13 @@ void build_kernel_data(const Scene& scene, const PackedScene& packed, const Came
   kd.width = width;
   kd.height = height;
   kd.seed = seed;
-  float diag = packed.bounds.diagonal();
-  kd.scene_scale = (diag > 0.0f && std::isfinite(diag)) ? diag : 1.0f;
+  kd.scene_scale = scene_scale_of(packed.bounds);
   kd.ray_offset_scale = 1.0f;
+}
+
+float scene_scale_of(const Bounds& bounds) {
+  const float diag = bounds.diagonal();
+  return diag > 0.0f && std::isfinite(diag) ? diag : 1.0f;
 }
 
 }  // namespace sdf

@@ -61,6 +61,10 @@ void check_camera(const Camera& camera);
 // The kernel's camera (checked first).
 KernelCamera make_kernel_camera(const Camera& camera, int width, int height);
 
+// KernelData::scene_scale for a scene of these bounds: the diagonal, or 1
+// where it is 0 or not finite.
+float scene_scale_of(const Bounds& bounds);
+
 // The film of RenderSettings (filter, exposure, mist); the settings are
 // checked already (settings_check.h). exposure_scale is 2^exposure exactly
 // for whole stops.

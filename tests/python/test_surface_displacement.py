@@ -206,35 +206,14 @@ def test_cli_height_map_on_the_default_scene_names_the_mesh(tmp_path):
 
 def test_gltf_extras_height_map(tmp_path):
     """A glTF material's extras.sdf_displace height map displaces in surface space only."""
-    import base64
-    import json
-    from gltf_fixtures import png_bytes
+    from gltf_fixtures import png_bytes, quads_gltf
     h = np.tile(np.linspace(0, 1, 8, dtype=np.float32), (8, 1))
-    # A quad with UVs and an external 8-bit grey PNG (written here with zlib) as its height map.
-    pos = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], dtype=np.float32)
-    nrm = np.tile(np.array([0, 0, 1], dtype=np.float32), (4, 1))
-    uv = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], dtype=np.float32)
-    idx = np.array([0, 1, 2, 0, 2, 3], dtype=np.uint16)
-    blob = pos.tobytes() + nrm.tobytes() + uv.tobytes() + idx.tobytes()
+    # A quad with UVs and an external 8-bit grey PNG as its height map.
     (tmp_path / "h.png").write_bytes(png_bytes(h))
-    doc = {
-        "asset": {"version": "2.0"},
-        "buffers": [{"uri": "data:application/octet-stream;base64," + base64.b64encode(blob).decode(),
-                     "byteLength": len(blob)}],
-        "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": 48}, {"buffer": 0, "byteOffset": 48, "byteLength": 48},
-                        {"buffer": 0, "byteOffset": 96, "byteLength": 32}, {"buffer": 0, "byteOffset": 128, "byteLength": 12}],
-        "accessors": [
-            {"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3", "min": [0, 0, 0], "max": [1, 1, 0]},
-            {"bufferView": 1, "componentType": 5126, "count": 4, "type": "VEC3"},
-            {"bufferView": 2, "componentType": 5126, "count": 4, "type": "VEC2"},
-            {"bufferView": 3, "componentType": 5123, "count": 6, "type": "SCALAR"}],
-        "images": [{"uri": "h.png"}],
-        "textures": [{"source": 0}],
-        "materials": [{"name": "ramp", "extras": {"sdf_displace": {"height_texture": 0, "midlevel": 0.0, "scale": 0.2}}}],
-        "meshes": [{"primitives": [{"attributes": {"POSITION": 0, "NORMAL": 1, "TEXCOORD_0": 2}, "indices": 3,
-                                    "material": 0}]}],
-        "nodes": [{"mesh": 0}], "scenes": [{"nodes": [0]}], "scene": 0}
-    (tmp_path / "quad.gltf").write_text(json.dumps(doc))
+    def material(height_texture):
+        return {"name": "ramp", "extras": {"sdf_displace": {"height_texture": height_texture, "midlevel": 0.0,
+                                                               "scale": 0.2}}}
+    quads_gltf(tmp_path / "quad.gltf", [(0.0, 0)], [material(0)], images=[{"uri": "h.png"}])
     scene = sd.Scene.load(str(tmp_path / "quad.gltf"))
     xs = np.array([0.3, 0.5, 0.7], dtype=np.float32)
     origins = np.stack([xs, np.full(3, 0.5, np.float32), np.full(3, 1.0, np.float32)], axis=1)
@@ -244,8 +223,7 @@ def test_gltf_extras_height_map(tmp_path):
     expected = np.interp(xs * 8 - 0.5, np.arange(8), texels) * 0.2
     np.testing.assert_allclose(1.0 - hits["t"], expected, atol=1e-5)
     # A material naming a texture that does not exist: an error naming the material.
-    doc["materials"][0]["extras"]["sdf_displace"]["height_texture"] = 5
-    (tmp_path / "bad.gltf").write_text(json.dumps(doc))
+    quads_gltf(tmp_path / "bad.gltf", [(0.0, 0)], [material(5)], images=[{"uri": "h.png"}])
     with pytest.raises(Exception, match="ramp.*height_texture 5 does not exist"):
         sd.Scene.load(str(tmp_path / "bad.gltf"))
 
