@@ -2,7 +2,7 @@
 // g = layer displacement - height along the ray, tetrahedron by tetrahedron,
 // and the normals at a hit.
 #pragma once
-#include "surface_prism.h"
+#include "shell_map_exact.h"
 
 #define SDF_SURFACE_STACK 48
 #define SDF_SURFACE_MAX_VISITS 4096
@@ -280,7 +280,12 @@ SDF_DEVICE float segment_first_root(const SDF_PRIVATE SurfaceShell& sh, const SD
   return -1.0f;
 }
 
-// The prism's first surface point on the ray in (tmin, tmax).
+// The prism's first surface point on the ray in (tmin, tmax): tetrahedron by
+// tetrahedron, the first root of the affine map moved to the exact surface
+// (shell_map_exact.h). A root that moves behind tmin (the affine surface
+// over the exact one, just past a point the ray left) is stepped past and
+// the search goes on; one that does not converge stays where the affine
+// map put it.
 SDF_DEVICE MarchResult intersect_surface_prism(const SDF_PRIVATE SurfaceShell& sh, const SDF_GLOBAL SurfacePrism& pr,
                                                const SDF_GLOBAL PackedPrimitive& prim, Ray ray,
                                                const SDF_PRIVATE MarchSettings& ms) {
@@ -295,13 +300,25 @@ SDF_DEVICE MarchResult intersect_surface_prism(const SDF_PRIVATE SurfaceShell& s
     PrismSegment seg;
     if (!make_prism_segment(sh, pr, tet, ray, an, ray.tmin, best, slack, thin_shell, seg)) continue;
     float tol = march_tolerance(ray, ms, seg.l0);
-    float t = segment_first_root(sh, pr, prim, seg, best, tol, r.steps);
-    if (t > ray.tmin && t < best) {
-      best = t;
-      r.hit = true;
-      r.t = t;
-      if (ms.any_hit != 0) break;
+    for (int tries = 0; tries < 4 && seg.l0 <= seg.l1; ++tries) {
+      float t = segment_first_root(sh, pr, prim, seg, best, tol, r.steps);
+      if (t < 0.0f) break;
+      float t_exact = t;
+      refine_to_exact_surface(sh, pr, prim, ray, segment_coords(seg, t), ms.abs_eps, t_exact);
+      r.steps += 1;
+      if (t_exact > ray.tmin && t_exact < best) {
+        best = t_exact;
+        r.hit = true;
+        r.t = t_exact;
+        break;
+      }
+      if (t_exact >= best) break;
+      // Behind tmin: search on past this root.
+      float past = t + max_f(2.0f * ms.abs_eps, 1e-6f * fabsf(t));
+      seg.base = segment_coords(seg, past);
+      seg.l0 = past;
     }
+    if (r.hit && ms.any_hit != 0) break;
   }
   return r;
 }
@@ -330,36 +347,59 @@ SDF_DEVICE TetFrame locate_in_prism(const SDF_GLOBAL SurfacePrism& pr, float3 p,
   return best;
 }
 
-// The base triangle's barycentric weights of the point under p, in the
-// prim's own vertex order.
-SDF_DEVICE float3 surface_base_weights(const SDF_GLOBAL SurfacePrism& pr, float3 p) {
+// The exact shell point at p (shell_map_exact.h), from the tetrahedron
+// holding it. False: the map did not invert there; q then holds the affine
+// coords.
+SDF_DEVICE bool locate_exact(const SDF_PRIVATE SurfaceShell& sh, const SDF_GLOBAL SurfacePrism& pr,
+                             const SDF_GLOBAL PackedPrimitive& prim, float3 p, SDF_PRIVATE ShellPoint& q) {
   float4 c;
   locate_in_prism(pr, p, c);
+  if (exact_shell_point(sh, pr, prim, p, c, q)) return true;
+  q.wa = c.x;
+  q.wb = c.y;
+  q.d = shell_layer(sh, c.w);
+  return false;
+}
+
+// The base triangle's barycentric weights of the point under p, in the
+// prim's own vertex order.
+SDF_DEVICE float3 surface_base_weights(const SDF_PRIVATE SurfaceShell& sh, const SDF_GLOBAL SurfacePrism& pr,
+                                       const SDF_GLOBAL PackedPrimitive& prim, float3 p) {
+  ShellPoint q;
+  locate_exact(sh, pr, prim, p, q);
   float w[3] = {0.0f, 0.0f, 0.0f};
-  w[prism_prim_vertex(pr, 0)] = c.x;
-  w[prism_prim_vertex(pr, 1)] = c.y;
-  w[prism_prim_vertex(pr, 2)] = c.z;
+  w[prism_prim_vertex(pr, 0)] = q.wa;
+  w[prism_prim_vertex(pr, 1)] = q.wb;
+  w[prism_prim_vertex(pr, 2)] = 1.0f - q.wa - q.wb;
   return make_f3(w[0], w[1], w[2]);
 }
 
-// Geometric normal at a surface point p: the gradient of g, pointing out of
-// the displaced surface (to larger layers). Also the smooth shading normal:
-// the interpolated vertex normal tilted by the height's gradient over the
-// base triangle (the displaced surface's normal without the tetrahedra's
-// facets), on the geometric normal's side.
+// Geometric normal at a surface point p: the exact surface's, pointing out
+// of it (to larger layers); where the map does not invert, the gradient of
+// g in the tetrahedron. Also the smooth shading normal: the interpolated
+// vertex normal tilted by the height's gradient over the base triangle (the
+// displaced surface's normal without the base's facets), on the geometric
+// normal's side.
 SDF_DEVICE float3 surface_prism_normals(const SDF_PRIVATE SurfaceShell& sh, const SDF_GLOBAL SurfacePrism& pr,
                                         const SDF_GLOBAL PackedPrimitive& prim, float3 p,
                                         SDF_PRIVATE float3& shading) {
-  float4 c;
-  TetFrame f = locate_in_prism(pr, p, c);
+  ShellPoint q;
+  bool exact = locate_exact(sh, pr, prim, p, q);
   float dd_dw[3];
-  prism_height(sh, pr, prim, c.x, c.y, c.z, dd_dw);
-  float3 grad_w[3], grad_s;
-  tet_gradients(f, grad_w, grad_s);
-  float3 g = grad_s * (sh.layer_hi - sh.layer_lo);
-  for (int k = 0; k < 3; ++k) g -= grad_w[k] * dd_dw[k];
+  const float wa = q.wa, wb = q.wb, wc = 1.0f - q.wa - q.wb;
+  prism_height(sh, pr, prim, wa, wb, wc, dd_dw);
   float3 face = prim_face_normal(prim);
-  float3 ng = dot(g, g) > 1e-30f ? normalize(g) : face;
+  float3 ng = face;
+  if (exact) ng = exact_surface_normal(q, dd_dw[0] - dd_dw[2], dd_dw[1] - dd_dw[2]);
+  if (!exact || dot(ng, ng) == 0.0f) {
+    float4 c;
+    TetFrame f = locate_in_prism(pr, p, c);
+    float3 grad_w[3], grad_s;
+    tet_gradients(f, grad_w, grad_s);
+    float3 g = grad_s * (sh.layer_hi - sh.layer_lo);
+    for (int k = 0; k < 3; ++k) g -= grad_w[k] * dd_dw[k];
+    ng = dot(g, g) > 1e-30f ? normalize(g) : face;
+  }
   // Base-triangle gradients of the weights, in a b c order.
   float3 a = prism_base_vertex(pr, prim, 0), b = prism_base_vertex(pr, prim, 1), cc = prism_base_vertex(pr, prim, 2);
   float3 n2 = cross(b - a, cc - a);
@@ -367,13 +407,8 @@ SDF_DEVICE float3 surface_prism_normals(const SDF_PRIVATE SurfaceShell& sh, cons
   float3 ns = face;
   if (area2 > 0.0f) {
     float3 gb[3] = {cross(n2, cc - b) / area2, cross(n2, a - cc) / area2, cross(n2, b - a) / area2};
-    float3 n_interp = face;
-    if (prim_has_normals(prim)) {
-      uint32_t enc[3] = {prim.n0, prim.n1, prim.n2};
-      n_interp = decode_octahedral(enc[prism_prim_vertex(pr, 0)]) * c.x +
-                 decode_octahedral(enc[prism_prim_vertex(pr, 1)]) * c.y +
-                 decode_octahedral(enc[prism_prim_vertex(pr, 2)]) * c.z;
-    }
+    float3 n_interp = prism_vertex_normal(pr, prim, 0) * wa + prism_vertex_normal(pr, prim, 1) * wb +
+                      prism_vertex_normal(pr, prim, 2) * wc;
     float3 tilt = n_interp * (1.0f / max_f(length(n_interp), 1e-20f));
     for (int k = 0; k < 3; ++k) tilt -= gb[k] * dd_dw[k];
     if (dot(tilt, tilt) > 1e-30f) ns = normalize(tilt);

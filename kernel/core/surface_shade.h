@@ -28,7 +28,7 @@ SDF_DEVICE BaseWeights hit_base_weights(const SDF_GLOBAL KernelData& kd, Surface
   // Surface space: the base point the prism maps p to.
   uint32_t prism = hit_is_marched(kd, hit.prim) ? prim_surface_prism(kd, hit.prim) : SDF_SURFACE_NO_PRISM;
   if (prism != SDF_SURFACE_NO_PRISM) {
-    float3 b = surface_base_weights(kd.surface.prisms[prism], p);
+    float3 b = surface_base_weights(make_surface_shell(kd), kd.surface.prisms[prism], prim, p);
     w.w0 = b.x;
     w.w1 = b.y;
     w.w2 = b.z;

@@ -78,75 +78,134 @@ struct Tet {
   int corner[4];
 };
 
-// The brute force's first root over every prism and tetrahedron.
-Root brute_force(const sdf::PackedScene& packed, const std::vector<std::array<D3, 6>>& corners,
-                 const std::vector<std::array<float2, 3>>& uvs, const Heightfield& hf, double layer_lo,
-                 double layer_hi, const Ray& ray) {
-  const int tets[3][4] = {{0, 1, 2, 5}, {0, 1, 4, 5}, {0, 3, 4, 5}};
-  const double lip_uv = hf.lipschitz_uv();
+// A root of the sweep below, with where it is: its prism and base weights.
+struct SweepRoot : Root {
+  size_t prism = 0;
+  double w[3] = {0, 0, 0};
+};
+
+// The brute force's first root over every prism, by a sweep through its
+// layers: the layer at d is the triangle (P_k + d N_k), which the ray meets
+// in one point (t(d), w(d)); the surface is where F(d) = d - height(w(d)) is
+// zero with w(d) inside the triangle. F is sampled densely over the layer
+// range, every sign change bisected, and the nearest t kept. Nothing here
+// uses tetrahedra, Newton or the fast path's bounds.
+SweepRoot brute_force(const std::vector<std::array<D3, 6>>& corners, const std::vector<std::array<float2, 3>>& uvs,
+                      const Heightfield& hf, double layer_lo, double layer_hi, const Ray& ray) {
   D3 o = d3(ray.origin), dir = d3(ray.dir);
-  Root best;
+  SweepRoot best;
   best.t = ray.tmax;
+  const double span = layer_hi - layer_lo;
   for (size_t p = 0; p < corners.size(); ++p) {
     const auto& c = corners[p];
-    for (const auto& tc : tets) {
-      D3 v0 = c[tc[0]], e1 = c[tc[1]] - v0, e2 = c[tc[2]] - v0, e3 = c[tc[3]] - v0;
-      double det = dot(e1, cross(e2, e3));
-      if (std::fabs(det) < 1e-18) continue;
-      D3 rows[3] = {cross(e2, e3) * (1 / det), cross(e3, e1) * (1 / det), cross(e1, e2) * (1 / det)};
-      double b0[4], b1[4];
-      for (int j = 0; j < 3; ++j) {
-        b0[j + 1] = dot(rows[j], o - v0);
-        b1[j + 1] = dot(rows[j], dir);
+    // The layer at d: corners c[k] + (c[3 + k] - c[k]) (d - lo) / span.
+    auto meet = [&](double d, double& t, double* w) {
+      double s = (d - layer_lo) / span;
+      D3 v[3];
+      for (int k = 0; k < 3; ++k) v[k] = c[k] + (c[3 + k] - c[k]) * s;
+      D3 e1 = v[1] - v[0], e2 = v[2] - v[0], pv = cross(dir, e2);
+      double det = dot(e1, pv);
+      if (std::fabs(det) < 1e-14) return false;
+      D3 tv = o - v[0], qv = cross(tv, e1);
+      w[1] = dot(tv, pv) / det;
+      w[2] = dot(dir, qv) / det;
+      w[0] = 1 - w[1] - w[2];
+      t = dot(e2, qv) / det;
+      return true;
+    };
+    double w[3];
+    auto F = [&](double d, double& t, bool& inside) {
+      inside = false;
+      if (!meet(d, t, w)) return 1.0;
+      inside = w[0] >= -1e-9 && w[1] >= -1e-9 && w[2] >= -1e-9 && t > ray.tmin && t < ray.tmax;
+      double u = w[0] * uvs[p][0].x + w[1] * uvs[p][1].x + w[2] * uvs[p][2].x;
+      double v = w[0] * uvs[p][0].y + w[1] * uvs[p][1].y + w[2] * uvs[p][2].y;
+      return d - hf.d(u, v);
+    };
+    // A quick reject: the box of the prism's six corners, padded.
+    double lo3[3] = {1e300, 1e300, 1e300}, hi3[3] = {-1e300, -1e300, -1e300};
+    for (const D3& q : c) {
+      const double xs[3] = {q.x, q.y, q.z};
+      for (int k = 0; k < 3; ++k) lo3[k] = std::min(lo3[k], xs[k]), hi3[k] = std::max(hi3[k], xs[k]);
+    }
+    const double os[3] = {o.x, o.y, o.z}, ds[3] = {dir.x, dir.y, dir.z};
+    double ta = ray.tmin, tb = best.t;
+    for (int k = 0; k < 3; ++k) {
+      double pad = 1e-3 * (hi3[k] - lo3[k]) + 1e-6;
+      if (std::fabs(ds[k]) < 1e-300) {
+        if (os[k] < lo3[k] - pad || os[k] > hi3[k] + pad) tb = -1;
+        continue;
       }
-      b0[0] = 1 - b0[1] - b0[2] - b0[3];
-      b1[0] = -(b1[1] + b1[2] + b1[3]);
-      double t0 = ray.tmin, t1 = best.t;
-      for (int j = 0; j < 4; ++j) {
-        if (std::fabs(b1[j]) < 1e-300) {
-          if (b0[j] < 0) t1 = -1;
-          continue;
+      double t0 = (lo3[k] - pad - os[k]) / ds[k], t1 = (hi3[k] + pad - os[k]) / ds[k];
+      ta = std::max(ta, std::min(t0, t1));
+      tb = std::min(tb, std::max(t0, t1));
+    }
+    if (!(ta <= tb)) continue;
+    const int n = 2000;
+    double t_prev, f_prev;
+    bool in_prev;
+    f_prev = F(layer_lo, t_prev, in_prev);
+    for (int i = 1; i <= n; ++i) {
+      double d = layer_lo + span * double(i) / n, t;
+      bool in;
+      double f = F(d, t, in);
+      if ((f <= 0.0) != (f_prev <= 0.0) && (in || in_prev)) {
+        double a = layer_lo + span * double(i - 1) / n, b = d, fa = f_prev;
+        for (int it = 0; it < 60; ++it) {
+          double m = 0.5 * (a + b), tm;
+          bool inm;
+          double fm = F(m, tm, inm);
+          if ((fm <= 0.0) == (fa <= 0.0)) {
+            a = m;
+            fa = fm;
+          } else {
+            b = m;
+          }
         }
-        double l = -b0[j] / b1[j];
-        if (b1[j] > 0) t0 = std::max(t0, l);
-        else t1 = std::min(t1, l);
-      }
-      if (!(t0 < t1)) continue;
-      // (w_a, w_b, w_c, s) at ray distance t.
-      auto coords = [&](double t, double* w, double& s) {
-        w[0] = w[1] = w[2] = s = 0;
-        for (int j = 0; j < 4; ++j) {
-          double beta = b0[j] + t * b1[j];
-          w[tc[j] % 3] += beta;
-          if (tc[j] >= 3) s += beta;
+        double tr;
+        bool inr;
+        F(0.5 * (a + b), tr, inr);
+        if (inr && tr < best.t) {
+          best.hit = true;
+          best.t = tr;
+          best.prism = p;
+          for (int k = 0; k < 3; ++k) best.w[k] = w[k];
         }
-      };
-      auto g = [&](double t) {
-        double w[3], s;
-        coords(t, w, s);
-        double u = w[0] * uvs[p][0].x + w[1] * uvs[p][1].x + w[2] * uvs[p][2].x;
-        double v = w[0] * uvs[p][0].y + w[1] * uvs[p][1].y + w[2] * uvs[p][2].y;
-        return layer_lo + s * (layer_hi - layer_lo) - hf.d(u, v);
-      };
-      // Slopes per unit t: the layer's and the UV's (constant in a tetrahedron).
-      double wa[3], sa, wb[3], sb;
-      coords(0.0, wa, sa);
-      coords(1.0, wb, sb);
-      double du = 0, dv = 0;
-      for (int k = 0; k < 3; ++k) {
-        du += (wb[k] - wa[k]) * uvs[p][k].x;
-        dv += (wb[k] - wa[k]) * uvs[p][k].y;
       }
-      double L = std::fabs((sb - sa) * (layer_hi - layer_lo)) + lip_uv * std::sqrt(du * du + dv * dv);
-      Root r = first_root(g, t0, t1, L * 1.000001 + 1e-12, 16);
-      best.grazing = best.grazing || r.grazing;
-      if (r.hit && r.t < best.t) {
-        best.hit = true;
-        best.t = r.t;
-      }
+      t_prev = t, f_prev = f, in_prev = in;
     }
   }
   return best;
+}
+
+// The surface's unit normal at base weights w of prism p, by central
+// differences of X(w) = P(w) + height(w) N(w) (P, N from the corners),
+// turned to N's side.
+D3 brute_normal(const std::array<D3, 6>& c, const std::array<float2, 3>& uv, const Heightfield& hf, double layer_lo,
+                double layer_hi, const double* w0) {
+  const double span = layer_hi - layer_lo;
+  auto X = [&](const double* w) {
+    D3 P{0, 0, 0}, N{0, 0, 0};
+    double u = 0, v = 0;
+    for (int k = 0; k < 3; ++k) {
+      D3 nk = (c[3 + k] - c[k]) * (1.0 / span);
+      P = P + (c[k] - nk * layer_lo) * w[k];
+      N = N + nk * w[k];
+      u += w[k] * uv[k].x;
+      v += w[k] * uv[k].y;
+    }
+    return std::make_pair(P + N * hf.d(u, v), N);
+  };
+  const double h = 1e-6;
+  D3 tangent[2];
+  for (int k = 0; k < 2; ++k) {
+    double wp[3] = {w0[0], w0[1], w0[2]}, wm[3] = {w0[0], w0[1], w0[2]};
+    wp[k] += h, wp[2] -= h, wm[k] -= h, wm[2] += h;
+    tangent[k] = (X(wp).first - X(wm).first) * (0.5 / h);
+  }
+  D3 n = cross(tangent[0], tangent[1]);
+  n = n * (1.0 / len(n));
+  return dot(n, X(w0).second) >= 0 ? n : n * -1.0;
 }
 
 void expect_closed_mesh(sdf::DeviceKind kind, double scale) {
@@ -204,9 +263,10 @@ void expect_closed_mesh(sdf::DeviceKind kind, double scale) {
   device->intersect(rays.data(), rays.size(), hits.data(), found.data(), counters);
   Heightfield hf;
   hf.scale = float(scale);
-  size_t n_hit = 0, misses = 0, false_hits = 0, t_off = 0, grazing = 0;
+  size_t n_hit = 0, misses = 0, false_hits = 0, t_off = 0, grazing = 0, n_normals = 0;
+  double angle_sum = 0.0;
   for (size_t i = 0; i < rays.size(); ++i) {
-    Root b = brute_force(packed, corners, uvs, hf, lo, hi, rays[i]);
+    SweepRoot b = brute_force(corners, uvs, hf, lo, hi, rays[i]);
     if (b.grazing && !b.hit) {
       grazing++;
       continue;
@@ -218,14 +278,26 @@ void expect_closed_mesh(sdf::DeviceKind kind, double scale) {
     if (!b.hit) continue;
     n_hit++;
     if (std::fabs(b.t - hits[i].t) > 2e-5) t_off++;
+    // The normal, where both found the hit on the same prism (at an edge
+    // either may claim it).
+    if (hits[i].prim != b.prism) continue;
+    D3 nb = brute_normal(corners[b.prism], uvs[b.prism], hf, lo, hi, b.w), nf = d3(hits[i].ng);
+    double cosine = std::fabs(dot(nb, nf)) / len(nf);
+    angle_sum += std::acos(std::min(1.0, cosine)) * 180.0 / M_PI;
+    n_normals++;
   }
-  std::printf("  %s, scale %g: %zu rays, %zu hits, %zu misses, %zu false hits, %zu t off by > 2e-5, %zu grazing\n",
-              sdf::device_name(kind), scale, rays.size(), n_hit, misses, false_hits, t_off, grazing);
+  const double mean_angle = n_normals ? angle_sum / double(n_normals) : 0.0;
+  std::printf("  %s, scale %g: %zu rays, %zu hits, %zu misses, %zu false hits, %zu t off by > 2e-5, %zu grazing; "
+              "mean normal angle %.6f deg over %zu hits\n",
+              sdf::device_name(kind), scale, rays.size(), n_hit, misses, false_hits, t_off, grazing, mean_angle,
+              n_normals);
   EXPECT_GT(n_hit, rays.size() / 4);
   EXPECT_EQ(misses, 0u);
   EXPECT_EQ(false_hits, 0u);
   EXPECT_LE(t_off, rays.size() / 500);
   EXPECT_LT(grazing, rays.size() / 100);
+  EXPECT_GT(n_normals, n_hit * 9 / 10);
+  EXPECT_LT(mean_angle, 0.05);
 }
 
 }  // namespace
