@@ -4,8 +4,9 @@ read_glb_mesh: one mesh of a .glb (positions, normals, UVs, indices, its node's 
 translation applied), without the renderer's loader. height_bilinear: a height map sampled as
 the definition says (glTF UVs: v = 0 is row 0, texel centres at (i + 0.5) / W; REPEAT).
 displaced_reference_mesh: the base mesh subdivided n x n per triangle and displaced vertex by
-vertex along the normalized interpolated normal by (height - midlevel) * scale, as Cycles does
-after subdivision.
+vertex along the interpolated normal by (height - midlevel) * scale: renormalized, as Cycles'
+Displacement node does after subdivision, or (renormalize=False) linear, as SDF Displace defines
+it.
 """
 import json
 import struct
@@ -62,7 +63,7 @@ def height_bilinear(height, uv):
             a * b * t(i + 1, j + 1))
 
 
-def displaced_reference_mesh(positions, normals, uvs, indices, height, midlevel, scale, n):
+def displaced_reference_mesh(positions, normals, uvs, indices, height, midlevel, scale, n, renormalize=True):
     """Each triangle cut into n * n, its grid vertices displaced: (vertices (V, 3), triangles (T, 3))."""
     # Barycentric grid of one triangle and its sub-triangles.
     grid = [(i, j) for i in range(n + 1) for j in range(n + 1 - i)]
@@ -77,7 +78,8 @@ def displaced_reference_mesh(positions, normals, uvs, indices, height, midlevel,
     sub = np.array(sub)
     P = np.einsum("gk,tkc->tgc", w, positions[indices])
     N = np.einsum("gk,tkc->tgc", w, normals[indices])
-    N /= np.linalg.norm(N, axis=2, keepdims=True)
+    if renormalize:
+        N /= np.linalg.norm(N, axis=2, keepdims=True)
     UV = np.einsum("gk,tkc->tgc", w, uvs[indices])
     d = (height_bilinear(height, UV.reshape(-1, 2)).reshape(UV.shape[:2]) - midlevel) * scale
     V = (P + N * d[:, :, None]).reshape(-1, 3)

@@ -76,6 +76,33 @@ def test_spot_matches_a_mesh_displaced_vertex_by_vertex(spot, amplitude):
     assert rel <= 5e-4
 
 
+def test_spot_converges_to_its_definition(spot):
+    """Against the reference displaced along the linearly interpolated normal (SDF Displace's
+    definition), subdivided 16 x 16: what is left is the reference's faceting. The tetrahedra's
+    affine map alone gave 1.2e-4 and 5.1 deg here."""
+    positions, normals, uvs, indices = spot
+    height = wave_map()
+    diagonal = float(np.linalg.norm(positions.max(0) - positions.min(0)))
+    scale = 2 * 0.012 * diagonal / 0.6
+    scene = sd.Scene()
+    scene.add_mesh(positions.astype(np.float32), indices.astype(np.int32), uvs=uvs.astype(np.float32),
+                   normals=normals.astype(np.float32))
+    tracer = sd.Tracer(scene, sd.Displacement(op="none", space="surface", height_map=height, midlevel=0.5,
+                                              scale=scale))
+    V, T = displaced_reference_mesh(positions, normals, uvs, indices, height, 0.5, scale, n=16, renormalize=False)
+    ref_scene = sd.Scene()
+    ref_scene.add_mesh(V, T)
+    ref = sd.Tracer(ref_scene, sd.Displacement(op="none"), mode="triangles")
+    center = (positions.max(0) + positions.min(0)) / 2
+    o, d = camera_rays(center, 1.6 * diagonal, [0.3, 0.2, 1.0])
+    iou, rel, angle = compare(tracer.intersect(o, d), ref.intersect(o, d))
+    print(f"\n  spot amplitude 1.2% vs its definition subdivided 16x16: silhouette IoU {iou:.4f}, "
+          f"median relative depth difference {rel:.2e}, mean normal angle {angle:.2f} deg")
+    assert iou >= 0.995
+    assert rel <= 1e-5
+    assert angle <= 2.5
+
+
 def quad_with_uvs(scene, uvs=True, name="quad"):
     positions = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], dtype=np.float32)
     indices = np.array([[0, 1, 2], [0, 2, 3]], dtype=np.int32)
