@@ -140,6 +140,7 @@ SDF_DEVICE bool shadow_blocked(const SDF_GLOBAL KernelData& kd, const SDF_PRIVAT
     h.prim = 0u;
     h.ng = make_f3(0.0f, 0.0f, 1.0f);
     h.eps = 0.0f;
+    h.ns = h.base_w = make_f3(0.0f);
     if (!tracer.intersect(shadow, h)) return false;
     if (!hit_alpha_culled(kd, h, shadow)) return true;  // broken hits (bad index) block too
     shadow.tmin = past_hole_tmin(kd, h);
@@ -253,6 +254,7 @@ SDF_DEVICE PathSample integrate_sample(const SDF_GLOBAL KernelData& kd, const SD
     hit.prim = 0u;
     hit.ng = make_f3(0.0f, 0.0f, 1.0f);
     hit.eps = 0.0f;
+    hit.ns = hit.base_w = make_f3(0.0f);
     bool found = intersect_past_holes(kd, tracer, ray, hit);
     if (found && (!(hit.t >= 0.0f && hit.t <= SDF_FLT_MAX) || hit.prim >= kd.prim_count))
       break;  // a broken hit (NaN distance, bad index): end the path rather than read garbage

@@ -121,10 +121,12 @@ SDF_DEVICE void finish_hit(const SDF_GLOBAL KernelData& kd, Ray ray, float3 ng_c
   float3 p = ray_at(ray, hit.t);
   bool marched = hit_is_marched(kd, hit.prim);
   hit.grad_h = make_f3(0.0f);
+  hit.ns = make_f3(0.0f);
+  hit.base_w = make_f3(0.0f);
   uint32_t prism = marched ? prim_surface_prism(kd, hit.prim) : SDF_SURFACE_NO_PRISM;
   if (prism != SDF_SURFACE_NO_PRISM) {
-    float3 unused;
-    hit.ng = surface_prism_normals(make_surface_shell(kd), kd.surface.prisms[prism], kd.prims[hit.prim], p, unused);
+    hit.ng = surface_prism_normals(make_surface_shell(kd), kd.surface.prisms[prism], kd.prims[hit.prim], p, hit.ns,
+                                   hit.base_w);
   } else if (marched) {
     IntersectParams ip = SDF_LOAD(IntersectParams, kd.intersect);
     hit.ng = displaced_hit_normal(ip, kd.prims[hit.prim], p, hit.grad_h);
@@ -140,11 +142,7 @@ SDF_DEVICE void finish_hit(const SDF_GLOBAL KernelData& kd, Ray ray, float3 ng_c
 SDF_DEVICE float3 hit_shading_normal(const SDF_GLOBAL KernelData& kd, SurfaceHit hit, float3 p) {
   const SDF_GLOBAL PackedPrimitive& prim = kd.prims[hit.prim];
   uint32_t prism = hit_is_marched(kd, hit.prim) ? prim_surface_prism(kd, hit.prim) : SDF_SURFACE_NO_PRISM;
-  if (prism != SDF_SURFACE_NO_PRISM) {
-    float3 ns;
-    float3 ng = surface_prism_normals(make_surface_shell(kd), kd.surface.prisms[prism], prim, p, ns);
-    return dot(ng, hit.ng) >= 0.0f ? ns : -ns;
-  }
+  if (prism != SDF_SURFACE_NO_PRISM) return dot(hit.ns, hit.ng) >= 0.0f ? hit.ns : -hit.ns;  // finish_hit's
   if (hit_is_marched(kd, hit.prim)) return field_shading_normal(kd.intersect.de_kind, prim, p, hit.ng, hit.grad_h);
   if (!prim_has_normals(prim)) return hit.ng;
   TriangleClosest c = triangle_closest_point(p, prim_v0(prim), prim_v1(prim), prim_v2(prim));

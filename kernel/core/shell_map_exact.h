@@ -8,10 +8,10 @@
 //
 // So the search brackets a root in the affine map (straight lines in texture
 // space: simple, certified bounds), and the root is then moved to the exact
-// surface: (w, d) from x by Newton (the map is bilinear in w and d: it
-// converges in two or three steps from the affine guess), and the ray
-// distance by Newton on g(t) = d(x(t)) - height(w(x(t))). Normals and base
-// points at a hit are the exact map's too.
+// surface: the ray distance and base point by Newton on ray(t) = P(w) +
+// height(w) N(w), from the affine guess. Normals and base points at a hit
+// are the exact map's too: (w, d) from the hit point by Newton on the map
+// (bilinear in w and d: two or three steps).
 #pragma once
 #include "surface_prism.h"
 
@@ -113,34 +113,41 @@ SDF_DEVICE float shell_point_height(const SDF_PRIVATE SurfaceShell& sh, const SD
   return h;
 }
 
+// How far (ray distance) the exact root may lie from the affine one: the
+// triangle's size plus the shell's thickness.
+SDF_DEVICE float exact_root_reach(const SDF_PRIVATE SurfaceShell& sh, const SDF_PRIVATE ShellFrame& f, Ray ray) {
+  float size = max_f(max_component(abs(f.e_a)), max_component(abs(f.e_b)));
+  return (size + (sh.layer_hi - sh.layer_lo)) / max_f(length(ray.dir), 1e-30f);
+}
+
 // Moves a root t found in the affine map (coords `affine` there) to the
-// exact surface along the ray: Newton on g(t) = d(t) - height(w(t)), whose
-// slope is (J^-1 dir) against (-h_a, -h_b, 1). False: it did not converge
-// within the triangle's size plus the shell's thickness (world units) of t;
-// t is then left as it was.
+// exact surface: Newton on ray(t) = X(w) = P(w) + height(w) N(w) in (w_a,
+// w_b, t), the surface's tangents X_a = e_a + height dn_a + h_a N (and b)
+// and -dir the columns. False: it did not converge within exact_root_reach
+// of t; t is then left as it was.
 SDF_DEVICE bool refine_to_exact_surface(const SDF_PRIVATE SurfaceShell& sh, const SDF_GLOBAL SurfacePrism& pr,
                                         const SDF_GLOBAL PackedPrimitive& prim, Ray ray, float4 affine,
                                         float precision, SDF_PRIVATE float& t) {
   ShellFrame f = make_shell_frame(pr, prim);
-  float size = max_f(max_component(abs(f.e_a)), max_component(abs(f.e_b)));
-  float reach = (size + (sh.layer_hi - sh.layer_lo)) / max_f(length(ray.dir), 1e-30f);
+  float reach = exact_root_reach(sh, f, ray);
   ShellPoint q;
   q.wa = affine.x;
   q.wb = affine.y;
-  q.d = sh.layer_lo + affine.w * (sh.layer_hi - sh.layer_lo);
   float t_new = t;
   for (int it = 0; it < 8; ++it) {
-    if (!invert_shell_map(f, ray_at(ray, t_new), q)) return false;
     float h_a, h_b;
-    float g = q.d - shell_point_height(sh, pr, prim, q, h_a, h_b);
-    float3 v;
-    if (!solve_columns(q.j_a, q.j_b, q.n, ray.dir, v)) return false;
-    float slope = v.z - h_a * v.x - h_b * v.y;
-    if (!(fabsf(slope) > 1e-30f)) return false;
-    float step = g / slope;
-    t_new -= step;
+    q.d = 0.0f;
+    q.d = shell_point_height(sh, pr, prim, q, h_a, h_b);
+    shell_derivatives(f, q);
+    float3 x_a = q.j_a + q.n * h_a, x_b = q.j_b + q.n * h_b;
+    float3 miss = ray_at(ray, t_new) - f.c - (f.e_a * q.wa + f.e_b * q.wb + q.n * q.d);
+    float3 step;
+    if (!solve_columns(x_a, x_b, -ray.dir, miss, step)) return false;
+    q.wa += step.x;
+    q.wb += step.y;
+    t_new += step.z;
     if (!(fabsf(t_new - t) <= reach)) return false;  // NaN too
-    if (fabsf(step) <= precision) {
+    if (fabsf(step.z) <= precision) {
       t = t_new;
       return true;
     }

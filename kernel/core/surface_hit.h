@@ -10,4 +10,9 @@ struct SurfaceHit {
   float3 ng;      // unit geometric normal (the field gradient for displaced prims), any orientation
   float eps;      // the tracer's position tolerance at the hit: offset for rays spawned here
   float3 grad_h;  // grad h at the hit point for displaced prims (else 0), kept for the shading normal
+  // Surface-space hits (else 0), found once with the exact shell map: the
+  // smooth shading normal, on ng's side, and the base point's weights in the
+  // prim's vertex order.
+  float3 ns;
+  float3 base_w;
 };

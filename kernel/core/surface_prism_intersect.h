@@ -296,6 +296,7 @@ SDF_DEVICE MarchResult intersect_surface_prism(const SDF_PRIVATE SurfaceShell& s
   // Thicker than this, a spill stays under 1/256 of a triangle: not worth
   // the extra clip (5-13 % of a height-map render).
   const bool thin_shell = sh.layer_hi - sh.layer_lo < 256.0f * slack;
+  float reach = -1.0f;  // exact_root_reach, once a root needs it
   for (int tet = 0; tet < 3; ++tet) {
     PrismSegment seg;
     if (!make_prism_segment(sh, pr, tet, ray, an, ray.tmin, best, slack, thin_shell, seg)) continue;
@@ -304,8 +305,14 @@ SDF_DEVICE MarchResult intersect_surface_prism(const SDF_PRIVATE SurfaceShell& s
       float t = segment_first_root(sh, pr, prim, seg, best, tol, r.steps);
       if (t < 0.0f) break;
       float t_exact = t;
-      refine_to_exact_surface(sh, pr, prim, ray, segment_coords(seg, t), ms.abs_eps, t_exact);
-      r.steps += 1;
+      // Occlusion needs only to know a root is in (tmin, tmax): one farther
+      // than the reach from both ends is.
+      if (ms.any_hit != 0 && reach < 0.0f) reach = exact_root_reach(sh, make_shell_frame(pr, prim), ray);
+      bool decided = ms.any_hit != 0 && t - ray.tmin > reach && ray.tmax - t > reach;
+      if (!decided) {
+        refine_to_exact_surface(sh, pr, prim, ray, segment_coords(seg, t), ms.abs_eps, t_exact);
+        r.steps += 1;
+      }
       if (t_exact > ray.tmin && t_exact < best) {
         best = t_exact;
         r.hit = true;
@@ -361,30 +368,22 @@ SDF_DEVICE bool locate_exact(const SDF_PRIVATE SurfaceShell& sh, const SDF_GLOBA
   return false;
 }
 
-// The base triangle's barycentric weights of the point under p, in the
-// prim's own vertex order.
-SDF_DEVICE float3 surface_base_weights(const SDF_PRIVATE SurfaceShell& sh, const SDF_GLOBAL SurfacePrism& pr,
-                                       const SDF_GLOBAL PackedPrimitive& prim, float3 p) {
-  ShellPoint q;
-  locate_exact(sh, pr, prim, p, q);
-  float w[3] = {0.0f, 0.0f, 0.0f};
-  w[prism_prim_vertex(pr, 0)] = q.wa;
-  w[prism_prim_vertex(pr, 1)] = q.wb;
-  w[prism_prim_vertex(pr, 2)] = 1.0f - q.wa - q.wb;
-  return make_f3(w[0], w[1], w[2]);
-}
-
 // Geometric normal at a surface point p: the exact surface's, pointing out
 // of it (to larger layers); where the map does not invert, the gradient of
 // g in the tetrahedron. Also the smooth shading normal: the interpolated
 // vertex normal tilted by the height's gradient over the base triangle (the
 // displaced surface's normal without the base's facets), on the geometric
-// normal's side.
+// normal's side; and the base point's weights in the prim's vertex order.
 SDF_DEVICE float3 surface_prism_normals(const SDF_PRIVATE SurfaceShell& sh, const SDF_GLOBAL SurfacePrism& pr,
                                         const SDF_GLOBAL PackedPrimitive& prim, float3 p,
-                                        SDF_PRIVATE float3& shading) {
+                                        SDF_PRIVATE float3& shading, SDF_PRIVATE float3& base_w) {
   ShellPoint q;
   bool exact = locate_exact(sh, pr, prim, p, q);
+  float w_prim[3] = {0.0f, 0.0f, 0.0f};
+  w_prim[prism_prim_vertex(pr, 0)] = q.wa;
+  w_prim[prism_prim_vertex(pr, 1)] = q.wb;
+  w_prim[prism_prim_vertex(pr, 2)] = 1.0f - q.wa - q.wb;
+  base_w = make_f3(w_prim[0], w_prim[1], w_prim[2]);
   float dd_dw[3];
   const float wa = q.wa, wb = q.wb, wc = 1.0f - q.wa - q.wb;
   prism_height(sh, pr, prim, wa, wb, wc, dd_dw);

@@ -28,10 +28,9 @@ SDF_DEVICE BaseWeights hit_base_weights(const SDF_GLOBAL KernelData& kd, Surface
   // Surface space: the base point the prism maps p to.
   uint32_t prism = hit_is_marched(kd, hit.prim) ? prim_surface_prism(kd, hit.prim) : SDF_SURFACE_NO_PRISM;
   if (prism != SDF_SURFACE_NO_PRISM) {
-    float3 b = surface_base_weights(make_surface_shell(kd), kd.surface.prisms[prism], prim, p);
-    w.w0 = b.x;
-    w.w1 = b.y;
-    w.w2 = b.z;
+    w.w0 = hit.base_w.x;  // finish_hit's, from the exact shell map
+    w.w1 = hit.base_w.y;
+    w.w2 = hit.base_w.z;
     return w;
   }
   // Triangles and world space: the closest point of the base triangle.
