@@ -101,6 +101,9 @@ def register():
 
 
 def unregister():
+    from . import build_cache
+
+    build_cache.CACHE.clear()  # the add-on's memory goes with it
     for panel in _compatible_panels():
         panel.COMPAT_ENGINES.discard(SDFDisplaceRenderEngine.bl_idname)
     bpy.utils.unregister_class(SDFDisplaceRenderEngine)

@@ -6,12 +6,13 @@ refreshed every PREVIEW_SECONDS with the samples done; Esc keeps those samples a
 image (the renderer returns them instead of failing). Esc during the export, the packing or
 the BVH build stops within a second: the export polls between objects, the native build polls
 the same progress callback. The result is always ended, so a failure never takes Blender down.
+A render with the geometry and displacement of an earlier one reuses its build (build_cache.py).
 """
 import time
 
 import numpy as np
 
-from . import export, passes, scene_build
+from . import build_cache, export, passes, scene_build
 from .helpers import frame as framing
 from .helpers import memory, units
 
@@ -72,6 +73,18 @@ class FinalRender:
 
     # --- the render -----------------------------------------------------------------------
 
+    def _renderer(self, sd, key, sd_scene, displacement, rs):
+        """(sdfdisplace.Renderer, whether it came from the build cache): the cached build for
+        `key` with this render's shading, else a new build (Esc cancels it: sd.Cancelled)."""
+        renderer = build_cache.CACHE.take(key) if key is not None else None
+        if renderer is not None:
+            try:
+                renderer.update_shading(sd_scene)
+                return renderer, True
+            except ValueError:  # its triangles differ after all: build anew
+                renderer = None
+        return sd.Renderer(sd_scene, displacement, settings=rs, progress=self.progress), False
+
     def run(self, sd):
         scene, settings = self.scene, self.settings
         peak = memory.PeakTracker()  # after the module import: its size is not the render's
@@ -82,8 +95,12 @@ class FinalRender:
             self.warn(w)
         frame = _Frame(scene.render, desc["camera"])
         sd_scene = scene_build.build_scene(sd, desc)
-        displacement = sd.Displacement(**scene_build.displacement_kwargs(settings, desc))
+        disp_kwargs = scene_build.displacement_kwargs(settings, desc)
+        displacement = sd.Displacement(**disp_kwargs)
         rs = scene_build.render_settings(sd, scene, frame, self.depsgraph.view_layer)
+        limit = max(int(settings.build_cache_mb), 0) * 1024 * 1024
+        build_cache.CACHE.trim(limit)
+        key = build_cache.build_key(desc, disp_kwargs, rs) if limit > 0 else None
         self.triangles = export.triangle_count(desc)
         t_export = time.perf_counter() - self.t0
         width, height = frame.size
@@ -97,19 +114,26 @@ class FinalRender:
 
             t1 = time.perf_counter()
             try:
-                image = sd.render(sd_scene, rs, displacement, progress=self.progress, preview=preview,
-                                  preview_interval=PREVIEW_SECONDS, keep_partial=True)
+                renderer, cached = self._renderer(sd, key, sd_scene, displacement, rs)
+                image = renderer.render(rs, progress=self.progress, preview=preview,
+                                        preview_interval=PREVIEW_SECONDS, keep_partial=True)
             except sd.Cancelled:  # Esc during the packing or the BVH build: no sample to keep
                 raise export.Stopped() from None
             t_render = time.perf_counter() - t1
+            if key is not None and not image.stats.get("cancelled"):
+                build_cache.CACHE.put(key, renderer, build_cache.built_bytes(image.stats), limit)
+            del renderer
             combined = scene_build.film_pixels(image, rs)
             passes.write_passes(layer, combined, image, frame)
         finally:
             self.engine.end_result(result)
         stats = dict(image.stats)
+        stats["build_cached"] = cached
         total = time.perf_counter() - self.t0
         state = "Cancelled, kept %d samples" % stats.get("samples_done", 0) if stats.get("cancelled") else \
             "%d samples" % stats.get("samples_done", settings.samples)
+        if cached:
+            state += " | cached build"
         self.stats("%s triangles | %s | Time %s | %.2f Mrays/s" % (f"{self.triangles:,}", state, _format_time(total),
                                                                   stats.get("rays_per_second", 0.0) / 1e6))
         color = np.asarray(image.color, dtype=np.float32)

@@ -73,6 +73,12 @@ class SDFDisplaceSceneSettings(bpy.types.PropertyGroup):
     strategy: EnumProperty(name="Strategy", default="fast", description="Marching strategy",
                            items=[("fast", "Fast", "Clipped, ordered marching"),
                                   ("reference", "Reference", "March the whole box (the seed technique, slow)")])
+    # Final renders reuse the build of an earlier one with the same geometry and displacement
+    # (build_cache.py), holding at most this much.
+    build_cache_mb: IntProperty(name="Build Cache", default=1024, min=0, soft_max=16384, subtype="NONE",
+                                description="Memory (MB) the final render may keep between renders for "
+                                            "built scenes (triangles, shell pieces, BVH), so that another "
+                                            "camera, frame, light or material skips the build; 0 keeps none")
     # Materials' true displacement (Material Output > Displacement) that is not a plain Image
     # Texture is baked by Cycles to a square height map of this size per mesh (height_bake.py).
     height_bake_resolution: IntProperty(name="Bake Resolution", default=1024, min=16, max=8192, soft_max=4096,

@@ -178,3 +178,57 @@ def test_a_frame_with_no_mesh_renders_the_world(scene):
     assert r["triangles"] == 0
     assert np.allclose(r["color"][..., :3], (0.5, 1.0, 1.5), rtol=1e-5)
     assert np.all(r["color"][..., 3] == 0.0)  # the renderer's alpha: nothing covered
+
+
+def test_a_rerender_with_the_same_geometry_reuses_the_build(scene):
+    """The build cache (build_cache.py): another camera and light reuse the build and give the
+    image a fresh build gives; a moved vertex or another displacement builds again; a limit of
+    0 keeps nothing."""
+    from sdf_displace import build_cache
+
+    _scene(scene)
+    s = scene.sdf_displace
+    s.op, s.scale, s.freq = "sinxyz", 0.05, 8.0
+    cam = scene.camera
+    lights = [ob for ob in scene.objects if ob.type == "LIGHT"]
+
+    home = (tuple(cam.location), [ob.data.energy for ob in lights])
+
+    def move_camera_and_light():
+        cam.location.x = home[0][0] + 0.7
+        for ob, energy in zip(lights, home[1]):
+            ob.data.energy = energy * 1.5
+
+    # Fresh builds only: the reference images.
+    s.build_cache_mb = 0
+    build_cache.CACHE.clear()
+    first = _render(scene)
+    assert first["stats"]["build_cached"] is False and len(build_cache.CACHE) == 0
+    move_camera_and_light()
+    moved_fresh = _render(scene)
+    cam.location = home[0]
+    for ob, energy in zip(lights, home[1]):
+        ob.data.energy = energy
+
+    s.build_cache_mb = 1024
+    again = _render(scene)
+    assert again["stats"]["build_cached"] is False and len(build_cache.CACHE) == 1
+    assert np.array_equal(again["color"], first["color"])
+    move_camera_and_light()
+    moved = _render(scene)
+    assert moved["stats"]["build_cached"] is True
+    assert not np.array_equal(moved["color"], first["color"])
+    assert np.array_equal(moved["color"], moved_fresh["color"])  # the same image a fresh build gives
+
+    ob = scene.objects["Suzanne"]
+    ob.data.vertices[0].co.z += 0.05
+    ob.data.update()
+    assert _render(scene)["stats"]["build_cached"] is False
+    assert _render(scene)["stats"]["build_cached"] is True
+    s.scale = 0.04
+    assert _render(scene)["stats"]["build_cached"] is False
+    assert len(build_cache.CACHE) == 3  # each within the limit, most recent first
+
+    s.build_cache_mb = 0
+    assert _render(scene)["stats"]["build_cached"] is False
+    assert len(build_cache.CACHE) == 0
