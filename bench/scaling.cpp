@@ -1,10 +1,13 @@
 // `sdfdisplace scaling`: how time per ray and memory grow with triangle
-// count (Suzanne flat-subdivided) and with frequency at fixed amplitude.
+// count (Suzanne flat-subdivided; triangles, world space and surface space)
+// and with frequency at fixed amplitude.
+#include <cmath>
 #include <cstdio>
 #include <memory>
 
 #include "app/cli_options.h"
 #include "app/commands.h"
+#include "bench_cases.h"
 #include "scene/gltf_loader.h"
 #include "scene/mesh_ops.h"
 
@@ -21,7 +24,9 @@ struct ScalingOptions {
 void report(const char* label, double x, const Image& img, double rays_baseline_us) {
   const RenderStats& st = img.stats;
   double us_per_ray = st.seconds / double(std::max<uint64_t>(st.rays, 1)) * 1e6;
-  std::printf("%-10s %12.4g %9.3f %10.3f %8.2f %9.2f %12s %12s\n", label, x, st.seconds, us_per_ray,
+  // Counts in full, fractions to four digits.
+  std::printf(x == std::floor(x) ? "%-10s %12.0f" : "%-10s %12.4g", label, x);
+  std::printf(" %9.3f %10.3f %8.2f %9.2f %12s %12s\n", st.seconds, us_per_ray,
               rays_baseline_us > 0 ? us_per_ray / rays_baseline_us : 1.0,
               double(st.march_steps) / double(std::max<uint64_t>(st.rays, 1)),
               format_bytes(st.primitive_bytes).c_str(), format_bytes(st.bvh_bytes).c_str());
@@ -42,11 +47,17 @@ int run_scaling(const ScalingOptions& o) {
   DisplacementParams none = make_displacement(SDF_OP_NONE, 0.0f, 1.0f, 1, 2.0f, 0.5f, -1.0f, 0);
   std::printf("%-10s %12s %9s %10s %8s %9s %12s %12s\n", "case", "x", "seconds", "us/ray", "vs first",
               "steps/ray", "prim", "bvh");
-  std::printf("-- triangle count (x = triangles); sinxyz small: amplitude 0.3%%, wavelength 5%% of the diagonal\n");
-  double first_tri = 0.0, first_sdf = 0.0;
+  // The bench's "map small" case: its height map along the normal.
+  const bench::BenchCase* map_case = nullptr;
+  for (const bench::BenchCase& c : bench::bench_cases())
+    if (c.name == "map small") map_case = &c;
+  std::printf("-- triangle count (x = triangles); sinxyz small: amplitude 0.3%%, wavelength 5%% of the diagonal;\n"
+              "   map small: the bench's height map (surface space), the same amplitude\n");
+  double first_tri = 0.0, first_sdf = 0.0, first_map = 0.0;
   for (int level = 1; level <= o.max_level; ++level) {
     Scene scene = base;
     for (Mesh& m : scene.meshes) m = subdivide_flat(m, level);
+    bench::add_planar_uvs(scene);
     double tris = double(scene.triangle_count());
     s.mode = RenderMode::Triangles;
     Image t = render(scene, s, none);
@@ -58,6 +69,14 @@ int run_scaling(const ScalingOptions& o) {
     double d_us = d.stats.seconds / double(d.stats.rays) * 1e6;
     if (first_sdf == 0.0) first_sdf = d_us;
     report("sdf small", tris, d, first_sdf);
+    if (map_case != nullptr) {
+      RenderSettings ms = s;
+      ms.surface = bench::case_surface(*map_case, diagonal);
+      Image m = render(scene, ms, bench::case_displacement(*map_case, diagonal));
+      double m_us = m.stats.seconds / double(m.stats.rays) * 1e6;
+      if (first_map == 0.0) first_map = m_us;
+      report("map small", tris, m, first_map);
+    }
   }
   std::printf("-- frequency at fixed amplitude 0.3%% (x = wavelength / diagonal), 15.5k triangles\n");
   Scene scene = base;
@@ -66,7 +85,9 @@ int run_scaling(const ScalingOptions& o) {
   for (float fraction : {0.2f, 0.1f, 0.05f, 0.025f, 0.0125f}) {
     DisplacementParams d = make_displacement(SDF_OP_SINXYZ, amplitude, 2.0f * SDF_PI / (fraction * diagonal), 1,
                                              2.0f, 0.5f, -1.0f, 0);
-    Image img = render(scene, s, d);
+    RenderSettings ws = s;
+    ws.surface = SurfaceDisplacement{};
+    Image img = render(scene, ws, d);
     double us = img.stats.seconds / double(img.stats.rays) * 1e6;
     if (first == 0.0) first = us;
     report("sdf", fraction, img, first);

@@ -48,3 +48,22 @@ def test_ttfp_table_measures_against_triangles_mode(tmp_path):
 def test_unknown_case_is_refused(tmp_path):
     r = subprocess.run([_cli(), "bench", "--cases", "map huge"], capture_output=True, text=True)
     assert r.returncode != 0 and "map huge" in r.stderr
+
+
+def test_scaling_sweeps_triangles_for_each_space():
+    """`sdfdisplace scaling`: per subdivision level a triangles, a world-space and a surface-space
+    row, at 968 * 4^level triangles (Suzanne's 968 flat-subdivided)."""
+    if not (MODELS / "suzanne.glb").exists():
+        pytest.skip(f"suzanne.glb not found in {MODELS}")
+    r = subprocess.run([_cli(), "scaling", "--models-dir", str(MODELS), "--max-level", "2", "--size", "32x24"],
+                       capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    sweep = r.stdout.split("-- frequency")[0]
+    rows = [line.rsplit(None, 9) for line in sweep.splitlines()
+            if line.startswith(("triangles", "sdf small", "map small"))]
+    assert [(row[0], float(row[1])) for row in rows] == [
+        (name, float(968 * 4 ** level)) for level in (1, 2) for name in ("triangles", "sdf small", "map small")]
+    for row in rows:
+        assert float(row[3]) > 0  # us/ray
+    assert all(float(row[5]) == 0 for row in rows if row[0] == "triangles")  # no marching there
+    assert all(float(row[5]) > 0 for row in rows if row[0] != "triangles")
