@@ -90,6 +90,7 @@ void check_readable_file(const std::string& path, const char* name);
 struct PyMaterial {
   Material material;  // base_color_texture and height_texture left at -1 until added to a scene
   std::shared_ptr<const Texture> base_color_texture;
+  std::shared_ptr<const Texture> metallic_roughness_texture, emissive_texture, normal_texture;  // read at hits
   std::shared_ptr<const Texture> height_texture;  // surface-space displacement's height map
   std::string texture_path;  // where the texture came from, if a file
 };

@@ -187,6 +187,9 @@ int PyScene::texture_slot(const std::shared_ptr<const Texture>& t) {
 int PyScene::material_index(const PyMaterial& pm) {
   Material m = pm.material;
   if (pm.base_color_texture) m.base_color_texture = texture_slot(pm.base_color_texture);
+  if (pm.metallic_roughness_texture) m.metallic_roughness_texture = texture_slot(pm.metallic_roughness_texture);
+  if (pm.emissive_texture) m.emissive_texture = texture_slot(pm.emissive_texture);
+  if (pm.normal_texture) m.normal_texture = texture_slot(pm.normal_texture);
   if (pm.height_texture) m.height_texture = texture_slot(pm.height_texture);
   scene.materials.push_back(m);
   return int(scene.materials.size()) - 1;

@@ -117,7 +117,10 @@ void init_scene_objects(py::module_& m) {
                          "A physically based surface (glTF metallic-roughness). Immutable; colours are linear RGB.")
       .def(py::init([](const Vec3Arg& base_color, float roughness, float metallic, const Vec3Arg& emission,
                        const TextureArg& texture, const std::string& name, int64_t pass_index,
-                       const TextureArg& height_map, float height_midlevel, float height_scale) {
+                       const TextureArg& height_map, float height_midlevel, float height_scale,
+                       const TextureArg& metallic_roughness_texture, const TextureArg& emissive_texture,
+                       const TextureArg& normal_texture, float normal_scale, float alpha, const std::string& alpha_mode,
+                       float alpha_cutoff) {
              PyMaterial pm;
              pm.material.name = name;
              check_range("pass_index", double(pass_index), 0.0, 16777216.0);
@@ -135,15 +138,33 @@ void init_scene_objects(py::module_& m) {
              pm.height_texture = texture_argument(height_map.obj, "height_map", false);
              pm.material.height_midlevel = height_midlevel;
              pm.material.height_scale = height_scale;
+             pm.metallic_roughness_texture =
+                 texture_argument(metallic_roughness_texture.obj, "metallic_roughness_texture", false);
+             pm.emissive_texture = texture_argument(emissive_texture.obj, "emissive_texture", true);
+             pm.normal_texture = texture_argument(normal_texture.obj, "normal_texture", false);
+             check_range("normal_scale", normal_scale, -1e3, 1e3);
+             pm.material.normal_scale = normal_scale;
+             check_range("alpha", alpha, 0.0, 1.0);
+             pm.material.alpha = alpha;
+             if (alpha_mode != "opaque" && alpha_mode != "mask")
+               throw py::value_error("alpha_mode: expected 'opaque' or 'mask', got '" + alpha_mode + "'");
+             pm.material.alpha_mask = alpha_mode == "mask";
+             check_range("alpha_cutoff", alpha_cutoff, 0.0, 1.0);
+             pm.material.alpha_cutoff = alpha_cutoff;
              return pm;
            }),
            py::arg("base_color") = py::make_tuple(0.8, 0.8, 0.8), py::arg("roughness") = 0.5f,
            py::arg("metallic") = 0.0f, py::arg("emission") = py::make_tuple(0.0, 0.0, 0.0),
            py::arg("base_color_texture") = py::none(), py::arg("name") = "", py::arg("pass_index") = 0,
            py::arg("height_map") = py::none(), py::arg("height_midlevel") = 0.5f, py::arg("height_scale") = 1.0f,
+           py::arg("metallic_roughness_texture") = py::none(), py::arg("emissive_texture") = py::none(),
+           py::arg("normal_texture") = py::none(), py::arg("normal_scale") = 1.0f, py::arg("alpha") = 1.0f,
+           py::arg("alpha_mode") = "opaque", py::arg("alpha_cutoff") = 0.5f,
            "Material(base_color=(0.8, 0.8, 0.8), roughness=0.5, metallic=0.0, emission=(0, 0, 0),\n"
            "         base_color_texture=None, name='', pass_index=0, height_map=None,\n"
-           "         height_midlevel=0.5, height_scale=1.0)\n\n"
+           "         height_midlevel=0.5, height_scale=1.0, metallic_roughness_texture=None,\n"
+           "         emissive_texture=None, normal_texture=None, normal_scale=1.0, alpha=1.0,\n"
+           "         alpha_mode='opaque', alpha_cutoff=0.5)\n\n"
            "base_color: linear RGB albedo, each in [0, 1].\n"
            "roughness: perceptual roughness in [0, 1].\n"
            "metallic: in [0, 1].\n"
@@ -160,7 +181,15 @@ void init_scene_objects(py::module_& m) {
            "height_map, height_midlevel, height_scale: this material's displacement in space 'surface'\n"
            "    (Displacement(space='surface')): d = (height - height_midlevel) * height_scale along the\n"
            "    normal, as Cycles' Displacement node (Height, Midlevel, Scale). height_map: None, an image\n"
-           "    path (channel 0, values as stored) or a float array (H, W) or (H, W, C), row 0 at the top.")
+           "    path (channel 0, values as stored) or a float array (H, W) or (H, W, C), row 0 at the top.\n"
+           "The glTF textures, read at every hit (RenderSettings(texture_mode='hit'), the default), each an\n"
+           "image path or an array as base_color_texture:\n"
+           "metallic_roughness_texture: linear, glTF's layout: G multiplies roughness, B metallic.\n"
+           "emissive_texture: sRGB-encoded like base_color_texture; multiplies emission.\n"
+           "normal_texture: a linear tangent-space normal map (tangents computed from the UVs), its XY\n"
+           "    scaled by normal_scale (Blender's Normal Map Strength).\n"
+           "alpha: multiplies the base colour texture's alpha; alpha_mode 'mask': where alpha <\n"
+           "    alpha_cutoff there is no surface (glTF MASK); 'opaque' ignores alpha.")
       .def_property_readonly("name", [](const PyMaterial& p) { return p.material.name; }, "The label given when made.")
       .def_property_readonly("has_height_map", [](const PyMaterial& p) { return bool(p.height_texture); },
                              "Whether the material has a height map (space 'surface').")
@@ -187,7 +216,8 @@ void init_scene_objects(py::module_& m) {
         const Material& mm = p.material;
         return py::str("Material(name={!r}, base_color={}, roughness={}, metallic={}, emission={}, textured={})")
             .format(mm.name, tup(mm.base_color), nice(mm.roughness), nice(mm.metallic), tup(mm.emission),
-                    bool(p.base_color_texture));
+                    bool(p.base_color_texture || p.metallic_roughness_texture || p.emissive_texture ||
+                         p.normal_texture));
       });
 
   // --- Lights ---
