@@ -8,8 +8,11 @@ sdfdisplace.Scene:
                    material_ids (M,) i32, materials [material key], displaced, matrix (4,4)}]
                    pass_index, visibility {camera, shadow, holdout}}]
     materials:   {key: {base_color, roughness, metallic, emission, texture | None, pass_index,
-                        displacement (displacement_material.read) | None, height | None}}
+                        mr_texture | None, emissive_texture | None, normal_texture | None,
+                        normal_scale, displacement (displacement_material.read) | None, height | None}}
                  texture: {name, pixels (H,W,C) top row first: uint8 sRGB-encoded or float32 linear}
+                 (base colour; mr: glTF layout, G roughness B metallic, linear; emissive; normal:
+                 tangent space, linear; material_textures.py)
                  height: {pixels (H,W) f32 top row first, midlevel, scale (world units), space,
                           material (Blender's name), object, uv_map}: the material's true displacement
                  on one mesh (key "MATERIAL [MESH]" where the map or the scale depends on the mesh)
@@ -28,13 +31,14 @@ import math
 
 import numpy as np
 
-from . import compat, displacement_material, export_camera, export_world, height_bake
+from . import compat, displacement_material, export_camera, export_world, height_bake, material_textures
 from .nodes import active_output, color, linked_node
 from .helpers import heightmap, meshdata, units
 
 GEOMETRY_TYPES = {"MESH", "CURVE", "SURFACE", "FONT", "META"}
 DEFAULT_MATERIAL = {"base_color": (0.8, 0.8, 0.8), "roughness": 0.5, "metallic": 0.0,
-                    "emission": (0.0, 0.0, 0.0), "texture": None, "displacement": None, "height": None}
+                    "emission": (0.0, 0.0, 0.0), "texture": None, "mr_texture": None, "emissive_texture": None,
+                    "normal_texture": None, "normal_scale": 1.0, "displacement": None, "height": None}
 
 
 class Stopped(Exception):
@@ -46,40 +50,6 @@ class ExportError(Exception):
 
 
 # --- node trees ------------------------------------------------------------------------
-
-def _image_texture(socket):
-    """(image, factor rgb) of an Image Texture feeding `socket`, directly or through a
-    Multiply mix with a constant colour (as Blender's glTF importer builds it); else None."""
-    node = linked_node(socket)
-    if node is None:
-        return None
-    if node.type == "TEX_IMAGE" and node.image is not None:
-        return node.image, (1.0, 1.0, 1.0)
-    if node.type in ("MIX_RGB", "MIX") and getattr(node, "blend_type", "") == "MULTIPLY":
-        colors = [s for s in node.inputs if s.type == "RGBA" and s.enabled]
-        fac = node.inputs[0]
-        if len(colors) == 2 and not fac.is_linked and abs(fac.default_value - 1.0) < 1e-6:
-            for a, b in ((colors[0], colors[1]), (colors[1], colors[0])):
-                inner = linked_node(a)
-                if inner is not None and inner.type == "TEX_IMAGE" and inner.image is not None and not b.is_linked:
-                    return inner.image, color(b)
-    return None
-
-
-def texture_pixels(image):
-    """(H, W, C) pixels, top row first: uint8 sRGB-encoded for 8-bit sRGB images (the module
-    decodes them), float32 linear otherwise."""
-    w, h = image.size
-    c = image.channels
-    if w == 0 or h == 0:
-        raise ExportError("image '%s' has no pixels (missing file '%s'?)" % (image.name, image.filepath))
-    px = np.empty(w * h * c, dtype=np.float32)
-    image.pixels.foreach_get(px)
-    px = px.reshape(h, w, c)[::-1]
-    if not image.is_float and image.colorspace_settings.name == "sRGB":
-        return np.ascontiguousarray(np.round(px * 255.0).astype(np.uint8))
-    return np.ascontiguousarray(px)
-
 
 def material_values(mat, textures, warnings):
     """A material dict (see the module doc) from the Principled BSDF of `mat`."""
@@ -105,18 +75,17 @@ def material_values(mat, textures, warnings):
         out["metallic"] = float(ins["Metallic"].default_value)
         strength = float(ins["Emission Strength"].default_value)
         out["emission"] = tuple(strength * c for c in color(compat.principled_input(node, "emission")))
-        tex = _image_texture(ins["Base Color"])
+        tex = material_textures.image_texture(ins["Base Color"])
         if tex is not None:
             image, factor = tex
-            if image.name not in textures:
-                textures[image.name] = {"name": image.name, "pixels": texture_pixels(image)}
-            out["texture"] = textures[image.name]
+            out["texture"] = material_textures.shared(textures, image.name, lambda: material_textures.texture_pixels(image))
             out["base_color"] = factor
         elif linked_node(ins["Base Color"]) is not None:
             src = linked_node(ins["Base Color"])
             warnings.append("material '%s': Base Color comes from node '%s' (%s), which SDF Displace does not "
                             "read (Image Texture only): its default value is used"
                             % (mat.name, src.name, src.bl_idname))
+        material_textures.read_principled_maps(node, mat, out, textures, warnings)
     elif node.type == "BSDF_DIFFUSE":
         out.update(base_color=color(node.inputs["Color"]), roughness=1.0, metallic=0.0)
     elif node.type == "EMISSION":
@@ -346,7 +315,7 @@ def export_scene(depsgraph, smooth_shading=True, should_stop=None):
             disp_keys = []
         else:
             disp_keys = [k for k in keys if desc["materials"][k]["displacement"] is not None]
-        need_uvs = bool(disp_keys) or any(desc["materials"][k]["texture"] is not None for k in keys)
+        need_uvs = bool(disp_keys) or any(material_textures.has_textures(desc["materials"][k]) for k in keys)
         data_key = (ob.type, ob.data.as_pointer() if ob.data else ob.as_pointer(), tuple(keys), need_uvs)
         if data_key not in cache:
             cache[data_key] = _mesh_arrays(ob, need_uvs, smooth_shading, should_stop)

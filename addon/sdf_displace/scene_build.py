@@ -17,8 +17,14 @@ def _material(sd, key, m):
     tex = m["texture"]["pixels"] if m["texture"] is not None else None
     height = m.get("height")
     kw = {}
+    for name, arg in (("mr_texture", "metallic_roughness_texture"), ("emissive_texture", "emissive_texture"),
+                      ("normal_texture", "normal_texture")):
+        if m.get(name) is not None:
+            kw[arg] = m[name]["pixels"]
+    if m.get("normal_texture") is not None:
+        kw["normal_scale"] = float(m.get("normal_scale", 1.0))
     if height is not None:  # Cycles' Displacement node: d = (height - midlevel) * scale along the normal
-        kw = dict(height_map=height["pixels"], height_midlevel=float(height["midlevel"]),
+        kw.update(height_map=height["pixels"], height_midlevel=float(height["midlevel"]),
                   height_scale=float(height["scale"]))
     return sd.Material(base_color=_clamp01(m["base_color"]), roughness=min(max(m["roughness"], 0.0), 1.0),
                        metallic=min(max(m["metallic"], 0.0), 1.0),
