@@ -27,6 +27,13 @@ class Material:
         height_map: _Path | npt.ArrayLike | None = None,
         height_midlevel: float = 0.5,
         height_scale: float = 1.0,
+        metallic_roughness_texture: _Path | npt.ArrayLike | None = None,
+        emissive_texture: _Path | npt.ArrayLike | None = None,
+        normal_texture: _Path | npt.ArrayLike | None = None,
+        normal_scale: float = 1.0,
+        alpha: float = 1.0,
+        alpha_mode: str = "opaque",
+        alpha_cutoff: float = 0.5,
     ) -> None: ...
     @property
     def name(self) -> str: ...
