@@ -24,10 +24,13 @@
 // too: the ray is a straight line in texture space against a linear height,
 // searched front to back with bounds over sub-segments (the min-max pyramid,
 // or the operator's range over a box) and, in a single bilinear cell,
-// solved as the quadratic it is. Every root found is a root; none is missed.
+// solved as the quadratic it is. Every root of this affine map found is a
+// root, and none is missed. The affine map is exact only at the tetrahedra's
+// corners: each root is then moved to the exact map, P(w) + d(w) N(w) with N
+// the linearly interpolated vertex normal (shell_map_exact.h).
 //
-// Where the vertex normals are the face normal (a flat quad) the map is
-// exact and the surface is the heightfield P(w) + d(w) n.
+// Where the vertex normals are the face normal (a flat quad) the affine map
+// is exact and the surface is the heightfield P(w) + d(w) n.
 #pragma once
 #include "displacement.h"
 #include "height_map.h"
