@@ -116,14 +116,18 @@ SDF_DEVICE int wrapped_ranges(int32_t a, int32_t b, int32_t n, uint32_t wrap, SD
 }
 
 // Min and max over texels [x0, x1] x [y0, y1] inside the map: the coarsest
-// level where each axis spans at most two blocks, and those (up to four)
-// blocks, which cover the range (and a little more: a bound, not the exact
-// extremes).
+// level where each axis spans at most `blocks` blocks, and those blocks,
+// which cover the range (and a little more: a bound, not the exact
+// extremes). With 2 a side the bound can reach 4x past the range (a block
+// edge falls anywhere): the search's steps take that (more saved them no
+// steps in the bench); the build, once per triangle, reads more.
 SDF_DEVICE void height_range_inside(const SDF_GLOBAL float* texels, const SDF_GLOBAL float* minmax,
                                     const SDF_GLOBAL KernelHeightMap& map, int32_t x0, int32_t x1, int32_t y0,
-                                    int32_t y1, SDF_PRIVATE float& lo, SDF_PRIVATE float& hi) {
+                                    int32_t y1, int32_t blocks, SDF_PRIVATE float& lo, SDF_PRIVATE float& hi) {
   uint32_t level = 0u;
-  while (level < map.levels && ((x1 >> level) - (x0 >> level) > 1 || (y1 >> level) - (y0 >> level) > 1)) ++level;
+  while (level < map.levels &&
+         ((x1 >> level) - (x0 >> level) >= blocks || (y1 >> level) - (y0 >> level) >= blocks))
+    ++level;
   if (level == 0u) {
     for (int32_t j = y0; j <= y1; ++j)
       for (int32_t i = x0; i <= x1; ++i) {
@@ -144,10 +148,11 @@ SDF_DEVICE void height_range_inside(const SDF_GLOBAL float* texels, const SDF_GL
 
 // Min and max of the bilinear height over the continuous texel rectangle
 // [x0, x1] x [y0, y1] (any values; wrapped): every point there blends texels
-// floor(x0) .. floor(x1) + 1 and likewise in y.
+// floor(x0) .. floor(x1) + 1 and likewise in y. blocks: the most pyramid
+// blocks read per axis (height_range_inside; at least 2).
 SDF_DEVICE void height_range(const SDF_GLOBAL float* texels, const SDF_GLOBAL float* minmax,
                              const SDF_GLOBAL KernelHeightMap& map, float x0, float x1, float y0, float y1,
-                             SDF_PRIVATE float& lo, SDF_PRIVATE float& hi) {
+                             int32_t blocks, SDF_PRIVATE float& lo, SDF_PRIVATE float& hi) {
   // Far outside the map (or non-finite): every texel.
   const float limit = 1e8f;
   if (!(fabsf(x0) < limit && fabsf(x1) < limit && fabsf(y0) < limit && fabsf(y1) < limit)) {
@@ -161,7 +166,7 @@ SDF_DEVICE void height_range(const SDF_GLOBAL float* texels, const SDF_GLOBAL fl
   lo = SDF_FLT_MAX;
   hi = -SDF_FLT_MAX;
   for (int b = 0; b < ny; ++b)
-    for (int a = 0; a < nx; ++a) height_range_inside(texels, minmax, map, xlo[a], xhi[a], ylo[b], yhi[b], lo, hi);
+    for (int a = 0; a < nx; ++a) height_range_inside(texels, minmax, map, xlo[a], xhi[a], ylo[b], yhi[b], blocks, lo, hi);
 }
 
 // The displacement of a height and of a height range: (h - midlevel) scale.

@@ -121,7 +121,7 @@ SDF_DEVICE void segment_height_range(const SDF_PRIVATE SurfaceShell& sh, const S
     float2 xa = segment_texel(pr, m, ca), xb = segment_texel(pr, m, cb);
     float h_lo, h_hi;
     height_range(sh.texels, sh.minmax, m, min_f(xa.x, xb.x), max_f(xa.x, xb.x), min_f(xa.y, xb.y),
-                 max_f(xa.y, xb.y), h_lo, h_hi);
+                 max_f(xa.y, xb.y), 2, h_lo, h_hi);
     displacement_range(m, h_lo, h_hi, lo, hi);
     return;
   }

@@ -17,6 +17,48 @@ namespace {
 // 2^28 texels already takes 1 GiB as floats.
 constexpr int64_t kMaxHeightMapSide = 65536;
 constexpr int64_t kMaxHeightMapTexels = int64_t(1) << 28;
+// Pyramid blocks read per axis for a triangle's height range: near the
+// exact texel range for triangles up to 16 texels a side, where the
+// search's 2 give up to 4x the range and boxes that much taller.
+constexpr int kBuildRangeBlocks = 16;
+constexpr int kBands = 16;
+
+// The height range under a triangle of texel coordinates (x[k], y[k]): band
+// by band in y (at most kBands), each over the triangle's x extent there,
+// rather than over its bounding rectangle, which holds twice its area.
+void triangle_height_range(const SurfaceGeometry& g, const KernelHeightMap& m, const float* x, const float* y,
+                           float& h_lo, float& h_hi) {
+  const float y0 = std::min({y[0], y[1], y[2]}), y1 = std::max({y[0], y[1], y[2]});
+  h_lo = SDF_FLT_MAX;
+  h_hi = -SDF_FLT_MAX;
+  if (!(y1 - y0 < 1e8f)) {  // non-finite or far outside: the rectangle's bound takes it
+    height_range(g.texels.data(), g.minmax.data(), m, std::min({x[0], x[1], x[2]}), std::max({x[0], x[1], x[2]}), y0,
+                 y1, kBuildRangeBlocks, h_lo, h_hi);
+    return;
+  }
+  // Bands end on texel rows: a band [ya, yb] reads rows floor(ya) .. floor(yb) + 1.
+  const float band = std::max(1.0f, std::ceil((y1 - y0) / float(kBands)));
+  for (float ya = y0; ya <= y1;) {
+    const float yb = std::min(y1, std::floor(ya / band) * band + band);
+    float xa = SDF_FLT_MAX, xb = -SDF_FLT_MAX;
+    for (int k = 0; k < 3; ++k) {
+      if (y[k] >= ya && y[k] <= yb) xa = std::min(xa, x[k]), xb = std::max(xb, x[k]);
+      const int n = (k + 1) % 3;
+      for (float yl : {ya, yb})
+        if ((y[k] - yl) * (y[n] - yl) < 0.0f) {
+          const float xl = x[k] + (x[n] - x[k]) * ((yl - y[k]) / (y[n] - y[k]));
+          xa = std::min(xa, xl), xb = std::max(xb, xl);
+        }
+    }
+    if (xa <= xb) {
+      float lo, hi;
+      height_range(g.texels.data(), g.minmax.data(), m, xa, xb, ya, yb, kBuildRangeBlocks, lo, hi);
+      h_lo = std::min(h_lo, lo), h_hi = std::max(h_hi, hi);
+    }
+    if (yb >= y1) break;
+    ya = yb;
+  }
+}
 
 // Level l + 1 of the min-max pyramid from level l (`src` holds min, max
 // pairs, or single texels when `single`).
@@ -260,13 +302,10 @@ SurfaceGeometry build_surface_geometry(const Scene& scene, const PackedScene& pa
       float lo, hi;
       if (pr.map != kNone) {
         const KernelHeightMap& m = g.maps[pr.map];
-        float x0 = SDF_FLT_MAX, x1 = -SDF_FLT_MAX, y0 = SDF_FLT_MAX, y1 = -SDF_FLT_MAX;
-        for (int j = 0; j < 3; ++j) {
-          const float x = pr.uv[j][0] * float(m.width) - 0.5f, y = pr.uv[j][1] * float(m.height) - 0.5f;
-          x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
-        }
+        float x[3], y[3];
+        for (int j = 0; j < 3; ++j) x[j] = pr.uv[j][0] * float(m.width) - 0.5f, y[j] = pr.uv[j][1] * float(m.height) - 0.5f;
         float h_lo, h_hi;
-        height_range(g.texels.data(), g.minmax.data(), m, x0, x1, y0, y1, h_lo, h_hi);
+        triangle_height_range(g, m, x, y, h_lo, h_hi);
         displacement_range(m, h_lo, h_hi, lo, hi);
       } else {
         const float3 a = prim_v0(p), b = prim_v1(p), c = prim_v2(p);
