@@ -53,6 +53,14 @@ struct HeightCell {
 SDF_DEVICE HeightCell height_cell(const SDF_GLOBAL float* texels, const SDF_GLOBAL KernelHeightMap& map, int32_t i,
                                   int32_t j) {
   HeightCell c;
+  if (i >= 0 && j >= 0 && i + 1 < map.width && j + 1 < map.height) {  // most cells: no wrapping
+    uint32_t at = map.texels + uint32_t(j) * uint32_t(map.width) + uint32_t(i);
+    c.h00 = texels[at];
+    c.h10 = texels[at + 1u];
+    c.h01 = texels[at + uint32_t(map.width)];
+    c.h11 = texels[at + uint32_t(map.width) + 1u];
+    return c;
+  }
   c.h00 = height_texel(texels, map, i, j);
   c.h10 = height_texel(texels, map, i + 1, j);
   c.h01 = height_texel(texels, map, i, j + 1);

@@ -112,19 +112,20 @@ SDF_DEVICE float2 segment_texel(const SDF_GLOBAL SurfacePrism& pr, const SDF_GLO
   return make_f2(uv.x * float(m.width) - 0.5f, uv.y * float(m.height) - 0.5f);
 }
 
-// Range of d over the part of the segment between coords ca and cb.
-SDF_DEVICE void segment_height_range(const SDF_PRIVATE SurfaceShell& sh, const SDF_GLOBAL SurfacePrism& pr,
-                                     const SDF_GLOBAL PackedPrimitive& prim, float4 ca, float4 cb,
-                                     SDF_PRIVATE float& lo, SDF_PRIVATE float& hi) {
-  if (pr.map != SDF_SURFACE_NO_MAP) {
-    const SDF_GLOBAL KernelHeightMap& m = sh.maps[pr.map];
-    float2 xa = segment_texel(pr, m, ca), xb = segment_texel(pr, m, cb);
-    float h_lo, h_hi;
-    height_range(sh.texels, sh.minmax, m, min_f(xa.x, xb.x), max_f(xa.x, xb.x), min_f(xa.y, xb.y),
-                 max_f(xa.y, xb.y), 2, h_lo, h_hi);
-    displacement_range(m, h_lo, h_hi, lo, hi);
-    return;
-  }
+// Range of d over the part of a segment between texel coordinates xa and xb.
+SDF_DEVICE void segment_map_range(const SDF_PRIVATE SurfaceShell& sh, const SDF_GLOBAL KernelHeightMap& m, float2 xa,
+                                  float2 xb, SDF_PRIVATE float& lo, SDF_PRIVATE float& hi) {
+  float h_lo, h_hi;
+  height_range(sh.texels, sh.minmax, m, min_f(xa.x, xb.x), max_f(xa.x, xb.x), min_f(xa.y, xb.y), max_f(xa.y, xb.y),
+               2, h_lo, h_hi);
+  displacement_range(m, h_lo, h_hi, lo, hi);
+}
+
+// Range of the procedural d over the part of the segment between coords ca
+// and cb: the operator's range over their points' box.
+SDF_DEVICE void segment_procedural_range(const SDF_PRIVATE SurfaceShell& sh, const SDF_GLOBAL SurfacePrism& pr,
+                                         const SDF_GLOBAL PackedPrimitive& prim, float4 ca, float4 cb,
+                                         SDF_PRIVATE float& lo, SDF_PRIVATE float& hi) {
   float3 a = prism_base_vertex(pr, prim, 0), b = prism_base_vertex(pr, prim, 1), c = prism_base_vertex(pr, prim, 2);
   float3 pa = a * ca.x + b * ca.y + c * ca.z, pb = a * cb.x + b * cb.y + c * cb.z;
   DisplacementParams op = sh.op;
@@ -243,15 +244,21 @@ SDF_DEVICE float segment_first_root(const SDF_PRIVATE SurfaceShell& sh, const SD
     float4 ca = segment_coords(seg, la), cb = segment_coords(seg, lb);
     float ta = shell_layer(sh, ca.w), tb = shell_layer(sh, cb.w);
     float d_lo, d_hi;
-    segment_height_range(sh, pr, prim, ca, cb, d_lo, d_hi);
+    float2 xa = make_f2(0.0f, 0.0f), xb = xa;
+    if (has_map) {
+      const SDF_GLOBAL KernelHeightMap& m = sh.maps[pr.map];
+      xa = segment_texel(pr, m, ca);
+      xb = segment_texel(pr, m, cb);
+      segment_map_range(sh, m, xa, xb, d_lo, d_hi);
+    } else {
+      segment_procedural_range(sh, pr, prim, ca, cb, d_lo, d_hi);
+    }
     ++evals;
     if (max_f(ta, tb) < d_lo - slack || min_f(ta, tb) > d_hi + slack) continue;
     bool deepest = sp + 2 > SDF_SURFACE_STACK;
     if (has_map) {
       // A few bilinear cells: solved one by one. A sub-segment too short to
       // halve in float takes its middle cell's quadratic.
-      const SDF_GLOBAL KernelHeightMap& m = sh.maps[pr.map];
-      float2 xa = segment_texel(pr, m, ca), xb = segment_texel(pr, m, cb);
       if (deepest || lb - la <= 1e-6f * max_f(fabsf(la), fabsf(lb))) {
         float t = cell_root(sh, pr, seg, la, lb);
         if (t >= la && t <= lb) return t;
