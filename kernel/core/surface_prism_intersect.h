@@ -164,20 +164,26 @@ SDF_DEVICE float first_quadratic_root(float c0, float c1, float c2) {
   return -1.0f;
 }
 
-// Inside one bilinear cell of the map: g on [la, lb] is a quadratic in the
-// ray distance. Its first root there, or -1.
-SDF_DEVICE float cell_root(const SDF_PRIVATE SurfaceShell& sh, const SDF_GLOBAL SurfacePrism& pr,
-                           const SDF_PRIVATE PrismSegment& seg, float la, float lb) {
-  const SDF_GLOBAL KernelHeightMap& m = sh.maps[pr.map];
-  float4 ca = segment_coords(seg, la), cb = segment_coords(seg, lb);
-  float2 xa = segment_texel(pr, m, ca), xb = segment_texel(pr, m, cb);
+// Inside one bilinear cell of the map: g between texel coordinates xa and xb
+// (layers ta and tb) is a quadratic in the fraction x of the way. Its first
+// root x in [0, 1], or -1.
+SDF_DEVICE float cell_root_fraction(const SDF_PRIVATE SurfaceShell& sh, const SDF_GLOBAL KernelHeightMap& m, float2 xa,
+                                    float2 xb, float ta, float tb) {
   float ci = floorf(0.5f * (xa.x + xb.x)), cj = floorf(0.5f * (xa.y + xb.y));
   HeightCell c = height_cell(sh.texels, m, int32_t(ci), int32_t(cj));
   float p = xa.x - ci, q = xb.x - xa.x, r = xa.y - cj, s = xb.y - xa.y;
   float A = c.h10 - c.h00, B = c.h01 - c.h00, C = c.h00 - c.h10 - c.h01 + c.h11;
-  float ta = shell_layer(sh, ca.w), tb = shell_layer(sh, cb.w);
   float k0 = c.h00 + A * p + B * r + C * p * r - m.midlevel, k1 = A * q + B * s + C * (p * s + q * r), k2 = C * q * s;
-  float x = first_quadratic_root(ta - m.scale * k0, (tb - ta) - m.scale * k1, -m.scale * k2);
+  return first_quadratic_root(ta - m.scale * k0, (tb - ta) - m.scale * k1, -m.scale * k2);
+}
+
+// The same on the segment's [la, lb]: its first root there, or -1.
+SDF_DEVICE float cell_root(const SDF_PRIVATE SurfaceShell& sh, const SDF_GLOBAL SurfacePrism& pr,
+                           const SDF_PRIVATE PrismSegment& seg, float la, float lb) {
+  const SDF_GLOBAL KernelHeightMap& m = sh.maps[pr.map];
+  float4 ca = segment_coords(seg, la), cb = segment_coords(seg, lb);
+  float x = cell_root_fraction(sh, m, segment_texel(pr, m, ca), segment_texel(pr, m, cb), shell_layer(sh, ca.w),
+                               shell_layer(sh, cb.w));
   return x < 0.0f ? -1.0f : la + x * (lb - la);
 }
 
@@ -186,8 +192,8 @@ SDF_DEVICE float cell_root(const SDF_PRIVATE SurfaceShell& sh, const SDF_GLOBAL 
 // solved as its quadratic. -1: none; -2: more than SDF_SURFACE_WALK_CELLS
 // cells (the caller halves it instead).
 #define SDF_SURFACE_WALK_CELLS 8
-SDF_DEVICE float walk_cells_root(const SDF_PRIVATE SurfaceShell& sh, const SDF_GLOBAL SurfacePrism& pr,
-                                 const SDF_PRIVATE PrismSegment& seg, float la, float lb, float2 xa, float2 xb) {
+SDF_DEVICE float walk_cells_root(const SDF_PRIVATE SurfaceShell& sh, const SDF_GLOBAL SurfacePrism& pr, float la,
+                                 float lb, float2 xa, float2 xb, float ta, float tb) {
   float ia = floorf(xa.x), ib = floorf(xb.x), ja = floorf(xa.y), jb = floorf(xb.y);
   int nx = int(fabsf(ib - ia)), ny = int(fabsf(jb - ja));
   if (nx + ny + 1 > SDF_SURFACE_WALK_CELLS) return -2.0f;
@@ -209,13 +215,16 @@ SDF_DEVICE float walk_cells_root(const SDF_PRIVATE SurfaceShell& sh, const SDF_G
       cut[j - 1] = tmp;
     }
   cut[n++] = 1.0f;
+  // Texel coordinates and layers are affine along the segment: each cell's
+  // ends are interpolated, not mapped anew.
+  const SDF_GLOBAL KernelHeightMap& m = sh.maps[pr.map];
   float f0 = 0.0f;
   for (int i = 0; i < n; ++i) {
     float f1 = clamp(cut[i], f0, 1.0f);
     if (f1 > f0 || i == n - 1) {
-      float a = la + f0 * (lb - la), b = la + f1 * (lb - la);
-      float t = cell_root(sh, pr, seg, a, b);
-      if (t >= a && t <= b) return t;
+      float2 x0 = xa + (xb - xa) * f0, x1 = xa + (xb - xa) * f1;
+      float x = cell_root_fraction(sh, m, x0, x1, ta + f0 * (tb - ta), ta + f1 * (tb - ta));
+      if (x >= 0.0f) return la + (f0 + x * (f1 - f0)) * (lb - la);
     }
     f0 = f1;
   }
@@ -264,7 +273,7 @@ SDF_DEVICE float segment_first_root(const SDF_PRIVATE SurfaceShell& sh, const SD
         if (t >= la && t <= lb) return t;
         continue;
       }
-      float t = walk_cells_root(sh, pr, seg, la, lb, xa, xb);
+      float t = walk_cells_root(sh, pr, la, lb, xa, xb, ta, tb);
       if (t >= la) return t;
       if (t == -1.0f) continue;
     } else if (deepest || lb - la <= tol) {
