@@ -9,7 +9,9 @@ sdfdisplace.Scene:
                    pass_index, visibility {camera, shadow, holdout}}]
     materials:   {key: {base_color, roughness, metallic, emission, texture | None, pass_index,
                         mr_texture | None, emissive_texture | None, normal_texture | None,
-                        normal_scale, displacement (displacement_material.read) | None, height | None}}
+                        normal_scale, alpha, alpha_cutoff | None (None: opaque; else a cutout, the alpha in
+                 the texture's 4th channel), displacement (displacement_material.read) | None,
+                 height | None}}
                  texture: {name, pixels (H,W,C) top row first: uint8 sRGB-encoded or float32 linear}
                  (base colour; mr: glTF layout, G roughness B metallic, linear; emissive; normal:
                  tangent space, linear; material_textures.py)
@@ -38,7 +40,8 @@ from .helpers import heightmap, meshdata, units
 GEOMETRY_TYPES = {"MESH", "CURVE", "SURFACE", "FONT", "META"}
 DEFAULT_MATERIAL = {"base_color": (0.8, 0.8, 0.8), "roughness": 0.5, "metallic": 0.0,
                     "emission": (0.0, 0.0, 0.0), "texture": None, "mr_texture": None, "emissive_texture": None,
-                    "normal_texture": None, "normal_scale": 1.0, "displacement": None, "height": None}
+                    "normal_texture": None, "normal_scale": 1.0, "alpha": 1.0, "alpha_cutoff": None,
+                    "displacement": None, "height": None}
 
 
 class Stopped(Exception):
@@ -86,6 +89,7 @@ def material_values(mat, textures, warnings):
                             "read (Image Texture only): its default value is used"
                             % (mat.name, src.name, src.bl_idname))
         material_textures.read_principled_maps(node, mat, out, textures, warnings)
+        material_textures.read_alpha(node, mat, out, textures, warnings)
     elif node.type == "BSDF_DIFFUSE":
         out.update(base_color=color(node.inputs["Color"]), roughness=1.0, metallic=0.0)
     elif node.type == "EMISSION":

@@ -1,6 +1,6 @@
 """The Principled BSDF's image textures as the renderer reads them (at every hit): Base Color,
 Roughness and Metallic (packed into glTF's metallic-roughness layout: G roughness, B metallic),
-Emission and a tangent-space Normal Map. Node trees as Blender's glTF importer builds them, and as
+Emission, a tangent-space Normal Map and Alpha (a cutout: glTF's alphaMode MASK). Node trees as Blender's glTF importer builds them, and as
 artists wire them by hand: an Image Texture straight into the socket, through a Multiply mix with a
 constant colour (base colour, emission) or through Separate Color (RGB) for one channel. Anything
 else feeding those sockets is reported and its default value used.
@@ -161,6 +161,98 @@ def read_principled_maps(node, mat, out, textures, warnings):
             warnings.append("material '%s': Normal comes from node '%s' (%s); SDF Displace reads a tangent-space "
                             "Normal Map fed by an Image Texture only: the mesh's normals are used"
                             % (mat.name, normal.name, normal.bl_idname))
+
+
+def _constant_factor(node):
+    """(linked input, constant) of a Math Multiply with one linked and one constant input; else None."""
+    if node is None or node.type != "MATH" or node.operation != "MULTIPLY":
+        return None
+    a, b = node.inputs[0], node.inputs[1]
+    if a.is_linked != b.is_linked:
+        return (a, float(b.default_value)) if a.is_linked else (b, float(a.default_value))
+    return None
+
+
+def alpha_source(socket):
+    """What feeds a Principled BSDF's Alpha: (image, factor, cutoff), the image's Alpha output
+    read, times factor (a constant Math Multiply, as Blender's glTF importer adds for a
+    baseColorFactor alpha), cut at `cutoff` when it comes through the clip Blender 4.2+'s importer
+    builds for alphaMode MASK (1 - (alpha < cutoff)), else cutoff None; None for anything else."""
+    node, out = _linked_output(socket)
+    cutoff = None
+    if node is not None and node.type == "MATH" and node.operation == "SUBTRACT" \
+            and not node.inputs[0].is_linked and abs(node.inputs[0].default_value - 1.0) < 1e-6:
+        inner, _ = _linked_output(node.inputs[1])
+        if inner is None or inner.type != "MATH" or inner.operation != "LESS_THAN" or inner.inputs[1].is_linked:
+            return None
+        cutoff = float(inner.inputs[1].default_value)
+        node, out = _linked_output(inner.inputs[0])
+    factor = 1.0
+    scaled = _constant_factor(node)
+    if scaled is not None:
+        factor = scaled[1]
+        node, out = _linked_output(scaled[0])
+    if node is not None and node.type == "TEX_IMAGE" and node.image is not None and out.name == "Alpha":
+        return node.image, factor, cutoff
+    return None
+
+
+def _image_alpha(image):
+    """The image's alpha as Blender's Alpha output reads it: (H, W) in [0, 1], 1 without one."""
+    px = texture_pixels(image)
+    if px.shape[2] < 4:
+        return np.ones(px.shape[:2], dtype=np.float32)
+    a = px[..., 3].astype(np.float32)
+    return a / 255.0 if px.dtype == np.uint8 else a
+
+
+def read_alpha(node, mat, out, textures, warnings):
+    """The Principled BSDF's Alpha as a cutout (the renderer has no partial transparency): the
+    alpha rides in the base colour texture's fourth channel, alpha_mode "mask" at the cutoff of the
+    material (Blender 3.4's Alpha Clip blend mode and its threshold) or of the importer's clip
+    nodes; any other partial alpha is cut at 0.5, with a warning."""
+    socket = node.inputs["Alpha"]
+    src = alpha_source(socket)
+    if src is None:
+        if linked_node(socket) is not None:
+            _unread(mat, socket, warnings)
+            return
+        value = float(socket.default_value)
+        if value >= 1.0:
+            return
+        out["alpha"] = value
+    else:
+        image, factor, cutoff = src
+        out["alpha"] = factor
+        base = out["texture"]
+        if base is not None and base["name"] == image.name and base["pixels"].shape[2] == 4:
+            pass  # the base colour image carries this alpha already
+        else:
+            base_image = image_texture(node.inputs["Base Color"])
+            if base_image is not None and tuple(base_image[0].size) != tuple(image.size):
+                warnings.append("material '%s': the Alpha image differs in size from the Base Color image; "
+                                "Alpha is not read" % mat.name)
+                out.pop("alpha")
+                return
+
+            def rgba():
+                a = _image_alpha(image)
+                rgb = linear_pixels(base_image[0])[..., :3] if base_image is not None else np.ones(a.shape + (3,))
+                if rgb.shape[2] < 3:
+                    rgb = np.repeat(rgb[..., :1], 3, axis=2)
+                return np.ascontiguousarray(np.dstack([rgb, a]).astype(np.float32))
+
+            key = ("rgba", base_image and base_image[0].name, image.name)
+            out["texture"] = shared(textures, key, rgba)
+        if cutoff is not None:
+            out["alpha_cutoff"] = cutoff
+            return
+    if getattr(mat, "blend_method", "") == "CLIP":
+        out["alpha_cutoff"] = float(mat.alpha_threshold)
+    else:
+        out["alpha_cutoff"] = 0.5
+        warnings.append("material '%s': its alpha is rendered as a cutout at 0.5 (SDF Displace has no partial "
+                        "transparency)" % mat.name)
 
 
 def has_textures(material):

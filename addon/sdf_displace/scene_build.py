@@ -23,6 +23,9 @@ def _material(sd, key, m):
             kw[arg] = m[name]["pixels"]
     if m.get("normal_texture") is not None:
         kw["normal_scale"] = float(m.get("normal_scale", 1.0))
+    if m.get("alpha_cutoff") is not None:  # a cutout (glTF MASK): no surface where alpha < cutoff
+        kw.update(alpha=min(max(float(m.get("alpha", 1.0)), 0.0), 1.0), alpha_mode="mask",
+                  alpha_cutoff=min(max(float(m["alpha_cutoff"]), 0.0), 1.0))
     if height is not None:  # Cycles' Displacement node: d = (height - midlevel) * scale along the normal
         kw.update(height_map=height["pixels"], height_midlevel=float(height["midlevel"]),
                   height_scale=float(height["scale"]))
