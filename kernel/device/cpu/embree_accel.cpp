@@ -140,7 +140,11 @@ EmbreeAccel::EmbreeAccel(const PackedScene& packed, const KernelGeometry& geomet
   // releases the Embree objects here.
   try {
     scene_ = rtcNewScene(device_);
-    rtcSetSceneBuildQuality(scene_, RTC_BUILD_QUALITY_HIGH);
+    // Medium, as Cycles without "Use Spatial Splits": high's spatial splits
+    // doubled the triangles' build at 991k (1.1-1.2 s against 0.43-0.57 s)
+    // for no render time the bench could see; boxes (prisms, pieces) get
+    // the same BVH either way (calls per ray equal).
+    rtcSetSceneBuildQuality(scene_, RTC_BUILD_QUALITY_MEDIUM);
     geometries_.reserve(2);
     if (!geometry.marched.empty()) {
       GeometryData data;
