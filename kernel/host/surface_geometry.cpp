@@ -31,7 +31,9 @@ void triangle_height_range(const SurfaceGeometry& g, const KernelHeightMap& m, c
   const float y0 = std::min({y[0], y[1], y[2]}), y1 = std::max({y[0], y[1], y[2]});
   h_lo = SDF_FLT_MAX;
   h_hi = -SDF_FLT_MAX;
-  if (!(y1 - y0 < 1e8f)) {  // non-finite or far outside: the rectangle's bound takes it
+  // Non-finite or far out (where float no longer steps by a texel row, and
+  // bands would not advance): the rectangle's bound takes it.
+  if (!(std::fabs(y0) < 1e6f && std::fabs(y1) < 1e6f)) {
     height_range(g.texels.data(), g.minmax.data(), m, std::min({x[0], x[1], x[2]}), std::max({x[0], x[1], x[2]}), y0,
                  y1, kBuildRangeBlocks, h_lo, h_hi);
     return;

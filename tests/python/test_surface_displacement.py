@@ -141,6 +141,24 @@ def test_quad_heights_follow_the_map_through_python():
     np.testing.assert_allclose(flat["t"], 1.0, atol=1e-6)
 
 
+@pytest.mark.parametrize("offset", [0.0, 4.0e6])
+def test_far_uvs_build_and_stay_in_the_maps_range(offset):
+    """UVs millions of tiles out (where float no longer steps by a texel row) still build: the
+    triangle's height range falls back to the whole map instead of looping over bands that do
+    not advance, and every hit stays between the map's lowest and highest displacement."""
+    height = np.tile(np.linspace(0.0, 1.0, 16, dtype=np.float32), (8, 1))
+    positions = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], dtype=np.float32)
+    scene = sd.Scene()
+    scene.add_mesh(positions, np.array([[0, 1, 2], [0, 2, 3]], dtype=np.int32),
+                   uvs=positions[:, :2] + np.float32(offset), normals=np.tile(np.float32([0, 0, 1]), (4, 1)))
+    disp = sd.Displacement(op="none", space="surface", height_map=height, midlevel=0.5, scale=0.2)
+    xs = np.linspace(0.1, 0.9, 9, dtype=np.float32)
+    origins = np.stack([xs, np.full_like(xs, 0.5), np.full_like(xs, 1.0)], axis=1)
+    hits = sd.Tracer(scene, disp).intersect(origins, np.tile(np.float32([0, 0, -1]), (len(xs), 1)))
+    z = 1.0 - np.asarray(hits["t"])
+    assert np.all(np.isfinite(z)) and np.all(z >= -0.1 - 1e-5) and np.all(z <= 0.1 + 1e-5)
+
+
 def test_surface_renders_through_render_and_renderer(tiny):
     scene = sd.Scene()
     quad_with_uvs(scene)
