@@ -223,16 +223,13 @@ def read_alpha(node, mat, out, textures, warnings):
         out["alpha"] = value
     else:
         image, factor, cutoff = src
-        out["alpha"] = factor
         base = out["texture"]
-        if base is not None and base["name"] == image.name and base["pixels"].shape[2] == 4:
-            pass  # the base colour image carries this alpha already
-        else:
+        # Unless the base colour image carries this alpha already, an RGBA image is composed.
+        if base is None or base["name"] != image.name or base["pixels"].shape[2] != 4:
             base_image = image_texture(node.inputs["Base Color"])
             if base_image is not None and tuple(base_image[0].size) != tuple(image.size):
                 warnings.append("material '%s': the Alpha image differs in size from the Base Color image; "
                                 "Alpha is not read" % mat.name)
-                out.pop("alpha")
                 return
 
             def rgba():
@@ -244,6 +241,7 @@ def read_alpha(node, mat, out, textures, warnings):
 
             key = ("rgba", base_image and base_image[0].name, image.name)
             out["texture"] = shared(textures, key, rgba)
+        out["alpha"] = factor
         if cutoff is not None:
             out["alpha_cutoff"] = cutoff
             return

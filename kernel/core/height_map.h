@@ -33,6 +33,12 @@ struct KernelHeightMap {
   uint32_t level_offset[SDF_HEIGHT_MAX_LEVELS];  // level l + 1's first block in the min-max pool
 };
 
+// Continuous texel coordinates of texture coordinates uv (the header's
+// convention: texel centres on integers).
+SDF_DEVICE float2 map_texel_coords(const SDF_GLOBAL KernelHeightMap& map, float2 uv) {
+  return make_f2(uv.x * float(map.width) - 0.5f, uv.y * float(map.height) - 0.5f);
+}
+
 // Blocks per row of pyramid level l (level 0: the texels).
 SDF_DEVICE uint32_t level_width(const SDF_GLOBAL KernelHeightMap& map, uint32_t level) {
   return (uint32_t(map.width) + (1u << level) - 1u) >> level;

@@ -167,7 +167,8 @@ SDF_DEVICE float prism_height(const SDF_PRIVATE SurfaceShell& sh, const SDF_GLOB
     const SDF_GLOBAL KernelHeightMap& m = sh.maps[pr.map];
     float2 uv = prism_uv(pr, wa, wb, wc);
     float dx, dy;
-    float h = height_at(sh.texels, m, uv.x * float(m.width) - 0.5f, uv.y * float(m.height) - 0.5f, dx, dy);
+    float2 x = map_texel_coords(m, uv);
+    float h = height_at(sh.texels, m, x.x, x.y, dx, dy);
     for (int k = 0; k < 3; ++k)
       dd_dw[k] = m.scale * (dx * float(m.width) * pr.uv[k][0] + dy * float(m.height) * pr.uv[k][1]);
     return height_displacement(m, h);

@@ -109,7 +109,7 @@ SDF_DEVICE bool make_prism_segment(const SDF_PRIVATE SurfaceShell& sh, const SDF
 // Texel coordinates of the map at segment coords c.
 SDF_DEVICE float2 segment_texel(const SDF_GLOBAL SurfacePrism& pr, const SDF_GLOBAL KernelHeightMap& m, float4 c) {
   float2 uv = prism_uv(pr, c.x, c.y, c.z);
-  return make_f2(uv.x * float(m.width) - 0.5f, uv.y * float(m.height) - 0.5f);
+  return map_texel_coords(m, uv);
 }
 
 // Range of d over the part of a segment between texel coordinates xa and xb.

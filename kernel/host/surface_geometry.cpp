@@ -305,7 +305,10 @@ SurfaceGeometry build_surface_geometry(const Scene& scene, const PackedScene& pa
       if (pr.map != kNone) {
         const KernelHeightMap& m = g.maps[pr.map];
         float x[3], y[3];
-        for (int j = 0; j < 3; ++j) x[j] = pr.uv[j][0] * float(m.width) - 0.5f, y[j] = pr.uv[j][1] * float(m.height) - 0.5f;
+        for (int j = 0; j < 3; ++j) {
+          const float2 t = map_texel_coords(m, make_f2(pr.uv[j][0], pr.uv[j][1]));
+          x[j] = t.x, y[j] = t.y;
+        }
         float h_lo, h_hi;
         triangle_height_range(g, m, x, y, h_lo, h_hi);
         displacement_range(m, h_lo, h_hi, lo, hi);
