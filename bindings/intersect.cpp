@@ -13,6 +13,7 @@
 #include "host/kernel_geometry.h"
 #include "scene/packing.h"
 #include "session/device_factory.h"
+#include "session/instance_sharing.h"
 
 namespace sdf::python {
 namespace {
@@ -68,7 +69,19 @@ PyTracer make_tracer(PyScene& scene, const PyDisplacement& disp, const std::stri
   const Strategy strat = parse_strategy(strategy.obj);
   BusyScope busy(scene);
   py::gil_scoped_release release;
-  t.packed = std::make_unique<PackedScene>(pack_scene(scene.scene, PackOptions{}));
+  RenderSettings settings;  // what decides which instances share a build
+  settings.mode = t.mode;
+  settings.de = de_kind;
+  settings.device = kind;
+  settings.surface = disp.surface;
+  std::unique_ptr<RealizedMeshes> realized = realize_unshared_instances(scene.scene, settings, disp.params);
+  PackOptions options;
+  if (realized) {
+    options.meshes = &realized->meshes;
+    options.instances = &realized->instances;
+  }
+  t.packed = std::make_unique<PackedScene>(pack_scene(scene.scene, options));
+  realized.reset();
   if (t.packed->prims.empty()) throw std::invalid_argument("scene: has no triangles to trace");
   IntersectParams ip = make_intersect_params(de_kind, strat, disp.params, t.packed->bounds);
   t.geometry =

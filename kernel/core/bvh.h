@@ -11,10 +11,11 @@
 //   child[c] <  0   a leaf: its entries are bvh_items[~child[c] .. ~child[c] + count[c])
 //   count[c]        the leaf's entry count (0 for an inner child; an empty
 //                   leaf, count 0, pads a root with a single child)
-// The root is node 0. Plain floats, no float3: the layout is the same in C++,
+// The root is node 0; an instanced mesh's tree is a subtree of its own,
+// rooted at its KernelInstance::bvh_root, reached only through instance items. Plain floats, no float3: the layout is the same in C++,
 // CUDA and MSL (kernel/core/layout.h asserts it).
 //
-// Items name what a leaf entry intersects: the kind in the top two bits, an
+// Items name what a leaf entry intersects: the kind in the top three bits, an
 // index below.
 #pragma once
 #include "compat.h"
@@ -23,8 +24,9 @@
 #define SDF_BVH_ITEM_PRIM 1u      // displaced prim marched whole (reference strategy, sphere and box DE)
 #define SDF_BVH_ITEM_TRIANGLE 2u  // plain triangle prim, closed form
 #define SDF_BVH_ITEM_SURFACE 3u   // surface-space prism (surface_prism.h)
-#define SDF_BVH_ITEM_SHIFT 30
-#define SDF_BVH_ITEM_INDEX_MASK 0x3fffffffu
+#define SDF_BVH_ITEM_INSTANCE 4u  // instance (instance.h): the top level's entry into a mesh's own BVH
+#define SDF_BVH_ITEM_SHIFT 29
+#define SDF_BVH_ITEM_INDEX_MASK 0x1fffffffu
 // Deepest path the traversal's stack holds. The host builder caps the tree
 // depth below it (SAH trees over a million boxes are about 40 deep).
 #define SDF_BVH_STACK_SIZE 64

@@ -135,12 +135,7 @@ template <class Tracer>
 SDF_DEVICE bool shadow_blocked(const SDF_GLOBAL KernelData& kd, const SDF_PRIVATE Tracer& tracer, Ray shadow) {
   if (kd.alpha_masked == 0u || kd.texture_mode != SDF_TEXTURE_MODE_HIT) return tracer.occluded(shadow);
   for (int k = 0; k < SDF_ALPHA_MAX_LAYERS; ++k) {
-    SurfaceHit h;
-    h.t = 0.0f;
-    h.prim = 0u;
-    h.ng = make_f3(0.0f, 0.0f, 1.0f);
-    h.eps = 0.0f;
-    h.ns = h.base_w = make_f3(0.0f);
+    SurfaceHit h = make_surface_hit();
     if (!tracer.intersect(shadow, h)) return false;
     if (!hit_alpha_culled(kd, h, shadow)) return true;  // broken hits (bad index) block too
     shadow.tmin = past_hole_tmin(kd, h);
@@ -249,12 +244,7 @@ SDF_DEVICE PathSample integrate_sample(const SDF_GLOBAL KernelData& kd, const SD
   float eps_floor = 1e-7f * kd.scene_scale;
 
   for (int32_t s = 0;; ++s) {
-    SurfaceHit hit;
-    hit.t = 0.0f;
-    hit.prim = 0u;
-    hit.ng = make_f3(0.0f, 0.0f, 1.0f);
-    hit.eps = 0.0f;
-    hit.ns = hit.base_w = make_f3(0.0f);
+    SurfaceHit hit = make_surface_hit();
     bool found = intersect_past_holes(kd, tracer, ray, hit);
     if (found && (!(hit.t >= 0.0f && hit.t <= SDF_FLT_MAX) || hit.prim >= kd.prim_count))
       break;  // a broken hit (NaN distance, bad index): end the path rather than read garbage
@@ -283,7 +273,7 @@ SDF_DEVICE PathSample integrate_sample(const SDF_GLOBAL KernelData& kd, const SD
     float roughness = prim_roughness(prim), metallic = prim_metallic(prim);
     float3 le = prim_emission(prim);
     if (kd.texture_mode == SDF_TEXTURE_MODE_HIT) {
-      HitShading sh = shade_hit(kd, hit, p, ray.cone_width + ray.cone_spread * hit.t, ns);
+      HitShading sh = shade_hit(kd, hit, ray.cone_width + ray.cone_spread * hit.t, ns);
       base_color = sh.base_color;
       roughness = sh.roughness;
       metallic = sh.metallic;

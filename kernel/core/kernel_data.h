@@ -9,6 +9,7 @@
 #include "bvh.h"
 #include "camera.h"
 #include "film.h"
+#include "instance.h"
 #include "lights.h"
 #include "material.h"
 #include "primitive.h"
@@ -94,6 +95,11 @@ struct KernelData {
   // Surface-space displacement's prisms and height maps (surface_prism.h);
   // empty in world space. The procedural operator is intersect.disp.
   KernelSurface surface;
+
+  // Instances (instance.h): hits report one in SurfaceHit::instance; the
+  // portable BVH's instance items index here. Empty without instances.
+  const SDF_GLOBAL KernelInstance* instances;
+  uint32_t instance_count;
 };
 
 // Light selection for next-event estimation: one choice, uniform over the

@@ -188,7 +188,7 @@ SDF_ASSERT_OFFSET(KernelTexture, level_count, 8);
 SDF_ASSERT_OFFSET(KernelTexture, flags, 12);
 SDF_ASSERT_OFFSET(KernelTexture, level_offset, 16);
 
-SDF_ASSERT_SIZE(KernelData, 608);
+SDF_ASSERT_SIZE(KernelData, 624);
 SDF_ASSERT_OFFSET(KernelData, prims, 0);
 SDF_ASSERT_OFFSET(KernelData, prim_count, 8);
 SDF_ASSERT_OFFSET(KernelData, pieces, 16);
@@ -229,6 +229,16 @@ SDF_ASSERT_OFFSET(KernelData, alpha_masked, 528);
 SDF_ASSERT_OFFSET(KernelData, texel_count, 532);
 SDF_ASSERT_OFFSET(KernelData, object_count, 536);
 SDF_ASSERT_OFFSET(KernelData, surface, 544);
+SDF_ASSERT_OFFSET(KernelData, instances, 608);
+SDF_ASSERT_OFFSET(KernelData, instance_count, 616);
+
+SDF_ASSERT_SIZE(KernelInstance, 112);
+SDF_ASSERT_OFFSET(KernelInstance, to_world, 0);
+SDF_ASSERT_OFFSET(KernelInstance, to_object, 48);
+SDF_ASSERT_OFFSET(KernelInstance, bvh_root, 96);
+SDF_ASSERT_OFFSET(KernelInstance, mesh, 100);
+SDF_ASSERT_OFFSET(KernelInstance, world_scale, 104);
+SDF_ASSERT_OFFSET(KernelInstance, mirrored, 108);
 
 SDF_ASSERT_SIZE(BvhNode, 64);
 SDF_ASSERT_OFFSET(BvhNode, child_bounds, 0);

@@ -113,44 +113,67 @@ SDF_DEVICE float hit_epsilon(const SDF_GLOBAL KernelData& kd, float3 p, float t,
   return eps;
 }
 
-// Completes a closest hit (t and prim set) with its geometric normal, grad h
-// and epsilon. ng_closed_form: the normal of a closed-form triangle hit (a
-// backend's own, such as Embree's Ng; zero: the core's face normal).
+// Completes a closest hit (t and prim set) with its geometric normal, grad h,
+// shading normal, base weights and epsilon, all in the space of `ray` (an
+// instance's object space for instanced prims: finish_any_hit).
+// ng_closed_form: the normal of a closed-form triangle hit (a backend's own,
+// such as Embree's Ng; zero: the core's face normal).
 SDF_DEVICE void finish_hit(const SDF_GLOBAL KernelData& kd, Ray ray, float3 ng_closed_form,
                            SDF_PRIVATE SurfaceHit& hit) {
   float3 p = ray_at(ray, hit.t);
+  const SDF_GLOBAL PackedPrimitive& prim = kd.prims[hit.prim];
   bool marched = hit_is_marched(kd, hit.prim);
   hit.grad_h = make_f3(0.0f);
-  hit.ns = make_f3(0.0f);
-  hit.base_w = make_f3(0.0f);
+  hit.eps = hit_epsilon(kd, p, hit.t, ray, marched);
   uint32_t prism = marched ? prim_surface_prism(kd, hit.prim) : SDF_SURFACE_NO_PRISM;
   if (prism != SDF_SURFACE_NO_PRISM) {
-    hit.ng = surface_prism_normals(make_surface_shell(kd), kd.surface.prisms[prism], kd.prims[hit.prim], p, hit.ns,
-                                   hit.base_w);
-  } else if (marched) {
-    IntersectParams ip = SDF_LOAD(IntersectParams, kd.intersect);
-    hit.ng = displaced_hit_normal(ip, kd.prims[hit.prim], p, hit.grad_h);
-  } else {
-    bool given = dot(ng_closed_form, ng_closed_form) > 0.0f;
-    hit.ng = given ? normalize(ng_closed_form) : prim_face_normal(kd.prims[hit.prim]);
+    // Surface space: the exact shell map gives the normals and the base point.
+    hit.ng = surface_prism_normals(make_surface_shell(kd), kd.surface.prisms[prism], prim, p, hit.ns, hit.base_w);
+    return;
   }
-  hit.eps = hit_epsilon(kd, p, hit.t, ray, marched);
-}
-
-// The shading normal: the displaced field's, or the vertex normals
-// interpolated at the hit's barycentrics, turned to ng's side.
-SDF_DEVICE float3 hit_shading_normal(const SDF_GLOBAL KernelData& kd, SurfaceHit hit, float3 p) {
-  const SDF_GLOBAL PackedPrimitive& prim = kd.prims[hit.prim];
-  uint32_t prism = hit_is_marched(kd, hit.prim) ? prim_surface_prism(kd, hit.prim) : SDF_SURFACE_NO_PRISM;
-  if (prism != SDF_SURFACE_NO_PRISM) return dot(hit.ns, hit.ng) >= 0.0f ? hit.ns : -hit.ns;  // finish_hit's
-  if (hit_is_marched(kd, hit.prim)) return field_shading_normal(kd.intersect.de_kind, prim, p, hit.ng, hit.grad_h);
-  if (!prim_has_normals(prim)) return hit.ng;
+  // Triangles and world space: the closest point of the base triangle.
   TriangleClosest c = triangle_closest_point(p, prim_v0(prim), prim_v1(prim), prim_v2(prim));
+  hit.base_w = make_f3(c.wa, c.wb, c.wc);
+  if (marched) {
+    IntersectParams ip = SDF_LOAD(IntersectParams, kd.intersect);
+    hit.ng = displaced_hit_normal(ip, prim, p, hit.grad_h);
+    hit.ns = field_shading_normal(kd.intersect.de_kind, prim, p, hit.ng, hit.grad_h);
+    return;
+  }
+  bool given = dot(ng_closed_form, ng_closed_form) > 0.0f;
+  hit.ng = given ? normalize(ng_closed_form) : prim_face_normal(prim);
+  hit.ns = hit.ng;
+  if (!prim_has_normals(prim)) return;
+  // The vertex normals interpolated at the hit.
   float3 n = decode_octahedral(prim.n0) * c.wa + decode_octahedral(prim.n1) * c.wb +
              decode_octahedral(prim.n2) * c.wc;
-  if (!(dot(n, n) > 1e-12f)) return hit.ng;
-  n = normalize(n);
-  return dot(n, hit.ng) >= 0.0f ? n : -n;
+  if (dot(n, n) > 1e-12f) hit.ns = normalize(n);
+}
+
+// finish_hit for a hit in world space (hit.t a world distance): through its
+// instance's object space when it has one.
+SDF_DEVICE void finish_any_hit(const SDF_GLOBAL KernelData& kd, Ray ray, float3 ng_closed_form,
+                               SDF_PRIVATE SurfaceHit& hit) {
+  if (hit.instance == SDF_NO_INSTANCE || hit.instance >= kd.instance_count) {
+    hit.instance = SDF_NO_INSTANCE;
+    finish_hit(kd, ray, ng_closed_form, hit);
+    return;
+  }
+  const SDF_GLOBAL KernelInstance& inst = kd.instances[hit.instance];
+  float len;
+  Ray object_ray = instance_ray(inst, ray, len);
+  hit.t *= len;
+  finish_hit(kd, object_ray, ng_closed_form, hit);
+  hit_to_world(inst, ray, len, hit);
+}
+
+// The shading normal (finish_hit's) turned to ng's side. p is not needed any
+// more; kept so every backend's tracer keeps one signature.
+SDF_DEVICE float3 hit_shading_normal(const SDF_GLOBAL KernelData& kd, SurfaceHit hit, float3 p) {
+  (void)kd;
+  (void)p;
+  if (!(dot(hit.ns, hit.ns) > 0.0f)) return hit.ng;
+  return dot(hit.ns, hit.ng) >= 0.0f ? hit.ns : -hit.ns;
 }
 
 // --- the portable traversal -------------------------------------------------
@@ -179,17 +202,34 @@ SDF_DEVICE bool bvh_child_hit(const SDF_GLOBAL BvhNode& node, int c, float3 org,
   return t0 <= t1 * 1.0000004f;
 }
 
-// Closest (any_hit false) or any hit (true) of the ray; hit.t and hit.prim
-// set for a closest hit (not finished: finish_hit does that).
-SDF_DEVICE bool traverse_bvh(const SDF_GLOBAL KernelData& kd, Ray ray, bool any_hit, SDF_PRIVATE SurfaceHit& hit,
-                             SDF_PRIVATE TraceCounts& counts) {
-  if (kd.bvh_node_count == 0u) return false;
+// Instance items at the top level: the ray goes on in the instanced mesh's
+// own BVH (InstanceVisit<true>, defined below the traversal). A template
+// rather than a call back into traverse_nodes: MSL has no recursion.
+template <bool kTopLevel>
+struct InstanceVisit {
+  static SDF_DEVICE bool visit(const SDF_GLOBAL KernelData&, uint32_t, SDF_PRIVATE Ray&, bool, SDF_PRIVATE SurfaceHit&,
+                               SDF_PRIVATE TraceCounts&) {
+    return false;  // a mesh's own BVH holds no instances
+  }
+};
+template <>
+struct InstanceVisit<true> {
+  static SDF_DEVICE bool visit(const SDF_GLOBAL KernelData& kd, uint32_t instance, SDF_PRIVATE Ray& ray, bool any_hit,
+                               SDF_PRIVATE SurfaceHit& hit, SDF_PRIVATE TraceCounts& counts);
+};
+
+// Closest (any_hit false) or any hit (true) of the ray in the tree under
+// node `root`; hit.t, hit.prim and hit.instance set for a closest hit (not
+// finished: finish_any_hit does that), ray.tmax lowered to it.
+template <bool kTopLevel>
+SDF_DEVICE bool traverse_nodes(const SDF_GLOBAL KernelData& kd, uint32_t root, SDF_PRIVATE Ray& ray, bool any_hit,
+                               SDF_PRIVATE SurfaceHit& hit, SDF_PRIVATE TraceCounts& counts) {
   float3 inv = safe_inverse_dir(ray.dir);
   int32_t stack_child[SDF_BVH_STACK_SIZE];
   uint32_t stack_count[SDF_BVH_STACK_SIZE];
   float stack_t[SDF_BVH_STACK_SIZE];
   int sp = 0;
-  stack_child[0] = 0;
+  stack_child[0] = int32_t(root);
   stack_count[0] = 0u;
   stack_t[0] = ray.tmin;
   sp = 1;
@@ -203,12 +243,19 @@ SDF_DEVICE bool traverse_bvh(const SDF_GLOBAL KernelData& kd, Ray ray, bool any_
       uint32_t first = uint32_t(~child), count = stack_count[sp];
       for (uint32_t i = 0u; i < count; ++i) {
         uint32_t item = kd.bvh_items[first + i];
+        if (kTopLevel && bvh_item_kind(item) == SDF_BVH_ITEM_INSTANCE) {
+          if (!InstanceVisit<kTopLevel>::visit(kd, bvh_item_index(item), ray, any_hit, hit, counts)) continue;
+          if (any_hit) return true;
+          found = true;
+          continue;
+        }
         float t;
         if (!intersect_item(kd, item, ray, any_hit, known, t, counts)) continue;
         if (any_hit) return true;
         ray.tmax = t;
         hit.t = t;
         hit.prim = bvh_item_prim(kd, item);
+        hit.instance = SDF_NO_INSTANCE;
         found = true;
       }
       continue;
@@ -234,14 +281,38 @@ SDF_DEVICE bool traverse_bvh(const SDF_GLOBAL KernelData& kd, Ray ray, bool any_
   return found;
 }
 
+// The instance's mesh in its object space (a unit-direction ray, instance.h);
+// a hit comes back as a world distance.
+SDF_DEVICE bool InstanceVisit<true>::visit(const SDF_GLOBAL KernelData& kd, uint32_t instance, SDF_PRIVATE Ray& ray,
+                                           bool any_hit, SDF_PRIVATE SurfaceHit& hit,
+                                           SDF_PRIVATE TraceCounts& counts) {
+  if (instance >= kd.instance_count) return false;
+  const SDF_GLOBAL KernelInstance& inst = kd.instances[instance];
+  float len;
+  Ray object_ray = instance_ray(inst, ray, len);
+  if (!traverse_nodes<false>(kd, inst.bvh_root, object_ray, any_hit, hit, counts)) return false;
+  if (any_hit) return true;
+  hit.t = hit.t / len;
+  hit.instance = instance;
+  ray.tmax = hit.t;
+  return true;
+}
+
+// Closest or any hit of the ray over the whole portable BVH.
+SDF_DEVICE bool traverse_bvh(const SDF_GLOBAL KernelData& kd, Ray ray, bool any_hit, SDF_PRIVATE SurfaceHit& hit,
+                             SDF_PRIVATE TraceCounts& counts) {
+  if (kd.bvh_node_count == 0u) return false;
+  return traverse_nodes<true>(kd, 0u, ray, any_hit, hit, counts);
+}
+
 SDF_DEVICE bool scene_intersect(const SDF_GLOBAL KernelData& kd, Ray ray, SDF_PRIVATE SurfaceHit& hit,
                                 SDF_PRIVATE TraceCounts& counts) {
   if (!traverse_bvh(kd, ray, false, hit, counts)) return false;
-  finish_hit(kd, ray, make_f3(0.0f), hit);
+  finish_any_hit(kd, ray, make_f3(0.0f), hit);
   return true;
 }
 
 SDF_DEVICE bool scene_occluded(const SDF_GLOBAL KernelData& kd, Ray ray, SDF_PRIVATE TraceCounts& counts) {
-  SurfaceHit unused;
+  SurfaceHit unused = make_surface_hit();
   return traverse_bvh(kd, ray, true, unused, counts);
 }

@@ -9,10 +9,25 @@ struct SurfaceHit {
   uint32_t prim;  // index into KernelData::prims
   float3 ng;      // unit geometric normal (the field gradient for displaced prims), any orientation
   float eps;      // the tracer's position tolerance at the hit: offset for rays spawned here
-  float3 grad_h;  // grad h at the hit point for displaced prims (else 0), kept for the shading normal
-  // Surface-space hits (else 0), found once with the exact shell map: the
-  // smooth shading normal, on ng's side, and the base point's weights in the
-  // prim's vertex order.
+  float3 grad_h;  // grad h at the hit point for displaced prims (else 0)
+  // Found once, by finish_hit: the unit shading normal (any orientation) and
+  // the weights, in the prim's vertex order, of the base triangle's point
+  // the hit stands for (surface_shade.h's attributes are read there).
   float3 ns;
   float3 base_w;
+  uint32_t instance;  // KernelData::instances entry the prim was hit through, or SDF_NO_INSTANCE (0xffffffff)
 };
+
+// A hit before any query has filled it.
+SDF_DEVICE SurfaceHit make_surface_hit() {
+  SurfaceHit h;
+  h.t = 0.0f;
+  h.prim = 0u;
+  h.ng = make_f3(0.0f, 0.0f, 1.0f);
+  h.eps = 0.0f;
+  h.grad_h = make_f3(0.0f);
+  h.ns = make_f3(0.0f);
+  h.base_w = make_f3(0.0f);
+  h.instance = 0xffffffffu;
+  return h;
+}

@@ -15,29 +15,19 @@ struct BaseWeights {
   float w0, w1, w2;
 };
 
-// THE place that decides which base-surface point a hit stands for; every
-// attribute interpolated over the base triangle (UVs, tangents) goes through it.
+// The base triangle's point a hit stands for, found by finish_hit (THE
+// place that decides it; every attribute interpolated over the base
+// triangle, UVs and tangents, goes through these weights):
 //  - plain triangles (triangles mode, undisplaced prims): p is on the
 //    triangle, whose closest point is p itself: the hit's barycentrics;
 //  - marched (displaced) prims in world space: the closest point of the base
 //    triangle;
-//  - surface-space prisms: the base point the prism maps p to.
-SDF_DEVICE BaseWeights hit_base_weights(const SDF_GLOBAL KernelData& kd, SurfaceHit hit, float3 p) {
-  const SDF_GLOBAL PackedPrimitive& prim = kd.prims[hit.prim];
+//  - surface-space prisms: the base point the exact shell map maps p to.
+SDF_DEVICE BaseWeights hit_base_weights(SurfaceHit hit) {
   BaseWeights w;
-  // Surface space: the base point the prism maps p to.
-  uint32_t prism = hit_is_marched(kd, hit.prim) ? prim_surface_prism(kd, hit.prim) : SDF_SURFACE_NO_PRISM;
-  if (prism != SDF_SURFACE_NO_PRISM) {
-    w.w0 = hit.base_w.x;  // finish_hit's, from the exact shell map
-    w.w1 = hit.base_w.y;
-    w.w2 = hit.base_w.z;
-    return w;
-  }
-  // Triangles and world space: the closest point of the base triangle.
-  TriangleClosest c = triangle_closest_point(p, prim_v0(prim), prim_v1(prim), prim_v2(prim));
-  w.w0 = c.wa;
-  w.w1 = c.wb;
-  w.w2 = c.wc;
+  w.w0 = hit.base_w.x;
+  w.w1 = hit.base_w.y;
+  w.w2 = hit.base_w.z;
   return w;
 }
 
@@ -59,7 +49,9 @@ struct TexCoord {
   bool textured;
 };
 
-SDF_DEVICE TexCoord hit_tex_coord(const SDF_GLOBAL KernelData& kd, uint32_t prim, BaseWeights w, float cone_width) {
+// instance: the hit's (SDF_NO_INSTANCE for world-space prims): the area is the world's.
+SDF_DEVICE TexCoord hit_tex_coord(const SDF_GLOBAL KernelData& kd, uint32_t prim, uint32_t instance, BaseWeights w,
+                                  float cone_width) {
   TexCoord tc;
   tc.u = 0.0f;
   tc.v = 0.0f;
@@ -73,7 +65,7 @@ SDF_DEVICE TexCoord hit_tex_coord(const SDF_GLOBAL KernelData& kd, uint32_t prim
   tc.v = uv[1] * w.w0 + uv[3] * w.w1 + uv[5] * w.w2;
   float du1 = uv[2] - uv[0], dv1 = uv[3] - uv[1], du2 = uv[4] - uv[0], dv2 = uv[5] - uv[1];
   float uv_area = fabsf(du1 * dv2 - du2 * dv1);
-  float world_area = length(cross(prim_v1(p) - prim_v0(p), prim_v2(p) - prim_v0(p)));
+  float world_area = instance_area2(kd.instances, instance, prim_v1(p) - prim_v0(p), prim_v2(p) - prim_v0(p));
   tc.uv_per_area = world_area > 0.0f ? uv_area / world_area : 0.0f;
   return tc;
 }
@@ -91,8 +83,7 @@ SDF_DEVICE bool hit_alpha_culled(const SDF_GLOBAL KernelData& kd, SurfaceHit hit
     return false;
   const SDF_GLOBAL KernelMaterial& m = hit_material(kd, hit.prim);
   if (m.alpha_mode != SDF_ALPHA_MASK) return false;
-  float3 p = ray_at(ray, hit.t);
-  TexCoord tc = hit_tex_coord(kd, hit.prim, hit_base_weights(kd, hit, p), ray.cone_width + ray.cone_spread * hit.t);
+  TexCoord tc = hit_tex_coord(kd, hit.prim, hit.instance, hit_base_weights(hit), ray.cone_width + ray.cone_spread * hit.t);
   float alpha = m.base_color[3] * hit_texture(kd, m.base_color_texture, tc).w;
   return alpha < m.alpha_cutoff;
 }
@@ -109,13 +100,17 @@ struct HitShading {
 // applied to the unit shading normal ns. The frame's normal is ns turned to
 // the outward side (the interpolated vertex normal's, else the face's, the
 // side the tangents were made for) and the result is turned back.
-SDF_DEVICE float3 apply_normal_map(const SDF_GLOBAL KernelData& kd, uint32_t prim, BaseWeights w, float3 ns,
-                                   float4 texel, float scale) {
+// Under an instance the frame's object-space vectors go to world space
+// (tangents as vectors, the outward normal as a normal).
+SDF_DEVICE float3 apply_normal_map(const SDF_GLOBAL KernelData& kd, uint32_t prim, uint32_t instance, BaseWeights w,
+                                   float3 ns, float4 texel, float scale) {
   if (kd.prim_tangents == 0) return ns;
   const SDF_GLOBAL PackedPrimitive& p = kd.prims[prim];
   float3 outward = prim_has_normals(p) ? decode_octahedral(p.n0) * w.w0 + decode_octahedral(p.n1) * w.w1 +
                                              decode_octahedral(p.n2) * w.w2
                                        : prim_face_normal(p);
+  bool instanced = instance != SDF_NO_INSTANCE && instance < kd.instance_count;
+  if (instanced) outward = xform_normal(kd.instances[instance].to_object, outward);
   bool flip = dot(ns, outward) < 0.0f;
   float3 n = flip ? -ns : ns;
   const SDF_GLOBAL uint32_t* tw = kd.prim_tangents + 4u * prim;
@@ -125,10 +120,12 @@ SDF_DEVICE float3 apply_normal_map(const SDF_GLOBAL KernelData& kd, uint32_t pri
   if ((bits & 8u) == 0u) t += decode_octahedral(tw[0]) * w.w0;
   if ((bits & 16u) == 0u) t += decode_octahedral(tw[1]) * w.w1;
   if ((bits & 32u) == 0u) t += decode_octahedral(tw[2]) * w.w2;
+  if (instanced) t = xform_vector(kd.instances[instance].to_world, t);
   // The bitangent sign of the vertex that weighs most (signs differ only on
   // triangles straddling a mirrored UV seam).
   uint32_t k = w.w0 >= w.w1 && w.w0 >= w.w2 ? 0u : (w.w1 >= w.w2 ? 1u : 2u);
   float sign = ((bits >> k) & 1u) != 0u ? -1.0f : 1.0f;
+  if (instanced && kd.instances[instance].mirrored != 0u) sign = -sign;  // cross(n, t) turns over in a mirror
   t = t - n * dot(n, t);
   if (!(dot(t, t) > 1e-12f)) return ns;  // no usable tangent (degenerate UVs): unmapped
   t = normalize(t);
@@ -150,17 +147,16 @@ SDF_DEVICE float3 material_emission(const SDF_GLOBAL KernelData& kd, const SDF_G
 // it). The flat triangle is the emitter (displaced ones are never
 // light-sampled), so w is the point's own.
 SDF_DEVICE float3 emission_at(const SDF_GLOBAL KernelData& kd, uint32_t prim, BaseWeights w, float cone_width) {
-  return material_emission(kd, hit_material(kd, prim), hit_tex_coord(kd, prim, w, cone_width));
+  return material_emission(kd, hit_material(kd, prim), hit_tex_coord(kd, prim, SDF_NO_INSTANCE, w, cone_width));
 }
 
 // The material at a hit: factors times textures at the base point's UV for
 // a footprint of cone_width (the ray cone's width at the hit), and ns with
 // the normal map applied.
-SDF_DEVICE HitShading shade_hit(const SDF_GLOBAL KernelData& kd, SurfaceHit hit, float3 p, float cone_width,
-                                float3 ns) {
+SDF_DEVICE HitShading shade_hit(const SDF_GLOBAL KernelData& kd, SurfaceHit hit, float cone_width, float3 ns) {
   const SDF_GLOBAL KernelMaterial& m = hit_material(kd, hit.prim);
-  BaseWeights w = hit_base_weights(kd, hit, p);
-  TexCoord tc = hit_tex_coord(kd, hit.prim, w, cone_width);
+  BaseWeights w = hit_base_weights(hit);
+  TexCoord tc = hit_tex_coord(kd, hit.prim, hit.instance, w, cone_width);
   HitShading s;
   float4 bc = hit_texture(kd, m.base_color_texture, tc);
   s.base_color = make_f3(m.base_color[0] * bc.x, m.base_color[1] * bc.y, m.base_color[2] * bc.z);
@@ -170,6 +166,6 @@ SDF_DEVICE HitShading shade_hit(const SDF_GLOBAL KernelData& kd, SurfaceHit hit,
   s.emission = material_emission(kd, m, tc);
   s.ns = ns;
   if (tc.textured && m.normal_texture >= 0 && uint32_t(m.normal_texture) < kd.texture_count)
-    s.ns = apply_normal_map(kd, hit.prim, w, ns, hit_texture(kd, m.normal_texture, tc), m.normal_scale);
+    s.ns = apply_normal_map(kd, hit.prim, hit.instance, w, ns, hit_texture(kd, m.normal_texture, tc), m.normal_scale);
   return s;
 }

@@ -31,6 +31,7 @@ IntersectParams make_intersect_params(int de_kind, Strategy strategy, const Disp
 KernelGeometry build_kernel_geometry(const PackedScene& packed, RenderMode mode, const IntersectParams& params,
                                      BuildMonitor* monitor, const Scene* scene, const SurfaceDisplacement* surface) {
   KernelGeometry g;
+  g.instances = packed.instances;
   g.params = params;
   g.march_displaced = mode == RenderMode::Sdf;
   g.octaves = make_octave_table(params.disp);
@@ -71,6 +72,8 @@ void KernelGeometry::bind(KernelData& kd, const PackedScene& packed) const {
   kd.intersect = params;
   kd.march_displaced = march_displaced ? 1u : 0u;
   surface.bind(kd.surface);
+  kd.instances = instances.empty() ? nullptr : instances.data();
+  kd.instance_count = uint32_t(instances.size());
   bind_hit_textures(kd, packed);
 }
 

@@ -30,6 +30,9 @@ struct KernelGeometry {
   // The portable BVH (build_portable_bvh; empty until built).
   std::vector<BvhNode> bvh_nodes;
   std::vector<uint32_t> bvh_items;
+  // The packed scene's instance table, with each entry's bvh_root once the
+  // portable BVH is built.
+  std::vector<KernelInstance> instances;
 
   KernelGeometry() = default;
   KernelGeometry(const KernelGeometry&) = delete;
@@ -44,7 +47,10 @@ struct KernelGeometry {
   // Shell pieces with their planes and boxes (the primitives' own are the
   // PackedScene's).
   size_t piece_bytes() const { return pieces.bytes() + surface.bytes(); }
-  size_t bvh_bytes() const { return bvh_nodes.size() * sizeof(BvhNode) + bvh_items.size() * sizeof(uint32_t); }
+  size_t bvh_bytes() const {
+    return bvh_nodes.size() * sizeof(BvhNode) + bvh_items.size() * sizeof(uint32_t) +
+           instances.size() * sizeof(KernelInstance);
+  }
 };
 
 // Memory of the primitives as RenderStats::primitive_bytes counts it: the
@@ -78,6 +84,8 @@ inline void take_geometry_fields(KernelData& frame, const KernelData& geometry) 
   frame.intersect = geometry.intersect;
   frame.march_displaced = geometry.march_displaced;
   frame.surface = geometry.surface;
+  frame.instances = geometry.instances;
+  frame.instance_count = geometry.instance_count;
 }
 
 // The marcher's tolerances for a scene of this size.
@@ -103,7 +111,9 @@ void geometry_items(const KernelGeometry& geometry, const PackedScene& packed, s
                     std::vector<float>& boxes);
 
 // Builds geometry.bvh_nodes / bvh_items with Embree's SAH builder
-// (rtcBuildBVH) over geometry_items(). monitor (may be null): enters the Bvh
+// (rtcBuildBVH) over geometry_items(): the world's items and one instance
+// item per instance at the top (node 0), each instanced mesh's items in a
+// tree of their own (KernelInstance::bvh_root). monitor (may be null): enters the Bvh
 // phase; the build polls it and throws Cancelled once set.
 void build_portable_bvh(KernelGeometry& geometry, const PackedScene& packed, BuildMonitor* monitor = nullptr);
 

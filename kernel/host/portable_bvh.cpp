@@ -9,6 +9,7 @@
 #include <string>
 
 #include "host/kernel_geometry.h"
+#include "scene/instances.h"
 
 namespace sdf {
 namespace {
@@ -97,17 +98,10 @@ struct Flattener {
   }
 };
 
-}  // namespace
-
-void build_portable_bvh(KernelGeometry& g, const PackedScene& packed, BuildMonitor* monitor) {
-  enter_phase(monitor, RenderPhase::Bvh);
-  std::vector<uint32_t> items;
-  std::vector<float> boxes;
-  geometry_items(g, packed, items, boxes);
-  g.bvh_nodes.clear();
-  g.bvh_items.clear();
-  if (items.empty()) return;
-
+// One tree over items (boxes: 6 floats each) appended to nodes / out_items;
+// returns its root node's index. items must not be empty.
+uint32_t append_tree(const std::vector<uint32_t>& items, const std::vector<float>& boxes, float intersection_cost,
+                     BuildMonitor* monitor, std::vector<BvhNode>& nodes, std::vector<uint32_t>& out_items) {
   std::vector<RTCBuildPrimitive> prims(items.size());
   for (size_t i = 0; i < items.size(); ++i) {
     const float* b = &boxes[i * 6];
@@ -122,10 +116,8 @@ void build_portable_bvh(KernelGeometry& g, const PackedScene& packed, BuildMonit
   args.maxDepth = SDF_BVH_MAX_DEPTH;  // the traversal's stack holds depth + 1 entries
   args.minLeafSize = 1;
   args.maxLeafSize = 4;
-  // A marched item costs several field evaluations against one box test:
-  // the SAH then splits further than for triangles.
   args.traversalCost = 1.0f;
-  args.intersectionCost = g.marched.empty() ? 1.0f : 4.0f;
+  args.intersectionCost = intersection_cost;
   args.bvh = bvh;
   args.primitives = prims.data();
   args.primitiveCount = prims.size();
@@ -138,15 +130,16 @@ void build_portable_bvh(KernelGeometry& g, const PackedScene& packed, BuildMonit
   args.userPtr = monitor;
   void* root = rtcBuildBVH(&args);
   RTCError err = rtcGetDeviceError(device);
+  uint32_t root_index = uint32_t(nodes.size());
   try {
     if (build_cancelled(monitor) || err == RTC_ERROR_CANCELLED) throw Cancelled();
     if (!root || err != RTC_ERROR_NONE)
       throw std::runtime_error("Embree: rtcBuildBVH failed for the portable BVH (error " + std::to_string(int(err)) +
                                ")");
-    Flattener f{items, g.bvh_nodes, g.bvh_items};
+    Flattener f{items, nodes, out_items};
     const TreeNode* r = static_cast<const TreeNode*>(root);
     if (r->leaf) {
-      // A single leaf: node 0 holds it as child 0 beside an empty child 1.
+      // A single leaf: the root holds it as child 0 beside an empty child 1.
       BvhNode node{};
       Bounds all;
       for (size_t i = 0; i < items.size(); ++i) {
@@ -155,10 +148,10 @@ void build_portable_bvh(KernelGeometry& g, const PackedScene& packed, BuildMonit
       }
       const float b[6] = {all.lo.x, all.lo.y, all.lo.z, all.hi.x, all.hi.y, all.hi.z};
       std::memcpy(node.child_bounds, b, sizeof b);
-      g.bvh_nodes.push_back(node);
-      f.leaf_child(g.bvh_nodes[0], 0, static_cast<const TreeLeaf*>(r));
-      g.bvh_nodes[0].child[1] = -1;
-      g.bvh_nodes[0].count[1] = 0u;
+      nodes.push_back(node);
+      f.leaf_child(nodes[root_index], 0, static_cast<const TreeLeaf*>(r));
+      nodes[root_index].child[1] = -1;
+      nodes[root_index].count[1] = 0u;
     } else {
       f.inner(static_cast<const TreeInner*>(r));
     }
@@ -169,6 +162,71 @@ void build_portable_bvh(KernelGeometry& g, const PackedScene& packed, BuildMonit
   }
   rtcReleaseBVH(bvh);
   rtcReleaseDevice(device);
+  return root_index;
+}
+
+// The packed prim behind a geometry item (bvh_item_prim, on the host arrays).
+uint32_t item_prim(const KernelGeometry& g, uint32_t item) {
+  uint32_t kind = bvh_item_kind(item), index = bvh_item_index(item);
+  if (kind == SDF_BVH_ITEM_PIECE) return g.pieces.pieces[index].owner;
+  return kind == SDF_BVH_ITEM_SURFACE ? g.surface.prisms[index].prim : index;
+}
+
+struct ItemList {
+  std::vector<uint32_t> items;
+  std::vector<float> boxes;
+  Bounds bounds;
+  void add(uint32_t item, const float* box) {
+    items.push_back(item);
+    boxes.insert(boxes.end(), box, box + 6);
+    bounds.grow(make_f3(box[0], box[1], box[2]));
+    bounds.grow(make_f3(box[3], box[4], box[5]));
+  }
+};
+
+}  // namespace
+
+void build_portable_bvh(KernelGeometry& g, const PackedScene& packed, BuildMonitor* monitor) {
+  enter_phase(monitor, RenderPhase::Bvh);
+  std::vector<uint32_t> items;
+  std::vector<float> boxes;
+  geometry_items(g, packed, items, boxes);
+  g.bvh_nodes.clear();
+  g.bvh_items.clear();
+  // A marched item costs several field evaluations against one box test:
+  // the SAH then splits further than for triangles.
+  const float cost = g.marched.empty() ? 1.0f : 4.0f;
+  if (g.instances.empty()) {
+    if (!items.empty()) append_tree(items, boxes, cost, monitor, g.bvh_nodes, g.bvh_items);
+    return;
+  }
+  // Two levels: the world's items and the instances at the top, each
+  // instanced mesh's items under their own root.
+  const std::vector<uint8_t>& instanced = packed.mesh_instanced;
+  ItemList top;
+  std::vector<ItemList> meshes(instanced.size());
+  for (size_t i = 0; i < items.size(); ++i) {
+    uint32_t object = prim_object(packed.prims[item_prim(g, items[i])]);
+    bool in_mesh = object < instanced.size() && instanced[object] != 0u;
+    (in_mesh ? meshes[object] : top).add(items[i], &boxes[i * 6]);
+  }
+  items.clear();
+  boxes.clear();
+  for (uint32_t i = 0; i < g.instances.size(); ++i) {
+    const KernelInstance& inst = g.instances[i];
+    if (inst.mesh >= meshes.size() || meshes[inst.mesh].items.empty()) continue;
+    Bounds w = transformed_bounds(meshes[inst.mesh].bounds, inst.to_world);
+    const float box[6] = {w.lo.x, w.lo.y, w.lo.z, w.hi.x, w.hi.y, w.hi.z};
+    top.add(make_bvh_item(SDF_BVH_ITEM_INSTANCE, i), box);
+  }
+  if (top.items.empty()) return;
+  append_tree(top.items, top.boxes, cost, monitor, g.bvh_nodes, g.bvh_items);  // node 0
+  std::vector<uint32_t> roots(meshes.size(), 0u);
+  for (size_t m = 0; m < meshes.size(); ++m)
+    if (!meshes[m].items.empty())
+      roots[m] = append_tree(meshes[m].items, meshes[m].boxes, cost, monitor, g.bvh_nodes, g.bvh_items);
+  for (KernelInstance& inst : g.instances)
+    if (inst.mesh < roots.size()) inst.bvh_root = roots[inst.mesh];
 }
 
 }  // namespace sdf

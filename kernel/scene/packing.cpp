@@ -3,6 +3,8 @@
 // the backends never touch a texture (the design's "fetched at load time").
 #include "scene/packing.h"
 
+#include "scene/instances.h"
+
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
@@ -111,6 +113,8 @@ uint32_t visibility_flags(const Mesh& m) {
 }  // namespace
 
 PackedScene pack_scene(const Scene& scene, const PackOptions& options) {
+  const std::vector<Mesh>& meshes = options.meshes ? *options.meshes : scene.meshes;
+  const std::vector<Instance>& instances = options.instances ? *options.instances : scene.instances;
   PackedScene out;
   std::atomic<bool> bad_texture{false}, bad_material{false};
 
@@ -134,14 +138,14 @@ PackedScene pack_scene(const Scene& scene, const PackOptions& options) {
   const ResolvedMaterial fallback;  // the default Material, untextured
 
   // Serial set-up: refinement, validation and prim offsets per mesh.
-  std::vector<MeshJob> jobs(scene.meshes.size());
+  std::vector<MeshJob> jobs(meshes.size());
   size_t total = 0;
-  for (size_t i = 0; i < scene.meshes.size(); ++i) {
+  for (size_t i = 0; i < meshes.size(); ++i) {
     throw_if_cancelled(options.monitor);
     MeshJob& job = jobs[i];
-    job.mesh = &scene.meshes[i];
+    job.mesh = &meshes[i];
     if (options.max_edge > 0.0f) {
-      job.refined = split_long_edges(scene.meshes[i], options.max_edge);
+      job.refined = split_long_edges(meshes[i], options.max_edge);
       job.mesh = &job.refined;
     }
     const size_t n = job.mesh->triangle_count();
@@ -155,9 +159,13 @@ PackedScene pack_scene(const Scene& scene, const PackOptions& options) {
     job.object = uint32_t(i) & 0xffffffu;  // 24 bits above the flag byte
     total += job.triangles.size();
   }
-  if (scene.meshes.size() > 0x1000000u)
+  if (meshes.size() > 0x1000000u)
     out.warnings.push_back("more than 2^24 meshes: object indices wrap around");
   out.prims.resize(total);
+  if (!instances.empty()) {
+    out.mesh_instanced = instanced_meshes(meshes, instances);  // checks the table
+    for (const Instance& inst : instances) out.instances.push_back(make_kernel_instance(inst));
+  }
   out.material_ids.assign(total, -1);
   out.mesh_has_uvs.resize(jobs.size());
   bool any_uvs = false;
@@ -175,7 +183,7 @@ PackedScene pack_scene(const Scene& scene, const PackOptions& options) {
     if (normal_maps && any_uvs) out.tangents.assign(total * 4, 0u);
   }
   bool any_pass_index = false;
-  for (const Mesh& m : scene.meshes) any_pass_index = any_pass_index || m.pass_index != 0;
+  for (const Mesh& m : meshes) any_pass_index = any_pass_index || m.pass_index != 0;
   for (const Material& m : scene.materials) any_pass_index = any_pass_index || m.pass_index != 0;
   if (any_pass_index) out.pass_indices.assign(total * 2, 0);
 
@@ -289,12 +297,25 @@ PackedScene pack_scene(const Scene& scene, const PackOptions& options) {
     throw_if_cancelled(options.monitor);
   }
 
+  // Bounds in world space: an instanced mesh's prims (object space) count
+  // once per instance, moved there. Its emissive prims are not NEE-sampled
+  // (the session realizes emissive meshes' instances: none should remain).
+  std::vector<Bounds> object_bounds(out.mesh_instanced.size());
   for (size_t i = 0; i < out.prims.size(); ++i) {
     const PackedPrimitive& p = out.prims[i];
-    if (p.emission != 0u) out.emissive_prims.push_back(uint32_t(i));
-    out.bounds.grow(prim_v0(p));
-    out.bounds.grow(prim_v1(p));
-    out.bounds.grow(prim_v2(p));
+    const uint32_t object = prim_object(p);
+    const bool instanced = object < out.mesh_instanced.size() && out.mesh_instanced[object] != 0u;
+    Bounds& b = instanced ? object_bounds[object] : out.bounds;
+    if (p.emission != 0u && !instanced) out.emissive_prims.push_back(uint32_t(i));
+    b.grow(prim_v0(p));
+    b.grow(prim_v1(p));
+    b.grow(prim_v2(p));
+  }
+  for (const KernelInstance& inst : out.instances) {
+    const Bounds w = transformed_bounds(object_bounds[inst.mesh], inst.to_world);
+    if (w.empty()) continue;
+    out.bounds.grow(w.lo);
+    out.bounds.grow(w.hi);
   }
   if (bad_material)
     out.warnings.push_back("some triangles have material ids out of range: they use the default material");

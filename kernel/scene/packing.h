@@ -3,6 +3,7 @@
 #include <string>
 #include <vector>
 
+#include "core/instance.h"
 #include "core/material.h"
 #include "core/primitive.h"
 #include "core/texture_sample.h"
@@ -20,6 +21,11 @@ struct PackOptions {
   // Also build the tables texture mode "hit" reads (materials, textures with
   // their mip levels, tangents): off for a centroid-only render.
   bool hit_textures = true;
+  // Non-null: packed instead of the scene's own meshes and instances (a
+  // session's, with some instances realized: scene/instances.h), so that the
+  // scene's textures need no copy.
+  const std::vector<Mesh>* meshes = nullptr;
+  const std::vector<Instance>* instances = nullptr;
 };
 
 struct PackedScene {
@@ -50,7 +56,12 @@ struct PackedScene {
   std::vector<uint32_t> object_uvs;
   bool alpha_masked = false;  // some used material is alpha-masked
   uint32_t visibility_flags = 0;  // union of the prims' SDF_PRIM_HIDDEN_CAMERA | NO_SHADOW | HOLDOUT bits
-  Bounds bounds;
+  // Instances (scene.instances): the kernel's table (bvh_root unset) and,
+  // per mesh, 1 where its prims are in object space and drawn only through
+  // instances; both empty without instances.
+  std::vector<KernelInstance> instances;
+  std::vector<uint8_t> mesh_instanced;
+  Bounds bounds;  // world space, instances included
   size_t dropped_degenerate = 0;  // zero-area or non-finite triangles left out
   std::vector<std::string> warnings;  // e.g. material ids out of range (each kind once)
 };

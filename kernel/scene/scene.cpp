@@ -2,26 +2,58 @@
 // or lighting of its own.
 #include "scene/scene.h"
 
+#include "scene/instances.h"
+
 #include <cmath>
 
 namespace sdf {
 
+namespace {
+
+// The mesh's referenced, finite vertices: a stray unused or NaN vertex would
+// otherwise wreck the automatic camera.
+Bounds mesh_bounds(const Mesh& m) {
+  Bounds b;
+  for (uint32_t i : m.indices) {
+    if (i >= m.positions.size()) continue;
+    const float3 p = m.positions[i];
+    if (std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z)) b.grow(p);
+  }
+  return b;
+}
+
+void grow(Bounds& b, const Bounds& other) {
+  if (other.empty()) return;
+  b.grow(other.lo);
+  b.grow(other.hi);
+}
+
+}  // namespace
+
 Bounds Scene::bounds() const {
   Bounds b;
-  // Only referenced, finite vertices: a stray unused or NaN vertex would
-  // otherwise wreck the automatic camera.
-  for (const Mesh& m : meshes)
-    for (uint32_t i : m.indices) {
-      if (i >= m.positions.size()) continue;
-      const float3 p = m.positions[i];
-      if (std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z)) b.grow(p);
-    }
+  std::vector<uint8_t> instanced(meshes.size(), 0u);
+  for (const Instance& inst : instances)
+    if (inst.mesh < meshes.size()) instanced[inst.mesh] = 1u;
+  std::vector<Bounds> object(meshes.size());
+  for (size_t i = 0; i < meshes.size(); ++i) {
+    object[i] = mesh_bounds(meshes[i]);
+    if (!instanced[i]) grow(b, object[i]);
+  }
+  for (const Instance& inst : instances)
+    if (inst.mesh < meshes.size()) grow(b, transformed_bounds(object[inst.mesh], inst.transform));
   return b;
 }
 
 size_t Scene::triangle_count() const {
+  std::vector<uint8_t> instanced(meshes.size(), 0u);
+  for (const Instance& inst : instances)
+    if (inst.mesh < meshes.size()) instanced[inst.mesh] = 1u;
   size_t n = 0;
-  for (const Mesh& m : meshes) n += m.triangle_count();
+  for (size_t i = 0; i < meshes.size(); ++i)
+    if (!instanced[i]) n += meshes[i].triangle_count();
+  for (const Instance& inst : instances)
+    if (inst.mesh < meshes.size()) n += meshes[inst.mesh].triangle_count();
   return n;
 }
 

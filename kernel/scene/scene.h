@@ -1,4 +1,4 @@
-// Host-side scene description: meshes in world space, materials, textures,
+// Host-side scene description: meshes and their instances, materials, textures,
 // lights, camera and environment. Filled by the glTF loader, the built-in
 // default scene, the Python bindings or the Blender add-on; packed into
 // PackedPrimitive arrays for the backends by packing.h.
@@ -48,7 +48,8 @@ struct Material {
   float height_scale = 1.0f;
 };
 
-// A triangle mesh already transformed to world space.
+// A triangle mesh in world space, or in its object space when instances name
+// it (Scene::instances).
 struct Mesh {
   std::string name;
   std::vector<float3> positions;
@@ -64,6 +65,15 @@ struct Mesh {
   bool visible_camera = true, visible_shadow = true, holdout = false;
   int pass_index = 0;  // the object index pass's value for this mesh (Blender's object pass_index), >= 0
   size_t triangle_count() const { return indices.size() / 3; }
+};
+
+// One more place a mesh is drawn (glTF nodes sharing a mesh, Blender's
+// collection and geometry-nodes instances): the mesh is stored once, in its
+// own object space, and each instance moves it by its transform.
+struct Instance {
+  uint32_t mesh = 0;  // index into Scene::meshes
+  // Object to world, row-major 3x4 (the last column the translation); invertible.
+  float transform[12] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0};
 };
 
 enum class LightType { Point, Spot, Sun, Area };
@@ -127,6 +137,9 @@ struct Bounds {
 
 struct Scene {
   std::vector<Mesh> meshes;
+  // A mesh that some instance names is drawn only through its instances,
+  // never where it stands (scene/instances.h).
+  std::vector<Instance> instances;
   std::vector<Material> materials;  // material_ids index here; empty means one default material
   std::vector<Texture> textures;
   std::vector<Light> lights;
@@ -135,8 +148,8 @@ struct Scene {
   bool has_environment = false;     // false: the default sky is used if there are no lights
   std::vector<std::string> warnings;  // collected while loading, printed by the callers
 
-  Bounds bounds() const;
-  size_t triangle_count() const;
+  Bounds bounds() const;        // of what is drawn: instanced meshes where their instances put them
+  size_t triangle_count() const;  // drawn: an instanced mesh's once per instance
 };
 
 // Camera that frames the scene's bounding box (used when a scene has none).

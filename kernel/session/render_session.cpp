@@ -87,7 +87,11 @@ RenderSession::RenderSession(const Scene& scene, const RenderSettings& settings,
   // progress and cancellation (a million triangles take tens of seconds).
   run_polled(poll, callbacks, [&] {
     poll.monitor.enter(RenderPhase::Packing);
-    auto packed = std::make_unique<PackedScene>(pack_scene(scene, pack_options(&poll.monitor)));
+    // Instances that cannot share their mesh's build become meshes of their
+    // own for this session (the copy lives through the build only).
+    std::unique_ptr<RealizedMeshes> realized = realize_unshared_instances(scene, settings, displacement);
+    auto packed = std::make_unique<PackedScene>(pack_scene(scene, pack_options(&poll.monitor, realized.get())));
+    realized.reset();
     if (packed->prims.empty() && packed->dropped_degenerate > 0)
       throw std::invalid_argument("scene has no triangles to render: all " +
                                   std::to_string(packed->dropped_degenerate) +
@@ -109,8 +113,12 @@ RenderSession::RenderSession(const Scene& scene, const RenderSettings& settings,
 
 RenderSession::~RenderSession() = default;
 
-PackOptions RenderSession::pack_options(const BuildMonitor* monitor) const {
+PackOptions RenderSession::pack_options(const BuildMonitor* monitor, const RealizedMeshes* realized) const {
   PackOptions o;
+  if (realized) {
+    o.meshes = &realized->meshes;
+    o.instances = &realized->instances;
+  }
   o.max_edge = build_settings_.max_edge;
   o.smooth_shading = build_settings_.smooth_shading;
   o.monitor = monitor;
@@ -154,7 +162,9 @@ void RenderSession::check_build_fields(const RenderSettings& s) const {
 }
 
 void RenderSession::update_shading(const Scene& scene) {
-  PackedScene fresh = pack_scene(scene, pack_options(nullptr));
+  std::unique_ptr<RealizedMeshes> realized = realize_unshared_instances(scene, build_settings_, displacement_);
+  PackedScene fresh = pack_scene(scene, pack_options(nullptr, realized.get()));
+  realized.reset();
   bool same = fresh.prims.size() == packed_->prims.size();
   for (size_t i = 0; same && i < fresh.prims.size(); ++i) same = same_geometry(fresh.prims[i], packed_->prims[i]);
   if (!same)

@@ -11,6 +11,7 @@
 #include "host/kernel_geometry.h"
 #include "host/render.h"
 #include "scene/packing.h"
+#include "session/instance_sharing.h"
 
 namespace sdf {
 
@@ -55,7 +56,8 @@ class RenderSession {
   const PackedScene& packed() const { return *packed_; }
 
  private:
-  PackOptions pack_options(const BuildMonitor* monitor) const;
+  // realized (may be null): the meshes and instances packed instead of the scene's.
+  PackOptions pack_options(const BuildMonitor* monitor, const RealizedMeshes* realized) const;
   void set_shading(const Scene& scene, std::vector<std::string> pack_warnings);
 
   RenderSettings build_settings_;

@@ -34,12 +34,17 @@ void visibility_filter(const RTCFilterFunctionNArguments* args) {
   }
 }
 
-Ray ray_from_embree(const RTCRay& r, const TraceContext* tc) {
+// The callback's ray as the core takes it. Under an instance Embree hands
+// over the object-space ray with the world's distances (its direction not
+// unit): it is made unit-length, and len converts its distances back.
+Ray ray_from_embree(const RTCRay& r, const TraceContext* tc, float& len) {
   Ray ray = make_ray(make_f3(r.org_x, r.org_y, r.org_z), make_f3(r.dir_x, r.dir_y, r.dir_z), r.tnear, r.tfar);
   ray.cone_width = tc->cone_width;
   ray.cone_spread = tc->cone_spread;
   ray.skip_flags = tc->skip_flags;
-  return ray;
+  len = 1.0f;
+  if (tc->embree.instID[0] == RTC_INVALID_GEOMETRY_ID) return ray;
+  return unit_length_ray(ray, len);
 }
 
 // Embree's hit-reporting rules: only t in (tnear, tfar), then tfar = t and the
@@ -50,13 +55,13 @@ void intersect_callback(const RTCIntersectFunctionNArguments* args) {
   auto* tc = reinterpret_cast<TraceContext*>(args->context);
   RTCRayHit* rh = reinterpret_cast<RTCRayHit*>(args->rayhit);
   TraceCounts counts = make_trace_counts();
-  float t;
-  bool hit = intersect_item(*g->kd, item_of(g, args->primID), ray_from_embree(rh->ray, tc), false, tc->known, t,
-                            counts);
+  float t, len;
+  Ray ray = ray_from_embree(rh->ray, tc, len);
+  bool hit = intersect_item(*g->kd, item_of(g, args->primID), ray, false, tc->known, t, counts);
   tc->counters->intersect_calls += counts.calls;
   tc->counters->march_steps += counts.steps;
   if (!hit) return;
-  rh->ray.tfar = t;
+  rh->ray.tfar = t / len;
   rh->hit.Ng_x = 0.0f;
   rh->hit.Ng_y = 0.0f;
   rh->hit.Ng_z = 0.0f;
@@ -74,8 +79,9 @@ void occluded_callback(const RTCOccludedFunctionNArguments* args) {
   auto* tc = reinterpret_cast<TraceContext*>(args->context);
   RTCRay* rr = reinterpret_cast<RTCRay*>(args->ray);
   TraceCounts counts = make_trace_counts();
-  float t;
-  bool hit = intersect_item(*g->kd, item_of(g, args->primID), ray_from_embree(*rr, tc), true, tc->known, t, counts);
+  float t, len;
+  bool hit = intersect_item(*g->kd, item_of(g, args->primID), ray_from_embree(*rr, tc, len), true, tc->known, t,
+                            counts);
   tc->counters->intersect_calls += counts.calls;
   tc->counters->march_steps += counts.steps;
   if (hit) rr->tfar = -std::numeric_limits<float>::infinity();
@@ -85,7 +91,7 @@ void occluded_callback(const RTCOccludedFunctionNArguments* args) {
 // the portable BVH is built over.
 void item_bounds(const RTCBoundsFunctionArguments* args) {
   auto* g = static_cast<const EmbreeAccel::GeometryData*>(args->geometryUserPtr);
-  const float* b = &(*g->boxes)[size_t(args->primID) * 6];
+  const float* b = &g->boxes[size_t(args->primID) * 6];
   RTCBounds* o = args->bounds_o;
   o->lower_x = b[0];
   o->lower_y = b[1];
@@ -139,67 +145,106 @@ EmbreeAccel::EmbreeAccel(const PackedScene& packed, const KernelGeometry& geomet
   // A throwing constructor runs no destructor: a cancelled or failed build
   // releases the Embree objects here.
   try {
-    scene_ = rtcNewScene(device_);
-    // Medium, as Cycles without "Use Spatial Splits": high's spatial splits
-    // doubled the triangles' build at 991k (1.1-1.2 s against 0.43-0.57 s)
-    // for no render time the bench could see; boxes (prisms, pieces) get
-    // the same BVH either way (calls per ray equal).
-    rtcSetSceneBuildQuality(scene_, RTC_BUILD_QUALITY_MEDIUM);
-    geometries_.reserve(2);
-    if (!geometry.marched.empty()) {
-      GeometryData data;
-      data.kd = &kd_;
-      if (!geometry.surface.empty()) {
-        data.item_kind = SDF_BVH_ITEM_SURFACE;  // prism i is item i
-      } else if (geometry.use_pieces) {
-        data.item_kind = SDF_BVH_ITEM_PIECE;
+    throw_if_cancelled(monitor);
+    enter_phase(monitor, RenderPhase::Bvh);
+    int64_t before_build = device_bytes_.load();
+    // Every item into its group: the world's, or its instanced mesh's.
+    std::vector<uint32_t> items;
+    std::vector<float> boxes;
+    geometry_items(geometry, packed_, items, boxes);
+    const std::vector<uint8_t>& instanced = packed_.mesh_instanced;
+    auto group_of = [&](uint32_t item) {
+      uint32_t object = prim_object(packed_.prims[bvh_item_prim(kd_, item)]);
+      return object < instanced.size() && instanced[object] != 0u ? int64_t(object) : int64_t(-1);
+    };
+    ItemGroup world;
+    std::vector<ItemGroup> meshes(instanced.size());
+    uint32_t marched_kind = !geometry.surface.empty() ? SDF_BVH_ITEM_SURFACE
+                            : geometry.use_pieces     ? SDF_BVH_ITEM_PIECE
+                                                      : SDF_BVH_ITEM_PRIM;
+    for (size_t i = 0; i < items.size(); ++i) {
+      int64_t group = instanced.empty() ? -1 : group_of(items[i]);
+      ItemGroup& g = group < 0 ? world : meshes[size_t(group)];
+      if (bvh_item_kind(items[i]) == SDF_BVH_ITEM_TRIANGLE) {
+        g.plain.push_back(bvh_item_index(items[i]));
       } else {
-        data.item_kind = SDF_BVH_ITEM_PRIM;
-        data.prim_index = geometry.marched;
+        g.marched.push_back(bvh_item_index(items[i]));
+        g.marched_boxes.insert(g.marched_boxes.end(), &boxes[i * 6], &boxes[i * 6 + 6]);
       }
-      add_user_geometry(std::move(data), geometry);
     }
-    if (!geometry.plain.empty()) add_triangle_geometry(geometry.plain);
-    build(monitor);
+    items.clear();
+    items.shrink_to_fit();
+    boxes.clear();
+    boxes.shrink_to_fit();
+    mesh_scenes_.assign(meshes.size(), nullptr);
+    for (size_t m = 0; m < meshes.size(); ++m) {
+      if (meshes[m].marched.empty() && meshes[m].plain.empty()) continue;
+      mesh_scenes_[m] = rtcNewScene(device_);
+      fill_scene(mesh_scenes_[m], meshes[m], marched_kind);
+      commit(mesh_scenes_[m], monitor);
+    }
+    scene_ = rtcNewScene(device_);
+    fill_scene(scene_, world, marched_kind);
+    add_instances(geometry);
+    commit(scene_, monitor);
+    bvh_bytes_ = size_t(std::max<int64_t>(0, device_bytes_.load() - before_build));
+    for (GeometryData& g : geometries_) {  // read by the bounds callback during the commits only
+      g.boxes.clear();
+      g.boxes.shrink_to_fit();
+    }
   } catch (...) {
     if (scene_) rtcReleaseScene(scene_);
+    for (RTCScene s : mesh_scenes_)
+      if (s) rtcReleaseScene(s);
     rtcReleaseDevice(device_);
     scene_ = nullptr;
+    mesh_scenes_.clear();
     device_ = nullptr;
     throw;
   }
 }
 
-void EmbreeAccel::build(BuildMonitor* monitor) {
+// A group's marched items as one user geometry, its plain triangles as one
+// native triangle geometry.
+void EmbreeAccel::fill_scene(RTCScene scene, ItemGroup& group, uint32_t marched_kind) {
+  // Medium, as Cycles without "Use Spatial Splits": high's spatial splits
+  // doubled the triangles' build at 991k (1.1-1.2 s against 0.43-0.57 s)
+  // for no render time the bench could see; boxes (prisms, pieces) get
+  // the same BVH either way (calls per ray equal).
+  rtcSetSceneBuildQuality(scene, RTC_BUILD_QUALITY_MEDIUM);
+  if (!group.marched.empty()) {
+    GeometryData data;
+    data.kd = &kd_;
+    data.item_kind = marched_kind;
+    bool identity = true;  // item i is primID i: no table needed (the scenes without instances)
+    for (size_t i = 0; i < group.marched.size() && identity; ++i) identity = group.marched[i] == uint32_t(i);
+    if (!identity) data.prim_index = std::move(group.marched);
+    data.boxes = std::move(group.marched_boxes);
+    add_user_geometry(scene, std::move(data));
+  }
+  if (!group.plain.empty()) add_triangle_geometry(scene, group.plain);
+}
+
+void EmbreeAccel::commit(RTCScene scene, BuildMonitor* monitor) {
   throw_if_cancelled(monitor);
-  enter_phase(monitor, RenderPhase::Bvh);
-  if (monitor) rtcSetSceneProgressMonitorFunction(scene_, build_progress, monitor);
-  int64_t before_commit = device_bytes_.load();
-  rtcCommitScene(scene_);
+  if (monitor) rtcSetSceneProgressMonitorFunction(scene, build_progress, monitor);
+  rtcCommitScene(scene);
   RTCError err = rtcGetDeviceError(device_);
   if (err == RTC_ERROR_CANCELLED || build_cancelled(monitor)) throw Cancelled();
   if (err != RTC_ERROR_NONE) throw std::runtime_error("Embree: scene build failed (error " +
                                                       std::to_string(int(err)) + ")");
-  bvh_bytes_ = size_t(std::max<int64_t>(0, device_bytes_.load() - before_commit));
-  marched_boxes_.clear();  // read by the bounds callback during the commit only
-  marched_boxes_.shrink_to_fit();
 }
 
 EmbreeAccel::~EmbreeAccel() {
   if (scene_) rtcReleaseScene(scene_);
+  for (RTCScene s : mesh_scenes_)
+    if (s) rtcReleaseScene(s);
   if (device_) rtcReleaseDevice(device_);
 }
 
-// The marched items as one user geometry: the shell pieces, or whole prims.
-void EmbreeAccel::add_user_geometry(GeometryData data, const KernelGeometry& geometry) {
-  std::vector<uint32_t> items;
-  geometry_items(geometry, packed_, items, marched_boxes_);
-  unsigned count = unsigned(!geometry.surface.empty() ? geometry.surface.prisms.size()
-                            : geometry.use_pieces   ? geometry.pieces.pieces.size()
-                                                    : geometry.marched.size());
-  marched_boxes_.resize(size_t(count) * 6);  // the marched items come first; drop the plain triangles' boxes
+void EmbreeAccel::add_user_geometry(RTCScene scene, GeometryData data) {
+  unsigned count = unsigned(data.boxes.size() / 6);
   RTCGeometry geom = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_USER);
-  data.boxes = &marched_boxes_;
   geometries_.push_back(std::move(data));
   rtcSetGeometryUserPrimitiveCount(geom, count);
   rtcSetGeometryUserData(geom, &geometries_.back());
@@ -207,49 +252,67 @@ void EmbreeAccel::add_user_geometry(GeometryData data, const KernelGeometry& geo
   rtcSetGeometryIntersectFunction(geom, intersect_callback);
   rtcSetGeometryOccludedFunction(geom, occluded_callback);
   rtcCommitGeometry(geom);
-  rtcAttachGeometryByID(scene_, geom, unsigned(geometries_.size() - 1));
+  rtcAttachGeometryByID(scene, geom, unsigned(geometries_.size() - 1));
   rtcReleaseGeometry(geom);
 }
 
-void EmbreeAccel::add_triangle_geometry(const std::vector<uint32_t>& prim_ids) {
+void EmbreeAccel::add_triangle_geometry(RTCScene scene, const std::vector<uint32_t>& prim_ids) {
   RTCGeometry geom = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_TRIANGLE);
-  GeometryData data;
+  geometries_.emplace_back();
+  GeometryData& data = geometries_.back();
   data.kd = &kd_;
   data.item_kind = SDF_BVH_ITEM_TRIANGLE;
   data.prim_index = prim_ids;
-  geometries_.push_back(std::move(data));
   // One extra float so Embree's 16-byte loads of the last vertex stay in bounds.
-  triangle_vertices_.assign(prim_ids.size() * 9 + 1, 0.0f);
-  triangle_indices_.resize(prim_ids.size() * 3);
+  data.vertices.assign(prim_ids.size() * 9 + 1, 0.0f);
+  data.indices.resize(prim_ids.size() * 3);
   for (size_t i = 0; i < prim_ids.size(); ++i) {
     const PackedPrimitive& p = packed_.prims[prim_ids[i]];
     for (int k = 0; k < 3; ++k) {
-      triangle_vertices_[i * 9 + 0 + k] = p.v0[k];
-      triangle_vertices_[i * 9 + 3 + k] = p.v1[k];
-      triangle_vertices_[i * 9 + 6 + k] = p.v2[k];
+      data.vertices[i * 9 + 0 + k] = p.v0[k];
+      data.vertices[i * 9 + 3 + k] = p.v1[k];
+      data.vertices[i * 9 + 6 + k] = p.v2[k];
     }
-    for (int k = 0; k < 3; ++k) triangle_indices_[i * 3 + k] = uint32_t(i * 3 + k);
+    for (int k = 0; k < 3; ++k) data.indices[i * 3 + k] = uint32_t(i * 3 + k);
   }
-  rtcSetSharedGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, triangle_vertices_.data(), 0,
+  rtcSetSharedGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, data.vertices.data(), 0,
                              3 * sizeof(float), prim_ids.size() * 3);
-  rtcSetSharedGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, triangle_indices_.data(), 0,
+  rtcSetSharedGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, data.indices.data(), 0,
                              3 * sizeof(uint32_t), prim_ids.size());
   // Filters only where some prim can be skipped: they cost a call per candidate hit.
   bool any_hidden = false;
   for (uint32_t id : prim_ids)
     any_hidden = any_hidden || (packed_.prims[id].flags & (SDF_PRIM_HIDDEN_CAMERA | SDF_PRIM_NO_SHADOW)) != 0u;
   if (any_hidden) {
-    rtcSetGeometryUserData(geom, &geometries_.back());
+    rtcSetGeometryUserData(geom, &data);
     rtcSetGeometryIntersectFilterFunction(geom, visibility_filter);
     rtcSetGeometryOccludedFilterFunction(geom, visibility_filter);
   }
   rtcCommitGeometry(geom);
-  rtcAttachGeometryByID(scene_, geom, unsigned(geometries_.size() - 1));
+  rtcAttachGeometryByID(scene, geom, unsigned(geometries_.size() - 1));
   rtcReleaseGeometry(geom);
 }
 
+// One Embree instance per entry of the instance table, on its mesh's scene;
+// their geomIDs follow every other geometry's.
+void EmbreeAccel::add_instances(const KernelGeometry& geometry) {
+  instance_base_ = uint32_t(geometries_.size());
+  for (size_t i = 0; i < geometry.instances.size(); ++i) {
+    const KernelInstance& inst = geometry.instances[i];
+    if (inst.mesh >= mesh_scenes_.size() || !mesh_scenes_[inst.mesh]) continue;  // nothing to draw
+    RTCGeometry geom = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_INSTANCE);
+    rtcSetGeometryInstancedScene(geom, mesh_scenes_[inst.mesh]);
+    rtcSetGeometryTransform(geom, 0, RTC_FORMAT_FLOAT3X4_ROW_MAJOR, inst.to_world);
+    rtcCommitGeometry(geom);
+    rtcAttachGeometryByID(scene_, geom, instance_base_ + unsigned(i));
+    rtcReleaseGeometry(geom);
+  }
+}
+
 size_t EmbreeAccel::geometry_bytes() const {
-  return triangle_vertices_.size() * sizeof(float) + triangle_indices_.size() * sizeof(uint32_t);
+  size_t bytes = 0;
+  for (const GeometryData& g : geometries_) bytes += g.vertices.size() * sizeof(float) + g.indices.size() * sizeof(uint32_t);
+  return bytes;
 }
 
 bool EmbreeAccel::intersect(Ray ray, SurfaceHit& hit, TraceCounters* counters) const {
@@ -266,8 +329,11 @@ bool EmbreeAccel::intersect(Ray ray, SurfaceHit& hit, TraceCounters* counters) c
   const GeometryData& g = geometries_[rh.hit.geomID];
   hit.t = rh.ray.tfar;
   hit.prim = bvh_item_prim(kd_, item_of(&g, rh.hit.primID));
-  // Native triangles keep Embree's own normal (user geometry reports 0).
-  finish_hit(kd_, ray, make_f3(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z), hit);
+  hit.instance = rh.hit.instID[0] == RTC_INVALID_GEOMETRY_ID ? SDF_NO_INSTANCE : rh.hit.instID[0] - instance_base_;
+  // Native triangles keep Embree's own normal (user geometry reports 0);
+  // under an instance the core's face normal, in the object space it works in.
+  float3 ng = hit.instance == SDF_NO_INSTANCE ? make_f3(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z) : make_f3(0.0f);
+  finish_any_hit(kd_, ray, ng, hit);
   return true;
 }
 

@@ -1,13 +1,15 @@
 // CPU device: the contract's items (core/bvh.h) in an Embree 3 scene, the
 // marched ones (shell pieces, or whole prims) as user geometry whose
 // callbacks call the core's intersect_item, the plain ones as native
-// triangles (the 1.0x reference). A thin adapter: all surface logic lives in
-// kernel/core.
+// triangles (the 1.0x reference). An instanced mesh's items go into an
+// Embree scene of their own, drawn by one Embree instance per transform. A
+// thin adapter: all surface logic lives in kernel/core.
 #pragma once
 #include <embree3/rtcore.h>
 
 #include <atomic>
 #include <cstdint>
+#include <deque>
 #include <vector>
 
 #include "device/cpu/cpu_accel.h"
@@ -36,23 +38,39 @@ class EmbreeAccel : public CpuAccel {
   struct GeometryData {
     const KernelData* kd = nullptr;
     uint32_t item_kind = SDF_BVH_ITEM_TRIANGLE;
-    std::vector<uint32_t> prim_index;  // Embree primID -> packed prim (whole prims, triangles); empty for pieces
-    const std::vector<float>* boxes = nullptr;  // user geometry: 6 floats per primID, read during the commit
+    // Embree primID -> the contract's index of that kind (packed prim, piece
+    // or prism); empty: the primID itself.
+    std::vector<uint32_t> prim_index;
+    std::vector<float> boxes;  // user geometry: 6 floats per primID, read during the commit
+    // Native triangles: Embree's copy of their vertices (xyz + one float of
+    // padding) and indices.
+    std::vector<float> vertices;
+    std::vector<uint32_t> indices;
   };
 
  private:
-  void build(BuildMonitor* monitor);
-  void add_user_geometry(GeometryData data, const KernelGeometry& geometry);
-  void add_triangle_geometry(const std::vector<uint32_t>& prim_ids);
+  // The items one Embree scene holds: the world's, or one instanced mesh's
+  // (in its object space).
+  struct ItemGroup {
+    std::vector<uint32_t> marched;  // marched items (one kind per KernelGeometry)
+    std::vector<float> marched_boxes;
+    std::vector<uint32_t> plain;  // plain triangle prims
+  };
+  void fill_scene(RTCScene scene, ItemGroup& group, uint32_t marched_kind);
+  void commit(RTCScene scene, BuildMonitor* monitor);
+  void add_user_geometry(RTCScene scene, GeometryData data);
+  void add_triangle_geometry(RTCScene scene, const std::vector<uint32_t>& prim_ids);
+  void add_instances(const KernelGeometry& geometry);
 
   const PackedScene& packed_;
   KernelData kd_{};  // geometry fields only
   RTCDevice device_ = nullptr;
   RTCScene scene_ = nullptr;
-  std::vector<GeometryData> geometries_;  // indexed by geomID, reserved so pointers stay valid
-  std::vector<float> triangle_vertices_;  // all native-triangle vertices, xyz + padding
-  std::vector<uint32_t> triangle_indices_;
-  std::vector<float> marched_boxes_;  // the marched items' boxes, until the commit has read them
+  std::vector<RTCScene> mesh_scenes_;  // per packed object index: its instanced scene, or null
+  // Indexed by geomID (unique over the top scene and every mesh scene); a
+  // deque, so the callbacks' pointers stay valid as it grows.
+  std::deque<GeometryData> geometries_;
+  uint32_t instance_base_ = 0;  // the top scene's geomID of instance 0
   std::atomic<int64_t> device_bytes_{0};
   size_t bvh_bytes_ = 0;
 };

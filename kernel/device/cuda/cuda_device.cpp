@@ -59,6 +59,7 @@ CudaDevice::CudaDevice(const PackedScene& packed, const KernelGeometry& geometry
   octaves_.upload(&geometry.octaves, 1);
   bvh_nodes_.upload(geometry.bvh_nodes);
   bvh_items_.upload(geometry.bvh_items);
+  instances_.upload(geometry.instances);
   const SurfaceGeometry& surface = geometry.surface;
   surface_prisms_.upload(surface.prisms);
   prim_prisms_.upload(surface.prim_prisms);
@@ -72,6 +73,7 @@ CudaDevice::CudaDevice(const PackedScene& packed, const KernelGeometry& geometry
   geometry_kd_.octaves = octaves_.get();
   geometry_kd_.bvh_nodes = bvh_nodes_.get();
   geometry_kd_.bvh_items = bvh_items_.get();
+  geometry_kd_.instances = geometry.instances.empty() ? nullptr : instances_.get();
   if (!surface.empty()) {
     geometry_kd_.surface.prisms = surface_prisms_.get();
     geometry_kd_.surface.prim_prisms = prim_prisms_.get();

@@ -18,7 +18,7 @@ class CudaDevice : public Device {
   Image render_frame(const FrameInputs& in, const RenderCallbacks& callbacks) override;
   void intersect(const Ray* rays, size_t n, SurfaceHit* hits, uint8_t* found,
                  TraceCounters& counters) const override;
-  size_t bvh_bytes() const override { return bvh_nodes_.bytes() + bvh_items_.bytes(); }
+  size_t bvh_bytes() const override { return bvh_nodes_.bytes() + bvh_items_.bytes() + instances_.bytes(); }
   size_t geometry_bytes() const override {
     return prims_.bytes() + pieces_.bytes() + piece_planes_.bytes() + octaves_.bytes() + surface_prisms_.bytes() +
            prim_prisms_.bytes() + height_maps_.bytes() + height_texels_.bytes() + height_minmax_.bytes();
@@ -55,6 +55,7 @@ class CudaDevice : public Device {
   DeviceArray<OctaveTable> octaves_;
   DeviceArray<BvhNode> bvh_nodes_;
   DeviceArray<uint32_t> bvh_items_;
+  DeviceArray<KernelInstance> instances_;
   // Surface space (empty in world space).
   DeviceArray<SurfacePrism> surface_prisms_;
   DeviceArray<uint32_t> prim_prisms_;

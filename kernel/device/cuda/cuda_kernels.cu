@@ -97,12 +97,7 @@ __global__ void __launch_bounds__(kBatchThreads) intersect_kernel(const KernelDa
   size_t i = size_t(blockIdx.x) * kBatchThreads + threadIdx.x;
   ThreadCounts counts{0ull, 0ull, 0ull};
   if (i < n) {
-    SurfaceHit hit;
-    hit.t = 0.0f;
-    hit.prim = 0u;
-    hit.ng = make_f3(0.0f);
-    hit.eps = 0.0f;
-    hit.grad_h = make_f3(0.0f);
+    SurfaceHit hit = make_surface_hit();
     CudaTracer tracer{kd, &counts};
     bool f = tracer.intersect(rays[i], hit);
     hits[i] = hit;

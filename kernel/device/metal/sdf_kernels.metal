@@ -92,6 +92,7 @@ struct MetalTracer {
     if (found.type == mrt::intersection_type::none) return false;
     hit.t = found.distance;
     hit.prim = bvh_item_prim(*kd, kd->bvh_items[found.primitive_id]);
+    hit.instance = SDF_NO_INSTANCE;  // the Metal device realizes instances (session)
     finish_hit(*kd, ray, make_f3(0.0f), hit);
     return true;
   }
