@@ -13,6 +13,7 @@
 #include "app/cli_options.h"
 #include "app/commands.h"
 #include "bench_cases.h"
+#include "instancing.h"
 #include "ttfp.h"
 #include "scene/gltf_loader.h"
 
@@ -37,6 +38,7 @@ struct BenchOptions {
   int suzanne_target = 15000;  // triangles after flat subdivision
   bool ttfp = false;           // the time-to-first-pixel table instead (ttfp.cpp)
   size_t ttfp_triangles = 1000000;
+  std::vector<int> instances;  // non-empty: the instancing table for these counts instead (instancing.cpp)
 };
 
 Scene load_bench_scene(const BenchOptions& o, const std::string& model) {
@@ -47,6 +49,16 @@ Scene load_bench_scene(const BenchOptions& o, const std::string& model) {
 }
 
 int run_bench(const BenchOptions& o) {
+  if (!o.instances.empty()) {
+    InstancingOptions i;
+    i.models_dir = o.models_dir;
+    i.runs = o.runs;
+    i.threads = o.threads;
+    i.counts = o.instances;
+    i.json_path = o.json_path;
+    if (o.size != "640x480") i.size = o.size;
+    return run_instancing(i);
+  }
   if (o.ttfp) {
     TtfpOptions t;
     t.models_dir = o.models_dir;
@@ -167,6 +179,10 @@ void register_bench_command(CLI::App& app, std::function<int()>& action) {
   cmd->add_option("--ttfp-triangles", o->ttfp_triangles, "Triangles of the --ttfp scene (about)")
       ->capture_default_str()
       ->check(CLI::Range(size_t(1000), size_t(64) << 20));
+  cmd->add_option("--instances", o->instances,
+                 "Instancing instead: Suzanne (15k triangles) drawn N times, instanced against realized, for "
+                 "each N given (e.g. --instances 1 10 100 1000 10000); 320x240 unless --size")
+      ->check(CLI::Range(1, 1000000));
   cmd->add_option("--json", o->json_path, "Also write the results as JSON to this file");
   cmd->callback([o, &action] { action = [o] { return run_bench(*o); }; });
 }

@@ -8,38 +8,29 @@
 #include "bindings.h"
 #include "scene/default_scene.h"
 #include "scene/gltf_loader.h"
+#include "scene/instances.h"
 
 namespace sdf::python {
 namespace {
 
-// Applies a row-major affine 4x4 matrix to positions and (by the inverse
-// transpose) normals; a mirroring matrix also flips the winding, so face
-// normals keep agreeing with the vertex normals.
-void apply_transform(const Matrix4& t, Mesh& mesh) {
+// A row-major affine 4x4 matrix as the scene's 3x4 (ValueError unless the
+// last row is (0, 0, 0, 1) and the matrix invertible).
+Instance instance_of(const Matrix4& t, const char* name) {
   const auto& m = t.m;
   if (m[3][0] != 0.0f || m[3][1] != 0.0f || m[3][2] != 0.0f || m[3][3] != 1.0f)
-    throw py::value_error("transform: the last row must be (0, 0, 0, 1) (an affine matrix)");
-  // Cofactors of the upper 3x3: cof = det * inverse transpose.
-  float c[3][3];
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) {
-      int i1 = (i + 1) % 3, i2 = (i + 2) % 3, j1 = (j + 1) % 3, j2 = (j + 2) % 3;
-      c[i][j] = m[i1][j1] * m[i2][j2] - m[i1][j2] * m[i2][j1];
-    }
-  float det = m[0][0] * c[0][0] + m[0][1] * c[0][1] + m[0][2] * c[0][2];
-  if (!(std::fabs(det) > 1e-30f)) throw py::value_error("transform: the matrix is singular");
-  for (float3& p : mesh.positions)
-    p = make_f3(m[0][0] * p.x + m[0][1] * p.y + m[0][2] * p.z + m[0][3],
-                m[1][0] * p.x + m[1][1] * p.y + m[1][2] * p.z + m[1][3],
-                m[2][0] * p.x + m[2][1] * p.y + m[2][2] * p.z + m[2][3]);
-  float s = det > 0.0f ? 1.0f : -1.0f;
-  for (float3& n : mesh.normals)
-    n = normalize(make_f3(c[0][0] * n.x + c[0][1] * n.y + c[0][2] * n.z,
-                          c[1][0] * n.x + c[1][1] * n.y + c[1][2] * n.z,
-                          c[2][0] * n.x + c[2][1] * n.y + c[2][2] * n.z) * s);
-  if (det < 0.0f)
-    for (size_t t3 = 0; t3 + 2 < mesh.indices.size(); t3 += 3) std::swap(mesh.indices[t3 + 1], mesh.indices[t3 + 2]);
+    throw py::value_error(std::string(name) + ": the last row must be (0, 0, 0, 1) (an affine matrix)");
+  Instance inst;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 4; ++c) inst.transform[4 * r + c] = m[r][c];
+  float inverse[12];
+  if (!invert_transform(inst.transform, inverse))
+    throw py::value_error(std::string(name) + ": the matrix is singular");
+  return inst;
 }
+
+// Moves the mesh by the matrix: positions, normals by the inverse transpose,
+// a mirror's winding flipped (transformed_mesh).
+void apply_transform(const Matrix4& t, Mesh& mesh) { mesh = transformed_mesh(mesh, instance_of(t, "transform").transform); }
 
 // Copies an (N, K) float32 array into a vector of K-float structs.
 template <class V>
@@ -255,6 +246,30 @@ void init_scene(py::module_& m) {
            "in place (no intermediate copy); other numeric dtypes or layouts are converted first.\n"
            "Raises TypeError for non-numeric arrays (or float indices), ValueError for wrong shapes or\n"
            "out-of-range indices; on error the scene is left unchanged.")
+      .def("add_instance",
+           [](PyScene& s, int64_t mesh, const MatrixArg& transform) {
+             s.check_not_busy("add_instance");
+             if (mesh < 0 || uint64_t(mesh) >= s.scene.meshes.size())
+               throw py::index_error("add_instance: mesh " + std::to_string(mesh) + " does not exist (the scene has " +
+                                     std::to_string(s.scene.meshes.size()) + " meshes)");
+             Instance inst = instance_of(to_matrix4(transform.obj, "transform"), "transform");
+             inst.mesh = uint32_t(mesh);
+             s.scene.instances.push_back(inst);
+             return s.scene.instances.size() - 1;
+           },
+           py::arg("mesh"), py::arg("transform"),
+           "add_instance(mesh, transform) -> int\n\n"
+           "Draws mesh `mesh` (an index add_mesh returned) once more, moved by `transform` (a 4x4\n"
+           "affine matrix, row-major, as add_mesh's), and returns the instance's index. A mesh with\n"
+           "instances is drawn only through them, not where it stands: give it an identity instance\n"
+           "to keep that place too. Instances share one build of the mesh (its prims, prisms and BVH)\n"
+           "in triangles mode and with surface-space displacement, where the height map moves with\n"
+           "each instance (object units, as Cycles' displacement); world-space displacement and\n"
+           "emissive meshes are built once per instance (realized), the same image either way.\n"
+           "Raises IndexError for a mesh that does not exist, ValueError for a singular or\n"
+           "non-affine matrix.")
+      .def_property_readonly("instance_count", [](const PyScene& s) { return s.scene.instances.size(); },
+                             "Number of instances (add_instance, glTF nodes sharing a mesh).")
       .def("add_light",
            [](PyScene& s, const LightArg& light) {
              s.check_not_busy("add_light");
@@ -326,7 +341,7 @@ void init_scene(py::module_& m) {
            },
            "bounds() -> ((xmin, ymin, zmin), (xmax, ymax, zmax)) or None\n\n"
            "The axis-aligned box of every referenced, finite vertex (undisplaced); None when empty.")
-      .def_property_readonly("triangle_count", [](const PyScene& s) { return s.scene.triangle_count(); }, "Triangles over all meshes.")
+      .def_property_readonly("triangle_count", [](const PyScene& s) { return s.scene.triangle_count(); }, "Triangles drawn over all meshes (an instanced mesh's once per instance).")
       .def_property_readonly("mesh_count", [](const PyScene& s) { return s.scene.meshes.size(); }, "Number of meshes.")
       .def_property_readonly("material_count", [](const PyScene& s) { return s.scene.materials.size(); }, "Number of materials.")
       .def_property_readonly("mesh_names",

@@ -21,6 +21,7 @@
 
 #include "scene/gltf_accessor.h"
 #include "scene/gltf_loader_io.h"
+#include "scene/instances.h"
 #include "scene/mesh_ops.h"
 #include "scene/texture.h"
 
@@ -124,6 +125,11 @@ struct Loader {
   size_t used_bytes = 0, budget_bytes = 0;
   size_t skipped_primitives = 0;
   std::vector<char> visited;
+  // Per glTF mesh: how many nodes name it, and the scene mesh its instances
+  // draw (kNotLoaded until read; kEmpty: it has no triangles).
+  static constexpr int kNotLoaded = -1, kEmpty = -2;
+  std::vector<int> mesh_uses;
+  std::vector<int> shared_mesh;
 
   void warn(const std::string& m) { scene.warnings.push_back(path + ": " + m); }
   [[noreturn]] void fail(const std::string& m) { throw SceneError(path + ": " + m); }
@@ -358,11 +364,44 @@ struct Loader {
     return true;
   }
 
+  // A node's mesh: moved to world space where the file uses it once; where
+  // several nodes share it, stored once in its own space and drawn by one
+  // instance per node (a singular node transform, such as a zero scale,
+  // still moves a copy: its triangles are degenerate and dropped).
   void add_mesh(const tinygltf::Node& node, const Mat4& world) {
-    const tinygltf::Mesh& gm = model.meshes[size_t(node.mesh)];
+    if (mesh_uses[size_t(node.mesh)] >= 2) {
+      Instance inst;
+      for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 4; ++c) inst.transform[4 * r + c] = float(world[size_t(c * 4 + r)]);
+      float inverse[12];
+      if (invert_transform(inst.transform, inverse)) {
+        int& index = shared_mesh[size_t(node.mesh)];
+        if (index == kNotLoaded) {
+          Mesh mesh = read_mesh(node.mesh, identity());  // charged once by read_part
+          mesh.name = model.meshes[size_t(node.mesh)].name;
+          index = mesh.indices.empty() ? kEmpty : int(scene.meshes.size());
+          if (index != kEmpty) scene.meshes.push_back(std::move(mesh));
+        } else if (index != kEmpty) {
+          // Each further instance is charged as a copy: a render that cannot
+          // share the build (world-space displacement) realizes it.
+          const Mesh& mesh = scene.meshes[size_t(index)];
+          charge(mesh.positions.size(), mesh.indices.size());
+        }
+        if (index == kEmpty) return;
+        inst.mesh = uint32_t(index);
+        scene.instances.push_back(inst);
+        return;
+      }
+    }
+    Mesh mesh = read_mesh(node.mesh, world);
+    mesh.name = node.name.empty() ? model.meshes[size_t(node.mesh)].name : node.name;
+    if (!mesh.indices.empty()) scene.meshes.push_back(std::move(mesh));
+  }
+
+  Mesh read_mesh(int mesh_index, const Mat4& world) {
+    const tinygltf::Mesh& gm = model.meshes[size_t(mesh_index)];
     Mesh mesh;
-    mesh.name = node.name.empty() ? gm.name : node.name;
-    const std::string label = "mesh " + (gm.name.empty() ? std::to_string(node.mesh) : gm.name);
+    const std::string label = "mesh " + (gm.name.empty() ? std::to_string(mesh_index) : gm.name);
     const Mat4 nmat = normal_matrix(world);
     const bool flip = det3(world) < 0;
     std::vector<Part> parts;
@@ -397,7 +436,7 @@ struct Loader {
       for (uint32_t idx : p.indices) mesh.indices.push_back(base + idx);
       mesh.material_ids.insert(mesh.material_ids.end(), p.indices.size() / 3, p.material);
     }
-    if (!mesh.indices.empty()) scene.meshes.push_back(std::move(mesh));
+    return mesh;
   }
 
   void add_light(const tinygltf::Node& node, const Mat4& world) {
@@ -489,6 +528,10 @@ struct Loader {
       for (size_t i = 0; i < model.nodes.size(); ++i)
         if (!is_child[i]) roots.push_back(int(i));
     }
+    mesh_uses.assign(model.meshes.size(), 0);
+    shared_mesh.assign(model.meshes.size(), kNotLoaded);
+    for (const tinygltf::Node& n : model.nodes)
+      if (n.mesh >= 0 && size_t(n.mesh) < mesh_uses.size()) ++mesh_uses[size_t(n.mesh)];
     std::vector<char> on_path(model.nodes.size(), 0);
     visited.assign(model.nodes.size(), 0);
     for (int r : roots) visit(r, identity(), on_path, 0);

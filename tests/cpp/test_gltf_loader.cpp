@@ -11,6 +11,7 @@
 #include <random>
 
 #include "scene/gltf_loader.h"
+#include "scene/instances.h"
 
 using namespace sdf;
 using json = nlohmann::json;
@@ -183,9 +184,19 @@ TEST(GltfLoader, HandWrittenSceneTransformsLightsCameraMaterials) {
       {"scene", 0}};
   const std::string path = tmp_path("hand.gltf");
   write_file(path, j.dump());
-  const Scene scene = load_gltf(path);
-
+  const Scene loaded = load_gltf(path);
+  // Mesh 0 is named by two nodes: stored once, in its own space, drawn by
+  // two instances (the nodes' world matrices); mesh 1 is moved to world space.
+  ASSERT_EQ(loaded.meshes.size(), 2u);
+  ASSERT_EQ(loaded.instances.size(), 2u);
+  EXPECT_EQ(loaded.instances[0].mesh, loaded.instances[1].mesh);
+  EXPECT_EQ(loaded.triangle_count(), 3u);
+  // Realized, the instances become the meshes the hand-worked values are for:
+  // mesh 1 first, then one mesh per instance in node order.
+  Scene scene = loaded;
+  realize_instances(scene, [](const Mesh&) { return false; });
   ASSERT_EQ(scene.meshes.size(), 3u);
+  std::swap(scene.meshes[0], scene.meshes[1]);
   const Mesh& a = scene.meshes[0];
   ASSERT_EQ(a.triangle_count(), 1u);
   // Local p -> +(0,0,1) -> x2 -> Ry(90) -> +(1,2,3), worked out by hand.
