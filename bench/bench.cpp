@@ -55,6 +55,7 @@ int run_bench(const BenchOptions& o) {
     i.runs = o.runs;
     i.threads = o.threads;
     i.counts = o.instances;
+    i.device = o.device;
     i.json_path = o.json_path;
     if (o.size != "640x480") i.size = o.size;
     return run_instancing(i);
@@ -180,7 +181,7 @@ void register_bench_command(CLI::App& app, std::function<int()>& action) {
       ->capture_default_str()
       ->check(CLI::Range(size_t(1000), size_t(64) << 20));
   cmd->add_option("--instances", o->instances,
-                 "Instancing instead: Suzanne (15k triangles) drawn N times, instanced against realized, for "
+                 "Instancing instead: Suzanne (3.9k triangles) drawn N times, instanced against realized, for "
                  "each N given (e.g. --instances 1 10 100 1000 10000); 320x240 unless --size")
       ->check(CLI::Range(1, 1000000));
   cmd->add_option("--json", o->json_path, "Also write the results as JSON to this file");

@@ -77,9 +77,10 @@ int run_instancing(const InstancingOptions& o) {
   s.spp = 1;
   s.bounces = 1;
   s.threads = o.threads;
+  s.device = parse_device(o.device);
   nlohmann::json report = nlohmann::json::array();
-  std::printf("suzanne at %zu triangles, %s, 1 spp; medians of %d sessions (build = pack + pieces + BVH)\n",
-              base.triangle_count(), o.size.c_str(), o.runs);
+  std::printf("device %s; suzanne at %zu triangles, %s, 1 spp; medians of %d sessions (build = pack + pieces + BVH)\n",
+              device_name(s.device), base.triangle_count(), o.size.c_str(), o.runs);
   std::printf("%-10s %-9s %9s %11s %9s %9s %9s %11s %11s %11s\n", "case", "layout", "instances", "triangles",
               "build s", "render s", "us/ray", "prim", "bvh", "peak RSS");
   for (const char* name : {"triangles", "map small"}) {
