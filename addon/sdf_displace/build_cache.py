@@ -20,7 +20,7 @@ import numpy as np
 # Settings the build reads (Renderer.render refuses a change of them).
 BUILD_FIELDS = ("mode", "de", "strategy", "smooth_shading", "max_edge", "device", "texture_mode")
 
-_MESH_ARRAYS = ("positions", "indices", "uvs", "normals", "material_ids")
+_MESH_ARRAYS = ("positions", "indices", "uvs", "normals", "material_ids", "instances")
 _MESH_FIELDS = ("name", "materials", "displaced", "visibility")
 
 
@@ -28,7 +28,7 @@ def _feed_array(h, a):
     if a is None:
         h.update(b"none")
         return
-    a = np.ascontiguousarray(a)
+    a = np.ascontiguousarray(a, dtype=np.float64) if isinstance(a, list) else np.ascontiguousarray(a)
     h.update(repr((a.dtype.str, a.shape)).encode())
     h.update(memoryview(a).cast("B"))
 

@@ -6,7 +6,9 @@ sdfdisplace.Scene:
     meshes:      [{name, object, positions (N,3) f32 world, indices (M,3) i32,
                    normals (N,3) | None, uvs (N,2) glTF convention | None,
                    material_ids (M,) i32, materials [material key], displaced, matrix (4,4)}]
-                   pass_index, visibility {camera, shadow, holdout}}]
+                   pass_index, visibility {camera, shadow, holdout},
+                   instances [(4,4)] (only on a mesh drawn more than once: positions and normals
+                   are then in object space, and each matrix draws one copy)}]
     materials:   {key: {base_color, roughness, metallic, emission, texture | None, pass_index,
                         mr_texture | None, emissive_texture | None, normal_texture | None,
                         normal_scale, alpha, alpha_cutoff | None (None: opaque; else a cutout, the alpha in
@@ -255,9 +257,10 @@ def _base_heights(ob, keys, materials, arrays, resolution, warnings, should_stop
     return out
 
 
-def _height_keys(desc, ob, m, keys, heights, warnings):
+def _height_keys(desc, names, m, keys, heights, warnings):
     """The mesh's material keys with its height maps attached: a material whose map or world
-    scale is this mesh's own gets a key of its own ("MATERIAL [MESH xS]")."""
+    scale is this mesh's own gets a key of its own ("MATERIAL [MESH xS]"). names: the copy's
+    object, mesh data and original object names (_copy_names)."""
     new_keys = []
     for k in keys:
         if k not in heights:
@@ -267,22 +270,24 @@ def _height_keys(desc, ob, m, keys, heights, warnings):
         s, uniform = heightmap.uniform_scale(m) if info["space"] == "OBJECT" else (1.0, True)
         if not uniform:
             warnings.append("object '%s': scaled unevenly, so its object-space displacement (material '%s') is "
-                            "scaled by the mean factor %.4g" % (ob.name, info["material"], s))
+                            "scaled by the mean factor %.4g" % (names["object"], info["material"], s))
         own = info["kind"] == "bake" or abs(s - 1.0) > 1e-6
-        key = "%s [%s x%.6g]" % (k, ob.data.name, s) if own else k
+        key = "%s [%s x%.6g]" % (k, names["data"], s) if own else k
         if key not in desc["materials"] or desc["materials"][key]["height"] is None:
             mat = dict(desc["materials"][k])
             mat["height"] = {"pixels": heights[k], "midlevel": info["midlevel"], "scale": info["scale"] * s,
                              "node_scale": info["scale"], "space": info["space"], "material": info["material"],
-                             "object": ob.original.name, "kind": info["kind"]}
+                             "object": names["original"], "kind": info["kind"]}
             desc["materials"][key] = mat
         new_keys.append(key)
     return new_keys
 
 
-def export_scene(depsgraph, smooth_shading=True, should_stop=None):
+def export_scene(depsgraph, smooth_shading=True, should_stop=None, share_instances=True):
     """The SceneDescription of an evaluated depsgraph (see the module doc). should_stop() is
-    asked between objects; True raises Stopped."""
+    asked between objects; True raises Stopped. share_instances: the same mesh data drawn
+    more than once (collection and geometry-nodes instances, linked duplicates) is exported once,
+    in object space, with its instances' matrices (False: every copy in world space)."""
     scene = depsgraph.scene
     width, height = units.render_size(scene.render.resolution_x, scene.render.resolution_y,
                                       scene.render.resolution_percentage)
@@ -298,6 +303,7 @@ def export_scene(depsgraph, smooth_shading=True, should_stop=None):
             "camera": camera, "environment": environment}
     textures, cache, height_cache = {}, {}, {}
     resolution = int(scene.sdf_displace.height_bake_resolution)
+    copies = []  # what each drawn copy needs, in depsgraph order
     for inst in depsgraph.object_instances:
         if should_stop is not None and should_stop():
             raise Stopped()
@@ -329,24 +335,39 @@ def export_scene(depsgraph, smooth_shading=True, should_stop=None):
         m = np.array(inst.matrix_world, dtype=np.float64)
         if not abs(np.linalg.det(m[:3, :3])) > 1e-30:  # scaled to nothing: invisible
             continue
-        if disp_keys:
-            if data_key not in height_cache:
-                height_cache[data_key] = _base_heights(ob, disp_keys, desc["materials"], arrays, resolution,
-                                                       warnings, should_stop)
-            keys_here = _height_keys(desc, ob, m, keys, height_cache[data_key], warnings)
+        if disp_keys and data_key not in height_cache:
+            height_cache[data_key] = _base_heights(ob, disp_keys, desc["materials"], arrays, resolution,
+                                                   warnings, should_stop)
+        visibility = _visibility(original)
+        # Copies that may share one build: the same data, materials and object settings, and
+        # displacement (if any) in object space, which the instance's transform then carries.
+        shareable = share_instances and all(desc["materials"][k]["displacement"]["space"] == "OBJECT"
+                                            for k in disp_keys)
+        group = (data_key, bool(original.sdf_displace.displace), int(original.pass_index),
+                 tuple(sorted(visibility.items()))) if shareable else None
+        # Values only: an instance's object is a temporary of the iteration, gone after it.
+        copies.append({"names": _copy_names(ob), "displace": bool(original.sdf_displace.displace),
+                       "pass_index": int(original.pass_index), "matrix": m, "keys": keys, "disp_keys": disp_keys,
+                       "arrays": arrays, "data_key": data_key, "is_instance": bool(inst.is_instance),
+                       "visibility": visibility, "group": group})
+    counts = {}
+    for c in copies:
+        if c["group"] is not None:
+            counts[c["group"]] = counts.get(c["group"], 0) + 1
+    shared = {}  # group -> its mesh entry
+    for c in copies:
+        group = c["group"]
+        if group is not None and counts[group] >= 2:
+            if group in shared:
+                shared[group]["instances"].append(c["matrix"])
+                continue
+            entry = _mesh_entry(desc, c, np.eye(4), height_cache, warnings)
+            entry["instances"] = [c["matrix"]]
+            entry["is_instance"] = True
+            shared[group] = entry
         else:
-            keys_here = keys
-        normals = arrays["normals"]
-        desc["meshes"].append({
-            "name": ob.name, "object": original.name, "is_instance": bool(inst.is_instance), "matrix": m,
-            "positions": meshdata.transform_points(m, arrays["positions"]),
-            "normals": meshdata.transform_normals(m, normals) if normals is not None else None,
-            "uvs": arrays["uvs"], "indices": arrays["indices"],
-            "material_ids": np.clip(arrays["material_index"], 0, len(keys) - 1).astype(np.int32),
-            "materials": keys_here, "displaced": bool(original.sdf_displace.displace),
-            "has_height": bool(disp_keys),
-            "pass_index": int(original.pass_index), "visibility": _visibility(original),
-        })
+            entry = _mesh_entry(desc, c, c["matrix"], height_cache, warnings)
+        desc["meshes"].append(entry)
     desc["surface_displacement"] = any(mesh["has_height"] for mesh in desc["meshes"])
     if desc["surface_displacement"]:  # only the meshes with a map displace: the others stay plain triangles
         for mesh in desc["meshes"]:
@@ -354,5 +375,32 @@ def export_scene(depsgraph, smooth_shading=True, should_stop=None):
     return desc
 
 
+def _copy_names(ob):
+    return {"object": ob.name, "data": ob.data.name if ob.data is not None else ob.name,
+            "original": ob.original.name}
+
+
+def _mesh_entry(desc, c, m, height_cache, warnings):
+    """One exported mesh: the copy's arrays moved by m (world space; the identity for a mesh
+    shared by instances, whose height keys are then in object units)."""
+    names, arrays = c["names"], c["arrays"]
+    if c["disp_keys"]:
+        keys_here = _height_keys(desc, names, m, c["keys"], height_cache[c["data_key"]], warnings)
+    else:
+        keys_here = c["keys"]
+    normals = arrays["normals"]
+    identity = np.array_equal(m, np.eye(4))
+    return {
+        "name": names["object"], "object": names["original"], "is_instance": c["is_instance"], "matrix": m,
+        "positions": arrays["positions"] if identity else meshdata.transform_points(m, arrays["positions"]),
+        "normals": normals if identity or normals is None else meshdata.transform_normals(m, normals),
+        "uvs": arrays["uvs"], "indices": arrays["indices"],
+        "material_ids": np.clip(arrays["material_index"], 0, len(c["keys"]) - 1).astype(np.int32),
+        "materials": keys_here, "displaced": c["displace"], "has_height": bool(c["disp_keys"]),
+        "pass_index": c["pass_index"], "visibility": c["visibility"],
+    }
+
+
 def triangle_count(desc):
-    return sum(len(m["indices"]) for m in desc["meshes"])
+    """Triangles drawn: a shared mesh's once per instance."""
+    return sum(len(m["indices"]) * len(m.get("instances") or [None]) for m in desc["meshes"])

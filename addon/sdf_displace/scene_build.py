@@ -82,11 +82,13 @@ def build_scene(sd, desc):
     materials = {key: _material(sd, key, m) for key, m in desc["materials"].items()}
     for mesh in desc["meshes"]:
         vis = mesh.get("visibility", {})
-        scene.add_mesh(mesh["positions"], mesh["indices"], uvs=mesh["uvs"], normals=mesh["normals"],
-                       materials=[materials[k] for k in mesh["materials"]], material_ids=mesh["material_ids"],
-                       name=mesh["name"], displaced=mesh["displaced"], pass_index=int(mesh.get("pass_index", 0)),
-                       visible_camera=vis.get("camera", True), visible_shadow=vis.get("shadow", True),
-                       holdout=vis.get("holdout", False))
+        index = scene.add_mesh(mesh["positions"], mesh["indices"], uvs=mesh["uvs"], normals=mesh["normals"],
+                               materials=[materials[k] for k in mesh["materials"]],
+                               material_ids=mesh["material_ids"], name=mesh["name"], displaced=mesh["displaced"],
+                               pass_index=int(mesh.get("pass_index", 0)), visible_camera=vis.get("camera", True),
+                               visible_shadow=vis.get("shadow", True), holdout=vis.get("holdout", False))
+        for matrix in mesh.get("instances") or []:
+            scene.add_instance(index, matrix)
     for light in desc["lights"]:
         _add_light(sd, scene, light)
     env = desc["environment"]

@@ -6,7 +6,7 @@
 #     with the add-on enabled from the clone (BLENDER_USER_SCRIPTS=<clone>/addon, whose
 #     addons/sdf_displace links to the add-on) and the module from this build tree.
 set(SDF_BPY_PYTHON "" CACHE FILEPATH "Python of a virtual environment with the bpy module (scripts/bpy-venv.sh)")
-set(sdf_blender_tests engine final_render world scene export lights compare zip bad_input viewport height textures)
+set(sdf_blender_tests engine final_render world scene export lights compare zip bad_input viewport height textures instances)
 if(DEFINED SDF_PYTHON_EXECUTABLE)
   set(sdf_blender_python ${SDF_PYTHON_EXECUTABLE})
 else()

@@ -116,16 +116,22 @@ def test_modifiers_instances_and_materials(scene, captured):
     ev.to_mesh_clear()
     assert mc["displaced"] and mc["normals"] is None and mc["uvs"] is not None
 
-    # The instances: two copies of the ico sphere with the empties' transforms, not displaced.
+    # The instances: the ico sphere once, in its own space, drawn by the empties' two
+    # transforms (not displaced); without sharing, two world-space copies.
     icos = [m for m in desc["meshes"] if m["object"] == ico.name]
-    assert len(icos) == 2 and all(m["is_instance"] and not m["displaced"] for m in icos)
+    assert len(icos) == 1 and icos[0]["is_instance"] and not icos[0]["displaced"]
     base = np.array([v.co[:] for v in ico.data.vertices])
-    for m in icos:
-        expect = base @ m["matrix"][:3, :3].T + m["matrix"][:3, 3]
-        assert len(m["positions"]) == len(base) == 42
-        assert np.allclose(np.sort(m["positions"], axis=0), np.sort(expect, axis=0), atol=1e-5)
-    mats = sorted(tuple(np.round(m["matrix"][:3, 3], 5)) for m in icos)
+    assert len(icos[0]["positions"]) == len(base) == 42
+    assert np.allclose(np.sort(icos[0]["positions"], axis=0), np.sort(base, axis=0), atol=1e-6)
+    mats = sorted(tuple(np.round(m[:3, 3], 5)) for m in icos[0]["instances"])
     assert mats == [(-3.0, 1.0, 4.0), (3.0, 0.0, 4.0)]
+    assert export.triangle_count(desc) == len(mc["indices"]) + 2 * len(icos[0]["indices"])
+    apart = export.export_scene(bpy.context.evaluated_depsgraph_get(), smooth_shading=False, share_instances=False)
+    copies = [m for m in apart["meshes"] if m["object"] == ico.name]
+    assert len(copies) == 2 and not any(m.get("instances") for m in copies)
+    for m in copies:
+        expect = base @ m["matrix"][:3, :3].T + m["matrix"][:3, 3]
+        assert np.allclose(np.sort(m["positions"], axis=0), np.sort(expect, axis=0), atol=1e-5)
     assert not any(m["name"].startswith("Cylinder") for m in desc["meshes"])
 
     # The textured material: the Principled values and the pixels, top row first.
