@@ -118,4 +118,10 @@ void subdivide_to(Scene& scene, size_t target) {
   }
 }
 
+void write_json(const std::string& path, const std::string& text) {
+  std::ofstream out(path);
+  if (!out) throw std::runtime_error("cannot write " + path);
+  out << text << "\n";
+}
+
 }  // namespace sdf::bench

@@ -41,4 +41,7 @@ void reset_peak_rss();
 
 double median(std::vector<double> v);
 
+// Writes a report's JSON text to path (std::runtime_error naming it when it cannot).
+void write_json(const std::string& path, const std::string& text);
+
 }  // namespace sdf::bench

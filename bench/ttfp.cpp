@@ -94,11 +94,7 @@ int run_ttfp(const TtfpOptions& o) {
                       {"primitive_bytes", last.primitive_bytes},
                       {"bvh_bytes", last.bvh_bytes}});
   }
-  if (!o.json_path.empty()) {
-    std::ofstream out(o.json_path);
-    if (!out) throw std::runtime_error("cannot write " + o.json_path);
-    out << report.dump(2) << "\n";
-  }
+  if (!o.json_path.empty()) write_json(o.json_path, report.dump(2));
   return 0;
 }
 
