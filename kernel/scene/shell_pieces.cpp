@@ -7,10 +7,12 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <memory>
 #include <unordered_map>
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_sort.h>
 
 namespace sdf {
 namespace {
@@ -89,6 +91,28 @@ class PieceWriter {
         set_layers(layered_[i], lo, hi);
       }
     });
+  }
+
+  // Moves another writer's pieces (written in parallel, from its own
+  // ShellPieces) after this one's, in order: their indices into the shared
+  // planes, the cones' first pieces and points shift by what is here.
+  void append(PieceWriter& o) {
+    const size_t piece0 = out_.pieces.size(), plane0 = out_.planes.size(), point0 = cone_points_.size();
+    for (ShellPiece p : o.out_.pieces) {
+      p.more_planes += uint32_t(plane0);
+      out_.pieces.push_back(p);
+    }
+    out_.bounds.insert(out_.bounds.end(), o.out_.bounds.begin(), o.out_.bounds.end());
+    out_.planes.insert(out_.planes.end(), o.out_.planes.begin(), o.out_.planes.end());
+    for (Layered c : o.layered_) {
+      c.first_piece += piece0;
+      c.points += uint32_t(point0);
+      layered_.push_back(c);
+    }
+    cone_points_.insert(cone_points_.end(), o.cone_points_.begin(), o.cone_points_.end());
+    o.out_ = ShellPieces{};
+    o.layered_ = {};
+    o.cone_points_ = {};
   }
 
  private:
@@ -402,7 +426,7 @@ void sort_spatially(ShellPieces& s) {
     for (int k = 0; k < 3; ++k) q[k] = uint32_t(std::clamp((&c.x)[k], 0.0f, 1.0f) * 1023.0f);
     keys[i] = {spread_bits(q[0]) | spread_bits(q[1]) << 1 | spread_bits(q[2]) << 2, uint32_t(i)};
   }
-  std::sort(keys.begin(), keys.end());
+  tbb::parallel_sort(keys.begin(), keys.end());  // the pairs are distinct: the same order as std::sort
   // Moved in place, cycle by cycle, so the pieces are never held twice (at
   // a million triangles they are hundreds of MB). The shared planes stay
   // where they are: few pieces have any.
@@ -426,6 +450,30 @@ void sort_spatially(ShellPieces& s) {
   }
 }
 
+// emit(i, writer) for i in [0, n), in parallel chunks with writers of their
+// own, appended to `writer` in order: the same pieces, in the same order, as
+// one serial loop.
+template <class Emit>
+void emit_in_parallel(PieceWriter& writer, size_t n, const DisplacementParams& d, float margin,
+                      const BuildMonitor* monitor, const Emit& emit) {
+  constexpr size_t kChunk = 4096;
+  const size_t chunks = (n + kChunk - 1) / kChunk;
+  std::vector<std::unique_ptr<ShellPieces>> outs(chunks);
+  std::vector<std::unique_ptr<PieceWriter>> writers(chunks);
+  tbb::parallel_for(size_t(0), chunks, [&](size_t c) {
+    if (build_cancelled(monitor)) return;  // the caller throws
+    outs[c] = std::make_unique<ShellPieces>();
+    writers[c] = std::make_unique<PieceWriter>(*outs[c], d, margin);
+    for (size_t i = c * kChunk, end = std::min(n, (c + 1) * kChunk); i < end; ++i) emit(i, *writers[c]);
+  });
+  throw_if_cancelled(monitor);
+  for (size_t c = 0; c < chunks; ++c) {
+    writer.append(*writers[c]);
+    writers[c].reset();
+    outs[c].reset();
+  }
+}
+
 }  // namespace
 
 ShellPieces build_shell_pieces(const std::vector<PackedPrimitive>& prims, const std::vector<uint32_t>& prim_ids,
@@ -446,11 +494,19 @@ ShellPieces build_shell_pieces(const std::vector<PackedPrimitive>& prims, const 
   std::vector<EdgeInfo> edges;
   std::vector<std::vector<float3>> vertex_edges(t.verts.size());
   std::vector<uint32_t> vertex_owner(t.verts.size(), UINT32_MAX), vertex_kind(t.verts.size(), 0);
+  std::vector<uint8_t> planar_tri(tris);
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, tris, 4096), [&](const tbb::blocked_range<size_t>& r) {
+    for (size_t tri = r.begin(); tri != r.end(); ++tri) {
+      const uint32_t* id = &t.tri_verts[tri * 3];
+      planar_tri[tri] = triangle_is_planar(t.verts[id[0]], t.verts[id[1]], t.verts[id[2]]) ? 1u : 0u;
+    }
+  });
+  emit_in_parallel(writer, tris, d, margin, monitor,
+                   [&](size_t tri, PieceWriter& w) { add_face_pieces(t, tri, rho, planar_tri[tri] != 0u, w); });
   for (size_t tri = 0; tri < tris; ++tri) {
     if (tri % kPoll == 0) throw_if_cancelled(monitor);
     const uint32_t* id = &t.tri_verts[tri * 3];
-    bool planar = triangle_is_planar(t.verts[id[0]], t.verts[id[1]], t.verts[id[2]]);
-    add_face_pieces(t, tri, rho, planar, writer);
+    const bool planar = planar_tri[tri] != 0u;
     float3 n = normalize(cross(t.verts[id[1]] - t.verts[id[0]], t.verts[id[2]] - t.verts[id[0]]));
     for (int e = 0; e < 3; ++e) {
       uint32_t ia = id[e], ib = id[(e + 1) % 3], ic = id[(e + 2) % 3];
@@ -474,13 +530,15 @@ ShellPieces build_shell_pieces(const std::vector<PackedPrimitive>& prims, const 
     const EdgeInfo& e = edges[k];
     vertex_edges[e.a].push_back(t.verts[e.b] - t.verts[e.a]);
     vertex_edges[e.b].push_back(t.verts[e.a] - t.verts[e.b]);
-    add_edge_piece(t.verts[e.a], t.verts[e.b], e.inward, e.owner, e.kind, rho, writer);
   }
-  for (size_t v = 0; v < t.verts.size(); ++v) {
-    if (v % kPoll == 0) throw_if_cancelled(monitor);
+  emit_in_parallel(writer, edges.size(), d, margin, monitor, [&](size_t k, PieceWriter& w) {
+    const EdgeInfo& e = edges[k];
+    add_edge_piece(t.verts[e.a], t.verts[e.b], e.inward, e.owner, e.kind, rho, w);
+  });
+  emit_in_parallel(writer, t.verts.size(), d, margin, monitor, [&](size_t v, PieceWriter& w) {
     if (vertex_owner[v] != UINT32_MAX)
-      add_vertex_piece(t.verts[v], vertex_edges[v], vertex_owner[v], vertex_kind[v], rho, writer);
-  }
+      add_vertex_piece(t.verts[v], vertex_edges[v], vertex_owner[v], vertex_kind[v], rho, w);
+  });
   writer.finish_bands(monitor);
   throw_if_cancelled(monitor);
   sort_spatially(out);
