@@ -94,7 +94,7 @@ void bind_hit_textures(KernelData& kd, const PackedScene& packed) {
 }
 
 void geometry_items(const KernelGeometry& g, const PackedScene& packed, std::vector<uint32_t>& items,
-                    std::vector<float>& boxes) {
+                    std::vector<float>& boxes, bool with_plain) {
   items.clear();
   boxes.clear();
   auto add = [&](uint32_t item, float3 lo, float3 hi) {
@@ -118,6 +118,7 @@ void geometry_items(const KernelGeometry& g, const PackedScene& packed, std::vec
       add(make_bvh_item(SDF_BVH_ITEM_PRIM, id), lo, hi);
     }
   }
+  if (!with_plain) return;
   for (uint32_t id : g.plain) {
     const PackedPrimitive& p = packed.prims[id];
     float3 a = prim_v0(p), b = prim_v1(p), c = prim_v2(p);

@@ -107,8 +107,10 @@ KernelGeometry build_kernel_geometry(const PackedScene& packed, RenderMode mode,
 // Every BVH item of the geometry (pieces, whole marched prims, plain
 // triangles; bvh.h) with its box, 6 floats (lo xyz, hi xyz) per item: what
 // any BVH (Embree's, the portable one, Metal's) is built over.
+// with_plain false: the marched items only (the Embree device keeps the
+// plain triangles as native geometry, without boxes).
 void geometry_items(const KernelGeometry& geometry, const PackedScene& packed, std::vector<uint32_t>& items,
-                    std::vector<float>& boxes);
+                    std::vector<float>& boxes, bool with_plain = true);
 
 // Builds geometry.bvh_nodes / bvh_items with Embree's SAH builder
 // (rtcBuildBVH) over geometry_items(): the world's items and one instance

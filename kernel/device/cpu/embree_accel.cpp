@@ -151,7 +151,7 @@ EmbreeAccel::EmbreeAccel(const PackedScene& packed, const KernelGeometry& geomet
     // Every item into its group: the world's, or its instanced mesh's.
     std::vector<uint32_t> items;
     std::vector<float> boxes;
-    geometry_items(geometry, packed_, items, boxes);
+    geometry_items(geometry, packed_, items, boxes, /*with_plain=*/false);
     const std::vector<uint8_t>& instanced = packed_.mesh_instanced;
     auto group_of = [&](uint32_t item) {
       uint32_t object = prim_object(packed_.prims[bvh_item_prim(kd_, item)]);
@@ -162,15 +162,22 @@ EmbreeAccel::EmbreeAccel(const PackedScene& packed, const KernelGeometry& geomet
     uint32_t marched_kind = !geometry.surface.empty() ? SDF_BVH_ITEM_SURFACE
                             : geometry.use_pieces     ? SDF_BVH_ITEM_PIECE
                                                       : SDF_BVH_ITEM_PRIM;
+    if (instanced.empty()) {
+      // No instances: the marched items in order (primID i is item i), their
+      // boxes as they are.
+      world.marched_boxes = std::move(boxes);
+      world.plain = geometry.plain;
+      items.clear();
+    } else {
+      for (uint32_t prim : geometry.plain)
+        (group_of(make_bvh_item(SDF_BVH_ITEM_TRIANGLE, prim)) < 0 ? world : meshes[prim_object(packed_.prims[prim])])
+            .plain.push_back(prim);
+    }
     for (size_t i = 0; i < items.size(); ++i) {
-      int64_t group = instanced.empty() ? -1 : group_of(items[i]);
+      int64_t group = group_of(items[i]);
       ItemGroup& g = group < 0 ? world : meshes[size_t(group)];
-      if (bvh_item_kind(items[i]) == SDF_BVH_ITEM_TRIANGLE) {
-        g.plain.push_back(bvh_item_index(items[i]));
-      } else {
-        g.marched.push_back(bvh_item_index(items[i]));
-        g.marched_boxes.insert(g.marched_boxes.end(), &boxes[i * 6], &boxes[i * 6 + 6]);
-      }
+      g.marched.push_back(bvh_item_index(items[i]));
+      g.marched_boxes.insert(g.marched_boxes.end(), &boxes[i * 6], &boxes[i * 6 + 6]);
     }
     items.clear();
     items.shrink_to_fit();
@@ -212,11 +219,12 @@ void EmbreeAccel::fill_scene(RTCScene scene, ItemGroup& group, uint32_t marched_
   // for no render time the bench could see; boxes (prisms, pieces) get
   // the same BVH either way (calls per ray equal).
   rtcSetSceneBuildQuality(scene, RTC_BUILD_QUALITY_MEDIUM);
-  if (!group.marched.empty()) {
+  if (!group.marched_boxes.empty()) {
     GeometryData data;
     data.kd = &kd_;
     data.item_kind = marched_kind;
-    bool identity = true;  // item i is primID i: no table needed (the scenes without instances)
+    // Item i is primID i (marched empty, or 0, 1, 2 ...): no table needed.
+    bool identity = true;
     for (size_t i = 0; i < group.marched.size() && identity; ++i) identity = group.marched[i] == uint32_t(i);
     if (!identity) data.prim_index = std::move(group.marched);
     data.boxes = std::move(group.marched_boxes);

@@ -52,7 +52,7 @@ class EmbreeAccel : public CpuAccel {
   // The items one Embree scene holds: the world's, or one instanced mesh's
   // (in its object space).
   struct ItemGroup {
-    std::vector<uint32_t> marched;  // marched items (one kind per KernelGeometry)
+    std::vector<uint32_t> marched;  // marched items (one kind per KernelGeometry); empty: 0, 1, 2 ...
     std::vector<float> marched_boxes;
     std::vector<uint32_t> plain;  // plain triangle prims
   };
