@@ -75,12 +75,7 @@ PyTracer make_tracer(PyScene& scene, const PyDisplacement& disp, const std::stri
   settings.device = kind;
   settings.surface = disp.surface;
   std::unique_ptr<RealizedMeshes> realized = realize_unshared_instances(scene.scene, settings, disp.params);
-  PackOptions options;
-  if (realized) {
-    options.meshes = &realized->meshes;
-    options.instances = &realized->instances;
-  }
-  t.packed = std::make_unique<PackedScene>(pack_scene(scene.scene, options));
+  t.packed = std::make_unique<PackedScene>(pack_scene(scene.scene, packing_realized(PackOptions{}, realized.get())));
   realized.reset();
   if (t.packed->prims.empty()) throw std::invalid_argument("scene: has no triangles to trace");
   IntersectParams ip = make_intersect_params(de_kind, strat, disp.params, t.packed->bounds);

@@ -102,6 +102,13 @@ struct KernelData {
   uint32_t instance_count;
 };
 
+// The packed prim a BVH item (bvh.h) belongs to; not for instance items.
+SDF_DEVICE uint32_t bvh_item_prim(const SDF_GLOBAL KernelData& kd, uint32_t item) {
+  uint32_t index = bvh_item_index(item), kind = bvh_item_kind(item);
+  if (kind == SDF_BVH_ITEM_PIECE) return kd.pieces[index].owner;
+  return kind == SDF_BVH_ITEM_SURFACE ? kd.surface.prisms[index].prim : index;
+}
+
 // Light selection for next-event estimation: one choice, uniform over the
 // analytic lights, then "the emissive prims" as one light if there are any,
 // then the environment map if it is sampled. Uniform is crude (a dim fill

@@ -31,13 +31,6 @@ SDF_DEVICE RayHSample make_ray_h_sample() {
   return s;
 }
 
-// The packed prim an item belongs to.
-SDF_DEVICE uint32_t bvh_item_prim(const SDF_GLOBAL KernelData& kd, uint32_t item) {
-  uint32_t index = bvh_item_index(item), kind = bvh_item_kind(item);
-  if (kind == SDF_BVH_ITEM_PIECE) return kd.pieces[index].owner;
-  return kind == SDF_BVH_ITEM_SURFACE ? kd.surface.prisms[index].prim : index;
-}
-
 // What the surface prisms' search reads, copied out of the contract.
 SDF_DEVICE SurfaceShell make_surface_shell(const SDF_GLOBAL KernelData& kd) {
   SurfaceShell sh;

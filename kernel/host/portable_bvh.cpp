@@ -165,13 +165,6 @@ uint32_t append_tree(const std::vector<uint32_t>& items, const std::vector<float
   return root_index;
 }
 
-// The packed prim behind a geometry item (bvh_item_prim, on the host arrays).
-uint32_t item_prim(const KernelGeometry& g, uint32_t item) {
-  uint32_t kind = bvh_item_kind(item), index = bvh_item_index(item);
-  if (kind == SDF_BVH_ITEM_PIECE) return g.pieces.pieces[index].owner;
-  return kind == SDF_BVH_ITEM_SURFACE ? g.surface.prisms[index].prim : index;
-}
-
 struct ItemList {
   std::vector<uint32_t> items;
   std::vector<float> boxes;
@@ -202,13 +195,13 @@ void build_portable_bvh(KernelGeometry& g, const PackedScene& packed, BuildMonit
   }
   // Two levels: the world's items and the instances at the top, each
   // instanced mesh's items under their own root.
-  const std::vector<uint8_t>& instanced = packed.mesh_instanced;
+  KernelData kd{};  // for bvh_item_prim over the host arrays
+  g.bind(kd, packed);
   ItemList top;
-  std::vector<ItemList> meshes(instanced.size());
+  std::vector<ItemList> meshes(packed.mesh_instanced.size());
   for (size_t i = 0; i < items.size(); ++i) {
-    uint32_t object = prim_object(packed.prims[item_prim(g, items[i])]);
-    bool in_mesh = object < instanced.size() && instanced[object] != 0u;
-    (in_mesh ? meshes[object] : top).add(items[i], &boxes[i * 6]);
+    const int64_t mesh = packed.instanced_mesh(bvh_item_prim(kd, items[i]));
+    (mesh < 0 ? top : meshes[size_t(mesh)]).add(items[i], &boxes[i * 6]);
   }
   items.clear();
   boxes.clear();

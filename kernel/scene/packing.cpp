@@ -303,9 +303,9 @@ PackedScene pack_scene(const Scene& scene, const PackOptions& options) {
   std::vector<Bounds> object_bounds(out.mesh_instanced.size());
   for (size_t i = 0; i < out.prims.size(); ++i) {
     const PackedPrimitive& p = out.prims[i];
-    const uint32_t object = prim_object(p);
-    const bool instanced = object < out.mesh_instanced.size() && out.mesh_instanced[object] != 0u;
-    Bounds& b = instanced ? object_bounds[object] : out.bounds;
+    const int64_t mesh = out.instanced_mesh(uint32_t(i));
+    const bool instanced = mesh >= 0;
+    Bounds& b = instanced ? object_bounds[size_t(mesh)] : out.bounds;
     if (p.emission != 0u && !instanced) out.emissive_prims.push_back(uint32_t(i));
     b.grow(prim_v0(p));
     b.grow(prim_v1(p));

@@ -62,6 +62,12 @@ struct PackedScene {
   std::vector<KernelInstance> instances;
   std::vector<uint8_t> mesh_instanced;
   Bounds bounds;  // world space, instances included
+
+  // The instanced mesh (object index) prim p belongs to, or -1 for the world's prims.
+  int64_t instanced_mesh(uint32_t p) const {
+    const uint32_t object = prim_object(prims[p]);
+    return object < mesh_instanced.size() && mesh_instanced[object] != 0u ? int64_t(object) : -1;
+  }
   size_t dropped_degenerate = 0;  // zero-area or non-finite triangles left out
   std::vector<std::string> warnings;  // e.g. material ids out of range (each kind once)
 };

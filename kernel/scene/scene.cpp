@@ -22,6 +22,15 @@ Bounds mesh_bounds(const Mesh& m) {
   return b;
 }
 
+// Per mesh: 1 where an instance names it (names out of range are skipped:
+// instanced_meshes() is the check that refuses them).
+std::vector<uint8_t> named_by_instances(const Scene& s) {
+  std::vector<uint8_t> named(s.meshes.size(), 0u);
+  for (const Instance& inst : s.instances)
+    if (inst.mesh < s.meshes.size()) named[inst.mesh] = 1u;
+  return named;
+}
+
 void grow(Bounds& b, const Bounds& other) {
   if (other.empty()) return;
   b.grow(other.lo);
@@ -32,9 +41,7 @@ void grow(Bounds& b, const Bounds& other) {
 
 Bounds Scene::bounds() const {
   Bounds b;
-  std::vector<uint8_t> instanced(meshes.size(), 0u);
-  for (const Instance& inst : instances)
-    if (inst.mesh < meshes.size()) instanced[inst.mesh] = 1u;
+  const std::vector<uint8_t> instanced = named_by_instances(*this);
   std::vector<Bounds> object(meshes.size());
   for (size_t i = 0; i < meshes.size(); ++i) {
     object[i] = mesh_bounds(meshes[i]);
@@ -46,9 +53,7 @@ Bounds Scene::bounds() const {
 }
 
 size_t Scene::triangle_count() const {
-  std::vector<uint8_t> instanced(meshes.size(), 0u);
-  for (const Instance& inst : instances)
-    if (inst.mesh < meshes.size()) instanced[inst.mesh] = 1u;
+  const std::vector<uint8_t> instanced = named_by_instances(*this);
   size_t n = 0;
   for (size_t i = 0; i < meshes.size(); ++i)
     if (!instanced[i]) n += meshes[i].triangle_count();

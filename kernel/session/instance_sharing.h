@@ -12,6 +12,7 @@
 
 #include "core/displacement.h"
 #include "host/render.h"
+#include "scene/packing.h"
 #include "scene/scene.h"
 
 namespace sdf {
@@ -23,6 +24,15 @@ struct RealizedMeshes {
   std::vector<Mesh> meshes;
   std::vector<Instance> instances;
 };
+
+// Points the options at the realized meshes and instances (none: left as they are).
+inline PackOptions packing_realized(PackOptions options, const RealizedMeshes* realized) {
+  if (realized) {
+    options.meshes = &realized->meshes;
+    options.instances = &realized->instances;
+  }
+  return options;
+}
 
 // Null when the scene's own meshes and instances serve as they are.
 std::unique_ptr<RealizedMeshes> realize_unshared_instances(const Scene& scene, const RenderSettings& settings,

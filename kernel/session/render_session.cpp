@@ -114,11 +114,7 @@ RenderSession::RenderSession(const Scene& scene, const RenderSettings& settings,
 RenderSession::~RenderSession() = default;
 
 PackOptions RenderSession::pack_options(const BuildMonitor* monitor, const RealizedMeshes* realized) const {
-  PackOptions o;
-  if (realized) {
-    o.meshes = &realized->meshes;
-    o.instances = &realized->instances;
-  }
+  PackOptions o = packing_realized(PackOptions{}, realized);
   o.max_edge = build_settings_.max_edge;
   o.smooth_shading = build_settings_.smooth_shading;
   o.monitor = monitor;

@@ -152,30 +152,26 @@ EmbreeAccel::EmbreeAccel(const PackedScene& packed, const KernelGeometry& geomet
     std::vector<uint32_t> items;
     std::vector<float> boxes;
     geometry_items(geometry, packed_, items, boxes, /*with_plain=*/false);
-    const std::vector<uint8_t>& instanced = packed_.mesh_instanced;
-    auto group_of = [&](uint32_t item) {
-      uint32_t object = prim_object(packed_.prims[bvh_item_prim(kd_, item)]);
-      return object < instanced.size() && instanced[object] != 0u ? int64_t(object) : int64_t(-1);
-    };
     ItemGroup world;
-    std::vector<ItemGroup> meshes(instanced.size());
+    std::vector<ItemGroup> meshes(packed_.mesh_instanced.size());
+    auto group_of = [&](uint32_t prim) -> ItemGroup& {
+      const int64_t mesh = packed_.instanced_mesh(prim);
+      return mesh < 0 ? world : meshes[size_t(mesh)];
+    };
     uint32_t marched_kind = !geometry.surface.empty() ? SDF_BVH_ITEM_SURFACE
                             : geometry.use_pieces     ? SDF_BVH_ITEM_PIECE
                                                       : SDF_BVH_ITEM_PRIM;
-    if (instanced.empty()) {
+    if (packed_.instances.empty()) {
       // No instances: the marched items in order (primID i is item i), their
       // boxes as they are.
       world.marched_boxes = std::move(boxes);
       world.plain = geometry.plain;
       items.clear();
     } else {
-      for (uint32_t prim : geometry.plain)
-        (group_of(make_bvh_item(SDF_BVH_ITEM_TRIANGLE, prim)) < 0 ? world : meshes[prim_object(packed_.prims[prim])])
-            .plain.push_back(prim);
+      for (uint32_t prim : geometry.plain) group_of(prim).plain.push_back(prim);
     }
     for (size_t i = 0; i < items.size(); ++i) {
-      int64_t group = group_of(items[i]);
-      ItemGroup& g = group < 0 ? world : meshes[size_t(group)];
+      ItemGroup& g = group_of(bvh_item_prim(kd_, items[i]));
       g.marched.push_back(bvh_item_index(items[i]));
       g.marched_boxes.insert(g.marched_boxes.end(), &boxes[i * 6], &boxes[i * 6 + 6]);
     }
