@@ -43,12 +43,19 @@ constexpr int kLayers = 1;
 // 21 s; 2 then 2: 8.3 calls, 18 s; 3 then 3: 24.7 s).
 constexpr int kSinxyzSplit = 6;
 constexpr int kNoiseSplit[2] = {2, 3};
+// The grid only pays where h curves across the box: a box under 1 / f of
+// sinxyz (in radians) or under one cell of the top noise octave gets the
+// box's own range. Calls per ray on the bench (320x240) stayed the same
+// (bunny fbm large 6.95, sinxyz large 9.82) while the build of Suzanne at
+// 991k triangles, whose boxes all fall under it, went from 16.2 to 9.1 s
+// (sinxyz) and 21.9 to 12.6 s (fbm). At 2 the bunny's calls grew 2-4 %.
+constexpr float kGridMinPhase = 1.0f;
 
 // Accumulates one piece: its slab, its planes and the box of what it holds.
 class PieceWriter {
  public:
   PieceWriter(ShellPieces& out, const DisplacementParams& d, float margin)
-      : out_(out), d_(d), octaves_(make_octave_table(d)), margin_(margin) {}
+      : out_(out), d_(d), octaves_(make_octave_table(d)), margin_(margin), feature_freq_(feature_freq(d)) {}
   void plane(float3 n, float3 through) { plane(n, dot(n, through)); }
   void plane(float3 n, float c) { planes_.push_back(make_f4(n.x, n.y, n.z, c + margin_)); }
   void point(float3 p) { box_.grow(p); }
@@ -210,14 +217,23 @@ class PieceWriter {
   // near the piece (range_near_piece), its slab cut to [lo, hi].
   void range_over_piece(const Layered& c, float lo, float hi, int m, float& hmin, float& hmax) const {
     Bounds b = section_box(c, lo, hi);
+    if (length(b.hi - b.lo) * feature_freq_ < kGridMinPhase) m = 1;
     range_near_piece(d_, octaves_, out_.pieces[c.first_piece], out_.planes, lo - 2.0f * margin_, hi + 2.0f * margin_,
                      margin_, b.lo - make_f3(margin_), b.hi + make_f3(margin_), m, hmin, hmax);
+  }
+
+  // Radians per unit of sinxyz, cells per unit of cells and of the fractal
+  // noises' top octave.
+  static float feature_freq(const DisplacementParams& d) {
+    if (d.op != SDF_OP_FBM && d.op != SDF_OP_RIDGED) return std::fabs(d.freq);
+    return std::fabs(d.freq) * std::pow(std::max(std::fabs(d.lacunarity), 1.0f), float(displacement_octaves(d) - 1));
   }
 
   ShellPieces& out_;
   const DisplacementParams& d_;
   OctaveTable octaves_;
   float margin_;
+  float feature_freq_;
   std::vector<Layered> layered_;
   std::vector<float3> cone_points_;
   std::vector<float4> planes_, piece_planes_;

@@ -52,7 +52,8 @@ Mesh load_suzanne() {
 struct OpCase {
   const char* name;
   int op;
-  float amplitude;  // fraction of the bounding-box diagonal, wavelength 5% of it
+  float amplitude;          // fraction of the bounding-box diagonal
+  float wavelength = 0.05f;  // fraction of the diagonal
 };
 
 TEST(ShellPieces, EveryZeroLiesInAPieceOfAClosestTriangle) {
@@ -61,8 +62,8 @@ TEST(ShellPieces, EveryZeroLiesInAPieceOfAClosestTriangle) {
   std::mt19937 rng(21);
   std::uniform_real_distribution<float> u01(0.0f, 1.0f), u(-1.0f, 1.0f);
   for (OpCase c : {OpCase{"sinxyz small", SDF_OP_SINXYZ, 0.003f}, OpCase{"sinxyz large", SDF_OP_SINXYZ, 0.012f},
-                   OpCase{"fbm large", SDF_OP_FBM, 0.012f}}) {
-    float wavelength = 0.05f * diag;
+                   OpCase{"fbm large", SDF_OP_FBM, 0.012f}, OpCase{"sinxyz long", SDF_OP_SINXYZ, 0.012f, 0.25f}}) {
+    float wavelength = c.wavelength * diag;
     float freq = c.op == SDF_OP_SINXYZ ? 2.0f * SDF_PI / wavelength : 1.0f / wavelength;
     DisplacementParams d = make_displacement(c.op, c.amplitude * diag, freq, 4, 2.0f, 0.5f, -1.0f, 0);
     sdf::ShellPieces pieces = sdf::build_shell_pieces(prims, ids, d, margin);
@@ -118,8 +119,11 @@ TEST(ShellPieces, FacePieceBandsHoldTheirOwnersZeros) {
   std::uniform_real_distribution<float> u01(0.0f, 1.0f);
   for (OpCase c : {OpCase{"sinxyz small", SDF_OP_SINXYZ, 0.003f}, OpCase{"sinxyz large", SDF_OP_SINXYZ, 0.012f},
                    OpCase{"fbm large", SDF_OP_FBM, 0.012f}, OpCase{"ridged large", SDF_OP_RIDGED, 0.012f},
-                   OpCase{"cells large", SDF_OP_CELLS, 0.012f}}) {
-    float wavelength = 0.05f * diag;
+                   OpCase{"cells large", SDF_OP_CELLS, 0.012f},
+                   // Long waves: a third of the boxes fall under kGridMinPhase and take
+                   // their own range (halving those boxes leaves 1546 zeros out).
+                   OpCase{"sinxyz long", SDF_OP_SINXYZ, 0.012f, 0.25f}}) {
+    float wavelength = c.wavelength * diag;
     float freq = c.op == SDF_OP_SINXYZ ? 2.0f * SDF_PI / wavelength : 1.0f / wavelength;
     DisplacementParams d = make_displacement(c.op, c.amplitude * diag, freq, 4, 2.0f, 0.5f, -1.0f, 0);
     sdf::ShellPieces pieces = sdf::build_shell_pieces(prims, ids, d, margin);
