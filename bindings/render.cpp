@@ -60,6 +60,11 @@ py::dict stats_dict(const RenderStats& s) {
   d["time_limited"] = s.time_limited;
   d["cancelled"] = s.cancelled;
   d["build_seconds"] = s.build_seconds;
+  py::dict phases;
+  phases["packing"] = s.build_phase_seconds[0];
+  phases["shell_pieces"] = s.build_phase_seconds[1];
+  phases["bvh"] = s.build_phase_seconds[2];
+  d["build_phase_seconds"] = phases;
   d["nonfinite_samples"] = s.nonfinite_samples;
   d["warnings"] = py::cast(s.warnings);
   return d;
@@ -381,7 +386,9 @@ void init_render(py::module_& m) {
                              "dict: seconds, rays, rays_per_second, march_steps, intersect_calls,\n"
                              "primitive_bytes, bvh_bytes, samples_done (the fewest samples of any pixel),\n"
                              "time_limited, cancelled (stopped with keep_partial), build_seconds (packing and\n"
-                             "BVH), nonfinite_samples (NaN or Inf samples, discarded), warnings (list of str).")
+                             "BVH), build_phase_seconds (dict of build_seconds' packing, shell_pieces (or the\n"
+                             "surface prisms), bvh), nonfinite_samples (NaN or Inf samples, discarded), warnings\n"
+                             "(list of str).")
       .def("save", &save, py::arg("path"),
            "save(path)\n\nWrites the image: .exr holds every layer (32-bit float, linear: R,G,B,A, Z, N.X/Y/Z,\n"
            "albedo.R/G/B, position.X/Y/Z, shading_normal.X/Y/Z, emission.R/G/B, object_index,\n"

@@ -112,6 +112,8 @@ int run_render(const RenderOptions& o) {
   // Non-finite samples only when there were any: a clean render's line is unchanged.
   std::string nonfinite =
       st.nonfinite_samples > 0 ? ", " + std::to_string(st.nonfinite_samples) + " non-finite samples discarded" : "";
+  std::printf("build: %.2f s (packing %.2f s, shell pieces %.2f s, BVH %.2f s)\n", st.build_seconds,
+              st.build_phase_seconds[0], st.build_phase_seconds[1], st.build_phase_seconds[2]);
   std::printf("%s: %dx%d, %d spp, %.3f s, %.2f Mrays/s, primitives %s, BVH %s%s%s\n", o.out.c_str(), s.width,
               s.height, st.samples_done, st.seconds, st.rays_per_second * 1e-6,
               format_bytes(st.primitive_bytes).c_str(), format_bytes(st.bvh_bytes).c_str(), nonfinite.c_str(),

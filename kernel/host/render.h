@@ -128,6 +128,7 @@ struct RenderStats {
   bool time_limited = false;
   bool cancelled = false;     // stopped by the progress callback with keep_partial
   double build_seconds = 0.0; // packing, shell pieces and BVH of the RenderSession
+  double build_phase_seconds[3] = {0.0, 0.0, 0.0};  // of build_seconds: packing, shell pieces or prisms, BVH
   uint64_t nonfinite_samples = 0;  // NaN or Inf samples, discarded (also a warning when > 0)
   std::vector<std::string> warnings;  // packing and scene-proportion warnings, non-finite samples
 };

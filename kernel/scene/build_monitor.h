@@ -5,6 +5,7 @@
 // loops) so a build stops within a fraction of a second.
 #pragma once
 #include <atomic>
+#include <chrono>
 #include <stdexcept>
 
 namespace sdf {
@@ -26,12 +27,26 @@ inline const char* phase_name(RenderPhase p) {
   return "rendering";
 }
 
+constexpr int kBuildPhases = 3;  // packing, shell pieces (or prisms), BVH
+
 struct BuildMonitor {
   std::atomic<bool> cancel{false};
   std::atomic<int> phase{int(RenderPhase::Packing)};
+  // Wall seconds spent in each build phase, summed at every enter() on the
+  // builder's thread; read once the build is over.
+  double phase_seconds[kBuildPhases] = {0.0, 0.0, 0.0};
 
   bool cancelled() const { return cancel.load(std::memory_order_relaxed); }
-  void enter(RenderPhase p) { phase.store(int(p), std::memory_order_relaxed); }
+  void enter(RenderPhase p) {
+    const auto now = std::chrono::steady_clock::now();
+    const int current = phase.load(std::memory_order_relaxed);
+    if (current < kBuildPhases) phase_seconds[current] += std::chrono::duration<double>(now - entered_).count();
+    entered_ = now;
+    phase.store(int(p), std::memory_order_relaxed);
+  }
+
+ private:
+  std::chrono::steady_clock::time_point entered_ = std::chrono::steady_clock::now();
 };
 
 // Null-safe helpers for builders that may run without a monitor.

@@ -2,32 +2,18 @@
 
 #include "core/shell_params.h"
 #include "scene/piece_range.h"
+#include "scene/piece_topology.h"
 #include "scene/scene.h"
 
 #include <algorithm>
 #include <cmath>
-#include <cstring>
 #include <memory>
-#include <unordered_map>
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
-#include <tbb/parallel_sort.h>
 
 namespace sdf {
 namespace {
-
-struct PositionKey {
-  float x, y, z;
-  bool operator==(const PositionKey& o) const { return x == o.x && y == o.y && z == o.z; }
-};
-struct PositionHash {
-  size_t operator()(const PositionKey& k) const {
-    uint32_t b[3];
-    std::memcpy(b, &k, sizeof b);
-    return size_t(b[0]) * 73856093u ^ size_t(b[1]) * 19349663u ^ size_t(b[2]) * 83492791u;
-  }
-};
 
 // Layers per tall piece (fixed, so memory does not depend on the amplitude).
 // Measured with 3 (before the zero bands): calls per ray on the bunny fell
@@ -71,13 +57,12 @@ class PieceWriter {
   // section at height l holds apex + ray * (l / ray.axis) for each apex and
   // ray, so a layer's box is the box of its two end sections. finish_bands()
   // later narrows the heights to where the piece can hold a zero.
-  void finish_layers(uint32_t owner, uint32_t kind, float3 axis, const std::vector<float3>& apexes,
-                     const std::vector<float3>& rays, float rho) {
+  void finish_layers(uint32_t owner, uint32_t kind, float3 axis, const float3* apexes, uint32_t apex_count,
+                     const float3* rays, uint32_t ray_count, float rho) {
     flush_planes(axis, apexes[0]);
-    Layered cone{out_.pieces.size(), axis, uint32_t(cone_points_.size()), uint32_t(apexes.size()),
-                 uint32_t(rays.size())};
-    cone_points_.insert(cone_points_.end(), apexes.begin(), apexes.end());
-    cone_points_.insert(cone_points_.end(), rays.begin(), rays.end());
+    Layered cone{out_.pieces.size(), axis, uint32_t(cone_points_.size()), apex_count, ray_count};
+    cone_points_.insert(cone_points_.end(), apexes, apexes + apex_count);
+    cone_points_.insert(cone_points_.end(), rays, rays + ray_count);
     layered_.push_back(cone);
     for (int j = 0; j < kLayers; ++j) {
       float l0 = rho * float(j) / float(kLayers), l1 = rho * float(j + 1) / float(kLayers);
@@ -240,32 +225,6 @@ class PieceWriter {
   Bounds box_;
 };
 
-struct Topology {
-  std::vector<float3> verts;
-  std::vector<uint32_t> tri_verts;  // 3 per marched triangle (welded vertex ids)
-  std::vector<uint32_t> owners;     // packed prim per marched triangle
-};
-
-Topology weld(const std::vector<PackedPrimitive>& prims, const std::vector<uint32_t>& prim_ids,
-              const BuildMonitor* monitor) {
-  Topology t;
-  std::unordered_map<PositionKey, uint32_t, PositionHash> ids;
-  ids.reserve(prim_ids.size() * 2);
-  for (uint32_t pid : prim_ids) {
-    if ((t.owners.size() & 0x3fff) == 0) throw_if_cancelled(monitor);  // a few ms of hashing
-    const PackedPrimitive& p = prims[pid];
-    const float* v[3] = {p.v0, p.v1, p.v2};
-    for (int k = 0; k < 3; ++k) {
-      PositionKey key{v[k][0], v[k][1], v[k][2]};
-      auto it = ids.emplace(key, uint32_t(t.verts.size()));
-      if (it.second) t.verts.push_back(make_f3(key.x, key.y, key.z));
-      t.tri_verts.push_back(it.first->second);
-    }
-    t.owners.push_back(pid);
-  }
-  return t;
-}
-
 // ShellPiece::kind for a piece of `kind` whose feature is the owner's vertex
 // or edge `local`; slivers get no core (their distance is not the plane's).
 uint32_t piece_kind(uint32_t kind, uint32_t local, bool planar) {
@@ -273,7 +232,7 @@ uint32_t piece_kind(uint32_t kind, uint32_t local, bool planar) {
 }
 
 // Face piece: the right prism over the triangle, one half-slab per side.
-void add_face_pieces(const Topology& t, size_t tri, float rho, bool planar, PieceWriter& w) {
+void add_face_pieces(const PieceTopology& t, size_t tri, float rho, bool planar, PieceWriter& w) {
   float3 a = t.verts[t.tri_verts[tri * 3]], b = t.verts[t.tri_verts[tri * 3 + 1]],
          c = t.verts[t.tri_verts[tri * 3 + 2]];
   float3 n = normalize(cross(b - a, c - a));
@@ -285,7 +244,7 @@ void add_face_pieces(const Topology& t, size_t tri, float rho, bool planar, Piec
       float3 m = normalize(cross(q - p, n));  // outward, in the triangle's plane
       w.plane(m, p);
     }
-    w.finish_layers(t.owners[tri], piece_kind(SDF_PIECE_FACE, 0, planar), axis, {a, b, c}, {axis}, rho);
+    w.finish_layers(t.owners[tri], piece_kind(SDF_PIECE_FACE, 0, planar), axis, v, 3, &axis, 1, rho);
   }
 }
 
@@ -299,7 +258,8 @@ void add_edge_piece(float3 a, float3 b, const std::vector<float3>& inward, uint3
   // The allowed directions form an arc of the circle perpendicular to e: the
   // intersection of one half-circle per incident triangle. Its end points
   // are among the directions perpendicular to some w_k.
-  std::vector<float> angles;
+  thread_local std::vector<float> angles;  // reused: no allocation per edge
+  angles.clear();
   for (const float3& wk : inward) {
     float phi = std::atan2(dot(wk, y), dot(wk, x));
     for (float cand : {phi + 0.5f * SDF_PI, phi - 0.5f * SDF_PI}) {
@@ -342,7 +302,8 @@ void add_edge_piece(float3 a, float3 b, const std::vector<float3>& inward, uint3
   // holds the wedge cut at rho when the arc is under 180 degrees.
   if (!half_circle && dot(u1, m) > 0.5f) {
     // Arc under 120 degrees: the triangle of tangents bounds the sector.
-    w.finish_layers(owner, kind, m, {a, b}, {u1, u2}, rho);
+    const float3 ends[2] = {a, b}, tangents[2] = {u1, u2};
+    w.finish_layers(owner, kind, m, ends, 2, tangents, 2, rho);
     return;
   }
   float3 side = cross(e, m);
@@ -357,7 +318,8 @@ void add_edge_piece(float3 a, float3 b, const std::vector<float3>& inward, uint3
 // Vertex piece: directions u with u.e_k <= 0 for every incident edge.
 void add_vertex_piece(float3 v, const std::vector<float3>& edges, uint32_t owner, uint32_t kind, float rho,
                       PieceWriter& w) {
-  std::vector<float3> rays;
+  thread_local std::vector<float3> rays;  // reused: no allocation per vertex
+  rays.clear();
   for (size_t k = 0; k < edges.size(); ++k)
     for (size_t l = k + 1; l < edges.size(); ++l) {
       float3 c = cross(edges[k], edges[l]);
@@ -389,7 +351,8 @@ void add_vertex_piece(float3 v, const std::vector<float3>& edges, uint32_t owner
     // the piece has volume and falls back to the ball.
     float3 n = rays[0], bx, by;
     make_basis(n, bx, by);
-    std::vector<float> angles;
+    thread_local std::vector<float> angles;
+    angles.clear();
     for (const float3& e : edges) angles.push_back(std::atan2(dot(e, by), dot(e, bx)));
     std::sort(angles.begin(), angles.end());
     float max_gap = angles.front() + 2.0f * SDF_PI - angles.back();
@@ -399,7 +362,7 @@ void add_vertex_piece(float3 v, const std::vector<float3>& edges, uint32_t owner
   }
   for (const float3& e : edges) w.plane(normalize(e), v);
   if (pointed && min_cos > 0.5f) {
-    w.finish_layers(owner, kind, m, {v}, rays, rho);
+    w.finish_layers(owner, kind, m, &v, 1, rays.data(), uint32_t(rays.size()), rho);
     return;
   }
   const float3 axes[3] = {make_f3(1, 0, 0), make_f3(0, 1, 0), make_f3(0, 0, 1)};
@@ -412,60 +375,6 @@ void add_vertex_piece(float3 v, const std::vector<float3>& edges, uint32_t owner
   w.finish(owner, kind, axes[0], v, -rho, rho);
 }
 
-// 10 bits of x spread to every third bit.
-uint32_t spread_bits(uint32_t x) {
-  x &= 0x3ffu;
-  x = (x | (x << 16)) & 0x030000ffu;
-  x = (x | (x << 8)) & 0x0300f00fu;
-  x = (x | (x << 4)) & 0x030c30c3u;
-  x = (x | (x << 2)) & 0x09249249u;
-  return x;
-}
-
-// Reorders the pieces along a Morton curve of
-// their box centres. A ray meets pieces that are neighbours in space; built
-// feature by feature (faces, then edges, then vertices) they lay far apart
-// in memory, and fetching each rejected piece was a cache miss.
-void sort_spatially(ShellPieces& s) {
-  size_t n = s.pieces.size();
-  Bounds all;
-  for (size_t i = 0; i < n; ++i) {
-    all.grow(make_f3(s.bounds[i * 6], s.bounds[i * 6 + 1], s.bounds[i * 6 + 2]));
-    all.grow(make_f3(s.bounds[i * 6 + 3], s.bounds[i * 6 + 4], s.bounds[i * 6 + 5]));
-  }
-  float3 extent = max(all.hi - all.lo, make_f3(1e-30f));
-  std::vector<std::pair<uint32_t, uint32_t>> keys(n);
-  for (size_t i = 0; i < n; ++i) {
-    const float* b = &s.bounds[i * 6];
-    float3 c = (make_f3(b[0] + b[3], b[1] + b[4], b[2] + b[5]) * 0.5f - all.lo) / extent;
-    uint32_t q[3];
-    for (int k = 0; k < 3; ++k) q[k] = uint32_t(std::clamp((&c.x)[k], 0.0f, 1.0f) * 1023.0f);
-    keys[i] = {spread_bits(q[0]) | spread_bits(q[1]) << 1 | spread_bits(q[2]) << 2, uint32_t(i)};
-  }
-  tbb::parallel_sort(keys.begin(), keys.end());  // the pairs are distinct: the same order as std::sort
-  // Moved in place, cycle by cycle, so the pieces are never held twice (at
-  // a million triangles they are hundreds of MB). The shared planes stay
-  // where they are: few pieces have any.
-  std::vector<bool> placed(n, false);
-  for (size_t start = 0; start < n; ++start) {
-    if (placed[start]) continue;
-    ShellPiece piece = s.pieces[start];
-    float box[6];
-    std::copy(&s.bounds[start * 6], &s.bounds[start * 6] + 6, box);
-    size_t to = start;
-    for (;;) {  // slot `to` takes the piece keys[to] names
-      placed[to] = true;
-      size_t from = keys[to].second;
-      if (from == start) break;
-      s.pieces[to] = s.pieces[from];
-      std::copy(&s.bounds[from * 6], &s.bounds[from * 6] + 6, &s.bounds[to * 6]);
-      to = from;
-    }
-    s.pieces[to] = piece;
-    std::copy(box, box + 6, &s.bounds[to * 6]);
-  }
-}
-
 // emit(i, writer) for i in [0, n), in parallel chunks with writers of their
 // own, appended to `writer` in order: the same pieces, in the same order, as
 // one serial loop.
@@ -473,20 +382,28 @@ template <class Emit>
 void emit_in_parallel(PieceWriter& writer, size_t n, const DisplacementParams& d, float margin,
                       const BuildMonitor* monitor, const Emit& emit) {
   constexpr size_t kChunk = 4096;
+  // Chunks go in batches, each appended before the next is written: all of
+  // them at once held every piece twice (at a million triangles, 200 MB more
+  // peak memory).
+  constexpr size_t kBatch = 64;
   const size_t chunks = (n + kChunk - 1) / kChunk;
-  std::vector<std::unique_ptr<ShellPieces>> outs(chunks);
-  std::vector<std::unique_ptr<PieceWriter>> writers(chunks);
-  tbb::parallel_for(size_t(0), chunks, [&](size_t c) {
-    if (build_cancelled(monitor)) return;  // the caller throws
-    outs[c] = std::make_unique<ShellPieces>();
-    writers[c] = std::make_unique<PieceWriter>(*outs[c], d, margin);
-    for (size_t i = c * kChunk, end = std::min(n, (c + 1) * kChunk); i < end; ++i) emit(i, *writers[c]);
-  });
-  throw_if_cancelled(monitor);
-  for (size_t c = 0; c < chunks; ++c) {
-    writer.append(*writers[c]);
-    writers[c].reset();
-    outs[c].reset();
+  for (size_t first = 0; first < chunks; first += kBatch) {
+    const size_t count = std::min(kBatch, chunks - first);
+    std::vector<std::unique_ptr<ShellPieces>> outs(count);
+    std::vector<std::unique_ptr<PieceWriter>> writers(count);
+    tbb::parallel_for(size_t(0), count, [&](size_t j) {
+      if (build_cancelled(monitor)) return;  // the caller throws
+      outs[j] = std::make_unique<ShellPieces>();
+      writers[j] = std::make_unique<PieceWriter>(*outs[j], d, margin);
+      const size_t c = first + j;
+      for (size_t i = c * kChunk, end = std::min(n, (c + 1) * kChunk); i < end; ++i) emit(i, *writers[j]);
+    });
+    throw_if_cancelled(monitor);
+    for (size_t j = 0; j < count; ++j) {
+      writer.append(*writers[j]);
+      writers[j].reset();
+      outs[j].reset();
+    }
   }
 }
 
@@ -494,70 +411,71 @@ void emit_in_parallel(PieceWriter& writer, size_t n, const DisplacementParams& d
 
 ShellPieces build_shell_pieces(const std::vector<PackedPrimitive>& prims, const std::vector<uint32_t>& prim_ids,
                                const DisplacementParams& d, float margin, const BuildMonitor* monitor) {
-  // Serial loops poll the flag every kPoll features: a few ms of work.
-  constexpr size_t kPoll = 4096;
   ShellPieces out;
-  Topology t = weld(prims, prim_ids, monitor);
-  throw_if_cancelled(monitor);
+  const PieceTopology t = make_piece_topology(prims, prim_ids, monitor);
+  const size_t tris = t.triangle_count();
+  // At most two pieces per face and one per edge and vertex (kLayers = 1):
+  // reserved, the arrays never grow by copying themselves.
+  static_assert(kLayers == 1, "reserve kLayers pieces per feature");
+  const size_t most_pieces = 2 * tris + t.edge_count() + t.verts.size();
+  out.pieces.reserve(most_pieces);
+  out.bounds.reserve(most_pieces * 6);
   PieceWriter writer(out, d, margin);
-  float rho = make_shell_params(d).reach;
-  size_t tris = t.owners.size();
-  struct EdgeInfo {
-    uint32_t a, b, owner, kind;
-    std::vector<float3> inward;
-  };
-  std::unordered_map<uint64_t, size_t> edge_index;
-  std::vector<EdgeInfo> edges;
-  std::vector<std::vector<float3>> vertex_edges(t.verts.size());
-  std::vector<uint32_t> vertex_owner(t.verts.size(), UINT32_MAX), vertex_kind(t.verts.size(), 0);
+  const float rho = make_shell_params(d).reach;
   std::vector<uint8_t> planar_tri(tris);
   tbb::parallel_for(tbb::blocked_range<size_t>(0, tris, 4096), [&](const tbb::blocked_range<size_t>& r) {
-    for (size_t tri = r.begin(); tri != r.end(); ++tri) {
-      const uint32_t* id = &t.tri_verts[tri * 3];
-      planar_tri[tri] = triangle_is_planar(t.verts[id[0]], t.verts[id[1]], t.verts[id[2]]) ? 1u : 0u;
-    }
+    for (size_t tri = r.begin(); tri != r.end(); ++tri)
+      planar_tri[tri] = triangle_is_planar(t.corner_pos(uint32_t(tri * 3)), t.corner_pos(uint32_t(tri * 3 + 1)),
+                                           t.corner_pos(uint32_t(tri * 3 + 2)))
+                            ? 1u
+                            : 0u;
   });
-  emit_in_parallel(writer, tris, d, margin, monitor,
-                   [&](size_t tri, PieceWriter& w) { add_face_pieces(t, tri, rho, planar_tri[tri] != 0u, w); });
-  for (size_t tri = 0; tri < tris; ++tri) {
-    if (tri % kPoll == 0) throw_if_cancelled(monitor);
-    const uint32_t* id = &t.tri_verts[tri * 3];
-    const bool planar = planar_tri[tri] != 0u;
-    float3 n = normalize(cross(t.verts[id[1]] - t.verts[id[0]], t.verts[id[2]] - t.verts[id[0]]));
-    for (int e = 0; e < 3; ++e) {
-      uint32_t ia = id[e], ib = id[(e + 1) % 3], ic = id[(e + 2) % 3];
-      uint32_t lo = std::min(ia, ib), hi = std::max(ia, ib);
-      uint64_t key = (uint64_t(lo) << 32) | hi;
-      auto it = edge_index.emplace(key, edges.size());
-      if (it.second) edges.push_back(EdgeInfo{lo, hi, t.owners[tri], piece_kind(SDF_PIECE_EDGE, e, planar), {}});
-      // Inward: in the triangle's plane, perpendicular to the edge, towards c.
-      float3 dir = normalize(t.verts[hi] - t.verts[lo]);
-      float3 in = normalize(cross(n, dir));
-      if (dot(in, t.verts[ic] - t.verts[lo]) < 0.0f) in = -in;
-      edges[it.first->second].inward.push_back(in);
-      if (vertex_owner[ia] == UINT32_MAX) {
-        vertex_owner[ia] = t.owners[tri];
-        vertex_kind[ia] = piece_kind(SDF_PIECE_VERTEX, e, planar);
-      }
+  // A feature belongs to the first triangle that has it (its owner and its
+  // piece kind come from that corner).
+  auto add_edge = [&](uint32_t corner, PieceWriter& w) {
+    const uint32_t k = t.edge_of_corner[corner];
+    const uint32_t lo = t.edge_verts[k * 2], hi = t.edge_verts[k * 2 + 1];
+    const float3 dir = normalize(t.verts[hi] - t.verts[lo]);
+    thread_local std::vector<float3> inward;  // reused: no allocation per edge
+    inward.clear();
+    for (uint32_t i = t.edge_start[k]; i < t.edge_start[k + 1]; ++i) {
+      // In the triangle's plane, perpendicular to the edge, towards the
+      // triangle's third vertex.
+      const uint32_t c = t.edge_corners[i], tri = c / 3, e = c % 3;
+      float3 in = normalize(cross(t.triangle_normal(tri), dir));
+      if (dot(in, t.corner_pos(tri * 3 + (e + 2) % 3) - t.verts[lo]) < 0.0f) in = -in;
+      inward.push_back(in);
     }
-  }
-  for (size_t k = 0; k < edges.size(); ++k) {
-    if (k % kPoll == 0) throw_if_cancelled(monitor);
-    const EdgeInfo& e = edges[k];
-    vertex_edges[e.a].push_back(t.verts[e.b] - t.verts[e.a]);
-    vertex_edges[e.b].push_back(t.verts[e.a] - t.verts[e.b]);
-  }
-  emit_in_parallel(writer, edges.size(), d, margin, monitor, [&](size_t k, PieceWriter& w) {
-    const EdgeInfo& e = edges[k];
-    add_edge_piece(t.verts[e.a], t.verts[e.b], e.inward, e.owner, e.kind, rho, w);
-  });
-  emit_in_parallel(writer, t.verts.size(), d, margin, monitor, [&](size_t v, PieceWriter& w) {
-    if (vertex_owner[v] != UINT32_MAX)
-      add_vertex_piece(t.verts[v], vertex_edges[v], vertex_owner[v], vertex_kind[v], rho, w);
+    const uint32_t tri = corner / 3;
+    add_edge_piece(t.verts[lo], t.verts[hi], inward, t.owners[tri],
+                   piece_kind(SDF_PIECE_EDGE, corner % 3, planar_tri[tri] != 0u), rho, w);
+  };
+  auto add_vertex = [&](uint32_t corner, PieceWriter& w) {
+    const uint32_t v = t.tri_verts[corner], tri = corner / 3;
+    thread_local std::vector<float3> edges;
+    edges.clear();
+    for (uint32_t i = t.vertex_edge_start[v]; i < t.vertex_edge_start[v + 1]; ++i) {
+      const uint32_t k = t.vertex_edges[i], other = t.edge_verts[k * 2] == v ? t.edge_verts[k * 2 + 1] : t.edge_verts[k * 2];
+      edges.push_back(t.verts[other] - t.verts[v]);
+    }
+    add_vertex_piece(t.verts[v], edges, t.owners[tri], piece_kind(SDF_PIECE_VERTEX, corner % 3, planar_tri[tri] != 0u),
+                     rho, w);
+  };
+  // Triangle by triangle along the space-filling curve, each with its face
+  // pieces and the edges and vertices it owns: a ray meets pieces that are
+  // neighbours in space, and built feature by feature (all faces, then
+  // edges, then vertices) they lay far apart in memory, each rejected piece
+  // a cache miss.
+  emit_in_parallel(writer, tris, d, margin, monitor, [&](size_t i, PieceWriter& w) {
+    const uint32_t tri = t.spatial_order[i];
+    add_face_pieces(t, tri, rho, planar_tri[tri] != 0u, w);
+    for (uint32_t e = 0; e < 3; ++e)
+      if (t.corner_owns_edge(tri * 3 + e)) add_edge(tri * 3 + e, w);
+    for (uint32_t e = 0; e < 3; ++e)
+      if (t.vertex_corner[t.tri_verts[tri * 3 + e]] == tri * 3 + e) add_vertex(tri * 3 + e, w);
   });
   writer.finish_bands(monitor);
   throw_if_cancelled(monitor);
-  sort_spatially(out);
   return out;
 }
 

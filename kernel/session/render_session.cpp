@@ -106,7 +106,9 @@ RenderSession::RenderSession(const Scene& scene, const RenderSettings& settings,
     device_ = make_device(settings.device, *packed, *geometry, &poll.monitor);
     geometry_ = std::move(geometry);
     packed_ = std::move(packed);
+    poll.monitor.enter(RenderPhase::Rendering);  // closes the last build phase's time
   });
+  std::copy(poll.monitor.phase_seconds, poll.monitor.phase_seconds + kBuildPhases, build_phase_seconds_);
   set_shading(scene, packed_->warnings);
   build_seconds_ = std::chrono::duration<double>(Clock::now() - start).count();
 }
@@ -225,6 +227,7 @@ Image RenderSession::render(const RenderSettings& settings, const RenderCallback
   img.stats.primitive_bytes = primitive_bytes(*packed_, *geometry_, *device_);
   img.stats.bvh_bytes = device_->bvh_bytes();
   img.stats.build_seconds = build_seconds_;
+  std::copy(build_phase_seconds_, build_phase_seconds_ + kBuildPhases, img.stats.build_phase_seconds);
   std::vector<std::string> warnings = warnings_;
   warnings.insert(warnings.end(), img.stats.warnings.begin(), img.stats.warnings.end());
   img.stats.warnings = std::move(warnings);

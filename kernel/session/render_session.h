@@ -68,6 +68,7 @@ class RenderSession {
   Scene shading_;  // lights, environment, camera, materials; meshes without their arrays
   std::vector<std::string> warnings_;
   double build_seconds_ = 0.0;
+  double build_phase_seconds_[3] = {0.0, 0.0, 0.0};  // packing, shell pieces or prisms, BVH
 };
 
 }  // namespace sdf

@@ -190,6 +190,21 @@ def test_suzanne_render(models):
     assert (img.prim_id >= 0).mean() > 0.1 and math.isfinite(float(img.color.sum()))
 
 
+def test_build_phase_seconds_add_up_to_the_build(models):
+    # Timed apart from the build's own clock: the phases must cover it, and
+    # only the displaced fast path builds shell pieces.
+    s = sd.Scene.load(models / "suzanne.glb")
+    settings = sd.RenderSettings(width=16, height=12, spp=1)
+    for mode, pieces in (("sdf", True), ("triangles", False)):
+        settings.mode = mode
+        st = sd.render(s, settings, sd.Displacement(scale=0.02, freq=30)).stats
+        phases = st["build_phase_seconds"]
+        assert set(phases) == {"packing", "shell_pieces", "bvh"}
+        assert all(v >= 0 for v in phases.values())
+        assert sum(phases.values()) == pytest.approx(st["build_seconds"], rel=0.05, abs=0.005)
+        assert phases["bvh"] > 0 and (phases["shell_pieces"] > 0) == pieces
+
+
 def test_empty_scene_with_a_camera_renders_its_environment():
     # An animation frame where every object is hidden: the environment, as Cycles renders it.
     s = sd.Scene()
