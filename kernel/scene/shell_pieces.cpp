@@ -55,56 +55,36 @@ class PieceWriter {
 
   // A cone or prism along axis over heights [0, rho], cut into kLayers: the
   // section at height l holds apex + ray * (l / ray.axis) for each apex and
-  // ray, so a layer's box is the box of its two end sections. finish_bands()
-  // later narrows the heights to where the piece can hold a zero.
+  // ray, so a layer's box is the box of its two end sections. The heights
+  // are then narrowed to where the piece can hold a zero (zero_band), here
+  // while the cone is at hand: a pass over all pieces afterwards had to keep
+  // every cone (at a million triangles, 160 MB more).
   void finish_layers(uint32_t owner, uint32_t kind, float3 axis, const float3* apexes, uint32_t apex_count,
                      const float3* rays, uint32_t ray_count, float rho) {
     flush_planes(axis, apexes[0]);
-    Layered cone{out_.pieces.size(), axis, uint32_t(cone_points_.size()), apex_count, ray_count};
-    cone_points_.insert(cone_points_.end(), apexes, apexes + apex_count);
-    cone_points_.insert(cone_points_.end(), rays, rays + ray_count);
-    layered_.push_back(cone);
+    const Layered cone{out_.pieces.size(), axis, apexes, apex_count, rays, ray_count};
     for (int j = 0; j < kLayers; ++j) {
       float l0 = rho * float(j) / float(kLayers), l1 = rho * float(j + 1) / float(kLayers);
       push_piece(owner, kind, l0, l1, section_box(cone, l0, l1));
     }
     box_ = Bounds();
-  }
-
-  // Cuts every layered piece to its zero band (zero_band), in parallel: the
-  // bound of h over each box is most of the build's time for the noise
-  // operators.
-  void finish_bands(const BuildMonitor* monitor) {
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, layered_.size(), 256), [&](const tbb::blocked_range<size_t>& r) {
-      if (build_cancelled(monitor)) return;  // the caller throws
-      for (size_t i = r.begin(); i != r.end(); ++i) {
-        float lo = 0.0f, hi = make_shell_params(d_).reach;  // the rho every cone was built with
-        zero_band(layered_[i], lo, hi);
-        set_layers(layered_[i], lo, hi);
-      }
-    });
+    float lo = 0.0f, hi = rho;
+    zero_band(cone, lo, hi);
+    set_layers(cone, lo, hi);
   }
 
   // Moves another writer's pieces (written in parallel, from its own
   // ShellPieces) after this one's, in order: their indices into the shared
-  // planes, the cones' first pieces and points shift by what is here.
+  // planes shift by what is here.
   void append(PieceWriter& o) {
-    const size_t piece0 = out_.pieces.size(), plane0 = out_.planes.size(), point0 = cone_points_.size();
+    const size_t plane0 = out_.planes.size();
     for (ShellPiece p : o.out_.pieces) {
       p.more_planes += uint32_t(plane0);
       out_.pieces.push_back(p);
     }
     out_.bounds.insert(out_.bounds.end(), o.out_.bounds.begin(), o.out_.bounds.end());
     out_.planes.insert(out_.planes.end(), o.out_.planes.begin(), o.out_.planes.end());
-    for (Layered c : o.layered_) {
-      c.first_piece += piece0;
-      c.points += uint32_t(point0);
-      layered_.push_back(c);
-    }
-    cone_points_.insert(cone_points_.end(), o.cone_points_.begin(), o.cone_points_.end());
     o.out_ = ShellPieces{};
-    o.layered_ = {};
-    o.cone_points_ = {};
   }
 
  private:
@@ -146,17 +126,19 @@ class PieceWriter {
   }
 
   // A finish_layers() cone: its pieces first_piece .. + kLayers, its apexes
-  // and then its rays at cone_points_[points ...].
+  // and its rays (the caller's, during finish_layers only).
   struct Layered {
     size_t first_piece;
     float3 axis;
-    uint32_t points, apexes, rays;
+    const float3* apex;
+    uint32_t apexes;
+    const float3* ray;
+    uint32_t rays;
   };
 
   Bounds section_box(const Layered& c, float l0, float l1) const {
     Bounds b;
-    const float3* apex = &cone_points_[c.points];
-    const float3* ray = apex + c.apexes;
+    const float3 *apex = c.apex, *ray = c.ray;
     for (uint32_t a = 0; a < c.apexes; ++a)
       for (uint32_t k = 0; k < c.rays; ++k)
         for (float l : {l0, l1}) b.grow(apex[a] + ray[k] * (l / dot(ray[k], c.axis)));
@@ -183,7 +165,7 @@ class PieceWriter {
   // not depend on it); only their boxes shrink where h varies little.
   void zero_band(const Layered& c, float& lo, float& hi) const {
     float min_cos = 1.0f;
-    const float3* ray = &cone_points_[c.points + c.apexes];
+    const float3* ray = c.ray;
     for (uint32_t k = 0; k < c.rays; ++k) min_cos = std::min(min_cos, dot(ray[k], c.axis));
     for (int pass = 0; pass < 3; ++pass) {
       float hmin, hmax;
@@ -219,8 +201,6 @@ class PieceWriter {
   OctaveTable octaves_;
   float margin_;
   float feature_freq_;
-  std::vector<Layered> layered_;
-  std::vector<float3> cone_points_;
   std::vector<float4> planes_, piece_planes_;
   Bounds box_;
 };
@@ -474,8 +454,6 @@ ShellPieces build_shell_pieces(const std::vector<PackedPrimitive>& prims, const 
     for (uint32_t e = 0; e < 3; ++e)
       if (t.vertex_corner[t.tri_verts[tri * 3 + e]] == tri * 3 + e) add_vertex(tri * 3 + e, w);
   });
-  writer.finish_bands(monitor);
-  throw_if_cancelled(monitor);
   return out;
 }
 
