@@ -39,6 +39,11 @@ def test_ttfp_table_measures_against_triangles_mode(tmp_path):
     for r in rows:
         assert len(r["seconds_runs"]) == 2 and 0 < r["build_seconds_median"] <= r["seconds_median"]
         assert r["primitive_bytes"] > 0 and r["bvh_bytes"] > 0
+        phases = r["build_phase_seconds_median"]
+        assert all(v >= 0 for v in phases.values()) and phases["bvh"] > 0
+    # Only fbm builds shell pieces (the map builds prisms in the same phase).
+    assert rows[0]["build_phase_seconds_median"]["shell_pieces"] == 0
+    assert rows[1]["build_phase_seconds_median"]["shell_pieces"] > 0
     # fbm builds shell pieces, the surface-space map case prisms: both hold more than the triangles.
     assert rows[1]["primitive_bytes"] > rows[0]["primitive_bytes"]
     assert rows[2]["primitive_bytes"] > rows[0]["primitive_bytes"]
