@@ -91,7 +91,7 @@ void occluded_callback(const RTCOccludedFunctionNArguments* args) {
 // the portable BVH is built over.
 void item_bounds(const RTCBoundsFunctionArguments* args) {
   auto* g = static_cast<const EmbreeAccel::GeometryData*>(args->geometryUserPtr);
-  const float* b = &g->boxes[size_t(args->primID) * 6];
+  const float* b = g->box(args->primID);
   RTCBounds* o = args->bounds_o;
   o->lower_x = b[0];
   o->lower_y = b[1];
@@ -151,7 +151,10 @@ EmbreeAccel::EmbreeAccel(const PackedScene& packed, const KernelGeometry& geomet
     // Every item into its group: the world's, or its instanced mesh's.
     std::vector<uint32_t> items;
     std::vector<float> boxes;
-    geometry_items(geometry, packed_, items, boxes, /*with_plain=*/false);
+    // Without instances the pieces' boxes are read where they are: a copy
+    // was 24 bytes a piece of peak memory (38 MB at 991k triangles).
+    const bool borrow_pieces = packed_.instances.empty() && geometry.use_pieces && geometry.surface.empty();
+    if (!borrow_pieces) geometry_items(geometry, packed_, items, boxes, /*with_plain=*/false);
     ItemGroup world;
     std::vector<ItemGroup> meshes(packed_.mesh_instanced.size());
     auto group_of = [&](uint32_t prim) -> ItemGroup& {
@@ -165,6 +168,10 @@ EmbreeAccel::EmbreeAccel(const PackedScene& packed, const KernelGeometry& geomet
       // No instances: the marched items in order (primID i is item i), their
       // boxes as they are.
       world.marched_boxes = std::move(boxes);
+      if (borrow_pieces) {
+        world.borrowed_boxes = geometry.pieces.bounds.data();
+        world.borrowed_count = geometry.pieces.pieces.size();
+      }
       world.plain = geometry.plain;
       items.clear();
     } else {
@@ -194,6 +201,7 @@ EmbreeAccel::EmbreeAccel(const PackedScene& packed, const KernelGeometry& geomet
     for (GeometryData& g : geometries_) {  // read by the bounds callback during the commits only
       g.boxes.clear();
       g.boxes.shrink_to_fit();
+      g.borrowed_boxes = nullptr;
     }
   } catch (...) {
     if (scene_) rtcReleaseScene(scene_);
@@ -215,7 +223,7 @@ void EmbreeAccel::fill_scene(RTCScene scene, ItemGroup& group, uint32_t marched_
   // for no render time the bench could see; boxes (prisms, pieces) get
   // the same BVH either way (calls per ray equal).
   rtcSetSceneBuildQuality(scene, RTC_BUILD_QUALITY_MEDIUM);
-  if (!group.marched_boxes.empty()) {
+  if (!group.marched_boxes.empty() || group.borrowed_count > 0) {
     GeometryData data;
     data.kd = &kd_;
     data.item_kind = marched_kind;
@@ -224,6 +232,8 @@ void EmbreeAccel::fill_scene(RTCScene scene, ItemGroup& group, uint32_t marched_
     for (size_t i = 0; i < group.marched.size() && identity; ++i) identity = group.marched[i] == uint32_t(i);
     if (!identity) data.prim_index = std::move(group.marched);
     data.boxes = std::move(group.marched_boxes);
+    data.borrowed_boxes = group.borrowed_boxes;
+    data.borrowed_count = group.borrowed_count;
     add_user_geometry(scene, std::move(data));
   }
   if (!group.plain.empty()) add_triangle_geometry(scene, group.plain);
@@ -247,7 +257,7 @@ EmbreeAccel::~EmbreeAccel() {
 }
 
 void EmbreeAccel::add_user_geometry(RTCScene scene, GeometryData data) {
-  unsigned count = unsigned(data.boxes.size() / 6);
+  unsigned count = unsigned(data.borrowed_boxes ? data.borrowed_count : data.boxes.size() / 6);
   RTCGeometry geom = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_USER);
   geometries_.push_back(std::move(data));
   rtcSetGeometryUserPrimitiveCount(geom, count);

@@ -42,6 +42,10 @@ class EmbreeAccel : public CpuAccel {
     // or prism); empty: the primID itself.
     std::vector<uint32_t> prim_index;
     std::vector<float> boxes;  // user geometry: 6 floats per primID, read during the commit
+    // Or borrowed: the shell pieces' own boxes (read in place, not copied).
+    const float* borrowed_boxes = nullptr;
+    size_t borrowed_count = 0;
+    const float* box(uint32_t prim) const { return (borrowed_boxes ? borrowed_boxes : boxes.data()) + size_t(prim) * 6; }
     // Native triangles: Embree's copy of their vertices (xyz + one float of
     // padding) and indices.
     std::vector<float> vertices;
@@ -54,6 +58,8 @@ class EmbreeAccel : public CpuAccel {
   struct ItemGroup {
     std::vector<uint32_t> marched;  // marched items (one kind per KernelGeometry); empty: 0, 1, 2 ...
     std::vector<float> marched_boxes;
+    const float* borrowed_boxes = nullptr;  // instead of marched_boxes: items 0 .. borrowed_count - 1
+    size_t borrowed_count = 0;
     std::vector<uint32_t> plain;  // plain triangle prims
   };
   void fill_scene(RTCScene scene, ItemGroup& group, uint32_t marched_kind);
