@@ -127,9 +127,11 @@ struct Bounds {
   float3 lo = make_f3(SDF_FLT_MAX);
   float3 hi = make_f3(-SDF_FLT_MAX);
   bool empty() const { return lo.x > hi.x; }
+  // As fminf / fmaxf would (a NaN coordinate of p leaves the bound as it
+  // is), but inline: GCC keeps fminf a libm call, 6 % of the piece build.
   void grow(float3 p) {
-    lo = min(lo, p);
-    hi = max(hi, p);
+    lo = make_f3(p.x < lo.x ? p.x : lo.x, p.y < lo.y ? p.y : lo.y, p.z < lo.z ? p.z : lo.z);
+    hi = make_f3(p.x > hi.x ? p.x : hi.x, p.y > hi.y ? p.y : hi.y, p.z > hi.z ? p.z : hi.z);
   }
   float3 center() const { return (lo + hi) * 0.5f; }
   float diagonal() const { return empty() ? 0.0f : length(hi - lo); }
