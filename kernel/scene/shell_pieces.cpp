@@ -35,7 +35,8 @@ constexpr int kNoiseSplit[2] = {2, 3};
 // (bunny fbm large 6.95, sinxyz large 9.82) while the build of Suzanne at
 // 991k triangles with the small amplitude, whose boxes nearly all fall
 // under it, went from 16.2 to 9.1 s (sinxyz) and 21.9 to 12.6 s (fbm). At 2
-// the bunny's calls grew 2-4 %. The large amplitude's tall boxes keep the
+// the bunny's calls grew (sinxyz large +2 %, fbm large +4 %, fbm small
+// +26 %). The large amplitude's tall boxes keep the
 // grid: there (fbm, 991k) it costs 17 s of build and saves 30-45 % of the
 // render's time.
 constexpr float kGridMinPhase = 1.0f;
