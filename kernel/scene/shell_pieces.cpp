@@ -365,7 +365,7 @@ void add_vertex_piece(float3 v, const std::vector<float3>& edges, uint32_t owner
 template <class Emit>
 void emit_in_parallel(PieceWriter& writer, size_t n, const DisplacementParams& d, float margin,
                       const BuildMonitor* monitor, const Emit& emit) {
-  constexpr size_t kChunk = 4096;
+  constexpr size_t kChunk = 4096, kPoll = 16;
   // Chunks go in batches, each appended before the next is written: all of
   // them at once held every piece twice (at a million triangles, 200 MB more
   // peak memory).
@@ -380,7 +380,12 @@ void emit_in_parallel(PieceWriter& writer, size_t n, const DisplacementParams& d
       outs[j] = std::make_unique<ShellPieces>();
       writers[j] = std::make_unique<PieceWriter>(*outs[j], d, margin);
       const size_t c = first + j;
-      for (size_t i = c * kChunk, end = std::min(n, (c + 1) * kChunk); i < end; ++i) emit(i, *writers[j]);
+      for (size_t i = c * kChunk, end = std::min(n, (c + 1) * kChunk); i < end; ++i) {
+        // A chunk of the noises' pieces can take seconds (under ASan): a
+        // cancel is seen within a few triangles, not at the chunk's end.
+        if (i % kPoll == 0 && build_cancelled(monitor)) return;  // the caller throws
+        emit(i, *writers[j]);
+      }
     });
     throw_if_cancelled(monitor);
     for (size_t j = 0; j < count; ++j) {

@@ -23,8 +23,8 @@ struct ShellPieces {
 // displacement d lies within rho = r + H of the mesh, and each piece is cut
 // to the heights where h over its box allows one; margin grows every piece so
 // neighbours overlap by float round-off. monitor (may be null) is polled
-// between the topology's steps and per chunk of 4096 triangles' pieces:
-// throws Cancelled once it is set.
+// between the topology's steps and every 16 triangles' pieces: throws
+// Cancelled once it is set.
 ShellPieces build_shell_pieces(const std::vector<PackedPrimitive>& prims, const std::vector<uint32_t>& prim_ids,
                                const DisplacementParams& d, float margin, const BuildMonitor* monitor = nullptr);
 
