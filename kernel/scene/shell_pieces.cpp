@@ -217,9 +217,9 @@ uint32_t piece_kind(uint32_t kind, uint32_t local, bool planar) {
 
 // Face piece: the right prism over the triangle, one half-slab per side.
 void add_face_pieces(const PieceTopology& t, size_t tri, float rho, bool planar, PieceWriter& w) {
-  float3 a = t.verts[t.tri_verts[tri * 3]], b = t.verts[t.tri_verts[tri * 3 + 1]],
-         c = t.verts[t.tri_verts[tri * 3 + 2]];
-  float3 n = normalize(cross(b - a, c - a));
+  const uint32_t c0 = uint32_t(tri * 3);
+  float3 a = t.corner_pos(c0), b = t.corner_pos(c0 + 1), c = t.corner_pos(c0 + 2);
+  float3 n = t.triangle_normal(tri);
   const float3 v[3] = {a, b, c};
   for (int side = 0; side < 2; ++side) {
     float3 axis = n * (side == 0 ? 1.0f : -1.0f);
