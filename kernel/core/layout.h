@@ -40,7 +40,8 @@ SDF_ASSERT_OFFSET(ShellPiece, plane_count, 72);
 SDF_ASSERT_OFFSET(ShellPiece, kind, 76);
 SDF_ASSERT_OFFSET(ShellPiece, slab_lo, 80);
 SDF_ASSERT_OFFSET(ShellPiece, slab_hi, 84);
-SDF_ASSERT_OFFSET(ShellPiece, pad, 88);
+SDF_ASSERT_OFFSET(ShellPiece, back_lo, 88);
+SDF_ASSERT_OFFSET(ShellPiece, back_hi, 92);
 
 SDF_ASSERT_SIZE(OctaveTable, 260);
 SDF_ASSERT_OFFSET(OctaveTable, shift, 0);

@@ -34,12 +34,16 @@
 #define SDF_PIECE_LOCAL_SHIFT 2  // owner's vertex k, or its edge (v_k, v_k+1)
 #define SDF_PIECE_LOCAL_MASK 3u
 #define SDF_PIECE_NO_CORE 16u    // owner too thin for a trusted plane: full DE everywhere
+#define SDF_PIECE_TWO_SIDED 32u  // a face piece holding its face's back too (back_lo, back_hi)
 
 // Plane 0 (nx, ny, nz, c) is the piece's slab: slab_lo <= dot(n, p) - c <= slab_hi.
-// The others are half-spaces dot(n, p) <= c, each pushed out by the margin.
-// The first SDF_PIECE_INLINE_PLANES live in the piece, so that a face piece
-// (slab and three edge planes), most of the pieces, is read in one go; the
-// rest are more[more_planes ...] in a shared array.
+// A two-sided face piece also holds back_lo <= c - dot(n, p) <= back_hi, the
+// prism's other half: one piece, one box and one BVH entry instead of two,
+// where that box is no larger than the two. The other planes are half-spaces dot(n, p) <= c, each
+// pushed out by the margin. The first SDF_PIECE_INLINE_PLANES live in the
+// piece, so that a face piece (slab and three edge planes), most of the
+// pieces, is read in one go; the rest are more[more_planes ...] in a shared
+// array.
 #define SDF_PIECE_INLINE_PLANES 4
 struct ShellPiece {
   float4 planes[SDF_PIECE_INLINE_PLANES];
@@ -48,8 +52,30 @@ struct ShellPiece {
   uint32_t plane_count;  // including the slab plane
   uint32_t kind;         // see above
   float slab_lo, slab_hi;
-  float pad[2];
+  float back_lo, back_hi;  // SDF_PIECE_TWO_SIDED only
 };
+
+// One side of a piece's slab: the plane (n, w) turned towards it, heights
+// lo <= dot(n, p) - w <= hi. Side 1 is a two-sided face piece's back.
+struct PieceSide {
+  float3 n;
+  float w, lo, hi;
+};
+
+SDF_DEVICE bool piece_is_two_sided(const SDF_GLOBAL ShellPiece& piece) {
+  return (piece.kind & SDF_PIECE_TWO_SIDED) != 0u;
+}
+
+SDF_DEVICE PieceSide piece_side(const SDF_GLOBAL ShellPiece& piece, int side) {
+  float4 s = piece.planes[0];
+  PieceSide r;
+  float sign = side == 0 ? 1.0f : -1.0f;
+  r.n = make_f3(s.x * sign, s.y * sign, s.z * sign);
+  r.w = s.w * sign;
+  r.lo = side == 0 ? piece.slab_lo : piece.back_lo;
+  r.hi = side == 0 ? piece.slab_hi : piece.back_hi;
+  return r;
+}
 
 SDF_DEVICE float4 piece_plane(const SDF_GLOBAL ShellPiece& piece, const SDF_GLOBAL float4* more, uint32_t i) {
   return i < SDF_PIECE_INLINE_PLANES ? piece.planes[i] : more[piece.more_planes + i - SDF_PIECE_INLINE_PLANES];
@@ -109,20 +135,19 @@ SDF_DEVICE bool clip_ray_planes(Ray ray, const SDF_GLOBAL ShellPiece& piece, con
 // half-spaces are the feature's normal cone).
 SDF_DEVICE RayField shell_piece_ray_field(int de_kind, const SDF_PRIVATE DisplacementParams& d,
                                           const SDF_GLOBAL PackedPrimitive& prim,
-                                          const SDF_GLOBAL ShellPiece& piece, float margin, Ray ray, float c0,
-                                          float c1) {
+                                          const SDF_GLOBAL ShellPiece& piece, const SDF_PRIVATE PieceSide& side,
+                                          float margin, Ray ray, float c0, float c1) {
   RayField rf = make_ray_field(de_kind, &prim, d);
   uint32_t kind = piece.kind & SDF_PIECE_KIND_MASK;
   if (de_kind != SDF_DE_TRIANGLE || (piece.kind & SDF_PIECE_NO_CORE) != 0u) return rf;
   uint32_t k = (piece.kind >> SDF_PIECE_LOCAL_SHIFT) & SDF_PIECE_LOCAL_MASK;
   if (kind == SDF_PIECE_FACE) {
-    // The slab plane is the face's plane, its normal towards this piece's side.
-    float4 slab = piece.planes[0];
+    // The side's plane is the face's plane, its normal towards that side.
     rf.feature = SDF_FEATURE_FACE;
     rf.edge_planes = piece.planes + 1;  // a face piece's planes are all inline
     rf.edge_margin = margin;
-    rf.axis = make_f3(slab.x, slab.y, slab.z);
-    rf.w = slab.w;
+    rf.axis = side.n;
+    rf.w = side.w;
     if (!clip_ray_halfspace(ray, -rf.axis, -(rf.w + margin), c0, c1)) return rf;
     rf.slope_lo = rf.slope_hi = dot(rf.axis, ray.dir);
   } else if (kind == SDF_PIECE_EDGE) {
@@ -175,6 +200,38 @@ SDF_DEVICE bool piece_may_hold_zero(Ray ray, float3 n, float w, float offset, fl
   return !(b0 > 0.0f && b1 > 0.0f);
 }
 
+// The march over one side of a piece: [t0, t1] on the ray inside it, [c0,
+// c1] inside its core.
+SDF_DEVICE MarchResult march_piece_side(int de_kind, const SDF_PRIVATE DisplacementParams& d,
+                                        const SDF_GLOBAL OctaveTable* octaves, const SDF_PRIVATE MarchSettings& ms,
+                                        const SDF_GLOBAL PackedPrimitive& prim, const SDF_GLOBAL ShellPiece& piece,
+                                        const SDF_PRIVATE PieceSide& side, float margin, Ray ray, float t0, float t1,
+                                        float c0, float c1, SDF_PRIVATE RayHSample& known) {
+  if (known.valid && (piece.kind & SDF_PIECE_NO_CORE) == 0u) {
+    // The owner's plane: a face piece's slab plane, else from its vertices.
+    float3 n = side.n;
+    float w = side.w;
+    if ((piece.kind & SDF_PIECE_KIND_MASK) != SDF_PIECE_FACE) {
+      n = prim_face_normal(prim);
+      w = dot(n, prim_v0(prim));
+    }
+    ShellParams shell = make_shell_params(d);
+    if (!piece_may_hold_zero(ray, n, w, shell.offset, shell.lip_h, known, ms.abs_eps, t0, t1))
+      return march_miss(ray.tmax);
+  }
+  RayField rf = shell_piece_ray_field(de_kind, d, prim, piece, side, margin, ray, c0, c1);
+  rf.octaves = octaves;
+  MarchResult r = march_ray_field(rf, ray, t0, t1, ms);
+  known.t = r.h_t;
+  known.h = r.h;
+  known.valid = 1;
+  if (r.hit && !(r.t > ray.tmin && r.t < ray.tmax)) r.hit = false;
+  return r;
+}
+
+// A two-sided piece's sides are marched in the ray's order, as two pieces
+// would be: the far one only up to a hit on the near one (the sides
+// overlap by the margin at the face).
 SDF_DEVICE MarchResult intersect_shell_piece(int de_kind, const SDF_PRIVATE DisplacementParams& d,
                                              const SDF_GLOBAL OctaveTable* octaves,
                                              const SDF_PRIVATE MarchSettings& ms,
@@ -183,31 +240,37 @@ SDF_DEVICE MarchResult intersect_shell_piece(int de_kind, const SDF_PRIVATE Disp
                                              const SDF_GLOBAL float4* more, Ray ray,
                                              SDF_PRIVATE RayHSample& known) {
   MarchResult miss = march_miss(ray.tmax);
+  const bool two_sided = piece_is_two_sided(piece);
+  PieceSide front = piece_side(piece, 0);
   float t0 = ray.tmin, t1 = ray.tmax;
-  float4 slab = piece.planes[0];
-  if (!clip_ray_slab(ray, make_f3(slab.x, slab.y, slab.z), slab.w + piece.slab_lo, slab.w + piece.slab_hi, t0, t1))
+  // Both sides at once: heights [-back_hi, slab_hi] along the front's normal.
+  if (!clip_ray_slab(ray, front.n, front.w + (two_sided ? -piece.back_hi : front.lo), front.w + front.hi, t0, t1))
     return miss;
   float margin = shell_piece_margin(ms);
   float c0 = t0, c1 = t1;
   if (!clip_ray_planes(ray, piece, more, 2.0f * margin, t0, t1, c0, c1)) return miss;
   const SDF_GLOBAL PackedPrimitive& prim = prims[piece.owner];
-  if (known.valid && (piece.kind & SDF_PIECE_NO_CORE) == 0u) {
-    // The owner's plane: a face piece's slab plane, else from its vertices.
-    float3 n = make_f3(slab.x, slab.y, slab.z);
-    float w = slab.w;
-    if ((piece.kind & SDF_PIECE_KIND_MASK) != SDF_PIECE_FACE) {
-      n = prim_face_normal(prim);
-      w = dot(n, prim_v0(prim));
+  if (!two_sided) return march_piece_side(de_kind, d, octaves, ms, prim, piece, front, margin, ray, t0, t1, c0, c1,
+                                          known);
+  // The front first where the ray runs against its normal (towards the face).
+  const int first = dot(front.n, ray.dir) < 0.0f ? 0 : 1;
+  MarchResult best = miss;
+  for (int k = 0; k < 2; ++k) {
+    PieceSide side = piece_side(piece, first ^ k);
+    float s0 = t0, s1 = min_f(t1, ray.tmax);
+    if (!clip_ray_slab(ray, side.n, side.w + side.lo, side.w + side.hi, s0, s1)) continue;
+    MarchResult r = march_piece_side(de_kind, d, octaves, ms, prim, piece, side, margin, ray, s0, s1,
+                                     max_f(c0, s0), min_f(c1, s1), known);
+    int steps = best.steps + r.steps;
+    if (r.hit) {
+      best = r;
+      ray.tmax = r.t;
+      if (ms.any_hit) {
+        best.steps = steps;
+        return best;
+      }
     }
-    ShellParams shell = make_shell_params(d);
-    if (!piece_may_hold_zero(ray, n, w, shell.offset, shell.lip_h, known, ms.abs_eps, t0, t1)) return miss;
+    best.steps = steps;
   }
-  RayField rf = shell_piece_ray_field(de_kind, d, prim, piece, margin, ray, c0, c1);
-  rf.octaves = octaves;
-  MarchResult r = march_ray_field(rf, ray, t0, t1, ms);
-  known.t = r.h_t;
-  known.h = r.h;
-  known.valid = 1;
-  if (r.hit && !(r.t > ray.tmin && r.t < ray.tmax)) r.hit = false;
-  return r;
+  return best;
 }

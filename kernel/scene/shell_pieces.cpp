@@ -77,6 +77,32 @@ class PieceWriter {
     set_layers(cone, lo, hi);
   }
 
+  // Folds the last piece, a face's back, into the one before it, the same
+  // face's front (the same edge planes): its band and its box, where the
+  // box of both has no more surface than the two boxes (rays meet a box
+  // about in proportion to its surface). A tall band around a small or
+  // tilted face stays two pieces: joined, its box grew in every axis and
+  // the bunny's calls per ray with the large amplitude rose by half.
+  void merge_back_side() {
+    static_assert(kLayers == 1, "a face's sides are its last two pieces");
+    const size_t n = out_.pieces.size();
+    float* fb = &out_.bounds[(n - 2) * 6];
+    const float* bb = &out_.bounds[(n - 1) * 6];
+    float both[6];
+    for (int a = 0; a < 3; ++a) {
+      both[a] = std::min(fb[a], bb[a]);
+      both[a + 3] = std::max(fb[a + 3], bb[a + 3]);
+    }
+    if (box_surface(both) > box_surface(fb) + box_surface(bb)) return;
+    ShellPiece& front = out_.pieces[n - 2];
+    front.kind |= SDF_PIECE_TWO_SIDED;
+    front.back_lo = out_.pieces[n - 1].slab_lo;
+    front.back_hi = out_.pieces[n - 1].slab_hi;
+    std::copy(both, both + 6, fb);
+    out_.pieces.pop_back();
+    out_.bounds.resize(out_.bounds.size() - 6);
+  }
+
   // Moves another writer's pieces (written in parallel, from its own
   // ShellPieces) after this one's, in order: their indices into the shared
   // planes shift by what is here.
@@ -115,6 +141,12 @@ class PieceWriter {
     out_.pieces.push_back(p);
     out_.bounds.resize(out_.bounds.size() + 6);
     write_bounds(out_.pieces.size() - 1, b);
+  }
+
+  // Half the surface of a box (lo xyz, hi xyz).
+  static float box_surface(const float* b) {
+    float x = b[3] - b[0], y = b[4] - b[1], z = b[5] - b[2];
+    return x * y + y * z + z * x;
   }
 
   // Piece i's box: b grown by the margin.
@@ -215,7 +247,8 @@ uint32_t piece_kind(uint32_t kind, uint32_t local, bool planar) {
   return kind | (local << SDF_PIECE_LOCAL_SHIFT) | (planar ? 0u : SDF_PIECE_NO_CORE);
 }
 
-// Face piece: the right prism over the triangle, one half-slab per side.
+// Face pieces: the right prism over the triangle, one half per side, each
+// band cut as a piece of its own; merged into one where that pays.
 void add_face_pieces(const PieceTopology& t, size_t tri, float rho, bool planar, PieceWriter& w) {
   const uint32_t c0 = uint32_t(tri * 3);
   float3 a = t.corner_pos(c0), b = t.corner_pos(c0 + 1), c = t.corner_pos(c0 + 2);
@@ -230,6 +263,7 @@ void add_face_pieces(const PieceTopology& t, size_t tri, float rho, bool planar,
     }
     w.finish_layers(t.owners[tri], piece_kind(SDF_PIECE_FACE, 0, planar), axis, v, 3, &axis, 1, rho);
   }
+  w.merge_back_side();
 }
 
 // Edge piece: points whose closest point is inside edge (a, b): directions

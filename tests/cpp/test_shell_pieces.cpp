@@ -26,7 +26,9 @@ float union_field(const std::vector<PackedPrimitive>& prims, const DisplacementP
 bool piece_holds(const ShellPiece& piece, const std::vector<float4>& more, float3 p) {
   float4 slab = piece.planes[0];
   float s = slab.x * p.x + slab.y * p.y + slab.z * p.z - slab.w;
-  if (!(s >= piece.slab_lo && s <= piece.slab_hi)) return false;
+  bool two_sided = (piece.kind & SDF_PIECE_TWO_SIDED) != 0u;  // also -s in the back's band
+  if (!(s >= piece.slab_lo && s <= piece.slab_hi) && !(two_sided && -s >= piece.back_lo && -s <= piece.back_hi))
+    return false;
   for (uint32_t i = 1; i < piece.plane_count; ++i) {
     float4 pl = piece_plane(piece, more.data(), i);
     if (pl.x * p.x + pl.y * p.y + pl.z * p.z > pl.w) return false;
@@ -109,9 +111,10 @@ TEST(ShellPieces, EveryZeroLiesInAPieceOfAClosestTriangle) {
 // over the piece) holds every zero of its owner's field in the piece: along
 // the normal from a point of the face, the distance to the owner is the
 // height t, so F(t) = t - r + h changes sign only at heights inside
-// [slab_lo, slab_hi]. Many more zeros per piece than the walk above; it fails
-// when zero_band bounds h over too little of a piece (cells of its grid
-// dropped while the piece still reaches them).
+// [slab_lo, slab_hi] (the back: -n and [back_lo, back_hi]). Many more zeros
+// per piece than the walk above; it fails when zero_band bounds h over too
+// little of a piece (cells of its grid dropped while the piece still reaches
+// them).
 TEST(ShellPieces, FacePieceBandsHoldTheirOwnersZeros) {
   const auto [prims, ids, diag] = load_suzanne();
   float margin = 4.0f * 1e-6f * diag;
@@ -133,8 +136,12 @@ TEST(ShellPieces, FacePieceBandsHoldTheirOwnersZeros) {
     for (const ShellPiece& piece : pieces.pieces) {
       if ((piece.kind & SDF_PIECE_KIND_MASK) != SDF_PIECE_FACE || (piece.kind & SDF_PIECE_NO_CORE) != 0u) continue;
       const PackedPrimitive& prim = prims[piece.owner];
-      float3 n = make_f3(piece.planes[0].x, piece.planes[0].y, piece.planes[0].z);
-      for (int column = 0; column < 16; ++column) {
+      const float3 front = make_f3(piece.planes[0].x, piece.planes[0].y, piece.planes[0].z);
+      for (int column = 0; column < 32; ++column) {
+        // Even columns up the front's normal, odd ones up a two-sided piece's back.
+        const bool back = column % 2 == 1 && (piece.kind & SDF_PIECE_TWO_SIDED) != 0u;
+        const float3 n = back ? -front : front;
+        const float band_lo = back ? piece.back_lo : piece.slab_lo, band_hi = back ? piece.back_hi : piece.slab_hi;
         float a = u01(rng), b = u01(rng);
         if (a + b > 1.0f) {
           a = 1.0f - a;
@@ -154,7 +161,7 @@ TEST(ShellPieces, FacePieceBandsHoldTheirOwnersZeros) {
             }
             float height = 0.5f * (lo + hi);
             zeros++;
-            outside += height < piece.slab_lo - tol || height > piece.slab_hi + tol;
+            outside += height < band_lo - tol || height > band_hi + tol;
           }
           t_prev = t;
           f_prev = f;
