@@ -34,6 +34,7 @@ struct BenchOptions {
   std::string device = "embree";
   bool vs_embree = false;  // also time each case on the Embree device, paired
   std::string json_path;
+  bool compact_shell = false;      // RenderSettings::compact_shell
   std::vector<std::string> cases;  // case names to run; empty: all
   int suzanne_target = 15000;  // triangles after flat subdivision
   bool ttfp = false;           // the time-to-first-pixel table instead (ttfp.cpp)
@@ -68,6 +69,7 @@ int run_bench(const BenchOptions& o) {
     t.threads = o.threads;
     t.cases = o.cases;
     t.json_path = o.json_path;
+    t.compact_shell = o.compact_shell;
     return run_ttfp(t);
   }
   RenderSettings s;
@@ -77,8 +79,10 @@ int run_bench(const BenchOptions& o) {
   s.threads = o.threads;
   s.strategy = parse_strategy(o.strategy);
   s.device = parse_device(o.device);
+  s.compact_shell = o.compact_shell;
   const bool vs_embree = o.vs_embree && s.device != DeviceKind::Embree;
-  std::printf("device %s%s\n", device_name(s.device), vs_embree ? " (vs embree: this device's seconds / Embree's)" : "");
+  std::printf("device %s%s%s\n", device_name(s.device), vs_embree ? " (vs embree: this device's seconds / Embree's)" : "",
+              s.compact_shell ? ", compact shell" : "");
   nlohmann::json report = nlohmann::json::array();
   std::printf("%-15s %-13s %7s %9s %8s %9s %9s %10s %10s %10s %7s\n", "model", "case", "tris", "seconds",
               "Mrays/s", "steps/ray", "calls/ray", "prim", "bvh", "peak RSS", "ratio");
@@ -141,6 +145,7 @@ int run_bench(const BenchOptions& o) {
                         {"peak_rss_bytes", rss},
                         {"ratio_to_triangles", ratio},
                         {"device", device_name(s.device)},
+                        {"compact_shell", s.compact_shell},
                         {"ratio_to_embree_runs", embree_ratios},
                         {"ratio_to_embree", embree_ratios.empty() ? 0.0 : median(embree_ratios)}});
     }
@@ -164,6 +169,9 @@ void register_bench_command(CLI::App& app, std::function<int()>& action) {
   cmd->add_option("--threads", o->threads, "Worker threads (0: all cores)")->capture_default_str();
   cmd->add_option("--strategy", o->strategy, "fast or reference")->capture_default_str();
   cmd->add_option("--device", o->device, "embree, portable, cuda or metal")->capture_default_str();
+  cmd->add_flag("--compact-shell", o->compact_shell,
+                "Build with one shell piece per face (RenderSettings.compact_shell; the triangles reference is "
+                "unchanged)");
   cmd->add_flag("--vs-embree", o->vs_embree,
                 "Also time every case on the Embree device right after it: the 'vs embree' column");
   std::vector<std::string> case_names;

@@ -13,6 +13,7 @@ struct TtfpOptions {
   int threads = 0;
   std::vector<std::string> cases;  // empty: all (triangles mode always runs: it is the reference)
   std::string json_path;
+  bool compact_shell = false;  // RenderSettings::compact_shell for every case
 };
 
 int run_ttfp(const TtfpOptions& o);

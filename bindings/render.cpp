@@ -121,8 +121,10 @@ RenderSettings make_settings(int64_t width, int64_t height, int64_t spp, int64_t
                              const RegionArg& region, const PixelRegionArg& pixel_region, const std::string& filter,
                              float filter_width, float exposure, float mist_start, float mist_depth,
                              const std::string& mist_falloff, bool film_transparent, const std::string& device,
-                             const std::string& default_light, const std::string& texture_mode) {
+                             const std::string& default_light, const std::string& texture_mode,
+                             bool compact_shell) {
   RenderSettings s;
+  s.compact_shell = compact_shell;
   s.texture_mode = parse_texture_mode(texture_mode);
   s.device = parse_device(device);
   s.default_light = parse_default_light(default_light);
@@ -216,12 +218,13 @@ void init_render(py::module_& m) {
          py::arg("filter_width") = 1.0f, py::arg("exposure") = 0.0f, py::arg("mist_start") = 5.0f,
          py::arg("mist_depth") = 25.0f, py::arg("mist_falloff") = "quadratic", py::arg("film_transparent") = false,
          py::arg("device") = "embree", py::arg("default_light") = "auto", py::arg("texture_mode") = "hit",
+         py::arg("compact_shell") = false,
          (std::string("RenderSettings(width=640, height=480, spp=4, bounces=4, mode='sdf', de='triangle', seed=0,\n"
          "               threads=0, strategy=None, smooth_shading=True, max_edge=0.0, time_limit=0.0,\n"
          "               transparent_background=False, region=None, pixel_region=None, filter='box',\n"
          "               filter_width=1.0, exposure=0.0, mist_start=5.0, mist_depth=25.0,\n"
          "               mist_falloff='quadratic', film_transparent=False, device='embree',\n"
-         "               default_light='auto', texture_mode='hit')\n\n"
+         "               default_light='auto', texture_mode='hit', compact_shell=False)\n\n"
          "width, height: image size in pixels, each in [1, 16384].\n"
          "spp: samples per pixel, in [1, 65536].\n"
          "bounces: maximum path bounces, in [0, 64].\n"
@@ -243,6 +246,10 @@ void init_render(py::module_& m) {
          "    the GPU backends share, run on the CPU), 'cuda' or 'metal' (when built; an error names\n"
          "    the device when this build or machine lacks it).\n"
          "max_edge: > 0 splits longer triangle edges before packing (world units; 0 = off).\n"
+         "compact_shell: every face one shell piece instead of one per side where that is faster\n"
+         "    (as Cycles' Use Compact BVH): less memory and a faster build (at a million triangles\n"
+         "    about half the pieces and BVH), slower renders where the displacement is tall against\n"
+         "    the triangles.\n"
          "time_limit: seconds (0 = none) of sample passes, the scene build not counted; the render\n"
          "    stops cleanly with the samples finished so far (Image.stats['samples_done'],\n"
          "    ['time_limited']).\n"
@@ -292,6 +299,8 @@ void init_render(py::module_& m) {
                     [](RenderSettings& s, const std::string& v) { s.device = parse_device(v); },
                     "'embree', 'portable', 'cuda' or 'metal'.")
       .def_readwrite("smooth_shading", &RenderSettings::smooth_shading, "Interpolate vertex normals.")
+      .def_readwrite("compact_shell", &RenderSettings::compact_shell,
+                     "Every face one shell piece: less memory, a faster build, slower tall displacement.")
       .def_readwrite("transparent_background", &RenderSettings::transparent_background,
                      "Alpha 0 where the camera sees the environment (else alpha 1 everywhere).")
       .def_readwrite("film_transparent", &RenderSettings::film_transparent,
@@ -319,10 +328,11 @@ void init_render(py::module_& m) {
                     "against width and height when rendering). Setting it clears region.")
       .def("__repr__", [](const RenderSettings& s) {
         return py::str("RenderSettings(width={}, height={}, spp={}, bounces={}, mode={!r}, de={!r}, seed={}, "
-                       "threads={}, strategy={!r}, device={!r}, smooth_shading={}, max_edge={}, time_limit={}, "
+                       "threads={}, strategy={!r}, device={!r}, smooth_shading={}, max_edge={}, compact_shell={}, time_limit={}, "
                        "transparent_background={}, film_transparent={}, region={!r}, pixel_region={!r}, {})")
             .format(s.width, s.height, s.spp, s.bounces, mode_name(s.mode), de_name(s.de), s.seed, s.threads,
-                    strategy_name(s.strategy), device_name(s.device), s.smooth_shading, nice(s.max_edge), s.time_limit,
+                    strategy_name(s.strategy), device_name(s.device), s.smooth_shading, nice(s.max_edge), s.compact_shell,
+                    s.time_limit,
                     s.transparent_background, s.film_transparent, region_tuple(s), pixel_region_tuple(s),
                     film_repr(s));
       });

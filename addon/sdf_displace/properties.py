@@ -73,6 +73,12 @@ class SDFDisplaceSceneSettings(bpy.types.PropertyGroup):
     strategy: EnumProperty(name="Strategy", default="fast", description="Marching strategy",
                            items=[("fast", "Fast", "Clipped, ordered marching"),
                                   ("reference", "Reference", "March the whole box (the seed technique, slow)")])
+    # As Cycles' Use Compact BVH: a memory-for-speed trade of the build.
+    compact_shell: BoolProperty(name="Compact Shell", default=False,
+                                description="One shell piece per face instead of one per side where that "
+                                            "renders faster: less memory and a faster build (about half the "
+                                            "pieces and BVH of a dense mesh), slower renders where the "
+                                            "displacement is tall against the triangles")
     # Final renders reuse the build of an earlier one with the same geometry and displacement
     # (build_cache.py), holding at most this much.
     build_cache_mb: IntProperty(name="Build Cache", default=1024, min=0, soft_max=16384, subtype="NONE",

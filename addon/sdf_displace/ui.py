@@ -175,6 +175,7 @@ class SDF_DISPLACE_PT_performance(_EnginePanel, bpy.types.Panel):
         sub.enabled = rd.threads_mode == "FIXED"
         sub.prop(rd, "threads")
         layout.prop(context.scene.sdf_displace, "strategy")
+        layout.prop(context.scene.sdf_displace, "compact_shell")
         layout.prop(context.scene.sdf_displace, "build_cache_mb", text="Build Cache (MB)")
 
 

@@ -147,6 +147,9 @@ void register_render_command(CLI::App& app, std::function<int()>& action) {
   cmd->add_option("--seed", o->settings.seed, "Sampler seed")->capture_default_str();
   cmd->add_option("--max-edge", o->settings.max_edge, "Split triangles with longer edges first (0: off)")
       ->capture_default_str();
+  cmd->add_flag("--compact-shell", o->settings.compact_shell,
+                "One shell piece per face: less memory and a faster build, slower tall displacement (as Cycles' "
+                "Use Compact BVH)");
   cmd->add_option("--subdivide", o->subdivide, "Flat-subdivide every mesh N times, 0-8 (each level x4 triangles)")
       ->capture_default_str();
   cmd->add_option("--time-limit", o->settings.time_limit, "Stop after this many seconds (0: no limit)")

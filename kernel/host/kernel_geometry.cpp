@@ -29,7 +29,8 @@ IntersectParams make_intersect_params(int de_kind, Strategy strategy, const Disp
 }
 
 KernelGeometry build_kernel_geometry(const PackedScene& packed, RenderMode mode, const IntersectParams& params,
-                                     BuildMonitor* monitor, const Scene* scene, const SurfaceDisplacement* surface) {
+                                     BuildMonitor* monitor, const Scene* scene, const SurfaceDisplacement* surface,
+                                     bool compact_shell) {
   KernelGeometry g;
   g.instances = packed.instances;
   g.params = params;
@@ -53,7 +54,8 @@ KernelGeometry build_kernel_geometry(const PackedScene& packed, RenderMode mode,
                  !field_is_bare_triangle(params) && !g.marched.empty();
   if (g.use_pieces) {
     enter_phase(monitor, RenderPhase::ShellPieces);
-    g.pieces = build_shell_pieces(packed.prims, g.marched, params.disp, shell_piece_margin(params.march), monitor);
+    g.pieces = build_shell_pieces(packed.prims, g.marched, params.disp, shell_piece_margin(params.march), monitor,
+                                  compact_shell);
   }
   return g;
 }

@@ -100,9 +100,10 @@ IntersectParams make_intersect_params(int de_kind, Strategy strategy, const Disp
 // pieces where the fast path marches them. monitor (may be null): enters the
 // ShellPieces phase and throws Cancelled once set. surface (with its scene,
 // for the materials' height maps): in surface space, the prisms instead.
+// compact_shell: every face one two-sided piece (build_shell_pieces).
 KernelGeometry build_kernel_geometry(const PackedScene& packed, RenderMode mode, const IntersectParams& params,
                                      BuildMonitor* monitor = nullptr, const Scene* scene = nullptr,
-                                     const SurfaceDisplacement* surface = nullptr);
+                                     const SurfaceDisplacement* surface = nullptr, bool compact_shell = false);
 
 // Every BVH item of the geometry (pieces, whole marched prims, plain
 // triangles; bvh.h) with its box, 6 floats (lo xyz, hi xyz) per item: what

@@ -87,6 +87,10 @@ struct RenderSettings {
   Strategy strategy = Strategy::Fast;
   bool smooth_shading = true;  // interpolated vertex normals where the mesh has them
   float max_edge = 0.0f;       // > 0: split longer triangle edges before packing
+  // A build field, as Cycles' "Use Compact BVH": every face one shell piece
+  // (build_shell_pieces): less memory and a faster build, slower renders
+  // where the displacement is tall against the triangles.
+  bool compact_shell = false;
   double time_limit = 0.0;     // seconds of sample passes (the build is not counted), 0: none; stops with
                                // the samples finished so far
   DefaultLight default_light = DefaultLight::Auto;

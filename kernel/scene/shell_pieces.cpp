@@ -44,8 +44,13 @@ constexpr float kGridMinPhase = 1.0f;
 // Accumulates one piece: its slab, its planes and the box of what it holds.
 class PieceWriter {
  public:
-  PieceWriter(ShellPieces& out, const DisplacementParams& d, float margin)
-      : out_(out), d_(d), octaves_(make_octave_table(d)), margin_(margin), feature_freq_(feature_freq(d)) {}
+  PieceWriter(ShellPieces& out, const DisplacementParams& d, float margin, bool compact)
+      : out_(out),
+        d_(d),
+        octaves_(make_octave_table(d)),
+        margin_(margin),
+        feature_freq_(feature_freq(d)),
+        compact_(compact) {}
   void plane(float3 n, float3 through) { plane(n, dot(n, through)); }
   void plane(float3 n, float c) { planes_.push_back(make_f4(n.x, n.y, n.z, c + margin_)); }
   void point(float3 p) { box_.grow(p); }
@@ -80,9 +85,10 @@ class PieceWriter {
   // Folds the last piece, a face's back, into the one before it, the same
   // face's front (the same edge planes): its band and its box, where the
   // box of both has no more surface than the two boxes (rays meet a box
-  // about in proportion to its surface). A tall band around a small or
-  // tilted face stays two pieces: joined, its box grew in every axis and
-  // the bunny's calls per ray with the large amplitude rose by half.
+  // about in proportion to its surface), or always when compact. A tall
+  // band around a small or tilted face stays two pieces: joined, its box
+  // grew in every axis and the bunny's calls per ray with the large
+  // amplitude rose by half.
   void merge_back_side() {
     static_assert(kLayers == 1, "a face's sides are its last two pieces");
     const size_t n = out_.pieces.size();
@@ -93,7 +99,7 @@ class PieceWriter {
       both[a] = std::min(fb[a], bb[a]);
       both[a + 3] = std::max(fb[a + 3], bb[a + 3]);
     }
-    if (box_surface(both) > box_surface(fb) + box_surface(bb)) return;
+    if (!compact_ && box_surface(both) > box_surface(fb) + box_surface(bb)) return;
     ShellPiece& front = out_.pieces[n - 2];
     front.kind |= SDF_PIECE_TWO_SIDED;
     front.back_lo = out_.pieces[n - 1].slab_lo;
@@ -237,6 +243,7 @@ class PieceWriter {
   OctaveTable octaves_;
   float margin_;
   float feature_freq_;
+  bool compact_;
   std::vector<float4> planes_, piece_planes_;
   Bounds box_;
 };
@@ -397,7 +404,7 @@ void add_vertex_piece(float3 v, const std::vector<float3>& edges, uint32_t owner
 // own, appended to `writer` in order: the same pieces, in the same order, as
 // one serial loop.
 template <class Emit>
-void emit_in_parallel(PieceWriter& writer, size_t n, const DisplacementParams& d, float margin,
+void emit_in_parallel(PieceWriter& writer, size_t n, const DisplacementParams& d, float margin, bool compact,
                       const BuildMonitor* monitor, const Emit& emit) {
   constexpr size_t kChunk = 4096, kPoll = 16;
   // Chunks go in batches, each appended before the next is written: all of
@@ -412,7 +419,7 @@ void emit_in_parallel(PieceWriter& writer, size_t n, const DisplacementParams& d
     tbb::parallel_for(size_t(0), count, [&](size_t j) {
       if (build_cancelled(monitor)) return;  // the caller throws
       outs[j] = std::make_unique<ShellPieces>();
-      writers[j] = std::make_unique<PieceWriter>(*outs[j], d, margin);
+      writers[j] = std::make_unique<PieceWriter>(*outs[j], d, margin, compact);
       const size_t c = first + j;
       for (size_t i = c * kChunk, end = std::min(n, (c + 1) * kChunk); i < end; ++i) {
         // A chunk of the noises' pieces can take seconds (under ASan): a
@@ -433,7 +440,8 @@ void emit_in_parallel(PieceWriter& writer, size_t n, const DisplacementParams& d
 }  // namespace
 
 ShellPieces build_shell_pieces(const std::vector<PackedPrimitive>& prims, const std::vector<uint32_t>& prim_ids,
-                               const DisplacementParams& d, float margin, const BuildMonitor* monitor) {
+                               const DisplacementParams& d, float margin, const BuildMonitor* monitor,
+                               bool compact) {
   ShellPieces out;
   const PieceTopology t = make_piece_topology(prims, prim_ids, monitor);
   const size_t tris = t.triangle_count();
@@ -443,7 +451,7 @@ ShellPieces build_shell_pieces(const std::vector<PackedPrimitive>& prims, const 
   const size_t most_pieces = 2 * tris + t.edge_count() + t.verts.size();
   out.pieces.reserve(most_pieces);
   out.bounds.reserve(most_pieces * 6);
-  PieceWriter writer(out, d, margin);
+  PieceWriter writer(out, d, margin, compact);
   const float rho = make_shell_params(d).reach;
   std::vector<uint8_t> planar_tri(tris);
   tbb::parallel_for(tbb::blocked_range<size_t>(0, tris, 4096), [&](const tbb::blocked_range<size_t>& r) {
@@ -489,7 +497,7 @@ ShellPieces build_shell_pieces(const std::vector<PackedPrimitive>& prims, const 
   // neighbours in space, and built feature by feature (all faces, then
   // edges, then vertices) they lay far apart in memory, each rejected piece
   // a cache miss.
-  emit_in_parallel(writer, tris, d, margin, monitor, [&](size_t i, PieceWriter& w) {
+  emit_in_parallel(writer, tris, d, margin, compact, monitor, [&](size_t i, PieceWriter& w) {
     const uint32_t tri = t.spatial_order[i];
     add_face_pieces(t, tri, rho, planar_tri[tri] != 0u, w);
     for (uint32_t e = 0; e < 3; ++e)

@@ -101,8 +101,8 @@ RenderSession::RenderSession(const Scene& scene, const RenderSettings& settings,
     if (packed->prims.empty() && !scene.camera)
       throw std::invalid_argument("scene has no triangles to render (and no camera to render its environment)");
     IntersectParams ip = make_intersect_params(settings.de, settings.strategy, displacement, packed->bounds);
-    auto geometry = std::make_unique<KernelGeometry>(build_kernel_geometry(*packed, settings.mode, ip, &poll.monitor,
-                                                                              &scene, &settings.surface));
+    auto geometry = std::make_unique<KernelGeometry>(build_kernel_geometry(
+        *packed, settings.mode, ip, &poll.monitor, &scene, &settings.surface, settings.compact_shell));
     device_ = make_device(settings.device, *packed, *geometry, &poll.monitor);
     geometry_ = std::move(geometry);
     packed_ = std::move(packed);
@@ -154,6 +154,8 @@ void RenderSession::check_build_fields(const RenderSettings& s) const {
   same_field("strategy", s.strategy, b.strategy, strategy_text(s.strategy), strategy_text(b.strategy));
   same_field("smooth_shading", s.smooth_shading, b.smooth_shading, s.smooth_shading ? "True" : "False",
              b.smooth_shading ? "True" : "False");
+  same_field("compact_shell", s.compact_shell, b.compact_shell, s.compact_shell ? "True" : "False",
+             b.compact_shell ? "True" : "False");
   // Compared as bits: the same float typed twice is the same value.
   same_field("max_edge", std::memcmp(&s.max_edge, &b.max_edge, sizeof(float)) == 0, true,
              std::to_string(s.max_edge), std::to_string(b.max_edge));

@@ -228,6 +228,10 @@ def test_a_rerender_with_the_same_geometry_reuses_the_build(scene):
     s.scale = 0.04
     assert _render(scene)["stats"]["build_cached"] is False
     assert len(build_cache.CACHE) == 3  # each within the limit, most recent first
+    s.compact_shell = True  # Performance > Compact Shell: another build of the same scene
+    assert _render(scene)["stats"]["build_cached"] is False
+    assert _render(scene)["stats"]["build_cached"] is True
+    assert len(build_cache.CACHE) == 4
 
     s.build_cache_mb = 0
     assert _render(scene)["stats"]["build_cached"] is False

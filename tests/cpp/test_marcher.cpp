@@ -230,7 +230,7 @@ TEST(Marcher, NeverBeyondClosestHit) {
 // The fast path as the renderer runs it (shell pieces of a one-triangle
 // mesh: face, open-edge and corner pieces) against the brute force, on the
 // Embree device and on the portable one (the GPU backends' traversal).
-void fast_path_matches_brute_force(sdf::DeviceKind device) {
+void fast_path_matches_brute_force(sdf::DeviceKind device, bool compact_shell) {
   std::mt19937 rng(99);
   std::uniform_real_distribution<float> u(-1.0f, 1.0f);
   for (const Case& c : kCases) {
@@ -244,7 +244,8 @@ void fast_path_matches_brute_force(sdf::DeviceKind device) {
       scene.meshes.push_back(mesh);
       sdf::PackedScene packed = sdf::pack_scene(scene, sdf::PackOptions{});
       IntersectParams ip = make_params(d, SDF_STRATEGY_FAST);
-      sdf::KernelGeometry geometry = sdf::build_kernel_geometry(packed, sdf::RenderMode::Sdf, ip);
+      sdf::KernelGeometry geometry =
+          sdf::build_kernel_geometry(packed, sdf::RenderMode::Sdf, ip, nullptr, nullptr, nullptr, compact_shell);
       std::unique_ptr<sdf::Device> dev = sdf::make_device(device, packed, geometry);
       const PackedPrimitive& prim = packed.prims[0];
       float3 centroid = (prim_v0(prim) + prim_v1(prim) + prim_v2(prim)) / 3.0f;
@@ -277,12 +278,22 @@ void fast_path_matches_brute_force(sdf::DeviceKind device) {
     EXPECT_EQ(misses, 0) << c.name;
     EXPECT_LE(wrong, total / 1000) << c.name;
     EXPECT_GT(hits, total / 10) << c.name;
-    std::printf("  %-7s fast path (%s): %d rays, %d hit, %d missed, %d off the brute-force root\n", c.name,
-                sdf::device_name(device), total, hits, misses, wrong);
+    std::printf("  %-7s fast path (%s%s): %d rays, %d hit, %d missed, %d off the brute-force root\n", c.name,
+                sdf::device_name(device), compact_shell ? ", compact shell" : "", total, hits, misses, wrong);
   }
 }
 
-TEST(Marcher, FastPathThroughEmbreeMatchesBruteForce) { fast_path_matches_brute_force(sdf::DeviceKind::Embree); }
+TEST(Marcher, FastPathThroughEmbreeMatchesBruteForce) {
+  fast_path_matches_brute_force(sdf::DeviceKind::Embree, false);
+}
 TEST(Marcher, FastPathThroughPortableBvhMatchesBruteForce) {
-  fast_path_matches_brute_force(sdf::DeviceKind::Portable);
+  fast_path_matches_brute_force(sdf::DeviceKind::Portable, false);
+}
+// Every face one two-sided piece (RenderSettings::compact_shell): its sides
+// marched in the ray's order.
+TEST(Marcher, CompactShellThroughEmbreeMatchesBruteForce) {
+  fast_path_matches_brute_force(sdf::DeviceKind::Embree, true);
+}
+TEST(Marcher, CompactShellThroughPortableBvhMatchesBruteForce) {
+  fast_path_matches_brute_force(sdf::DeviceKind::Portable, true);
 }

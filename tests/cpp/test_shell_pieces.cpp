@@ -56,6 +56,7 @@ struct OpCase {
   int op;
   float amplitude;          // fraction of the bounding-box diagonal
   float wavelength = 0.05f;  // fraction of the diagonal
+  bool compact = false;      // every face one two-sided piece
 };
 
 TEST(ShellPieces, EveryZeroLiesInAPieceOfAClosestTriangle) {
@@ -64,11 +65,12 @@ TEST(ShellPieces, EveryZeroLiesInAPieceOfAClosestTriangle) {
   std::mt19937 rng(21);
   std::uniform_real_distribution<float> u01(0.0f, 1.0f), u(-1.0f, 1.0f);
   for (OpCase c : {OpCase{"sinxyz small", SDF_OP_SINXYZ, 0.003f}, OpCase{"sinxyz large", SDF_OP_SINXYZ, 0.012f},
-                   OpCase{"fbm large", SDF_OP_FBM, 0.012f}, OpCase{"sinxyz long", SDF_OP_SINXYZ, 0.012f, 0.25f}}) {
+                   OpCase{"fbm large", SDF_OP_FBM, 0.012f}, OpCase{"sinxyz long", SDF_OP_SINXYZ, 0.012f, 0.25f},
+                   OpCase{"compact", SDF_OP_SINXYZ, 0.012f, 0.05f, true}}) {
     float wavelength = c.wavelength * diag;
     float freq = c.op == SDF_OP_SINXYZ ? 2.0f * SDF_PI / wavelength : 1.0f / wavelength;
     DisplacementParams d = make_displacement(c.op, c.amplitude * diag, freq, 4, 2.0f, 0.5f, -1.0f, 0);
-    sdf::ShellPieces pieces = sdf::build_shell_pieces(prims, ids, d, margin);
+    sdf::ShellPieces pieces = sdf::build_shell_pieces(prims, ids, d, margin, nullptr, c.compact);
     float rho = d.offset + d.bound;
     int zeros = 0, uncovered = 0;
     for (int walk = 0; walk < 1000; ++walk) {
@@ -125,11 +127,15 @@ TEST(ShellPieces, FacePieceBandsHoldTheirOwnersZeros) {
                    OpCase{"cells large", SDF_OP_CELLS, 0.012f},
                    // Long waves: a third of the boxes fall under kGridMinPhase and take
                    // their own range (halving those boxes leaves 1546 zeros out).
-                   OpCase{"sinxyz long", SDF_OP_SINXYZ, 0.012f, 0.25f}}) {
+                   OpCase{"sinxyz long", SDF_OP_SINXYZ, 0.012f, 0.25f},
+                   OpCase{"compact", SDF_OP_SINXYZ, 0.012f, 0.05f, true}}) {
     float wavelength = c.wavelength * diag;
     float freq = c.op == SDF_OP_SINXYZ ? 2.0f * SDF_PI / wavelength : 1.0f / wavelength;
     DisplacementParams d = make_displacement(c.op, c.amplitude * diag, freq, 4, 2.0f, 0.5f, -1.0f, 0);
-    sdf::ShellPieces pieces = sdf::build_shell_pieces(prims, ids, d, margin);
+    sdf::ShellPieces pieces = sdf::build_shell_pieces(prims, ids, d, margin, nullptr, c.compact);
+    if (c.compact)  // one piece per face: every face piece two-sided
+      for (const ShellPiece& piece : pieces.pieces)
+        if ((piece.kind & SDF_PIECE_KIND_MASK) == SDF_PIECE_FACE) ASSERT_NE(piece.kind & SDF_PIECE_TWO_SIDED, 0u);
     float rho = d.offset + d.bound, tol = 1e-5f * diag;
     const int samples = 96;
     int zeros = 0, outside = 0;

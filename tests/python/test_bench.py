@@ -50,6 +50,18 @@ def test_ttfp_table_measures_against_triangles_mode(tmp_path):
     assert "time to first pixel" in text
 
 
+def test_ttfp_compact_shell_builds_fewer_pieces(tmp_path):
+    # --compact-shell: the same scene with one piece per face, so less memory for the pieces
+    # and their BVH; the triangles reference is built as before.
+    args = ("--ttfp", "--ttfp-triangles", "4000", "--runs", "1", "--cases", "sinxyz large")
+    plain, _ = _bench(tmp_path, *args)
+    compact, text = _bench(tmp_path, *args, "--compact-shell")
+    assert "compact shell" in text and [r["compact_shell"] for r in compact] == [True, True]
+    assert compact[0]["primitive_bytes"] == plain[0]["primitive_bytes"]  # triangles mode
+    assert compact[1]["primitive_bytes"] < plain[1]["primitive_bytes"]
+    assert compact[1]["bvh_bytes"] < plain[1]["bvh_bytes"]
+
+
 def test_unknown_case_is_refused(tmp_path):
     r = subprocess.run([_cli(), "bench", "--cases", "map huge"], capture_output=True, text=True)
     assert r.returncode != 0 and "map huge" in r.stderr

@@ -205,6 +205,24 @@ def test_build_phase_seconds_add_up_to_the_build(models):
         assert phases["bvh"] > 0 and (phases["shell_pieces"] > 0) == pieces
 
 
+def test_compact_shell_is_the_same_surface_in_fewer_bytes(models):
+    # One piece per face: a different set of boxes around the same surface, so the depth
+    # (first hits) must agree with the default build's and the pieces take less memory. A
+    # tall band (scale 0.08 on Suzanne's 968 faces) keeps most faces in two pieces by default.
+    s = sd.Scene.load(models / "suzanne.glb")
+    disp = sd.Displacement(scale=0.08, freq=30)
+    settings = sd.RenderSettings(width=64, height=48, spp=1)
+    assert settings.compact_shell is False and "compact_shell=False" in repr(settings)
+    default = sd.render(s, settings, disp)
+    settings.compact_shell = True
+    compact = sd.render(s, settings, disp)
+    hit = np.isfinite(default.depth)
+    assert hit.sum() > 500 and np.array_equal(hit, np.isfinite(compact.depth))
+    assert np.allclose(default.depth[hit], compact.depth[hit], rtol=1e-4)
+    assert compact.stats["primitive_bytes"] < 0.95 * default.stats["primitive_bytes"]
+    assert compact.stats["bvh_bytes"] < 0.9 * default.stats["bvh_bytes"]
+
+
 def test_empty_scene_with_a_camera_renders_its_environment():
     # An animation frame where every object is hidden: the environment, as Cycles renders it.
     s = sd.Scene()

@@ -303,6 +303,8 @@ class RenderSettings:
     """'hit' or 'centroid': material textures at every hit, or once per triangle."""
     smooth_shading: bool
     max_edge: float
+    compact_shell: bool
+    """One shell piece per face: less memory and a faster build, slower tall displacement."""
     time_limit: float
     transparent_background: bool
     film_transparent: bool
@@ -343,6 +345,7 @@ class RenderSettings:
         device: str = "embree",
         default_light: str = "auto",
         texture_mode: str = "hit",
+        compact_shell: bool = False,
     ) -> None: ...
 
 class Image:
