@@ -39,11 +39,11 @@
 // Plane 0 (nx, ny, nz, c) is the piece's slab: slab_lo <= dot(n, p) - c <= slab_hi.
 // A two-sided face piece also holds back_lo <= c - dot(n, p) <= back_hi, the
 // prism's other half: one piece, one box and one BVH entry instead of two,
-// where that box is no larger than the two. The other planes are half-spaces dot(n, p) <= c, each
-// pushed out by the margin. The first SDF_PIECE_INLINE_PLANES live in the
-// piece, so that a face piece (slab and three edge planes), most of the
-// pieces, is read in one go; the rest are more[more_planes ...] in a shared
-// array.
+// where that box is no larger than the two (always under compact_shell).
+// The other planes are half-spaces dot(n, p) <= c, each pushed out by the
+// margin. The first SDF_PIECE_INLINE_PLANES live in the piece, so that a
+// face piece (slab and three edge planes), most of the pieces, is read in
+// one go; the rest are more[more_planes ...] in a shared array.
 #define SDF_PIECE_INLINE_PLANES 4
 struct ShellPiece {
   float4 planes[SDF_PIECE_INLINE_PLANES];

@@ -15,7 +15,8 @@
 namespace sdf {
 namespace {
 
-// Layers per tall piece (fixed, so memory does not depend on the amplitude).
+// Layers per tall piece (fixed: memory follows the amplitude only through
+// merge_back_side).
 // Measured with 3 (before the zero bands): calls per ray on the bunny fell
 // from 26 to 18 but render time did not, while suzanne's calls and the BVH
 // memory grew. With the bands, 2 layers: bunny sinxyz large calls -18%, the
@@ -203,8 +204,8 @@ class PieceWriter {
   // displacement_range over the piece's box (grown by the margin); its height
   // along axis is D times the cosine of its direction to axis, between the
   // rays' smallest cosine and 1. A smaller box gives a tighter range, so a few
-  // passes. The pieces stay as many whatever the displacement (memory does
-  // not depend on it); only their boxes shrink where h varies little.
+  // passes. The pieces stay as many (up to merge_back_side); only their
+  // boxes shrink where h varies little.
   void zero_band(const Layered& c, float& lo, float& hi) const {
     float min_cos = 1.0f;
     const float3* ray = c.ray;
