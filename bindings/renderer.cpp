@@ -154,10 +154,9 @@ void init_renderer(py::module_& m) {
            "One frame with the built scene. settings (None: the construction's): width, height, spp,\n"
            "bounces, seed, threads, time_limit, region / pixel_region and transparent_background apply\n"
            "per frame; the build fields (mode, de, strategy, smooth_shading, max_edge, compact_shell)\n"
-           "must equal the\n"
-           "construction's (ValueError naming the field). camera: an sdfdisplace.Camera overriding\n"
-           "the scene's (no rebuild). progress, preview, preview_interval, keep_partial: as for\n"
-           "sdfdisplace.render().")
+           "must equal the construction's (ValueError naming the field). camera: an\n"
+           "sdfdisplace.Camera overriding the scene's (no rebuild). progress, preview,\n"
+           "preview_interval, keep_partial: as for sdfdisplace.render().")
       .def("update_shading", &renderer_update_shading, py::arg("scene"),
            "update_shading(scene)\n\n"
            "Re-reads materials (colour, roughness, metallic, emission), lights, environment and\n"

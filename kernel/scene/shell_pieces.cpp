@@ -52,6 +52,14 @@ class PieceWriter {
         margin_(margin),
         feature_freq_(feature_freq(d)),
         compact_(compact) {}
+  // A writer into `out` with the settings of `like` (a parallel chunk's).
+  PieceWriter(ShellPieces& out, const PieceWriter& like)
+      : out_(out),
+        d_(like.d_),
+        octaves_(like.octaves_),
+        margin_(like.margin_),
+        feature_freq_(like.feature_freq_),
+        compact_(like.compact_) {}
   void plane(float3 n, float3 through) { plane(n, dot(n, through)); }
   void plane(float3 n, float c) { planes_.push_back(make_f4(n.x, n.y, n.z, c + margin_)); }
   void point(float3 p) { box_.grow(p); }
@@ -402,11 +410,10 @@ void add_vertex_piece(float3 v, const std::vector<float3>& edges, uint32_t owner
 }
 
 // emit(i, writer) for i in [0, n), in parallel chunks with writers of their
-// own, appended to `writer` in order: the same pieces, in the same order, as
-// one serial loop.
+// own (writer's settings), appended to `writer` in order: the same pieces, in
+// the same order, as one serial loop.
 template <class Emit>
-void emit_in_parallel(PieceWriter& writer, size_t n, const DisplacementParams& d, float margin, bool compact,
-                      const BuildMonitor* monitor, const Emit& emit) {
+void emit_in_parallel(PieceWriter& writer, size_t n, const BuildMonitor* monitor, const Emit& emit) {
   constexpr size_t kChunk = 4096, kPoll = 16;
   // Chunks go in batches, each appended before the next is written: all of
   // them at once held every piece twice (at a million triangles, 200 MB more
@@ -420,7 +427,7 @@ void emit_in_parallel(PieceWriter& writer, size_t n, const DisplacementParams& d
     tbb::parallel_for(size_t(0), count, [&](size_t j) {
       if (build_cancelled(monitor)) return;  // the caller throws
       outs[j] = std::make_unique<ShellPieces>();
-      writers[j] = std::make_unique<PieceWriter>(*outs[j], d, margin, compact);
+      writers[j] = std::make_unique<PieceWriter>(*outs[j], writer);
       const size_t c = first + j;
       for (size_t i = c * kChunk, end = std::min(n, (c + 1) * kChunk); i < end; ++i) {
         // A chunk of the noises' pieces can take seconds (under ASan): a
@@ -498,7 +505,7 @@ ShellPieces build_shell_pieces(const std::vector<PackedPrimitive>& prims, const 
   // neighbours in space, and built feature by feature (all faces, then
   // edges, then vertices) they lay far apart in memory, each rejected piece
   // a cache miss.
-  emit_in_parallel(writer, tris, d, margin, compact, monitor, [&](size_t i, PieceWriter& w) {
+  emit_in_parallel(writer, tris, monitor, [&](size_t i, PieceWriter& w) {
     const uint32_t tri = t.spatial_order[i];
     add_face_pieces(t, tri, rho, planar_tri[tri] != 0u, w);
     for (uint32_t e = 0; e < 3; ++e)

@@ -1,7 +1,7 @@
 // Host construction of the fast path's shell pieces (see core/shell_piece.h):
-// one or two per face (its front and back halves), one per edge with a non-empty normal
-// wedge and per vertex with a non-empty normal cone, of the displaced
-// triangles welded by position.
+// one or two per face (its front and back halves), one per edge with a
+// non-empty normal wedge and per vertex with a non-empty normal cone, of the
+// displaced triangles welded by position.
 #pragma once
 #include <vector>
 

@@ -133,9 +133,13 @@ TEST(ShellPieces, FacePieceBandsHoldTheirOwnersZeros) {
     float freq = c.op == SDF_OP_SINXYZ ? 2.0f * SDF_PI / wavelength : 1.0f / wavelength;
     DisplacementParams d = make_displacement(c.op, c.amplitude * diag, freq, 4, 2.0f, 0.5f, -1.0f, 0);
     sdf::ShellPieces pieces = sdf::build_shell_pieces(prims, ids, d, margin, nullptr, c.compact);
-    if (c.compact)  // one piece per face: every face piece two-sided
-      for (const ShellPiece& piece : pieces.pieces)
-        if ((piece.kind & SDF_PIECE_KIND_MASK) == SDF_PIECE_FACE) ASSERT_NE(piece.kind & SDF_PIECE_TWO_SIDED, 0u);
+    if (c.compact) {  // one piece per face: every face piece two-sided
+      for (const ShellPiece& piece : pieces.pieces) {
+        if ((piece.kind & SDF_PIECE_KIND_MASK) == SDF_PIECE_FACE) {
+          ASSERT_NE(piece.kind & SDF_PIECE_TWO_SIDED, 0u);
+        }
+      }
+    }
     float rho = d.offset + d.bound, tol = 1e-5f * diag;
     const int samples = 96;
     int zeros = 0, outside = 0;
