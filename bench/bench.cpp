@@ -16,6 +16,7 @@
 #include "instancing.h"
 #include "ttfp.h"
 #include "scene/gltf_loader.h"
+#include "session/render_session.h"
 
 namespace sdf {
 namespace {
@@ -35,12 +36,24 @@ struct BenchOptions {
   bool vs_embree = false;  // also time each case on the Embree device, paired
   std::string json_path;
   bool compact_shell = false;      // RenderSettings::compact_shell
+  // The render-only table times a finished build (eager) unless lazy_build:
+  // then a session's second render, after its first built what rays reach.
+  bool lazy_build = false;
+  bool eager_build = false;        // --ttfp: RenderSettings::lazy_build = false (else the product default)
   std::vector<std::string> cases;  // case names to run; empty: all
   int suzanne_target = 15000;  // triangles after flat subdivision
   bool ttfp = false;           // the time-to-first-pixel table instead (ttfp.cpp)
   size_t ttfp_triangles = 1000000;
   std::vector<int> instances;  // non-empty: the instancing table for these counts instead (instancing.cpp)
 };
+
+// --lazy-build: one session per run; its first render (untimed) builds the
+// regions its rays reach, so the second one's stats are the render alone.
+Image second_render(const Scene& scene, const RenderSettings& s, const DisplacementParams& d) {
+  RenderSession session(scene, s, d);
+  session.render(s);
+  return session.render(s);
+}
 
 Scene load_bench_scene(const BenchOptions& o, const std::string& model) {
   Scene scene = load_gltf(o.models_dir + "/" + model + ".glb");
@@ -70,6 +83,7 @@ int run_bench(const BenchOptions& o) {
     t.cases = o.cases;
     t.json_path = o.json_path;
     t.compact_shell = o.compact_shell;
+    t.lazy_build = !o.eager_build;
     return run_ttfp(t);
   }
   RenderSettings s;
@@ -80,9 +94,11 @@ int run_bench(const BenchOptions& o) {
   s.strategy = parse_strategy(o.strategy);
   s.device = parse_device(o.device);
   s.compact_shell = o.compact_shell;
+  s.lazy_build = o.lazy_build;
   const bool vs_embree = o.vs_embree && s.device != DeviceKind::Embree;
-  std::printf("device %s%s%s\n", device_name(s.device), vs_embree ? " (vs embree: this device's seconds / Embree's)" : "",
-              s.compact_shell ? ", compact shell" : "");
+  std::printf("device %s%s%s%s\n", device_name(s.device), vs_embree ? " (vs embree: this device's seconds / Embree's)" : "",
+              s.compact_shell ? ", compact shell" : "",
+              s.lazy_build ? ", lazy build (second render of a session)" : "");
   nlohmann::json report = nlohmann::json::array();
   std::printf("%-15s %-13s %7s %9s %8s %9s %9s %10s %10s %10s %7s\n", "model", "case", "tris", "seconds",
               "Mrays/s", "steps/ray", "calls/ray", "prim", "bvh", "peak RSS", "ratio");
@@ -102,14 +118,20 @@ int run_bench(const BenchOptions& o) {
       RenderSettings es = cs;
       es.device = DeviceKind::Embree;
       Image img;
+      // An sdf case under --lazy-build renders twice per session (the
+      // triangles reference keeps one render per run).
+      const bool twice = s.lazy_build && c.mode != RenderMode::Triangles;
+      auto render_case = [&](const RenderSettings& rs) {
+        return twice ? second_render(scene, rs, d) : render(scene, rs, d);
+      };
       reset_peak_rss();
       for (int r = 0; r < o.runs; ++r) {
         // Each run is paired with a triangles run just before it, so the
         // ratio compares renders seconds apart on this shared machine.
         double tri = c.mode == RenderMode::Triangles ? 0.0 : render(scene, ts, none).stats.seconds;
-        img = render(scene, cs, d);
+        img = render_case(cs);
         seconds.push_back(img.stats.seconds);
-        if (vs_embree) embree_ratios.push_back(img.stats.seconds / render(scene, es, d).stats.seconds);
+        if (vs_embree) embree_ratios.push_back(img.stats.seconds / render_case(es).stats.seconds);
         if (tri > 0.0) {
           paired.push_back(tri);
           ratios.push_back(img.stats.seconds / tri);
@@ -146,6 +168,7 @@ int run_bench(const BenchOptions& o) {
                         {"ratio_to_triangles", ratio},
                         {"device", device_name(s.device)},
                         {"compact_shell", s.compact_shell},
+                        {"lazy_build", s.lazy_build},
                         {"ratio_to_embree_runs", embree_ratios},
                         {"ratio_to_embree", embree_ratios.empty() ? 0.0 : median(embree_ratios)}});
     }
@@ -172,6 +195,12 @@ void register_bench_command(CLI::App& app, std::function<int()>& action) {
   cmd->add_flag("--compact-shell", o->compact_shell,
                 "Build with one shell piece per face (RenderSettings.compact_shell; the triangles reference is "
                 "unchanged)");
+  cmd->add_flag("--lazy-build", o->lazy_build,
+                "Build lazily (RenderSettings.lazy_build) and time each sdf case's second render of one session, "
+                "after the first built the regions its rays reach (default: everything built first)");
+  cmd->add_flag("--eager-build", o->eager_build,
+                "--ttfp: build every shell piece before the first sample (RenderSettings.lazy_build = False; "
+                "default: lazy, as the product)");
   cmd->add_flag("--vs-embree", o->vs_embree,
                 "Also time every case on the Embree device right after it: the 'vs embree' column");
   std::vector<std::string> case_names;

@@ -57,8 +57,10 @@ int run_ttfp(const TtfpOptions& o) {
   s.bounces = 1;
   s.threads = o.threads;
   s.compact_shell = o.compact_shell;
-  std::printf("time to first pixel: suzanne flat-subdivided, %zu triangles, 16x16, 1 spp; medians of %d runs%s\n",
-              scene.triangle_count(), o.runs, o.compact_shell ? "; compact shell" : "");
+  s.lazy_build = o.lazy_build;
+  std::printf("time to first pixel: suzanne flat-subdivided, %zu triangles, 16x16, 1 spp; medians of %d runs%s%s\n",
+              scene.triangle_count(), o.runs, o.compact_shell ? "; compact shell" : "",
+              o.lazy_build ? "" : "; eager build");
   std::printf("%-13s %9s %7s %9s %7s %7s %7s %11s %10s %10s %7s\n", "case", "seconds", "ratio", "build", "pack",
               "pieces", "bvh s", "added RSS", "prim", "bvh", "memory");
   time_first_pixel(scene, s, make_displacement_none());  // untimed: thread pools and Embree start once
@@ -89,6 +91,7 @@ int run_ttfp(const TtfpOptions& o) {
     std::fflush(stdout);
     report.push_back({{"case", c.name},
                       {"compact_shell", o.compact_shell},
+                      {"lazy_build", o.lazy_build},
                       {"triangles", scene.triangle_count()},
                       {"seconds_median", sec},
                       {"seconds_runs", seconds},

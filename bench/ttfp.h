@@ -14,6 +14,7 @@ struct TtfpOptions {
   std::vector<std::string> cases;  // empty: all (triangles mode always runs: it is the reference)
   std::string json_path;
   bool compact_shell = false;  // RenderSettings::compact_shell for every case
+  bool lazy_build = true;      // RenderSettings::lazy_build for every case (the product default)
 };
 
 int run_ttfp(const TtfpOptions& o);

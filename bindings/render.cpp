@@ -122,9 +122,10 @@ RenderSettings make_settings(int64_t width, int64_t height, int64_t spp, int64_t
                              float filter_width, float exposure, float mist_start, float mist_depth,
                              const std::string& mist_falloff, bool film_transparent, const std::string& device,
                              const std::string& default_light, const std::string& texture_mode,
-                             bool compact_shell) {
+                             bool compact_shell, bool lazy_build) {
   RenderSettings s;
   s.compact_shell = compact_shell;
+  s.lazy_build = lazy_build;
   s.texture_mode = parse_texture_mode(texture_mode);
   s.device = parse_device(device);
   s.default_light = parse_default_light(default_light);
@@ -218,13 +219,14 @@ void init_render(py::module_& m) {
          py::arg("filter_width") = 1.0f, py::arg("exposure") = 0.0f, py::arg("mist_start") = 5.0f,
          py::arg("mist_depth") = 25.0f, py::arg("mist_falloff") = "quadratic", py::arg("film_transparent") = false,
          py::arg("device") = "embree", py::arg("default_light") = "auto", py::arg("texture_mode") = "hit",
-         py::arg("compact_shell") = false,
+         py::arg("compact_shell") = false, py::arg("lazy_build") = true,
          (std::string("RenderSettings(width=640, height=480, spp=4, bounces=4, mode='sdf', de='triangle', seed=0,\n"
          "               threads=0, strategy=None, smooth_shading=True, max_edge=0.0, time_limit=0.0,\n"
          "               transparent_background=False, region=None, pixel_region=None, filter='box',\n"
          "               filter_width=1.0, exposure=0.0, mist_start=5.0, mist_depth=25.0,\n"
          "               mist_falloff='quadratic', film_transparent=False, device='embree',\n"
-         "               default_light='auto', texture_mode='hit', compact_shell=False)\n\n"
+         "               default_light='auto', texture_mode='hit', compact_shell=False,\n"
+         "               lazy_build=True)\n\n"
          "width, height: image size in pixels, each in [1, 16384].\n"
          "spp: samples per pixel, in [1, 65536].\n"
          "bounces: maximum path bounces, in [0, 64].\n"
@@ -250,6 +252,9 @@ void init_render(py::module_& m) {
          "    (as Cycles' Use Compact BVH): less memory and a faster build (at a million triangles\n"
          "    about half the pieces and BVH), slower renders where the displacement is tall against\n"
          "    the triangles.\n"
+         "lazy_build: on the Embree device, without instances, each region of the mesh (4096\n"
+         "    triangles) builds its shell pieces and their BVH when a ray first reaches it, so the\n"
+         "    first samples start sooner; False: everything is built before the first sample.\n"
          "time_limit: seconds (0 = none) of sample passes, the scene build not counted; the render\n"
          "    stops cleanly with the samples finished so far (Image.stats['samples_done'],\n"
          "    ['time_limited']).\n"
@@ -301,6 +306,9 @@ void init_render(py::module_& m) {
       .def_readwrite("smooth_shading", &RenderSettings::smooth_shading, "Interpolate vertex normals.")
       .def_readwrite("compact_shell", &RenderSettings::compact_shell,
                      "Every face one shell piece: less memory, a faster build, slower tall displacement.")
+      .def_readwrite("lazy_build", &RenderSettings::lazy_build,
+                     "Build each region's shell pieces when a ray first reaches it (Embree device, no\n"
+                     "instances); False: everything before the first sample.")
       .def_readwrite("transparent_background", &RenderSettings::transparent_background,
                      "Alpha 0 where the camera sees the environment (else alpha 1 everywhere).")
       .def_readwrite("film_transparent", &RenderSettings::film_transparent,
@@ -328,13 +336,13 @@ void init_render(py::module_& m) {
                     "against width and height when rendering). Setting it clears region.")
       .def("__repr__", [](const RenderSettings& s) {
         return py::str("RenderSettings(width={}, height={}, spp={}, bounces={}, mode={!r}, de={!r}, seed={}, "
-                       "threads={}, strategy={!r}, device={!r}, smooth_shading={}, max_edge={}, compact_shell={}, time_limit={}, "
-                       "transparent_background={}, film_transparent={}, region={!r}, pixel_region={!r}, {})")
+                       "threads={}, strategy={!r}, device={!r}, smooth_shading={}, max_edge={}, compact_shell={}, "
+                       "lazy_build={}, time_limit={}, transparent_background={}, film_transparent={}, region={!r}, "
+                       "pixel_region={!r}, {})")
             .format(s.width, s.height, s.spp, s.bounces, mode_name(s.mode), de_name(s.de), s.seed, s.threads,
-                    strategy_name(s.strategy), device_name(s.device), s.smooth_shading, nice(s.max_edge), s.compact_shell,
-                    s.time_limit,
-                    s.transparent_background, s.film_transparent, region_tuple(s), pixel_region_tuple(s),
-                    film_repr(s));
+                    strategy_name(s.strategy), device_name(s.device), s.smooth_shading, nice(s.max_edge),
+                    s.compact_shell, s.lazy_build, s.time_limit, s.transparent_background, s.film_transparent,
+                    region_tuple(s), pixel_region_tuple(s), film_repr(s));
       });
 
   py::class_<PyImage>(m, "Image",

@@ -141,8 +141,8 @@ void init_renderer(py::module_& m) {
            py::arg("settings") = py::none(), py::arg("progress") = py::none(),
            "Renderer(scene, displacement=None, settings=None, progress=None)\n\n"
            "Packs `scene` and builds the BVH with `displacement` (None: Displacement()) and the build\n"
-           "fields of `settings` (mode, de, strategy, smooth_shading, max_edge, compact_shell; None:\n"
-           "the defaults).\n"
+           "fields of `settings` (mode, de, strategy, smooth_shading, max_edge, compact_shell,\n"
+           "lazy_build; None: the defaults).\n"
            "It copies what it needs: the Scene may change afterwards. progress: as for render()\n"
            "(phases 'packing', 'shell_pieces', 'bvh'); returning False cancels within a second and\n"
            "raises sdfdisplace.Cancelled. ValueError for an empty scene or bad settings.")
@@ -153,8 +153,8 @@ void init_renderer(py::module_& m) {
            "       camera=None) -> Image\n\n"
            "One frame with the built scene. settings (None: the construction's): width, height, spp,\n"
            "bounces, seed, threads, time_limit, region / pixel_region and transparent_background apply\n"
-           "per frame; the build fields (mode, de, strategy, smooth_shading, max_edge, compact_shell)\n"
-           "must equal the construction's (ValueError naming the field). camera: an\n"
+           "per frame; the build fields (mode, de, strategy, smooth_shading, max_edge, compact_shell,\n"
+           "lazy_build) must equal the construction's (ValueError naming the field). camera: an\n"
            "sdfdisplace.Camera overriding the scene's (no rebuild). progress, preview,\n"
            "preview_interval, keep_partial: as for sdfdisplace.render().")
       .def("update_shading", &renderer_update_shading, py::arg("scene"),

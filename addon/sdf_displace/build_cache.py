@@ -18,7 +18,8 @@ import threading
 import numpy as np
 
 # Settings the build reads (Renderer.render refuses a change of them).
-BUILD_FIELDS = ("mode", "de", "strategy", "smooth_shading", "max_edge", "compact_shell", "device", "texture_mode")
+BUILD_FIELDS = ("mode", "de", "strategy", "smooth_shading", "max_edge", "compact_shell", "lazy_build", "device",
+                "texture_mode")
 
 _MESH_ARRAYS = ("positions", "indices", "uvs", "normals", "material_ids", "instances")
 _MESH_FIELDS = ("name", "materials", "displaced", "visibility")

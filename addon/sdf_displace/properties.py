@@ -79,6 +79,11 @@ class SDFDisplaceSceneSettings(bpy.types.PropertyGroup):
                                             "renders faster: less memory and a faster build (about half the "
                                             "pieces and BVH of a dense mesh), slower renders where the "
                                             "displacement is tall against the triangles")
+    # A build field too: off, the whole shell is built before the first sample.
+    lazy_build: BoolProperty(name="Lazy Build", default=True,
+                             description="Build each region of a mesh's shell when a ray first reaches it "
+                                         "(Embree device): the first samples start sooner. Off: build "
+                                         "everything first")
     # Final renders reuse the build of an earlier one with the same geometry and displacement
     # (build_cache.py), holding at most this much.
     build_cache_mb: IntProperty(name="Build Cache", default=1024, min=0, soft_max=16384, subtype="NONE",

@@ -112,8 +112,8 @@ def render_settings(sd, scene, frame, view_layer, samples=None):
     kw = dict(width=frame.width, height=frame.height, spp=s.samples if samples is None else samples,
               bounces=s.bounces, mode=s.mode, de=s.de, seed=s.seed,
               threads=rd.threads if rd.threads_mode == "FIXED" else 0, strategy=s.strategy, device=s.device,
-              smooth_shading=s.smooth_shading, compact_shell=bool(s.compact_shell), time_limit=s.time_limit,
-              transparent_background=True,
+              smooth_shading=s.smooth_shading, compact_shell=bool(s.compact_shell),
+              lazy_build=bool(s.lazy_build), time_limit=s.time_limit, transparent_background=True,
               film_transparent=bool(rd.film_transparent),
               filter=s.filter_type.lower(), filter_width=s.filter_width, exposure=s.exposure)
     if mist is not None:

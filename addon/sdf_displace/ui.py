@@ -176,6 +176,7 @@ class SDF_DISPLACE_PT_performance(_EnginePanel, bpy.types.Panel):
         sub.prop(rd, "threads")
         layout.prop(context.scene.sdf_displace, "strategy")
         layout.prop(context.scene.sdf_displace, "compact_shell")
+        layout.prop(context.scene.sdf_displace, "lazy_build")
         layout.prop(context.scene.sdf_displace, "build_cache_mb", text="Build Cache (MB)")
 
 

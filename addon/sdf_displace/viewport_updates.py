@@ -34,7 +34,7 @@ def settings_key(scene):
     s = scene.sdf_displace
     kwargs = properties.displacement_kwargs(s)
     build = (tuple(sorted(kwargs.items())), s.mode, s.de, s.strategy, s.device, bool(s.smooth_shading),
-             bool(s.compact_shell), int(s.height_bake_resolution))
+             bool(s.compact_shell), bool(s.lazy_build), int(s.height_bake_resolution))
     render = (int(getattr(s, "viewport_samples", s.samples)), int(s.bounces), int(s.seed),
               bool(scene.render.film_transparent), scene.render.threads_mode, int(scene.render.threads),
               getattr(scene.render, "preview_pixel_size", "AUTO"))

@@ -150,6 +150,10 @@ void register_render_command(CLI::App& app, std::function<int()>& action) {
   cmd->add_flag("--compact-shell", o->settings.compact_shell,
                 "One shell piece per face: less memory and a faster build, slower tall displacement (as Cycles' "
                 "Use Compact BVH)");
+  // Lazy is the product default: the flag turns it off (a CLI11 bool flag could only set it true).
+  cmd->add_flag_callback("--eager-build", [o] { o->settings.lazy_build = false; },
+                         "Build every shell piece before the first sample (RenderSettings.lazy_build = False); by "
+                         "default the Embree device builds each region of the mesh when a ray first reaches it");
   cmd->add_option("--subdivide", o->subdivide, "Flat-subdivide every mesh N times, 0-8 (each level x4 triangles)")
       ->capture_default_str();
   cmd->add_option("--time-limit", o->settings.time_limit, "Stop after this many seconds (0: no limit)")

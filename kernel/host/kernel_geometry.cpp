@@ -30,7 +30,7 @@ IntersectParams make_intersect_params(int de_kind, Strategy strategy, const Disp
 
 KernelGeometry build_kernel_geometry(const PackedScene& packed, RenderMode mode, const IntersectParams& params,
                                      BuildMonitor* monitor, const Scene* scene, const SurfaceDisplacement* surface,
-                                     bool compact_shell) {
+                                     bool compact_shell, size_t lazy_min_regions) {
   KernelGeometry g;
   g.instances = packed.instances;
   g.params = params;
@@ -54,8 +54,13 @@ KernelGeometry build_kernel_geometry(const PackedScene& packed, RenderMode mode,
                  !field_is_bare_triangle(params) && !g.marched.empty();
   if (g.use_pieces) {
     enter_phase(monitor, RenderPhase::ShellPieces);
-    g.pieces = build_shell_pieces(packed.prims, g.marched, params.disp, shell_piece_margin(params.march), monitor,
-                                  compact_shell);
+    auto regions = std::make_unique<ShellPieceRegions>(packed.prims, g.marched, params.disp,
+                                                       shell_piece_margin(params.march), monitor, compact_shell);
+    // Instanced meshes keep the eager build: their pieces go into scenes of
+    // their own, one per mesh (EmbreeAccel).
+    if (lazy_min_regions > 0 && packed.instances.empty() && regions->region_count() >= lazy_min_regions)
+      g.lazy_regions = std::move(regions);
+    else g.pieces = regions->build_all(monitor);
   }
   return g;
 }
@@ -109,6 +114,7 @@ void geometry_items(const KernelGeometry& g, const PackedScene& packed, std::vec
       add(make_bvh_item(SDF_BVH_ITEM_SURFACE, i), make_f3(box[0], box[1], box[2]), make_f3(box[3], box[4], box[5]));
     }
   } else if (g.use_pieces) {
+    if (g.lazy_regions) throw std::logic_error("geometry_items: the shell pieces are built lazily, by region");
     for (uint32_t i = 0; i < g.pieces.pieces.size(); ++i) {
       const float* b = &g.pieces.bounds[size_t(i) * 6];
       add(make_bvh_item(SDF_BVH_ITEM_PIECE, i), make_f3(b[0], b[1], b[2]), make_f3(b[3], b[4], b[5]));

@@ -4,6 +4,7 @@
 // Built once per RenderSession; every device binds the same arrays.
 #pragma once
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "core/bvh.h"
@@ -24,6 +25,9 @@ struct KernelGeometry {
   std::vector<uint32_t> marched;  // prims marched (by pieces when use_pieces, else whole)
   std::vector<uint32_t> plain;    // prims intersected as plain triangles
   ShellPieces pieces;
+  // Or, built lazily (use_pieces, pieces empty): the regions an Embree
+  // device builds on a ray's first visit (ShellPieceRegions).
+  std::unique_ptr<ShellPieceRegions> lazy_regions;
   // Surface space: the marched prims' prisms (marched[i] has prisms[i]).
   SurfaceGeometry surface;
   OctaveTable octaves{};
@@ -45,8 +49,11 @@ struct KernelGeometry {
   // (bind_hit_textures) into this and packed; both must outlive kd.
   void bind(KernelData& kd, const PackedScene& packed) const;
   // Shell pieces with their planes and boxes (the primitives' own are the
-  // PackedScene's).
-  size_t piece_bytes() const { return pieces.bytes() + surface.bytes(); }
+  // PackedScene's), or what the lazy regions keep to build them; the pieces
+  // these build are the device's (Device::geometry_bytes).
+  size_t piece_bytes() const {
+    return pieces.bytes() + surface.bytes() + (lazy_regions ? lazy_regions->bytes() : 0);
+  }
   size_t bvh_bytes() const {
     return bvh_nodes.size() * sizeof(BvhNode) + bvh_items.size() * sizeof(uint32_t) +
            instances.size() * sizeof(KernelInstance);
@@ -101,15 +108,28 @@ IntersectParams make_intersect_params(int de_kind, Strategy strategy, const Disp
 // ShellPieces phase and throws Cancelled once set. surface (with its scene,
 // for the materials' height maps): in surface space, the prisms instead.
 // compact_shell: every face one two-sided piece (build_shell_pieces).
+// lazy_min_regions > 0: the pieces are left to the device region by region
+// (lazy_regions) in a scene without instances of that many regions or more
+// (RenderSession: kLazyMinRegions where RenderSettings::lazy_build). Only
+// the Embree device builds them so; the others need them all first.
+//
+// Why a threshold: the regions' two-level traversal costs render time
+// (`bench --lazy-build`, 320x240: the bunny's 17 regions sinxyz large 6.4x
+// -> 8.8x of triangles, fbm large 5.3x -> 6.6x; Suzanne's 4 regions +0-30%),
+// which a small mesh's build (well under a second) does not buy back. At a
+// million triangles the build is seconds and most of the peak memory.
+constexpr size_t kLazyMinRegions = 64;
 KernelGeometry build_kernel_geometry(const PackedScene& packed, RenderMode mode, const IntersectParams& params,
                                      BuildMonitor* monitor = nullptr, const Scene* scene = nullptr,
-                                     const SurfaceDisplacement* surface = nullptr, bool compact_shell = false);
+                                     const SurfaceDisplacement* surface = nullptr, bool compact_shell = false,
+                                     size_t lazy_min_regions = 0);
 
 // Every BVH item of the geometry (pieces, whole marched prims, plain
 // triangles; bvh.h) with its box, 6 floats (lo xyz, hi xyz) per item: what
 // any BVH (Embree's, the portable one, Metal's) is built over.
 // with_plain false: the marched items only (the Embree device keeps the
-// plain triangles as native geometry, without boxes).
+// plain triangles as native geometry, without boxes). Not for lazy regions
+// (std::logic_error): their pieces are not there yet.
 void geometry_items(const KernelGeometry& geometry, const PackedScene& packed, std::vector<uint32_t>& items,
                     std::vector<float>& boxes, bool with_plain = true);
 

@@ -91,6 +91,14 @@ struct RenderSettings {
   // (build_shell_pieces): less memory and a faster build, slower renders
   // where the displacement is tall against the triangles.
   bool compact_shell = false;
+  // A build field: on the Embree device, in a scene without instances of
+  // 64 regions or more (a region: 4096 triangles along the space-filling
+  // curve, so from about 262k marched triangles), each region builds its
+  // shell pieces and their BVH when a ray first reaches it, as Embree's
+  // lazy_geometry tutorial does: the first pixels need not wait for the
+  // whole mesh, and regions no ray reaches cost no memory. false:
+  // everything is built before the first sample.
+  bool lazy_build = true;
   double time_limit = 0.0;     // seconds of sample passes (the build is not counted), 0: none; stops with
                                // the samples finished so far
   DefaultLight default_light = DefaultLight::Auto;

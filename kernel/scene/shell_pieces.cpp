@@ -1,8 +1,8 @@
 #include "scene/shell_pieces.h"
 
 #include "core/shell_params.h"
-#include "scene/piece_range.h"
 #include "scene/piece_topology.h"
+#include "scene/piece_writer.h"
 #include "scene/scene.h"
 
 #include <algorithm>
@@ -15,247 +15,8 @@
 namespace sdf {
 namespace {
 
-// Layers per tall piece (fixed: memory follows the amplitude only through
-// merge_back_side).
-// Measured with 3 (before the zero bands): calls per ray on the bunny fell
-// from 26 to 18 but render time did not, while suzanne's calls and the BVH
-// memory grew. With the bands, 2 layers: bunny sinxyz large calls -18%, the
-// small cases +60% calls and slower, twice the memory. So 1.
-constexpr int kLayers = 1;
-// Cells per axis of the grid that zero_band bounds h over after its first
-// pass (640x480 bunny, calls per ray; build times of Suzanne at 991k
-// triangles). sinxyz's cells cost two interval products: 6 (large 12.9 ->
-// 10.0, render -6% against 4's 11.1; build 8.8 -> 11.1 s). The noises' cost
-// a displacement_range each: 2 then 3 (fbm large 13.1 -> 7.2; build 15 ->
-// 21 s; 2 then 2: 8.3 calls, 18 s; 3 then 3: 24.7 s).
-constexpr int kSinxyzSplit = 6;
-constexpr int kNoiseSplit[2] = {2, 3};
-// The grid only pays where h curves across the box: a box under 1 / f of
-// sinxyz (in radians) or under one cell of the top noise octave gets the
-// box's own range. Calls per ray on the bench (320x240) stayed the same
-// (bunny fbm large 6.95, sinxyz large 9.82) while the build of Suzanne at
-// 991k triangles with the small amplitude, whose boxes nearly all fall
-// under it, went from 16.2 to 9.1 s (sinxyz) and 21.9 to 12.6 s (fbm). At 2
-// the bunny's calls grew (sinxyz large +2 %, fbm large +4 %, fbm small
-// +26 %). The large amplitude's tall boxes keep the
-// grid: there (fbm, 991k) it costs 17 s of build and saves 30-45 % of the
-// render's time.
-constexpr float kGridMinPhase = 1.0f;
-
-// Accumulates one piece: its slab, its planes and the box of what it holds.
-class PieceWriter {
- public:
-  PieceWriter(ShellPieces& out, const DisplacementParams& d, float margin, bool compact)
-      : out_(out),
-        d_(d),
-        octaves_(make_octave_table(d)),
-        margin_(margin),
-        feature_freq_(feature_freq(d)),
-        compact_(compact) {}
-  // A writer into `out` with the settings of `like` (a parallel chunk's).
-  PieceWriter(ShellPieces& out, const PieceWriter& like)
-      : out_(out),
-        d_(like.d_),
-        octaves_(like.octaves_),
-        margin_(like.margin_),
-        feature_freq_(like.feature_freq_),
-        compact_(like.compact_) {}
-  void plane(float3 n, float3 through) { plane(n, dot(n, through)); }
-  void plane(float3 n, float c) { planes_.push_back(make_f4(n.x, n.y, n.z, c + margin_)); }
-  void point(float3 p) { box_.grow(p); }
-
-  // One piece: slab lo <= axis.(p - origin) <= hi, its box from point().
-  void finish(uint32_t owner, uint32_t kind, float3 axis, float3 origin, float lo, float hi) {
-    flush_planes(axis, origin);
-    push_piece(owner, kind, lo, hi, box_);
-    box_ = Bounds();
-  }
-
-  // A cone or prism along axis over heights [0, rho], cut into kLayers: the
-  // section at height l holds apex + ray * (l / ray.axis) for each apex and
-  // ray, so a layer's box is the box of its two end sections. The heights
-  // are then narrowed to where the piece can hold a zero (zero_band), here
-  // while the cone is at hand: a pass over all pieces afterwards had to keep
-  // every cone (at a million triangles, 160 MB more).
-  void finish_layers(uint32_t owner, uint32_t kind, float3 axis, const float3* apexes, uint32_t apex_count,
-                     const float3* rays, uint32_t ray_count, float rho) {
-    flush_planes(axis, apexes[0]);
-    const Layered cone{out_.pieces.size(), axis, apexes, apex_count, rays, ray_count};
-    for (int j = 0; j < kLayers; ++j) {
-      float l0 = rho * float(j) / float(kLayers), l1 = rho * float(j + 1) / float(kLayers);
-      push_piece(owner, kind, l0, l1, section_box(cone, l0, l1));
-    }
-    box_ = Bounds();
-    float lo = 0.0f, hi = rho;
-    zero_band(cone, lo, hi);
-    set_layers(cone, lo, hi);
-  }
-
-  // Folds the last piece, a face's back, into the one before it, the same
-  // face's front (the same edge planes): its band and its box, where the
-  // box of both has no more surface than the two boxes (rays meet a box
-  // about in proportion to its surface), or always when compact. A tall
-  // band around a small or tilted face stays two pieces: joined, its box
-  // grew in every axis and the bunny's calls per ray with the large
-  // amplitude rose by half.
-  void merge_back_side() {
-    static_assert(kLayers == 1, "a face's sides are its last two pieces");
-    const size_t n = out_.pieces.size();
-    float* fb = &out_.bounds[(n - 2) * 6];
-    const float* bb = &out_.bounds[(n - 1) * 6];
-    float both[6];
-    for (int a = 0; a < 3; ++a) {
-      both[a] = std::min(fb[a], bb[a]);
-      both[a + 3] = std::max(fb[a + 3], bb[a + 3]);
-    }
-    if (!compact_ && box_surface(both) > box_surface(fb) + box_surface(bb)) return;
-    ShellPiece& front = out_.pieces[n - 2];
-    front.kind |= SDF_PIECE_TWO_SIDED;
-    front.back_lo = out_.pieces[n - 1].slab_lo;
-    front.back_hi = out_.pieces[n - 1].slab_hi;
-    std::copy(both, both + 6, fb);
-    out_.pieces.pop_back();
-    out_.bounds.resize(out_.bounds.size() - 6);
-  }
-
-  // Moves another writer's pieces (written in parallel, from its own
-  // ShellPieces) after this one's, in order: their indices into the shared
-  // planes shift by what is here.
-  void append(PieceWriter& o) {
-    const size_t plane0 = out_.planes.size();
-    for (ShellPiece p : o.out_.pieces) {
-      p.more_planes += uint32_t(plane0);
-      out_.pieces.push_back(p);
-    }
-    out_.bounds.insert(out_.bounds.end(), o.out_.bounds.begin(), o.out_.bounds.end());
-    out_.planes.insert(out_.planes.end(), o.out_.planes.begin(), o.out_.planes.end());
-    o.out_ = ShellPieces{};
-  }
-
- private:
-  // The piece's plane list: its slab plane, then the half-spaces.
-  void flush_planes(float3 axis, float3 origin) {
-    piece_planes_.assign(1, make_f4(axis.x, axis.y, axis.z, dot(axis, origin)));
-    piece_planes_.insert(piece_planes_.end(), planes_.begin(), planes_.end());
-    planes_.clear();
-  }
-  // The first planes go inline with the piece (one read for a face piece),
-  // the rest to the shared array.
-  void push_piece(uint32_t owner, uint32_t kind, float lo, float hi, const Bounds& b) {
-    ShellPiece p{};
-    p.owner = owner;
-    p.kind = kind;
-    p.plane_count = uint32_t(piece_planes_.size());
-    p.more_planes = uint32_t(out_.planes.size());
-    p.slab_lo = lo - margin_;
-    p.slab_hi = hi + margin_;
-    for (size_t i = 0; i < piece_planes_.size(); ++i) {
-      if (i < SDF_PIECE_INLINE_PLANES) p.planes[i] = piece_planes_[i];
-      else out_.planes.push_back(piece_planes_[i]);
-    }
-    out_.pieces.push_back(p);
-    out_.bounds.resize(out_.bounds.size() + 6);
-    write_bounds(out_.pieces.size() - 1, b);
-  }
-
-  // Half the surface of a box (lo xyz, hi xyz).
-  static float box_surface(const float* b) {
-    float x = b[3] - b[0], y = b[4] - b[1], z = b[5] - b[2];
-    return x * y + y * z + z * x;
-  }
-
-  // Piece i's box: b grown by the margin.
-  void write_bounds(size_t i, const Bounds& b) {
-    float3 blo = b.lo - make_f3(margin_), bhi = b.hi + make_f3(margin_);
-    float* o = &out_.bounds[i * 6];
-    o[0] = blo.x;
-    o[1] = blo.y;
-    o[2] = blo.z;
-    o[3] = bhi.x;
-    o[4] = bhi.y;
-    o[5] = bhi.z;
-  }
-
-  // A finish_layers() cone: its pieces first_piece .. + kLayers, its apexes
-  // and its rays (the caller's, during finish_layers only).
-  struct Layered {
-    size_t first_piece;
-    float3 axis;
-    const float3* apex;
-    uint32_t apexes;
-    const float3* ray;
-    uint32_t rays;
-  };
-
-  Bounds section_box(const Layered& c, float l0, float l1) const {
-    Bounds b;
-    const float3 *apex = c.apex, *ray = c.ray;
-    for (uint32_t a = 0; a < c.apexes; ++a)
-      for (uint32_t k = 0; k < c.rays; ++k)
-        for (float l : {l0, l1}) b.grow(apex[a] + ray[k] * (l / dot(ray[k], c.axis)));
-    return b;
-  }
-
-  // Rewrites the layers of cone c to cover heights [lo, hi].
-  void set_layers(const Layered& c, float lo, float hi) {
-    for (int j = 0; j < kLayers; ++j) {
-      float l0 = lo + (hi - lo) * float(j) / float(kLayers), l1 = lo + (hi - lo) * float(j + 1) / float(kLayers);
-      size_t i = c.first_piece + size_t(j);
-      out_.pieces[i].slab_lo = l0 - margin_;
-      out_.pieces[i].slab_hi = l1 + margin_;
-      write_bounds(i, section_box(c, l0, l1));
-    }
-  }
-
-  // Narrows [lo, hi] to the heights of the zeros the piece can hold. A zero
-  // at distance D from the feature has D = r - h, with h inside
-  // displacement_range over the piece's box (grown by the margin); its height
-  // along axis is D times the cosine of its direction to axis, between the
-  // rays' smallest cosine and 1. A smaller box gives a tighter range, so a few
-  // passes. The pieces stay as many (up to merge_back_side); only their
-  // boxes shrink where h varies little.
-  void zero_band(const Layered& c, float& lo, float& hi) const {
-    float min_cos = 1.0f;
-    const float3* ray = c.ray;
-    for (uint32_t k = 0; k < c.rays; ++k) min_cos = std::min(min_cos, dot(ray[k], c.axis));
-    for (int pass = 0; pass < 3; ++pass) {
-      float hmin, hmax;
-      int m = pass == 0 ? 1 : (d_.op == SDF_OP_SINXYZ ? kSinxyzSplit : kNoiseSplit[pass - 1]);
-      range_over_piece(c, lo, hi, m, hmin, hmax);
-      float new_lo = std::max(lo, (d_.offset - hmax) * min_cos), new_hi = std::min(hi, d_.offset - hmin);
-      if (!(new_lo <= new_hi)) return;  // float trouble: keep the last band, which is sound
-      bool settled = new_lo - lo + hi - new_hi < 0.01f * (hi - lo);
-      lo = new_lo;
-      hi = new_hi;
-      if (settled) return;
-    }
-  }
-
-  // The range of h over the part of the piece's box (grown by the margin)
-  // near the piece (range_near_piece), its slab cut to [lo, hi].
-  void range_over_piece(const Layered& c, float lo, float hi, int m, float& hmin, float& hmax) const {
-    Bounds b = section_box(c, lo, hi);
-    if (length(b.hi - b.lo) * feature_freq_ < kGridMinPhase) m = 1;
-    range_near_piece(d_, octaves_, out_.pieces[c.first_piece], out_.planes, lo - 2.0f * margin_, hi + 2.0f * margin_,
-                     margin_, b.lo - make_f3(margin_), b.hi + make_f3(margin_), m, hmin, hmax);
-  }
-
-  // Radians per unit of sinxyz, cells per unit of cells and of the fractal
-  // noises' top octave.
-  static float feature_freq(const DisplacementParams& d) {
-    if (d.op != SDF_OP_FBM && d.op != SDF_OP_RIDGED) return std::fabs(d.freq);
-    return std::fabs(d.freq) * std::pow(std::max(std::fabs(d.lacunarity), 1.0f), float(displacement_octaves(d) - 1));
-  }
-
-  ShellPieces& out_;
-  const DisplacementParams& d_;
-  OctaveTable octaves_;
-  float margin_;
-  float feature_freq_;
-  bool compact_;
-  std::vector<float4> planes_, piece_planes_;
-  Bounds box_;
-};
+using shell_detail::kLayers;
+using shell_detail::PieceWriter;
 
 // ShellPiece::kind for a piece of `kind` whose feature is the owner's vertex
 // or edge `local`; slivers get no core (their distance is not the plane's).
@@ -409,69 +170,35 @@ void add_vertex_piece(float3 v, const std::vector<float3>& edges, uint32_t owner
   w.finish(owner, kind, axes[0], v, -rho, rho);
 }
 
-// emit(i, writer) for i in [0, n), in parallel chunks with writers of their
-// own (writer's settings), appended to `writer` in order: the same pieces, in
-// the same order, as one serial loop.
-template <class Emit>
-void emit_in_parallel(PieceWriter& writer, size_t n, const BuildMonitor* monitor, const Emit& emit) {
-  constexpr size_t kChunk = 4096, kPoll = 16;
-  // Chunks go in batches, each appended before the next is written: all of
-  // them at once held every piece twice (at a million triangles, 200 MB more
-  // peak memory).
-  constexpr size_t kBatch = 64;
-  const size_t chunks = (n + kChunk - 1) / kChunk;
-  for (size_t first = 0; first < chunks; first += kBatch) {
-    const size_t count = std::min(kBatch, chunks - first);
-    std::vector<std::unique_ptr<ShellPieces>> outs(count);
-    std::vector<std::unique_ptr<PieceWriter>> writers(count);
-    tbb::parallel_for(size_t(0), count, [&](size_t j) {
-      if (build_cancelled(monitor)) return;  // the caller throws
-      outs[j] = std::make_unique<ShellPieces>();
-      writers[j] = std::make_unique<PieceWriter>(*outs[j], writer);
-      const size_t c = first + j;
-      for (size_t i = c * kChunk, end = std::min(n, (c + 1) * kChunk); i < end; ++i) {
-        // A chunk of the noises' pieces can take seconds (under ASan): a
-        // cancel is seen within a few triangles, not at the chunk's end.
-        if (i % kPoll == 0 && build_cancelled(monitor)) return;  // the caller throws
-        emit(i, *writers[j]);
-      }
-    });
-    throw_if_cancelled(monitor);
-    for (size_t j = 0; j < count; ++j) {
-      writer.append(*writers[j]);
-      writers[j].reset();
-      outs[j].reset();
-    }
+// Moves `from`'s pieces after `to`'s, in order: their indices into the
+// shared planes shift by what is there.
+void append_pieces(ShellPieces& to, ShellPieces&& from) {
+  const uint32_t plane0 = uint32_t(to.planes.size());
+  for (ShellPiece p : from.pieces) {
+    p.more_planes += plane0;
+    to.pieces.push_back(p);
   }
+  to.bounds.insert(to.bounds.end(), from.bounds.begin(), from.bounds.end());
+  to.planes.insert(to.planes.end(), from.planes.begin(), from.planes.end());
+  from = ShellPieces{};
 }
 
 }  // namespace
 
-ShellPieces build_shell_pieces(const std::vector<PackedPrimitive>& prims, const std::vector<uint32_t>& prim_ids,
-                               const DisplacementParams& d, float margin, const BuildMonitor* monitor,
-                               bool compact) {
-  ShellPieces out;
-  const PieceTopology t = make_piece_topology(prims, prim_ids, monitor);
-  const size_t tris = t.triangle_count();
-  // At most two pieces per face and one per edge and vertex (kLayers = 1):
-  // reserved, the arrays never grow by copying themselves.
-  static_assert(kLayers == 1, "reserve kLayers pieces per feature");
-  const size_t most_pieces = 2 * tris + t.edge_count() + t.verts.size();
-  out.pieces.reserve(most_pieces);
-  out.bounds.reserve(most_pieces * 6);
-  PieceWriter writer(out, d, margin, compact);
-  const float rho = make_shell_params(d).reach;
-  std::vector<uint8_t> planar_tri(tris);
-  tbb::parallel_for(tbb::blocked_range<size_t>(0, tris, 4096), [&](const tbb::blocked_range<size_t>& r) {
-    for (size_t tri = r.begin(); tri != r.end(); ++tri)
-      planar_tri[tri] = triangle_is_planar(t.corner_pos(uint32_t(tri * 3)), t.corner_pos(uint32_t(tri * 3 + 1)),
-                                           t.corner_pos(uint32_t(tri * 3 + 2)))
-                            ? 1u
-                            : 0u;
-  });
+// What every region's build reads: the welded topology, which triangles are
+// planar, the reach and the writers' settings.
+struct ShellPieceRegions::State {
+  PieceTopology topology;
+  std::vector<uint8_t> planar_tri;
+  DisplacementParams d;
+  float margin = 0.0f, rho = 0.0f;
+  bool compact = false;
+
+  bool planar(uint32_t tri) const { return planar_tri[tri] != 0u; }
   // A feature belongs to the first triangle that has it (its owner and its
   // piece kind come from that corner).
-  auto add_edge = [&](uint32_t corner, PieceWriter& w) {
+  void add_edge(uint32_t corner, PieceWriter& w) const {
+    const PieceTopology& t = topology;
     const uint32_t k = t.edge_of_corner[corner];
     const uint32_t lo = t.edge_verts[k * 2], hi = t.edge_verts[k * 2 + 1];
     const float3 dir = normalize(t.verts[hi] - t.verts[lo]);
@@ -486,10 +213,11 @@ ShellPieces build_shell_pieces(const std::vector<PackedPrimitive>& prims, const 
       inward.push_back(in);
     }
     const uint32_t tri = corner / 3;
-    add_edge_piece(t.verts[lo], t.verts[hi], inward, t.owners[tri],
-                   piece_kind(SDF_PIECE_EDGE, corner % 3, planar_tri[tri] != 0u), rho, w);
-  };
-  auto add_vertex = [&](uint32_t corner, PieceWriter& w) {
+    add_edge_piece(t.verts[lo], t.verts[hi], inward, t.owners[tri], piece_kind(SDF_PIECE_EDGE, corner % 3, planar(tri)),
+                   rho, w);
+  }
+  void add_vertex(uint32_t corner, PieceWriter& w) const {
+    const PieceTopology& t = topology;
     const uint32_t v = t.tri_verts[corner], tri = corner / 3;
     thread_local std::vector<float3> edges;
     edges.clear();
@@ -497,23 +225,127 @@ ShellPieces build_shell_pieces(const std::vector<PackedPrimitive>& prims, const 
       const uint32_t k = t.vertex_edges[i], other = t.edge_verts[k * 2] == v ? t.edge_verts[k * 2 + 1] : t.edge_verts[k * 2];
       edges.push_back(t.verts[other] - t.verts[v]);
     }
-    add_vertex_piece(t.verts[v], edges, t.owners[tri], piece_kind(SDF_PIECE_VERTEX, corner % 3, planar_tri[tri] != 0u),
-                     rho, w);
-  };
-  // Triangle by triangle along the space-filling curve, each with its face
-  // pieces and the edges and vertices it owns: a ray meets pieces that are
-  // neighbours in space, and built feature by feature (all faces, then
-  // edges, then vertices) they lay far apart in memory, each rejected piece
-  // a cache miss.
-  emit_in_parallel(writer, tris, monitor, [&](size_t i, PieceWriter& w) {
+    add_vertex_piece(t.verts[v], edges, t.owners[tri], piece_kind(SDF_PIECE_VERTEX, corner % 3, planar(tri)), rho, w);
+  }
+  // Triangle i along the space-filling curve, with its face pieces and the
+  // edges and vertices it owns: a ray meets pieces that are neighbours in
+  // space, and built feature by feature (all faces, then edges, then
+  // vertices) they lay far apart in memory, each rejected piece a cache miss.
+  void add_triangle(size_t i, PieceWriter& w) const {
+    const PieceTopology& t = topology;
     const uint32_t tri = t.spatial_order[i];
-    add_face_pieces(t, tri, rho, planar_tri[tri] != 0u, w);
+    add_face_pieces(t, tri, rho, planar(tri), w);
     for (uint32_t e = 0; e < 3; ++e)
       if (t.corner_owns_edge(tri * 3 + e)) add_edge(tri * 3 + e, w);
     for (uint32_t e = 0; e < 3; ++e)
       if (t.vertex_corner[t.tri_verts[tri * 3 + e]] == tri * 3 + e) add_vertex(tri * 3 + e, w);
+  }
+};
+
+ShellPieceRegions::ShellPieceRegions(const std::vector<PackedPrimitive>& prims, const std::vector<uint32_t>& prim_ids,
+                                     const DisplacementParams& d, float margin, const BuildMonitor* monitor,
+                                     bool compact)
+    : s_(std::make_unique<State>()) {
+  State& s = *s_;
+  s.topology = make_piece_topology(prims, prim_ids, monitor);
+  s.d = d;
+  s.margin = margin;
+  s.rho = make_shell_params(d).reach;
+  s.compact = compact;
+  const PieceTopology& t = s.topology;
+  const size_t tris = t.triangle_count();
+  s.planar_tri.resize(tris);
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, tris, 4096), [&](const tbb::blocked_range<size_t>& r) {
+    for (size_t tri = r.begin(); tri != r.end(); ++tri)
+      s.planar_tri[tri] = triangle_is_planar(t.corner_pos(uint32_t(tri * 3)), t.corner_pos(uint32_t(tri * 3 + 1)),
+                                             t.corner_pos(uint32_t(tri * 3 + 2)))
+                              ? 1u
+                              : 0u;
   });
+}
+
+ShellPieceRegions::~ShellPieceRegions() = default;
+
+size_t ShellPieceRegions::region_count() const {
+  return (s_->topology.triangle_count() + kRegionTriangles - 1) / kRegionTriangles;
+}
+
+void ShellPieceRegions::region_box(size_t r, float box[6]) const {
+  const PieceTopology& t = s_->topology;
+  Bounds b;
+  for (size_t i = r * kRegionTriangles, end = std::min(t.triangle_count(), (r + 1) * kRegionTriangles); i < end; ++i)
+    for (uint32_t e = 0; e < 3; ++e) b.grow(t.corner_pos(t.spatial_order[i] * 3 + e));
+  // A piece reports hits inside its slab and planes only, and those lie
+  // within 2 rho of its feature (a vertex, edge or face of these triangles)
+  // in every axis: rho along a face's normal, rho / cos with cos > 0.5 for a
+  // cone or wedge, rho for the boxed ones. So the region finds in this box
+  // every hit its pieces can report, even those the marcher's tolerance
+  // accepts just off the surface. The margins and 1% absorb round-off.
+  const float grow = 1.01f * (2.0f * s_->rho + 3.0f * s_->margin) + 1e-6f * max_component(abs(b.hi - b.lo));
+  const float3 lo = b.lo - make_f3(grow), hi = b.hi + make_f3(grow);
+  const float out[6] = {lo.x, lo.y, lo.z, hi.x, hi.y, hi.z};
+  std::copy(out, out + 6, box);
+}
+
+ShellPieces ShellPieceRegions::build_region(size_t r, const BuildMonitor* monitor) const {
+  constexpr size_t kPoll = 16, kPart = 256;
+  const size_t first = r * kRegionTriangles, end = std::min(s_->topology.triangle_count(), first + kRegionTriangles);
+  // In parts on oneTBB's threads, appended in order: a region built on a
+  // ray's first visit keeps every core busy, not only the tracing thread's.
+  std::vector<ShellPieces> parts((end - first + kPart - 1) / kPart);
+  tbb::parallel_for(size_t(0), parts.size(), [&](size_t j) {
+    PieceWriter w(parts[j], s_->d, s_->margin, s_->compact);
+    for (size_t i = first + j * kPart, part_end = std::min(end, first + (j + 1) * kPart); i < part_end; ++i) {
+      // A region of the noises' pieces can take seconds (under ASan): a
+      // cancel is seen within a few triangles, not at the region's end.
+      if (i % kPoll == 0 && build_cancelled(monitor)) return;  // the caller throws
+      s_->add_triangle(i, w);
+    }
+  });
+  ShellPieces out = std::move(parts[0]);
+  for (size_t j = 1; j < parts.size(); ++j) append_pieces(out, std::move(parts[j]));
   return out;
+}
+
+ShellPieces ShellPieceRegions::build_all(const BuildMonitor* monitor) const {
+  const PieceTopology& t = s_->topology;
+  ShellPieces out;
+  // At most two pieces per face and one per edge and vertex (kLayers = 1):
+  // reserved, the arrays never grow by copying themselves.
+  static_assert(kLayers == 1, "reserve kLayers pieces per feature");
+  const size_t most_pieces = 2 * t.triangle_count() + t.edge_count() + t.verts.size();
+  out.pieces.reserve(most_pieces);
+  out.bounds.reserve(most_pieces * 6);
+  // Regions go in batches, each appended before the next is written: all of
+  // them at once held every piece twice (at a million triangles, 200 MB more
+  // peak memory).
+  constexpr size_t kBatch = 64;
+  const size_t regions = region_count();
+  for (size_t first = 0; first < regions; first += kBatch) {
+    const size_t count = std::min(kBatch, regions - first);
+    std::vector<ShellPieces> parts(count);
+    tbb::parallel_for(size_t(0), count, [&](size_t j) {
+      if (build_cancelled(monitor)) return;  // thrown below
+      parts[j] = build_region(first + j, monitor);
+    });
+    throw_if_cancelled(monitor);
+    for (ShellPieces& part : parts) append_pieces(out, std::move(part));
+  }
+  return out;
+}
+
+size_t ShellPieceRegions::bytes() const {
+  const PieceTopology& t = s_->topology;
+  auto sz = [](const auto& v) { return v.size() * sizeof(v[0]); };
+  return sz(t.verts) + sz(t.tri_verts) + sz(t.owners) + sz(t.edge_verts) + sz(t.edge_start) + sz(t.edge_corners) +
+         sz(t.edge_of_corner) + sz(t.vertex_corner) + sz(t.vertex_edge_start) + sz(t.vertex_edges) +
+         sz(t.spatial_order) + sz(s_->planar_tri);
+}
+
+ShellPieces build_shell_pieces(const std::vector<PackedPrimitive>& prims, const std::vector<uint32_t>& prim_ids,
+                               const DisplacementParams& d, float margin, const BuildMonitor* monitor,
+                               bool compact) {
+  return ShellPieceRegions(prims, prim_ids, d, margin, monitor, compact).build_all(monitor);
 }
 
 }  // namespace sdf

@@ -3,9 +3,12 @@
 // non-empty normal wedge and per vertex with a non-empty normal cone, of the
 // displaced triangles welded by position.
 #pragma once
+#include <cstddef>
+#include <memory>
 #include <vector>
 
 #include "core/shell_piece.h"
+#include "core/primitive.h"
 #include "scene/build_monitor.h"
 
 namespace sdf {
@@ -31,5 +34,37 @@ struct ShellPieces {
 ShellPieces build_shell_pieces(const std::vector<PackedPrimitive>& prims, const std::vector<uint32_t>& prim_ids,
                                const DisplacementParams& d, float margin, const BuildMonitor* monitor = nullptr,
                                bool compact = false);
+
+// The same pieces region by region, for a build on first use (Embree's
+// lazy_geometry): a region is kRegionTriangles consecutive triangles along
+// the topology's space-filling curve, with the pieces of their faces and of
+// the edges and vertices they own. The constructor welds the topology (the
+// part every region needs); build_region is const and may run on many
+// threads at once. build_all appends every region in order:
+// build_shell_pieces' pieces, in its order.
+class ShellPieceRegions {
+ public:
+  static constexpr size_t kRegionTriangles = 4096;
+  ShellPieceRegions(const std::vector<PackedPrimitive>& prims, const std::vector<uint32_t>& prim_ids,
+                    const DisplacementParams& d, float margin, const BuildMonitor* monitor = nullptr,
+                    bool compact = false);
+  ~ShellPieceRegions();
+  ShellPieceRegions(const ShellPieceRegions&) = delete;
+  ShellPieceRegions& operator=(const ShellPieceRegions&) = delete;
+
+  size_t region_count() const;
+  // A box (lo xyz, hi xyz) that holds every hit region r's pieces can report.
+  void region_box(size_t r, float box[6]) const;
+  // monitor (may be null) is polled every 16 triangles: a cancelled build
+  // returns what it has, for the caller to throw.
+  ShellPieces build_region(size_t r, const BuildMonitor* monitor = nullptr) const;
+  ShellPieces build_all(const BuildMonitor* monitor = nullptr) const;
+  // The topology and flags kept for the regions not built yet.
+  size_t bytes() const;
+
+ private:
+  struct State;
+  std::unique_ptr<State> s_;
+};
 
 }  // namespace sdf

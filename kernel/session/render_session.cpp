@@ -102,7 +102,8 @@ RenderSession::RenderSession(const Scene& scene, const RenderSettings& settings,
       throw std::invalid_argument("scene has no triangles to render (and no camera to render its environment)");
     IntersectParams ip = make_intersect_params(settings.de, settings.strategy, displacement, packed->bounds);
     auto geometry = std::make_unique<KernelGeometry>(build_kernel_geometry(
-        *packed, settings.mode, ip, &poll.monitor, &scene, &settings.surface, settings.compact_shell));
+        *packed, settings.mode, ip, &poll.monitor, &scene, &settings.surface, settings.compact_shell,
+        settings.lazy_build && settings.device == DeviceKind::Embree ? kLazyMinRegions : 0));
     device_ = make_device(settings.device, *packed, *geometry, &poll.monitor);
     geometry_ = std::move(geometry);
     packed_ = std::move(packed);
@@ -156,6 +157,8 @@ void RenderSession::check_build_fields(const RenderSettings& s) const {
              b.smooth_shading ? "True" : "False");
   same_field("compact_shell", s.compact_shell, b.compact_shell, s.compact_shell ? "True" : "False",
              b.compact_shell ? "True" : "False");
+  same_field("lazy_build", s.lazy_build, b.lazy_build, s.lazy_build ? "True" : "False",
+             b.lazy_build ? "True" : "False");
   // Compared as bits: the same float typed twice is the same value.
   same_field("max_edge", std::memcmp(&s.max_edge, &b.max_edge, sizeof(float)) == 0, true,
              std::to_string(s.max_edge), std::to_string(b.max_edge));

@@ -29,7 +29,7 @@ class RenderSession {
   RenderSession& operator=(const RenderSession&) = delete;
 
   // One frame. settings' build fields (mode, de, strategy, smooth_shading,
-  // max_edge, compact_shell) must equal the construction's
+  // max_edge, compact_shell, lazy_build) must equal the construction's
   // (std::invalid_argument naming the field); camera (may be null) overrides
   // the scene's. Not thread-safe: one render at a time.
   Image render(const RenderSettings& settings, const RenderCallbacks& callbacks = {},

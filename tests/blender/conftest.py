@@ -42,7 +42,7 @@ def clear_data():
     s = scene.sdf_displace
     for prop in ("op", "scale", "freq", "use_auto_offset", "samples", "bounces", "mode", "seed", "cycles_subdivision",
                  "cycles_samples", "cycles_adaptive", "smooth_shading", "time_limit", "filter_type", "filter_width",
-                 "exposure", "height_bake_resolution", "compact_shell"):
+                 "exposure", "height_bake_resolution", "compact_shell", "lazy_build"):
         s.property_unset(prop)
     s.samples = 4
     return scene

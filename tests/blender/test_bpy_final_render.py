@@ -232,6 +232,10 @@ def test_a_rerender_with_the_same_geometry_reuses_the_build(scene):
     assert _render(scene)["stats"]["build_cached"] is False
     assert _render(scene)["stats"]["build_cached"] is True
     assert len(build_cache.CACHE) == 4
+    s.lazy_build = False  # Performance > Lazy Build: a build field too (Renderer refuses a change)
+    assert _render(scene)["stats"]["build_cached"] is False
+    assert _render(scene)["stats"]["build_cached"] is True
+    assert len(build_cache.CACHE) == 5
 
     s.build_cache_mb = 0
     assert _render(scene)["stats"]["build_cached"] is False

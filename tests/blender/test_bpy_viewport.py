@@ -104,6 +104,9 @@ def test_settings_edit_without_an_update(watch):
     scene.sdf_displace.freq = 20.0
     assert updates.compare_settings(before, updates.settings_key(scene))[0] == A.REBUILD
     before = updates.settings_key(scene)
+    scene.sdf_displace.lazy_build = False  # a build field: the session's Renderer would refuse it
+    assert updates.compare_settings(before, updates.settings_key(scene))[0] == A.REBUILD
+    before = updates.settings_key(scene)
     scene.render.film_transparent = True
     assert updates.compare_settings(before, updates.settings_key(scene))[0] == A.RESTART
     assert updates.compare_settings(updates.settings_key(scene), updates.settings_key(scene))[0] == A.NONE

@@ -186,6 +186,9 @@ TEST(RenderSession, BuildOfAMillionTrianglesStopsWithinASecondOfACancel) {
   for (sdf::Mesh& m : scene.meshes) m = sdf::subdivide_flat(m, 5);
   ASSERT_GT(scene.triangle_count(), 900000u) << scene.triangle_count();
   sdf::RenderSettings s = settings();
+  // The eager build: a lazy one leaves the pieces and most of the BVH to the
+  // render (its BVH phase is over in milliseconds).
+  s.lazy_build = false;
   // 0.2 s into the build (packing or shell pieces), then 0.2 s into the
   // shell pieces and into the BVH build (timed from their first report).
   struct Case {

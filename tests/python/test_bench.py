@@ -27,6 +27,7 @@ def test_ratio_table_runs_only_the_cases_asked_for(tmp_path):
     assert row["triangles"] == 12946 and row["rays"] >= 32 * 24
     assert row["ratio_to_triangles"] > 0 and len(row["paired_triangles_seconds"]) == 1
     assert "map small" in text and "sinxyz" not in text
+    assert row["lazy_build"] is False  # the render of a finished build
 
 
 def test_ttfp_table_measures_against_triangles_mode(tmp_path):
@@ -60,6 +61,26 @@ def test_ttfp_compact_shell_builds_fewer_pieces(tmp_path):
     assert compact[0]["primitive_bytes"] == plain[0]["primitive_bytes"]  # triangles mode
     assert compact[1]["primitive_bytes"] < plain[1]["primitive_bytes"]
     assert compact[1]["bvh_bytes"] < plain[1]["bvh_bytes"]
+
+
+def test_ttfp_is_lazy_unless_eager_build(tmp_path):
+    # The product default (lazy) unless --eager-build, for every case, the reference included.
+    args = ("--ttfp", "--ttfp-triangles", "4000", "--runs", "1", "--cases", "sinxyz small")
+    lazy, text = _bench(tmp_path, *args)
+    assert [r["lazy_build"] for r in lazy] == [True, True] and "eager build" not in text
+    eager, text = _bench(tmp_path, *args, "--eager-build")
+    assert [r["case"] for r in eager] == ["triangles", "sinxyz small"]
+    assert [r["lazy_build"] for r in eager] == [False, False] and "eager build" in text
+
+
+def test_lazy_build_times_a_sessions_second_render(tmp_path):
+    # --lazy-build: each run a session rendered twice, the second render reported.
+    rows, text = _bench(tmp_path, "--models", "fandisk", "--size", "32x24", "--runs", "1", "--cases", "sinxyz small",
+                        "--lazy-build")
+    assert [(r["model"], r["case"], r["lazy_build"]) for r in rows] == [("fandisk", "sinxyz small", True)]
+    assert rows[0]["seconds_median"] > 0 and rows[0]["rays"] >= 32 * 24
+    assert len(rows[0]["paired_triangles_seconds"]) == 1  # the reference still renders once per run
+    assert "lazy build (second render of a session)" in text
 
 
 def test_unknown_case_is_refused(tmp_path):

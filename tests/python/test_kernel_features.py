@@ -274,6 +274,18 @@ def test_cli_camera_and_film_errors(tmp_path, args, message):
     assert r.returncode == 2 and message in r.stderr, r.stderr
 
 
+def test_cli_eager_build_is_a_flag(tmp_path):
+    import subprocess
+
+    # RenderSettings.lazy_build = False: accepted and documented (no output says which build ran).
+    out = tmp_path / "x.png"
+    r = subprocess.run([_cli(), "render", "--size", "16x12", "--spp", "1", "--eager-build", "-o", str(out)],
+                       capture_output=True, text=True)
+    assert r.returncode == 0 and out.is_file(), r.stderr
+    r = subprocess.run([_cli(), "render", "--help"], capture_output=True, text=True)
+    assert "--eager-build" in r.stdout and "lazy_build = False" in r.stdout
+
+
 def test_cli_exposure_doubles_the_exr(tmp_path):
     import shutil
     import subprocess

@@ -223,6 +223,17 @@ def test_compact_shell_is_the_same_surface_in_fewer_bytes(models):
     assert compact.stats["bvh_bytes"] < 0.9 * default.stats["bvh_bytes"]
 
 
+def test_lazy_build_is_a_setting_lazy_by_default():
+    # A build field (Renderer refuses a change of it, test_renderer.py): here only that the
+    # keyword, the property and the repr carry it.
+    s = sd.RenderSettings()
+    assert s.lazy_build is True and "lazy_build=True" in repr(s)
+    eager = sd.RenderSettings(lazy_build=False)
+    assert eager.lazy_build is False and "lazy_build=False" in repr(eager)
+    s.lazy_build = False
+    assert s.lazy_build is False and repr(s) == repr(eager)
+
+
 def test_empty_scene_with_a_camera_renders_its_environment():
     # An animation frame where every object is hidden: the environment, as Cycles renders it.
     s = sd.Scene()

@@ -49,7 +49,8 @@ def test_renderer_equals_render():
 def test_build_fields_must_match():
     r = sd.Renderer(two_quads(), DISP, settings())
     for field, value in [("mode", "triangles"), ("strategy", "reference"), ("smooth_shading", False),
-                         ("max_edge", 0.1), ("de", "sphere"), ("compact_shell", True)]:
+                         ("max_edge", 0.1), ("de", "sphere"), ("compact_shell", True),
+                         ("lazy_build", False)]:
         s = settings()
         setattr(s, field, value)
         with pytest.raises(ValueError, match=field):

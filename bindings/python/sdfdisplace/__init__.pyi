@@ -305,6 +305,8 @@ class RenderSettings:
     max_edge: float
     compact_shell: bool
     """One shell piece per face: less memory and a faster build, slower tall displacement."""
+    lazy_build: bool
+    """Build each region's shell pieces when a ray first reaches it (Embree); False: all first."""
     time_limit: float
     transparent_background: bool
     film_transparent: bool
@@ -346,6 +348,7 @@ class RenderSettings:
         default_light: str = "auto",
         texture_mode: str = "hit",
         compact_shell: bool = False,
+        lazy_build: bool = True,
     ) -> None: ...
 
 class Image:

@@ -17,6 +17,9 @@ class CpuAccel {
   virtual bool occluded(Ray ray, TraceCounters* counters) const = 0;
   virtual size_t bvh_bytes() const = 0;
   virtual size_t geometry_bytes() const { return 0; }
+  // Throws what a build during tracing (lazy regions) could not throw from
+  // inside the traversal; the loops that trace call it when they finish.
+  virtual void throw_if_build_failed() const {}
   // The contract's geometry this accel traces (prims, pieces, BVH, params).
   virtual const KernelData& geometry() const = 0;
 };

@@ -17,6 +17,7 @@ void CpuDevice::intersect(const Ray* rays, size_t n, SurfaceHit* hits, uint8_t* 
     for (size_t i = r.begin(); i != r.end(); ++i) found[i] = accel_->intersect(rays[i], hits[i], &c) ? 1u : 0u;
   });
   for (const TraceCounters& c : local) counters.add(c);
+  accel_->throw_if_build_failed();
 }
 
 std::unique_ptr<Device> make_embree_device(const PackedScene& packed, const KernelGeometry& geometry,

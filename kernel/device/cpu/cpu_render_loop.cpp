@@ -126,6 +126,7 @@ Image cpu_render_frame(const CpuAccel& accel, const FrameInputs& in, const Rende
   poll.fraction = [&job] { return float(job.tiles_done.load()) / float(job.tiles_total); };
 
   run_polled(poll, callbacks, [&] { run_passes(job, acc, tiles); });
+  accel.throw_if_build_failed();
   bool cancelled = poll.monitor.cancelled();
   if (cancelled && !callbacks.keep_partial) throw Cancelled();
   if (!cancelled && callbacks.progress) callbacks.progress(1.0f, RenderPhase::Rendering);

@@ -5,18 +5,11 @@
 #include <stdexcept>
 #include <string>
 
+#include "device/cpu/embree_callbacks.h"
+#include "device/cpu/embree_lazy_regions.h"
+
 namespace sdf {
 namespace {
-
-// Intersection context extended with what the callbacks need per ray
-// (Embree passes the context pointer through unchanged).
-struct TraceContext {
-  RTCIntersectContext embree;
-  float cone_width, cone_spread;
-  TraceCounters* counters;
-  RayHSample known;     // the last value of h a piece measured on this ray
-  uint32_t skip_flags;  // Ray::skip_flags: prims with these flags are not there for this ray
-};
 
 // The contract item behind an Embree primID of geometry g.
 uint32_t item_of(const EmbreeAccel::GeometryData* g, unsigned prim_id) {
@@ -47,9 +40,11 @@ Ray ray_from_embree(const RTCRay& r, const TraceContext* tc, float& len) {
   return unit_length_ray(ray, len);
 }
 
+}  // namespace
+
 // Embree's hit-reporting rules: only t in (tnear, tfar), then tfar = t and the
 // hit record. The normal is computed once for the closest hit, in intersect().
-void intersect_callback(const RTCIntersectFunctionNArguments* args) {
+void marched_intersect(const RTCIntersectFunctionNArguments* args) {
   if (args->N != 1 || !args->valid[0]) return;  // only rtcIntersect1 is used
   auto* g = static_cast<const EmbreeAccel::GeometryData*>(args->geometryUserPtr);
   auto* tc = reinterpret_cast<TraceContext*>(args->context);
@@ -73,7 +68,7 @@ void intersect_callback(const RTCIntersectFunctionNArguments* args) {
 }
 
 // Any hit ends an occlusion query: tfar = -inf.
-void occluded_callback(const RTCOccludedFunctionNArguments* args) {
+void marched_occluded(const RTCOccludedFunctionNArguments* args) {
   if (args->N != 1 || !args->valid[0]) return;
   auto* g = static_cast<const EmbreeAccel::GeometryData*>(args->geometryUserPtr);
   auto* tc = reinterpret_cast<TraceContext*>(args->context);
@@ -89,7 +84,7 @@ void occluded_callback(const RTCOccludedFunctionNArguments* args) {
 
 // User geometry's boxes: the host's item boxes (geometry_items), the same
 // the portable BVH is built over.
-void item_bounds(const RTCBoundsFunctionArguments* args) {
+void marched_bounds(const RTCBoundsFunctionArguments* args) {
   auto* g = static_cast<const EmbreeAccel::GeometryData*>(args->geometryUserPtr);
   const float* b = g->box(args->primID);
   RTCBounds* o = args->bounds_o;
@@ -100,6 +95,8 @@ void item_bounds(const RTCBoundsFunctionArguments* args) {
   o->upper_y = b[4];
   o->upper_z = b[5];
 }
+
+namespace {
 
 // Embree polls this during rtcCommitScene; false aborts the build.
 bool build_progress(void* user, double /*fraction*/) { return !static_cast<const BuildMonitor*>(user)->cancelled(); }
@@ -116,6 +113,7 @@ void init_context(TraceContext& tc, const Ray& ray, TraceCounters* counters) {
   tc.counters = counters;
   tc.known = make_ray_h_sample();
   tc.skip_flags = ray.skip_flags;
+  tc.region_prim = 0;
 }
 
 void init_embree_ray(RTCRay& r, const Ray& ray) {
@@ -147,12 +145,13 @@ EmbreeAccel::EmbreeAccel(const PackedScene& packed, const KernelGeometry& geomet
   try {
     throw_if_cancelled(monitor);
     enter_phase(monitor, RenderPhase::Bvh);
-    int64_t before_build = device_bytes_.load();
+    bytes_before_build_ = device_bytes_.load();
     // Every item into its group: the world's, or its instanced mesh's.
     std::vector<uint32_t> items;
     std::vector<float> boxes;
     // Without instances the pieces' boxes are read where they are: a copy
     // was 24 bytes a piece of peak memory (38 MB at 991k triangles).
+    const bool lazy = geometry.lazy_regions != nullptr;
     const bool borrow_pieces = packed_.instances.empty() && geometry.use_pieces && geometry.surface.empty();
     if (!borrow_pieces) geometry_items(geometry, packed_, items, boxes, /*with_plain=*/false);
     ItemGroup world;
@@ -168,7 +167,7 @@ EmbreeAccel::EmbreeAccel(const PackedScene& packed, const KernelGeometry& geomet
       // No instances: the marched items in order (primID i is item i), their
       // boxes as they are.
       world.marched_boxes = std::move(boxes);
-      if (borrow_pieces) {
+      if (borrow_pieces && !lazy) {
         world.borrowed_boxes = geometry.pieces.bounds.data();
         world.borrowed_count = geometry.pieces.pieces.size();
       }
@@ -195,15 +194,22 @@ EmbreeAccel::EmbreeAccel(const PackedScene& packed, const KernelGeometry& geomet
     }
     scene_ = rtcNewScene(device_);
     fill_scene(scene_, world, marched_kind);
+    if (lazy) {
+      lazy_ = std::make_unique<EmbreeLazyRegions>(device_, kd_, *geometry.lazy_regions);
+      lazy_geom_id_ = unsigned(geometries_.size());
+      geometries_.emplace_back();  // holds the geomID; the regions keep their own data
+      lazy_->attach(scene_, lazy_geom_id_);
+    }
     add_instances(geometry);
     commit(scene_, monitor);
-    bvh_bytes_ = size_t(std::max<int64_t>(0, device_bytes_.load() - before_build));
+    bvh_bytes_ = size_t(std::max<int64_t>(0, device_bytes_.load() - bytes_before_build_));
     for (GeometryData& g : geometries_) {  // read by the bounds callback during the commits only
       g.boxes.clear();
       g.boxes.shrink_to_fit();
       g.borrowed_boxes = nullptr;
     }
   } catch (...) {
+    lazy_.reset();
     if (scene_) rtcReleaseScene(scene_);
     for (RTCScene s : mesh_scenes_)
       if (s) rtcReleaseScene(s);
@@ -251,6 +257,7 @@ void EmbreeAccel::commit(RTCScene scene, BuildMonitor* monitor) {
 
 EmbreeAccel::~EmbreeAccel() {
   if (scene_) rtcReleaseScene(scene_);
+  lazy_.reset();  // the regions' scenes, before their device
   for (RTCScene s : mesh_scenes_)
     if (s) rtcReleaseScene(s);
   if (device_) rtcReleaseDevice(device_);
@@ -262,9 +269,9 @@ void EmbreeAccel::add_user_geometry(RTCScene scene, GeometryData data) {
   geometries_.push_back(std::move(data));
   rtcSetGeometryUserPrimitiveCount(geom, count);
   rtcSetGeometryUserData(geom, &geometries_.back());
-  rtcSetGeometryBoundsFunction(geom, item_bounds, nullptr);
-  rtcSetGeometryIntersectFunction(geom, intersect_callback);
-  rtcSetGeometryOccludedFunction(geom, occluded_callback);
+  rtcSetGeometryBoundsFunction(geom, marched_bounds, nullptr);
+  rtcSetGeometryIntersectFunction(geom, marched_intersect);
+  rtcSetGeometryOccludedFunction(geom, marched_occluded);
   rtcCommitGeometry(geom);
   rtcAttachGeometryByID(scene, geom, unsigned(geometries_.size() - 1));
   rtcReleaseGeometry(geom);
@@ -323,8 +330,17 @@ void EmbreeAccel::add_instances(const KernelGeometry& geometry) {
   }
 }
 
+size_t EmbreeAccel::bvh_bytes() const {
+  if (!lazy_) return bvh_bytes_;
+  return size_t(std::max<int64_t>(0, device_bytes_.load() - bytes_before_build_));
+}
+
+void EmbreeAccel::throw_if_build_failed() const {
+  if (lazy_) lazy_->throw_if_failed();
+}
+
 size_t EmbreeAccel::geometry_bytes() const {
-  size_t bytes = 0;
+  size_t bytes = lazy_ ? lazy_->piece_bytes() : 0;
   for (const GeometryData& g : geometries_) bytes += g.vertices.size() * sizeof(float) + g.indices.size() * sizeof(uint32_t);
   return bytes;
 }
@@ -340,9 +356,9 @@ bool EmbreeAccel::intersect(Ray ray, SurfaceHit& hit, TraceCounters* counters) c
   rtcIntersect1(scene_, &tc.embree, &rh);
   counters->rays++;
   if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return false;
-  const GeometryData& g = geometries_[rh.hit.geomID];
   hit.t = rh.ray.tfar;
-  hit.prim = bvh_item_prim(kd_, item_of(&g, rh.hit.primID));
+  hit.prim = rh.hit.geomID == lazy_geom_id_ ? tc.region_prim
+                                            : bvh_item_prim(kd_, item_of(&geometries_[rh.hit.geomID], rh.hit.primID));
   hit.instance = rh.hit.instID[0] == RTC_INVALID_GEOMETRY_ID ? SDF_NO_INSTANCE : rh.hit.instID[0] - instance_base_;
   // Native triangles keep Embree's own normal (user geometry reports 0);
   // under an instance the core's face normal, in the object space it works in.

@@ -3,19 +3,23 @@
 // callbacks call the core's intersect_item, the plain ones as native
 // triangles (the 1.0x reference). An instanced mesh's items go into an
 // Embree scene of their own, drawn by one Embree instance per transform. A
-// thin adapter: all surface logic lives in kernel/core.
+// thin adapter: all surface logic lives in kernel/core. Lazily built shell
+// regions (KernelGeometry::lazy_regions) go through embree_lazy_regions.h.
 #pragma once
 #include <embree3/rtcore.h>
 
 #include <atomic>
 #include <cstdint>
 #include <deque>
+#include <memory>
 #include <vector>
 
 #include "device/cpu/cpu_accel.h"
 #include "host/kernel_geometry.h"
 
 namespace sdf {
+
+class EmbreeLazyRegions;
 
 class EmbreeAccel : public CpuAccel {
  public:
@@ -29,9 +33,12 @@ class EmbreeAccel : public CpuAccel {
 
   bool intersect(Ray ray, SurfaceHit& hit, TraceCounters* counters) const override;
   bool occluded(Ray ray, TraceCounters* counters) const override;
-  size_t bvh_bytes() const override { return bvh_bytes_; }
-  // Embree's own copy of the plain triangles' vertices and indices.
+  // With lazy regions, what Embree holds now (the regions built so far).
+  size_t bvh_bytes() const override;
+  // Embree's own copy of the plain triangles' vertices and indices, and the
+  // lazy regions' pieces built so far.
   size_t geometry_bytes() const override;
+  void throw_if_build_failed() const override;
   const KernelData& geometry() const override { return kd_; }
 
   // Per-geometry data the Embree callbacks read.
@@ -77,6 +84,9 @@ class EmbreeAccel : public CpuAccel {
   // deque, so the callbacks' pointers stay valid as it grows.
   std::deque<GeometryData> geometries_;
   uint32_t instance_base_ = 0;  // the top scene's geomID of instance 0
+  std::unique_ptr<EmbreeLazyRegions> lazy_;  // geometry.lazy_regions, if any
+  unsigned lazy_geom_id_ = RTC_INVALID_GEOMETRY_ID;
+  int64_t bytes_before_build_ = 0;
   std::atomic<int64_t> device_bytes_{0};
   size_t bvh_bytes_ = 0;
 };

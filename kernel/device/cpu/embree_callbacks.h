@@ -1,0 +1,35 @@
+// The Embree device's callbacks for marched items (shell pieces, prims,
+// prisms) and the per-ray context they read: shared by the accel's own
+// scenes (embree_accel.cpp) and the lazily built regions
+// (embree_lazy_regions.cpp). Internal to device/cpu.
+#pragma once
+#include <embree3/rtcore.h>
+
+#include <cstdint>
+
+#include "core/shell_piece.h"
+#include "host/device.h"
+
+namespace sdf {
+
+// Intersection context extended with what the callbacks need per ray
+// (Embree passes the context pointer through unchanged).
+struct TraceContext {
+  RTCIntersectContext embree;
+  float cone_width, cone_spread;
+  TraceCounters* counters;
+  RayHSample known;     // the last value of h a piece measured on this ray
+  uint32_t skip_flags;  // Ray::skip_flags: prims with these flags are not there for this ray
+  // The packed prim of the closest hit a lazy region reported (its Embree
+  // hit names the region, not the piece).
+  uint32_t region_prim;
+};
+
+// User geometry whose user data is an EmbreeAccel::GeometryData: the
+// contract's intersect_item on its primID's item, Embree's hit rules.
+void marched_intersect(const RTCIntersectFunctionNArguments* args);
+void marched_occluded(const RTCOccludedFunctionNArguments* args);
+// Its boxes: GeometryData::box, read during the commit.
+void marched_bounds(const RTCBoundsFunctionArguments* args);
+
+}  // namespace sdf

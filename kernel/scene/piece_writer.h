@@ -1,0 +1,240 @@
+// How one shell piece is written (scene/shell_pieces.cpp): its planes, its
+// box and the height band where it can hold a zero. Internal to the piece
+// build; a header so that the region-by-region build shares it.
+#pragma once
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include "core/displacement.h"
+#include "core/shell_piece.h"
+#include "scene/piece_range.h"
+#include "scene/scene.h"
+#include "scene/shell_pieces.h"
+
+namespace sdf {
+namespace shell_detail {
+
+// Layers per tall piece (fixed: memory follows the amplitude only through
+// merge_back_side).
+// Measured with 3 (before the zero bands): calls per ray on the bunny fell
+// from 26 to 18 but render time did not, while suzanne's calls and the BVH
+// memory grew. With the bands, 2 layers: bunny sinxyz large calls -18%, the
+// small cases +60% calls and slower, twice the memory. So 1.
+constexpr int kLayers = 1;
+// Cells per axis of the grid that zero_band bounds h over after its first
+// pass (640x480 bunny, calls per ray; build times of Suzanne at 991k
+// triangles). sinxyz's cells cost two interval products: 6 (large 12.9 ->
+// 10.0, render -6% against 4's 11.1; build 8.8 -> 11.1 s). The noises' cost
+// a displacement_range each: 2 then 3 (fbm large 13.1 -> 7.2; build 15 ->
+// 21 s; 2 then 2: 8.3 calls, 18 s; 3 then 3: 24.7 s).
+constexpr int kSinxyzSplit = 6;
+constexpr int kNoiseSplit[2] = {2, 3};
+// The grid only pays where h curves across the box: a box under 1 / f of
+// sinxyz (in radians) or under one cell of the top noise octave gets the
+// box's own range. Calls per ray on the bench (320x240) stayed the same
+// (bunny fbm large 6.95, sinxyz large 9.82) while the build of Suzanne at
+// 991k triangles with the small amplitude, whose boxes nearly all fall
+// under it, went from 16.2 to 9.1 s (sinxyz) and 21.9 to 12.6 s (fbm). At 2
+// the bunny's calls grew (sinxyz large +2 %, fbm large +4 %, fbm small
+// +26 %). The large amplitude's tall boxes keep the
+// grid: there (fbm, 991k) it costs 17 s of build and saves 30-45 % of the
+// render's time.
+constexpr float kGridMinPhase = 1.0f;
+
+// Accumulates one piece: its slab, its planes and the box of what it holds.
+class PieceWriter {
+ public:
+  // d must outlive the writer.
+  PieceWriter(ShellPieces& out, const DisplacementParams& d, float margin, bool compact)
+      : out_(out),
+        d_(d),
+        octaves_(make_octave_table(d)),
+        margin_(margin),
+        feature_freq_(feature_freq(d)),
+        compact_(compact) {}
+  void plane(float3 n, float3 through) { plane(n, dot(n, through)); }
+  void plane(float3 n, float c) { planes_.push_back(make_f4(n.x, n.y, n.z, c + margin_)); }
+  void point(float3 p) { box_.grow(p); }
+
+  // One piece: slab lo <= axis.(p - origin) <= hi, its box from point().
+  void finish(uint32_t owner, uint32_t kind, float3 axis, float3 origin, float lo, float hi) {
+    flush_planes(axis, origin);
+    push_piece(owner, kind, lo, hi, box_);
+    box_ = Bounds();
+  }
+
+  // A cone or prism along axis over heights [0, rho], cut into kLayers: the
+  // section at height l holds apex + ray * (l / ray.axis) for each apex and
+  // ray, so a layer's box is the box of its two end sections. The heights
+  // are then narrowed to where the piece can hold a zero (zero_band), here
+  // while the cone is at hand: a pass over all pieces afterwards had to keep
+  // every cone (at a million triangles, 160 MB more).
+  void finish_layers(uint32_t owner, uint32_t kind, float3 axis, const float3* apexes, uint32_t apex_count,
+                     const float3* rays, uint32_t ray_count, float rho) {
+    flush_planes(axis, apexes[0]);
+    const Layered cone{out_.pieces.size(), axis, apexes, apex_count, rays, ray_count};
+    for (int j = 0; j < kLayers; ++j) {
+      float l0 = rho * float(j) / float(kLayers), l1 = rho * float(j + 1) / float(kLayers);
+      push_piece(owner, kind, l0, l1, section_box(cone, l0, l1));
+    }
+    box_ = Bounds();
+    float lo = 0.0f, hi = rho;
+    zero_band(cone, lo, hi);
+    set_layers(cone, lo, hi);
+  }
+
+  // Folds the last piece, a face's back, into the one before it, the same
+  // face's front (the same edge planes): its band and its box, where the
+  // box of both has no more surface than the two boxes (rays meet a box
+  // about in proportion to its surface), or always when compact. A tall
+  // band around a small or tilted face stays two pieces: joined, its box
+  // grew in every axis and the bunny's calls per ray with the large
+  // amplitude rose by half.
+  void merge_back_side() {
+    static_assert(kLayers == 1, "a face's sides are its last two pieces");
+    const size_t n = out_.pieces.size();
+    float* fb = &out_.bounds[(n - 2) * 6];
+    const float* bb = &out_.bounds[(n - 1) * 6];
+    float both[6];
+    for (int a = 0; a < 3; ++a) {
+      both[a] = std::min(fb[a], bb[a]);
+      both[a + 3] = std::max(fb[a + 3], bb[a + 3]);
+    }
+    if (!compact_ && box_surface(both) > box_surface(fb) + box_surface(bb)) return;
+    ShellPiece& front = out_.pieces[n - 2];
+    front.kind |= SDF_PIECE_TWO_SIDED;
+    front.back_lo = out_.pieces[n - 1].slab_lo;
+    front.back_hi = out_.pieces[n - 1].slab_hi;
+    std::copy(both, both + 6, fb);
+    out_.pieces.pop_back();
+    out_.bounds.resize(out_.bounds.size() - 6);
+  }
+
+ private:
+  // The piece's plane list: its slab plane, then the half-spaces.
+  void flush_planes(float3 axis, float3 origin) {
+    piece_planes_.assign(1, make_f4(axis.x, axis.y, axis.z, dot(axis, origin)));
+    piece_planes_.insert(piece_planes_.end(), planes_.begin(), planes_.end());
+    planes_.clear();
+  }
+  // The first planes go inline with the piece (one read for a face piece),
+  // the rest to the shared array.
+  void push_piece(uint32_t owner, uint32_t kind, float lo, float hi, const Bounds& b) {
+    ShellPiece p{};
+    p.owner = owner;
+    p.kind = kind;
+    p.plane_count = uint32_t(piece_planes_.size());
+    p.more_planes = uint32_t(out_.planes.size());
+    p.slab_lo = lo - margin_;
+    p.slab_hi = hi + margin_;
+    for (size_t i = 0; i < piece_planes_.size(); ++i) {
+      if (i < SDF_PIECE_INLINE_PLANES) p.planes[i] = piece_planes_[i];
+      else out_.planes.push_back(piece_planes_[i]);
+    }
+    out_.pieces.push_back(p);
+    out_.bounds.resize(out_.bounds.size() + 6);
+    write_bounds(out_.pieces.size() - 1, b);
+  }
+
+  // Half the surface of a box (lo xyz, hi xyz).
+  static float box_surface(const float* b) {
+    float x = b[3] - b[0], y = b[4] - b[1], z = b[5] - b[2];
+    return x * y + y * z + z * x;
+  }
+
+  // Piece i's box: b grown by the margin.
+  void write_bounds(size_t i, const Bounds& b) {
+    float3 blo = b.lo - make_f3(margin_), bhi = b.hi + make_f3(margin_);
+    float* o = &out_.bounds[i * 6];
+    o[0] = blo.x;
+    o[1] = blo.y;
+    o[2] = blo.z;
+    o[3] = bhi.x;
+    o[4] = bhi.y;
+    o[5] = bhi.z;
+  }
+
+  // A finish_layers() cone: its pieces first_piece .. + kLayers, its apexes
+  // and its rays (the caller's, during finish_layers only).
+  struct Layered {
+    size_t first_piece;
+    float3 axis;
+    const float3* apex;
+    uint32_t apexes;
+    const float3* ray;
+    uint32_t rays;
+  };
+
+  Bounds section_box(const Layered& c, float l0, float l1) const {
+    Bounds b;
+    const float3 *apex = c.apex, *ray = c.ray;
+    for (uint32_t a = 0; a < c.apexes; ++a)
+      for (uint32_t k = 0; k < c.rays; ++k)
+        for (float l : {l0, l1}) b.grow(apex[a] + ray[k] * (l / dot(ray[k], c.axis)));
+    return b;
+  }
+
+  // Rewrites the layers of cone c to cover heights [lo, hi].
+  void set_layers(const Layered& c, float lo, float hi) {
+    for (int j = 0; j < kLayers; ++j) {
+      float l0 = lo + (hi - lo) * float(j) / float(kLayers), l1 = lo + (hi - lo) * float(j + 1) / float(kLayers);
+      size_t i = c.first_piece + size_t(j);
+      out_.pieces[i].slab_lo = l0 - margin_;
+      out_.pieces[i].slab_hi = l1 + margin_;
+      write_bounds(i, section_box(c, l0, l1));
+    }
+  }
+
+  // Narrows [lo, hi] to the heights of the zeros the piece can hold. A zero
+  // at distance D from the feature has D = r - h, with h inside
+  // displacement_range over the piece's box (grown by the margin); its height
+  // along axis is D times the cosine of its direction to axis, between the
+  // rays' smallest cosine and 1. A smaller box gives a tighter range, so a few
+  // passes. The pieces stay as many (up to merge_back_side); only their
+  // boxes shrink where h varies little.
+  void zero_band(const Layered& c, float& lo, float& hi) const {
+    float min_cos = 1.0f;
+    const float3* ray = c.ray;
+    for (uint32_t k = 0; k < c.rays; ++k) min_cos = std::min(min_cos, dot(ray[k], c.axis));
+    for (int pass = 0; pass < 3; ++pass) {
+      float hmin, hmax;
+      int m = pass == 0 ? 1 : (d_.op == SDF_OP_SINXYZ ? kSinxyzSplit : kNoiseSplit[pass - 1]);
+      range_over_piece(c, lo, hi, m, hmin, hmax);
+      float new_lo = std::max(lo, (d_.offset - hmax) * min_cos), new_hi = std::min(hi, d_.offset - hmin);
+      if (!(new_lo <= new_hi)) return;  // float trouble: keep the last band, which is sound
+      bool settled = new_lo - lo + hi - new_hi < 0.01f * (hi - lo);
+      lo = new_lo;
+      hi = new_hi;
+      if (settled) return;
+    }
+  }
+
+  // The range of h over the part of the piece's box (grown by the margin)
+  // near the piece (range_near_piece), its slab cut to [lo, hi].
+  void range_over_piece(const Layered& c, float lo, float hi, int m, float& hmin, float& hmax) const {
+    Bounds b = section_box(c, lo, hi);
+    if (length(b.hi - b.lo) * feature_freq_ < kGridMinPhase) m = 1;
+    range_near_piece(d_, octaves_, out_.pieces[c.first_piece], out_.planes, lo - 2.0f * margin_, hi + 2.0f * margin_,
+                     margin_, b.lo - make_f3(margin_), b.hi + make_f3(margin_), m, hmin, hmax);
+  }
+
+  // Radians per unit of sinxyz, cells per unit of cells and of the fractal
+  // noises' top octave.
+  static float feature_freq(const DisplacementParams& d) {
+    if (d.op != SDF_OP_FBM && d.op != SDF_OP_RIDGED) return std::fabs(d.freq);
+    return std::fabs(d.freq) * std::pow(std::max(std::fabs(d.lacunarity), 1.0f), float(displacement_octaves(d) - 1));
+  }
+
+  ShellPieces& out_;
+  const DisplacementParams& d_;
+  OctaveTable octaves_;
+  float margin_;
+  float feature_freq_;
+  bool compact_;
+  std::vector<float4> planes_, piece_planes_;
+  Bounds box_;
+};
+
+}  // namespace shell_detail
+}  // namespace sdf
