@@ -217,6 +217,10 @@ void register_bench_command(CLI::App& app, std::function<int()>& action) {
                  "Instancing instead: Suzanne (3.9k triangles) drawn N times, instanced against realized, for "
                  "each N given (e.g. --instances 1 10 100 1000 10000); 320x240 unless --size")
       ->check(CLI::Range(1, 1000000));
+  cmd->add_option("--suzanne-triangles", o->suzanne_target,
+                  "Render-only table: Suzanne flat-subdivided to about this many triangles")
+      ->capture_default_str()
+      ->check(CLI::Range(1000, 1 << 26));
   cmd->add_option("--json", o->json_path, "Also write the results as JSON to this file");
   cmd->callback([o, &action] { action = [o] { return run_bench(*o); }; });
 }

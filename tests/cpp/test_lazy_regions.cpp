@@ -66,9 +66,31 @@ TEST(LazyRegions, RegionBoxesHoldTheirPiecesAndTheRegionsAreTheEagerBuild) {
   }
 }
 
+struct Differences {
+  size_t hits = 0, found = 0, t = 0, prims = 0;
+};
+
+Differences compare(const sdf::PackedScene& packed, const Hits& a, const Hits& b, float t_tol) {
+  Differences d;
+  for (size_t i = 0; i < a.found.size(); ++i) {
+    if (a.found[i] != b.found[i]) {
+      d.found++;
+      continue;
+    }
+    if (!a.found[i]) continue;
+    d.hits++;
+    if (std::fabs(a.hit[i].t - b.hit[i].t) > t_tol) d.t++;
+    else if (a.hit[i].prim != b.hit[i].prim && !neighbours(packed, a.hit[i].prim, b.hit[i].prim)) d.prims++;
+  }
+  return d;
+}
+
 // 1e5 rays through the lazy regions and through the eager build, both on
 // Embree: the same hits (t within 1e-5 of the scene's size, the same prim
-// or, at a tie, a neighbour) and the same occlusion answers.
+// or, at a tie, a neighbour) and the same occlusion answers. Three times:
+// with the regions nested (those one ray built before, merged into the
+// world's BVH between passes, the others built by these rays), then with
+// every region merged.
 TEST(LazyRegions, EmbreeTracesTheEagerBuildsSurface) {
   sdf::Scene scene = lazy_scene();
   sdf::PackedScene packed = sdf::pack_scene(scene, sdf::PackOptions{});
@@ -84,48 +106,46 @@ TEST(LazyRegions, EmbreeTracesTheEagerBuildsSurface) {
     ASSERT_TRUE(lazy.pieces.pieces.empty());
     Hits a = trace(packed, eager, DeviceKind::Embree, rays);
     std::unique_ptr<sdf::Device> device = sdf::make_device(DeviceKind::Embree, packed, lazy);
-    Hits b;
-    b.hit.resize(rays.size());
-    b.found.resize(rays.size());
-    sdf::TraceCounters counters;
-    device->intersect(rays.data(), rays.size(), b.hit.data(), b.found.data(), counters);
-    size_t hits = 0, found_mismatch = 0, t_mismatch = 0, prim_mismatch = 0;
-    for (size_t i = 0; i < rays.size(); ++i) {
-      if (a.found[i] != b.found[i]) {
-        found_mismatch++;
-        continue;
-      }
-      if (!a.found[i]) continue;
-      hits++;
-      if (std::fabs(a.hit[i].t - b.hit[i].t) > 1e-5f * diagonal) t_mismatch++;
-      else if (a.hit[i].prim != b.hit[i].prim && !neighbours(packed, a.hit[i].prim, b.hit[i].prim)) prim_mismatch++;
-    }
-    // Occlusion: segments ending just short of the eager hit are free, those
-    // just beyond it are blocked, on the lazy device as on the eager one.
     const auto& accel = static_cast<const sdf::CpuDevice&>(*device).accel();
-    std::atomic<size_t> occlusion_wrong{0};
-    tbb::parallel_for(size_t(0), rays.size(), [&](size_t i) {
-      if (!a.found[i] || i % 4 != 0) return;
-      sdf::TraceCounters tc;
-      Ray shorter = rays[i], longer = rays[i];
-      shorter.tmax = a.hit[i].t - 1e-3f * diagonal;
-      longer.tmax = a.hit[i].t + 1e-3f * diagonal;
-      if (accel.occluded(shorter, &tc) || !accel.occluded(longer, &tc)) occlusion_wrong++;
-    });
-    std::printf("  lazy %-6s %5.3f: %zu regions, %zu rays, %zu hits, %zu hit/miss differ, %zu t differ, "
-                "%zu other prims, %zu occlusion answers differ\n",
-                c.op, c.amplitude, lazy.lazy_regions->region_count(), rays.size(), hits, found_mismatch, t_mismatch,
-                prim_mismatch, occlusion_wrong.load());
-    EXPECT_GT(hits, rays.size() / 4);
-    EXPECT_EQ(found_mismatch, 0u) << c.op << " " << c.amplitude;
-    EXPECT_EQ(t_mismatch, 0u) << c.op << " " << c.amplitude;
-    // A tall band's root can lie in pieces of two owners that share no
-    // vertex; which reports it first follows the traversal's order (fbm
-    // large: 1 ray in 64k hits here).
-    EXPECT_LE(prim_mismatch, hits / 10000) << c.op << " " << c.amplitude;
-    EXPECT_EQ(occlusion_wrong.load(), 0u) << c.op << " " << c.amplitude;
-    // Every region is built by now (the rays cover the mesh), and its
-    // pieces are counted as the device's.
+    auto trace_lazy = [&](size_t n) {
+      Hits b;
+      b.hit.resize(n);
+      b.found.resize(n);
+      sdf::TraceCounters counters;
+      device->intersect(rays.data(), n, b.hit.data(), b.found.data(), counters);
+      return b;
+    };
+    trace_lazy(1);
+    accel.between_passes();
+    for (const char* stage : {"nested and merged", "all merged"}) {
+      Hits b = trace_lazy(rays.size());
+      Differences diff = compare(packed, a, b, 1e-5f * diagonal);
+      // Occlusion: segments ending just short of the eager hit are free,
+      // those just beyond it are blocked.
+      std::atomic<size_t> occlusion_wrong{0};
+      tbb::parallel_for(size_t(0), rays.size(), [&](size_t i) {
+        if (!a.found[i] || i % 4 != 0) return;
+        sdf::TraceCounters tc;
+        Ray shorter = rays[i], longer = rays[i];
+        shorter.tmax = a.hit[i].t - 1e-3f * diagonal;
+        longer.tmax = a.hit[i].t + 1e-3f * diagonal;
+        if (accel.occluded(shorter, &tc) || !accel.occluded(longer, &tc)) occlusion_wrong++;
+      });
+      std::printf("  lazy %-6s %5.3f, %s: %zu regions, %zu rays, %zu hits, %zu hit/miss differ, %zu t differ, "
+                  "%zu other prims, %zu occlusion answers differ\n",
+                  c.op, c.amplitude, stage, lazy.lazy_regions->region_count(), rays.size(), diff.hits, diff.found,
+                  diff.t, diff.prims, occlusion_wrong.load());
+      EXPECT_GT(diff.hits, rays.size() / 4);
+      EXPECT_EQ(diff.found, 0u) << c.op << " " << c.amplitude << " " << stage;
+      EXPECT_EQ(diff.t, 0u) << c.op << " " << c.amplitude << " " << stage;
+      // A tall band's root can lie in pieces of two owners that share no
+      // vertex; which reports it first follows the traversal's order (fbm
+      // large: 1 ray in 64k hits here).
+      EXPECT_LE(diff.prims, diff.hits / 10000) << c.op << " " << c.amplitude << " " << stage;
+      EXPECT_EQ(occlusion_wrong.load(), 0u) << c.op << " " << c.amplitude << " " << stage;
+      accel.between_passes();
+    }
+    // Every region's pieces are counted as the device's.
     EXPECT_GT(device->geometry_bytes(), 0u);
   }
 }

@@ -20,6 +20,9 @@ class CpuAccel {
   // Throws what a build during tracing (lazy regions) could not throw from
   // inside the traversal; the loops that trace call it when they finish.
   virtual void throw_if_build_failed() const {}
+  // Called by the render loop between sample passes (no ray in flight): an
+  // accel built during tracing may reorganise itself there.
+  virtual void between_passes() const {}
   // The contract's geometry this accel traces (prims, pieces, BVH, params).
   virtual const KernelData& geometry() const = 0;
 };

@@ -95,6 +95,7 @@ void run_passes(RenderJob& job, Accumulator& acc, int tiles) {
       job.tiles_done.fetch_add(1, std::memory_order_relaxed);
     });
     if (job.cancel || job.out_of_time) return;
+    if (s + 1 < job.spp) job.accel->between_passes();
     if (job.previews && s + 1 < job.spp) offer_preview(job, acc);
   }
 }

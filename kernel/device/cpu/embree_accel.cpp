@@ -193,15 +193,21 @@ EmbreeAccel::EmbreeAccel(const PackedScene& packed, const KernelGeometry& geomet
       commit(mesh_scenes_[m], monitor);
     }
     scene_ = rtcNewScene(device_);
+    const size_t first_world_geometry = geometries_.size();
     fill_scene(scene_, world, marched_kind);
     if (lazy) {
-      lazy_ = std::make_unique<EmbreeLazyRegions>(device_, kd_, *geometry.lazy_regions);
+      for (size_t id = first_world_geometry; id < geometries_.size(); ++id) world_ids_.push_back(unsigned(id));
+      // Its own geomID, then one per region for the merged ones; the regions
+      // keep their own GeometryData.
       lazy_geom_id_ = unsigned(geometries_.size());
-      geometries_.emplace_back();  // holds the geomID; the regions keep their own data
-      lazy_->attach(scene_, lazy_geom_id_);
+      geometries_.emplace_back();
+      lazy_ = std::make_unique<EmbreeLazyRegions>(device_, kd_, *geometry.lazy_regions, lazy_geom_id_,
+                                                  lazy_geom_id_ + 1);
+      lazy_->attach(scene_);
     }
     add_instances(geometry);
     commit(scene_, monitor);
+    if (lazy_) lazy_->attached_scene_committed();
     bvh_bytes_ = size_t(std::max<int64_t>(0, device_bytes_.load() - bytes_before_build_));
     for (GeometryData& g : geometries_) {  // read by the bounds callback during the commits only
       g.boxes.clear();
@@ -335,6 +341,25 @@ size_t EmbreeAccel::bvh_bytes() const {
   return size_t(std::max<int64_t>(0, device_bytes_.load() - bytes_before_build_));
 }
 
+// A new world scene: its plain triangles and the lazy regions, the built
+// ones merged into its BVH. Between passes no ray is in flight, so the old
+// scene and the merged regions' own go at once.
+void EmbreeAccel::between_passes() const {
+  if (!lazy_ || !lazy_->worth_merging()) return;
+  RTCScene merged = rtcNewScene(device_);
+  rtcSetSceneBuildQuality(merged, RTC_BUILD_QUALITY_MEDIUM);  // as fill_scene's
+  for (unsigned id : world_ids_) rtcAttachGeometryByID(merged, rtcGetGeometry(scene_, id), id);
+  lazy_->attach(merged);
+  rtcCommitScene(merged);
+  if (rtcGetDeviceError(device_) != RTC_ERROR_NONE) {
+    rtcReleaseScene(merged);  // the nested regions still trace: only slower
+    return;
+  }
+  rtcReleaseScene(scene_);
+  scene_ = merged;
+  lazy_->attached_scene_committed();
+}
+
 void EmbreeAccel::throw_if_build_failed() const {
   if (lazy_) lazy_->throw_if_failed();
 }
@@ -357,8 +382,8 @@ bool EmbreeAccel::intersect(Ray ray, SurfaceHit& hit, TraceCounters* counters) c
   counters->rays++;
   if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return false;
   hit.t = rh.ray.tfar;
-  hit.prim = rh.hit.geomID == lazy_geom_id_ ? tc.region_prim
-                                            : bvh_item_prim(kd_, item_of(&geometries_[rh.hit.geomID], rh.hit.primID));
+  if (!lazy_ || !lazy_->hit_prim(rh.hit.geomID, rh.hit.primID, tc, hit.prim))
+    hit.prim = bvh_item_prim(kd_, item_of(&geometries_[rh.hit.geomID], rh.hit.primID));
   hit.instance = rh.hit.instID[0] == RTC_INVALID_GEOMETRY_ID ? SDF_NO_INSTANCE : rh.hit.instID[0] - instance_base_;
   // Native triangles keep Embree's own normal (user geometry reports 0);
   // under an instance the core's face normal, in the object space it works in.

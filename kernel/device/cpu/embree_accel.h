@@ -39,6 +39,8 @@ class EmbreeAccel : public CpuAccel {
   // lazy regions' pieces built so far.
   size_t geometry_bytes() const override;
   void throw_if_build_failed() const override;
+  // Merges the lazy regions built so far into the world scene's BVH.
+  void between_passes() const override;
   const KernelData& geometry() const override { return kd_; }
 
   // Per-geometry data the Embree callbacks read.
@@ -78,7 +80,7 @@ class EmbreeAccel : public CpuAccel {
   const PackedScene& packed_;
   KernelData kd_{};  // geometry fields only
   RTCDevice device_ = nullptr;
-  RTCScene scene_ = nullptr;
+  mutable RTCScene scene_ = nullptr;  // replaced by between_passes
   std::vector<RTCScene> mesh_scenes_;  // per packed object index: its instanced scene, or null
   // Indexed by geomID (unique over the top scene and every mesh scene); a
   // deque, so the callbacks' pointers stay valid as it grows.
@@ -86,6 +88,7 @@ class EmbreeAccel : public CpuAccel {
   uint32_t instance_base_ = 0;  // the top scene's geomID of instance 0
   std::unique_ptr<EmbreeLazyRegions> lazy_;  // geometry.lazy_regions, if any
   unsigned lazy_geom_id_ = RTC_INVALID_GEOMETRY_ID;
+  std::vector<unsigned> world_ids_;  // with lazy regions: the world scene's other geometries
   int64_t bytes_before_build_ = 0;
   std::atomic<int64_t> device_bytes_{0};
   size_t bvh_bytes_ = 0;

@@ -17,7 +17,8 @@ struct EmbreeLazyRegions::Region {
   ShellPieces pieces;
   KernelData kd{};  // the accel's, with this region's pieces
   EmbreeAccel::GeometryData data;
-  RTCScene scene = nullptr;
+  RTCGeometry geometry = nullptr;  // the pieces as user geometry, in the region's scene and once merged the world's
+  RTCScene scene = nullptr;        // traced nested until merged
   float box[6] = {};  // of the pieces built, tighter than the region's box in the world BVH
 };
 
@@ -42,8 +43,8 @@ bool ray_meets_box(const RTCRay& r, const float* box) {
 }  // namespace
 
 void lazy_region_bounds(const RTCBoundsFunctionArguments* args) {
-  auto* self = static_cast<const EmbreeLazyRegions*>(args->geometryUserPtr);
-  const float* b = &self->boxes_[size_t(args->primID) * 6];
+  auto* g = static_cast<const EmbreeLazyRegions::LazyGeometry*>(args->geometryUserPtr);
+  const float* b = &g->self->boxes_[size_t(g->regions[args->primID]) * 6];
   RTCBounds* o = args->bounds_o;
   o->lower_x = b[0];
   o->lower_y = b[1];
@@ -57,9 +58,10 @@ void lazy_region_bounds(const RTCBoundsFunctionArguments* args) {
 // so far); a hit there becomes the region's, with its prim in the context.
 void lazy_region_intersect(const RTCIntersectFunctionNArguments* args) {
   if (args->N != 1 || !args->valid[0]) return;  // only rtcIntersect1 is used
-  auto* self = static_cast<EmbreeLazyRegions*>(args->geometryUserPtr);
+  auto* g = static_cast<const EmbreeLazyRegions::LazyGeometry*>(args->geometryUserPtr);
+  const uint32_t r = g->regions[args->primID];
   RTCRayHit* rh = reinterpret_cast<RTCRayHit*>(args->rayhit);
-  RTCScene scene = self->scene_of(args->primID, rh->ray);
+  RTCScene scene = g->self->scene_of(r, rh->ray);
   if (!scene) return;
   const unsigned before = rh->hit.geomID;
   rh->hit.geomID = RTC_INVALID_GEOMETRY_ID;
@@ -68,40 +70,89 @@ void lazy_region_intersect(const RTCIntersectFunctionNArguments* args) {
     rh->hit.geomID = before;
     return;
   }
-  reinterpret_cast<TraceContext*>(args->context)->region_prim = self->owner(args->primID, rh->hit.primID);
+  reinterpret_cast<TraceContext*>(args->context)->region_prim = g->self->owner(r, rh->hit.primID);
   rh->hit.geomID = args->geomID;
   rh->hit.primID = args->primID;
 }
 
 void lazy_region_occluded(const RTCOccludedFunctionNArguments* args) {
   if (args->N != 1 || !args->valid[0]) return;
-  auto* self = static_cast<EmbreeLazyRegions*>(args->geometryUserPtr);
+  auto* g = static_cast<const EmbreeLazyRegions::LazyGeometry*>(args->geometryUserPtr);
   RTCRay* ray = reinterpret_cast<RTCRay*>(args->ray);
-  RTCScene scene = self->scene_of(args->primID, *ray);
+  RTCScene scene = g->self->scene_of(g->regions[args->primID], *ray);
   if (scene) rtcOccluded1(scene, args->context, ray);
 }
 
-EmbreeLazyRegions::EmbreeLazyRegions(RTCDevice device, const KernelData& kd, const ShellPieceRegions& regions)
-    : device_(device), kd_(kd), regions_(regions), region_(new Region[regions.region_count()]) {
+EmbreeLazyRegions::EmbreeLazyRegions(RTCDevice device, const KernelData& kd, const ShellPieceRegions& regions,
+                                     unsigned lazy_id, unsigned first_region_id)
+    : device_(device),
+      kd_(kd),
+      regions_(regions),
+      lazy_id_(lazy_id),
+      first_region_id_(first_region_id),
+      region_(new Region[regions.region_count()]) {
   boxes_.resize(regions.region_count() * 6);
   for (size_t r = 0; r < regions.region_count(); ++r) regions.region_box(r, &boxes_[r * 6]);
 }
 
 EmbreeLazyRegions::~EmbreeLazyRegions() {
-  for (size_t r = 0; r < regions_.region_count(); ++r)
+  for (size_t r = 0; r < regions_.region_count(); ++r) {
     if (region_[r].scene) rtcReleaseScene(region_[r].scene);
+    if (region_[r].geometry) rtcReleaseGeometry(region_[r].geometry);
+  }
 }
 
-void EmbreeLazyRegions::attach(RTCScene scene, unsigned id) {
+void EmbreeLazyRegions::attach(RTCScene scene) {
+  LazyGeometry& lazy = lazy_geometries_.emplace_back();
+  lazy.self = this;
+  attached_.clear();
+  for (size_t r = 0; r < regions_.region_count(); ++r) {
+    const int state = region_[r].state.load(std::memory_order_acquire);
+    if (state == Region::kUnbuilt) {
+      lazy.regions.push_back(uint32_t(r));
+    } else if (state == Region::kBuilt) {
+      rtcAttachGeometryByID(scene, region_[r].geometry, first_region_id_ + unsigned(r));
+      attached_.push_back(uint32_t(r));
+    }
+  }
+  if (lazy.regions.empty()) return;
   RTCGeometry geom = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_USER);
-  rtcSetGeometryUserPrimitiveCount(geom, unsigned(regions_.region_count()));
-  rtcSetGeometryUserData(geom, this);
+  rtcSetGeometryUserPrimitiveCount(geom, unsigned(lazy.regions.size()));
+  rtcSetGeometryUserData(geom, &lazy);
   rtcSetGeometryBoundsFunction(geom, lazy_region_bounds, nullptr);
   rtcSetGeometryIntersectFunction(geom, lazy_region_intersect);
   rtcSetGeometryOccludedFunction(geom, lazy_region_occluded);
   rtcCommitGeometry(geom);
-  rtcAttachGeometryByID(scene, geom, id);
+  rtcAttachGeometryByID(scene, geom, lazy_id_);
   rtcReleaseGeometry(geom);
+}
+
+void EmbreeLazyRegions::attached_scene_committed() {
+  merged_pieces_ = 0;
+  for (uint32_t r : attached_) {
+    Region& region = region_[r];
+    merged_pieces_ += region.pieces.pieces.size();
+    // Its rays now go through the world's BVH: its own scene is not traced
+    // again (none is in flight, by attach's contract).
+    if (region.scene) rtcReleaseScene(region.scene);
+    region.scene = nullptr;
+  }
+  attached_.clear();
+}
+
+bool EmbreeLazyRegions::worth_merging() const {
+  const size_t built = built_pieces_.load();
+  return built > merged_pieces_ + merged_pieces_ / 4;
+}
+
+bool EmbreeLazyRegions::hit_prim(unsigned geom_id, unsigned prim_id, const TraceContext& tc, uint32_t& prim) const {
+  if (geom_id == lazy_id_) {
+    prim = tc.region_prim;
+    return true;
+  }
+  if (geom_id < first_region_id_ || geom_id - first_region_id_ >= regions_.region_count()) return false;
+  prim = owner(geom_id - first_region_id_, prim_id);
+  return true;
 }
 
 RTCScene EmbreeLazyRegions::scene_of(size_t r, const RTCRay& ray) {
@@ -138,13 +189,14 @@ void EmbreeLazyRegions::build(Region& region, size_t r) {
       rtcSetGeometryIntersectFunction(geom, marched_intersect);
       rtcSetGeometryOccludedFunction(geom, marched_occluded);
       rtcCommitGeometry(geom);
+      region.geometry = geom;
       rtcAttachGeometryByID(region.scene, geom, 0);
-      rtcReleaseGeometry(geom);
       rtcCommitScene(region.scene);
       RTCError err = rtcGetDeviceError(device_);
       if (err != RTC_ERROR_NONE) throw std::runtime_error("Embree error " + std::to_string(int(err)));
     });
-    // The boxes were for the commit only: their union stays.
+    // The union of the boxes: a ray that misses it skips the nested trace.
+    // The boxes themselves stay for the world scene's commits (merging).
     const std::vector<float>& b = region.pieces.bounds;
     for (int a = 0; a < 3; ++a) {
       region.box[a] = INFINITY;
@@ -155,10 +207,8 @@ void EmbreeLazyRegions::build(Region& region, size_t r) {
         region.box[a] = std::min(region.box[a], b[i + a]);
         region.box[a + 3] = std::max(region.box[a + 3], b[i + a + 3]);
       }
-    region.data.borrowed_boxes = nullptr;
-    region.pieces.bounds.clear();
-    region.pieces.bounds.shrink_to_fit();
     piece_bytes_.fetch_add(region.pieces.bytes());
+    built_pieces_.fetch_add(region.pieces.pieces.size());
     built_.fetch_add(1);
     region.state.store(Region::kBuilt, std::memory_order_release);
   } catch (const std::exception& e) {
