@@ -82,7 +82,8 @@ class SDFDisplaceSceneSettings(bpy.types.PropertyGroup):
     # A build field too: off, the whole shell is built before the first sample.
     lazy_build: BoolProperty(name="Lazy Build", default=True,
                              description="Build each region of a mesh's shell when a ray first reaches it "
-                                         "(Embree device): the first samples start sooner. Off: build "
+                                         "(Embree device, meshes from about 262k displaced triangles): "
+                                         "less memory, a shorter wait for the first sample. Off: build "
                                          "everything first")
     # Final renders reuse the build of an earlier one with the same geometry and displacement
     # (build_cache.py), holding at most this much.

@@ -95,9 +95,10 @@ struct RenderSettings {
   // 64 regions or more (a region: 4096 triangles along the space-filling
   // curve, so from about 262k marched triangles), each region builds its
   // shell pieces and their BVH when a ray first reaches it, as Embree's
-  // lazy_geometry tutorial does: the first pixels need not wait for the
-  // whole mesh, and regions no ray reaches cost no memory. false:
-  // everything is built before the first sample.
+  // lazy_geometry tutorial does: the first sample waits for the topology
+  // only, and regions no ray reaches cost no memory. Between sample passes
+  // the built regions merge into one BVH (then the render runs as fast as
+  // the eager build's). false: everything is built before the first sample.
   bool lazy_build = true;
   double time_limit = 0.0;     // seconds of sample passes (the build is not counted), 0: none; stops with
                                // the samples finished so far

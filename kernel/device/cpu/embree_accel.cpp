@@ -86,14 +86,7 @@ void marched_occluded(const RTCOccludedFunctionNArguments* args) {
 // the portable BVH is built over.
 void marched_bounds(const RTCBoundsFunctionArguments* args) {
   auto* g = static_cast<const EmbreeAccel::GeometryData*>(args->geometryUserPtr);
-  const float* b = g->box(args->primID);
-  RTCBounds* o = args->bounds_o;
-  o->lower_x = b[0];
-  o->lower_y = b[1];
-  o->lower_z = b[2];
-  o->upper_x = b[3];
-  o->upper_y = b[4];
-  o->upper_z = b[5];
+  write_rtc_bounds(g->box(args->primID), args->bounds_o);
 }
 
 namespace {

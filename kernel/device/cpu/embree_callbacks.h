@@ -32,4 +32,14 @@ void marched_occluded(const RTCOccludedFunctionNArguments* args);
 // Its boxes: GeometryData::box, read during the commit.
 void marched_bounds(const RTCBoundsFunctionArguments* args);
 
+// A box of 6 floats (lo xyz, hi xyz) as Embree's bounds.
+inline void write_rtc_bounds(const float* b, RTCBounds* o) {
+  o->lower_x = b[0];
+  o->lower_y = b[1];
+  o->lower_z = b[2];
+  o->upper_x = b[3];
+  o->upper_y = b[4];
+  o->upper_z = b[5];
+}
+
 }  // namespace sdf

@@ -44,14 +44,7 @@ bool ray_meets_box(const RTCRay& r, const float* box) {
 
 void lazy_region_bounds(const RTCBoundsFunctionArguments* args) {
   auto* g = static_cast<const EmbreeLazyRegions::LazyGeometry*>(args->geometryUserPtr);
-  const float* b = &g->self->boxes_[size_t(g->regions[args->primID]) * 6];
-  RTCBounds* o = args->bounds_o;
-  o->lower_x = b[0];
-  o->lower_y = b[1];
-  o->lower_z = b[2];
-  o->upper_x = b[3];
-  o->upper_y = b[4];
-  o->upper_z = b[5];
+  write_rtc_bounds(&g->self->boxes_[size_t(g->regions[args->primID]) * 6], args->bounds_o);
 }
 
 // The region's scene traced with the ray as it is (its tfar the closest hit
