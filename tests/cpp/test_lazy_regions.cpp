@@ -12,6 +12,7 @@
 
 #include "device/cpu/cpu_device.h"
 #include "device_compare.h"
+#include "session/render_session.h"
 
 namespace {
 
@@ -147,6 +148,56 @@ TEST(LazyRegions, EmbreeTracesTheEagerBuildsSurface) {
     }
     // Every region's pieces are counted as the device's.
     EXPECT_GT(device->geometry_bytes(), 0u);
+  }
+}
+
+// The product's path: a RenderSession of Suzanne at 991k triangles (242
+// regions, over the threshold) renders lazily by default, merging between
+// passes, and its images match the eager session's pixel for pixel: the
+// same first-hit depth and prim wherever no tie decides it (at most 1 % of
+// pixels), the colour within 1e-3 of the mean there. Twice: the first
+// render starts nested, the second from the merged BVH.
+TEST(LazyRegions, AMillionTriangleSessionRendersTheEagerImage) {
+  sdf::Scene scene = sdf::load_gltf(std::string(SDF_MODELS_DIR) + "/suzanne.glb");
+  for (sdf::Mesh& m : scene.meshes) m = sdf::subdivide_flat(m, 5);
+  ASSERT_GE(scene.triangle_count() / sdf::ShellPieceRegions::kRegionTriangles, sdf::kLazyMinRegions);
+  DisplacementParams d = case_displacement(kLazyCases[1], scene.bounds().diagonal());
+  sdf::RenderSettings s;
+  s.width = 32;
+  s.height = 24;
+  s.spp = 3;
+  s.bounces = 1;
+  ASSERT_TRUE(s.lazy_build);  // the default
+  sdf::RenderSettings eager_settings = s;
+  eager_settings.lazy_build = false;
+  sdf::RenderSession eager(scene, eager_settings, d);
+  const sdf::Image want = eager.render(eager_settings);
+  sdf::RenderSession lazy(scene, s, d);
+  // Lazy: the build before the first sample is the topology, not the pieces
+  // and their BVH.
+  auto pieces_and_bvh = [](const sdf::Image& img) {
+    return img.stats.build_phase_seconds[int(sdf::RenderPhase::ShellPieces)] +
+           img.stats.build_phase_seconds[int(sdf::RenderPhase::Bvh)];
+  };
+  const sdf::Image renders[2] = {lazy.render(s), lazy.render(s)};
+  EXPECT_LT(pieces_and_bvh(renders[0]), 0.5 * pieces_and_bvh(want));
+  for (int render = 0; render < 2; ++render) {
+    const sdf::Image& got = renders[render];
+    const size_t pixels = size_t(s.width) * size_t(s.height);
+    size_t other_hits = 0;
+    double mean = 0.0, diff = 0.0;
+    for (size_t i = 0; i < pixels; ++i) {
+      if (got.prim_id[i] != want.prim_id[i] || got.depth[i] != want.depth[i]) other_hits++;
+      for (int c = 0; c < 3; ++c) {
+        mean += want.color[i * 4 + c];
+        diff += std::fabs(double(got.color[i * 4 + c]) - double(want.color[i * 4 + c]));
+      }
+    }
+    std::printf("  lazy session, render %d: %zu of %zu pixels see another first hit, mean colour difference %.2e "
+                "of %.2e\n",
+                render + 1, other_hits, pixels, diff / double(pixels * 3), mean / double(pixels * 3));
+    EXPECT_LE(other_hits, pixels / 100) << "render " << render + 1;
+    EXPECT_LT(diff, 1e-3 * mean) << "render " << render + 1;
   }
 }
 
