@@ -270,10 +270,18 @@ size_t ShellPieceRegions::region_count() const {
   return (s_->topology.triangle_count() + kRegionTriangles - 1) / kRegionTriangles;
 }
 
+// Region r's triangles along the space-filling curve: [first, end).
+void ShellPieceRegions::triangles_of(size_t r, size_t& first, size_t& end) const {
+  first = r * kRegionTriangles;
+  end = std::min(s_->topology.triangle_count(), first + kRegionTriangles);
+}
+
 void ShellPieceRegions::region_box(size_t r, float box[6]) const {
   const PieceTopology& t = s_->topology;
   Bounds b;
-  for (size_t i = r * kRegionTriangles, end = std::min(t.triangle_count(), (r + 1) * kRegionTriangles); i < end; ++i)
+  size_t first, end;
+  triangles_of(r, first, end);
+  for (size_t i = first; i < end; ++i)
     for (uint32_t e = 0; e < 3; ++e) b.grow(t.corner_pos(t.spatial_order[i] * 3 + e));
   // A piece reports hits inside its slab and planes only, and those lie
   // within 2 rho of its feature (a vertex, edge or face of these triangles)
@@ -289,7 +297,8 @@ void ShellPieceRegions::region_box(size_t r, float box[6]) const {
 
 ShellPieces ShellPieceRegions::build_region(size_t r, const BuildMonitor* monitor) const {
   constexpr size_t kPoll = 16, kPart = 256;
-  const size_t first = r * kRegionTriangles, end = std::min(s_->topology.triangle_count(), first + kRegionTriangles);
+  size_t first, end;
+  triangles_of(r, first, end);
   // In parts on oneTBB's threads, appended in order: a region built on a
   // ray's first visit keeps every core busy, not only the tracing thread's.
   std::vector<ShellPieces> parts((end - first + kPart - 1) / kPart);

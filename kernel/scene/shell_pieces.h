@@ -63,6 +63,7 @@ class ShellPieceRegions {
   size_t bytes() const;
 
  private:
+  void triangles_of(size_t r, size_t& first, size_t& end) const;
   struct State;
   std::unique_ptr<State> s_;
 };

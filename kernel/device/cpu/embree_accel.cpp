@@ -89,6 +89,18 @@ void marched_bounds(const RTCBoundsFunctionArguments* args) {
   write_rtc_bounds(g->box(args->primID), args->bounds_o);
 }
 
+RTCGeometry new_user_geometry(RTCDevice device, unsigned count, void* data, RTCBoundsFunction bounds,
+                              RTCIntersectFunctionN intersect, RTCOccludedFunctionN occluded) {
+  RTCGeometry geom = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_USER);
+  rtcSetGeometryUserPrimitiveCount(geom, count);
+  rtcSetGeometryUserData(geom, data);
+  rtcSetGeometryBoundsFunction(geom, bounds, nullptr);
+  rtcSetGeometryIntersectFunction(geom, intersect);
+  rtcSetGeometryOccludedFunction(geom, occluded);
+  rtcCommitGeometry(geom);
+  return geom;
+}
+
 namespace {
 
 // Embree polls this during rtcCommitScene; false aborts the build.
@@ -264,14 +276,9 @@ EmbreeAccel::~EmbreeAccel() {
 
 void EmbreeAccel::add_user_geometry(RTCScene scene, GeometryData data) {
   unsigned count = unsigned(data.borrowed_boxes ? data.borrowed_count : data.boxes.size() / 6);
-  RTCGeometry geom = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_USER);
   geometries_.push_back(std::move(data));
-  rtcSetGeometryUserPrimitiveCount(geom, count);
-  rtcSetGeometryUserData(geom, &geometries_.back());
-  rtcSetGeometryBoundsFunction(geom, marched_bounds, nullptr);
-  rtcSetGeometryIntersectFunction(geom, marched_intersect);
-  rtcSetGeometryOccludedFunction(geom, marched_occluded);
-  rtcCommitGeometry(geom);
+  RTCGeometry geom =
+      new_user_geometry(device_, count, &geometries_.back(), marched_bounds, marched_intersect, marched_occluded);
   rtcAttachGeometryByID(scene, geom, unsigned(geometries_.size() - 1));
   rtcReleaseGeometry(geom);
 }

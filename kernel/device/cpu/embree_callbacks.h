@@ -32,6 +32,11 @@ void marched_occluded(const RTCOccludedFunctionNArguments* args);
 // Its boxes: GeometryData::box, read during the commit.
 void marched_bounds(const RTCBoundsFunctionArguments* args);
 
+// A committed user geometry of `count` primitives over `data` with these
+// callbacks; the caller attaches it and releases its reference.
+RTCGeometry new_user_geometry(RTCDevice device, unsigned count, void* data, RTCBoundsFunction bounds,
+                              RTCIntersectFunctionN intersect, RTCOccludedFunctionN occluded);
+
 // A box of 6 floats (lo xyz, hi xyz) as Embree's bounds.
 inline void write_rtc_bounds(const float* b, RTCBounds* o) {
   o->lower_x = b[0];

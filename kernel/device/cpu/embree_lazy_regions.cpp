@@ -2,11 +2,11 @@
 
 #include <tbb/task_arena.h>
 
-#include <algorithm>
-#include <cmath>
 #include <stdexcept>
 
+#include "core/region.h"
 #include "device/cpu/embree_callbacks.h"
+#include "scene/scene.h"
 
 namespace sdf {
 
@@ -19,25 +19,16 @@ struct EmbreeLazyRegions::Region {
   EmbreeAccel::GeometryData data;
   RTCGeometry geometry = nullptr;  // the pieces as user geometry, in the region's scene and once merged the world's
   RTCScene scene = nullptr;        // traced nested until merged
-  float box[6] = {};  // of the pieces built, tighter than the region's box in the world BVH
+  Bounds box;  // of the pieces built, tighter than the region's box in the world BVH
 };
 
 namespace {
 
-// Whether the ray's [tnear, tfar] meets box (slab test; a zero direction
-// component gives infinities that compare correctly).
-bool ray_meets_box(const RTCRay& r, const float* box) {
-  const float org[3] = {r.org_x, r.org_y, r.org_z}, dir[3] = {r.dir_x, r.dir_y, r.dir_z};
+// Whether the ray's [tnear, tfar] meets box (the core's slab test).
+bool ray_meets_box(const RTCRay& r, const Bounds& box) {
+  const Ray ray = make_ray(make_f3(r.org_x, r.org_y, r.org_z), make_f3(r.dir_x, r.dir_y, r.dir_z), r.tnear, r.tfar);
   float t0 = r.tnear, t1 = r.tfar;
-  for (int a = 0; a < 3; ++a) {
-    const float inv = 1.0f / dir[a];
-    float near = (box[a] - org[a]) * inv, far = (box[a + 3] - org[a]) * inv;
-    if (near > far) std::swap(near, far);
-    if (!(near <= far)) near = -INFINITY, far = INFINITY;  // 0 * inf: the ray lies in the slab's plane
-    t0 = std::max(t0, near);
-    t1 = std::min(t1, far);
-  }
-  return t0 <= t1;
+  return !box.empty() && clip_ray_box(ray, box.lo, box.hi, t0, t1);
 }
 
 }  // namespace
@@ -109,13 +100,8 @@ void EmbreeLazyRegions::attach(RTCScene scene) {
     }
   }
   if (lazy.regions.empty()) return;
-  RTCGeometry geom = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_USER);
-  rtcSetGeometryUserPrimitiveCount(geom, unsigned(lazy.regions.size()));
-  rtcSetGeometryUserData(geom, &lazy);
-  rtcSetGeometryBoundsFunction(geom, lazy_region_bounds, nullptr);
-  rtcSetGeometryIntersectFunction(geom, lazy_region_intersect);
-  rtcSetGeometryOccludedFunction(geom, lazy_region_occluded);
-  rtcCommitGeometry(geom);
+  RTCGeometry geom = new_user_geometry(device_, unsigned(lazy.regions.size()), &lazy, lazy_region_bounds,
+                                       lazy_region_intersect, lazy_region_occluded);
   rtcAttachGeometryByID(scene, geom, lazy_id_);
   rtcReleaseGeometry(geom);
 }
@@ -175,15 +161,9 @@ void EmbreeLazyRegions::build(Region& region, size_t r) {
       region.data.borrowed_count = region.pieces.pieces.size();
       region.scene = rtcNewScene(device_);
       rtcSetSceneBuildQuality(region.scene, RTC_BUILD_QUALITY_MEDIUM);  // as the accel's own scenes
-      RTCGeometry geom = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_USER);
-      rtcSetGeometryUserPrimitiveCount(geom, unsigned(region.data.borrowed_count));
-      rtcSetGeometryUserData(geom, &region.data);
-      rtcSetGeometryBoundsFunction(geom, marched_bounds, nullptr);
-      rtcSetGeometryIntersectFunction(geom, marched_intersect);
-      rtcSetGeometryOccludedFunction(geom, marched_occluded);
-      rtcCommitGeometry(geom);
-      region.geometry = geom;
-      rtcAttachGeometryByID(region.scene, geom, 0);
+      region.geometry = new_user_geometry(device_, unsigned(region.data.borrowed_count), &region.data, marched_bounds,
+                                          marched_intersect, marched_occluded);
+      rtcAttachGeometryByID(region.scene, region.geometry, 0);
       rtcCommitScene(region.scene);
       RTCError err = rtcGetDeviceError(device_);
       if (err != RTC_ERROR_NONE) throw std::runtime_error("Embree error " + std::to_string(int(err)));
@@ -191,28 +171,24 @@ void EmbreeLazyRegions::build(Region& region, size_t r) {
     // The union of the boxes: a ray that misses it skips the nested trace.
     // The boxes themselves stay for the world scene's commits (merging).
     const std::vector<float>& b = region.pieces.bounds;
-    for (int a = 0; a < 3; ++a) {
-      region.box[a] = INFINITY;
-      region.box[a + 3] = -INFINITY;
+    for (size_t i = 0; i < b.size(); i += 6) {
+      region.box.grow(make_f3(b[i], b[i + 1], b[i + 2]));
+      region.box.grow(make_f3(b[i + 3], b[i + 4], b[i + 5]));
     }
-    for (size_t i = 0; i < b.size(); i += 6)
-      for (int a = 0; a < 3; ++a) {
-        region.box[a] = std::min(region.box[a], b[i + a]);
-        region.box[a + 3] = std::max(region.box[a + 3], b[i + a + 3]);
-      }
     piece_bytes_.fetch_add(region.pieces.bytes());
     built_pieces_.fetch_add(region.pieces.pieces.size());
-    built_.fetch_add(1);
     region.state.store(Region::kBuilt, std::memory_order_release);
   } catch (const std::exception& e) {
-    std::lock_guard<std::mutex> lock(failure_mutex_);
-    if (failure_.empty()) failure_ = "building shell region " + std::to_string(r) + " on first hit: " + e.what();
-    region.state.store(Region::kFailed, std::memory_order_release);
+    fail(region, r, e.what());
   } catch (...) {
-    std::lock_guard<std::mutex> lock(failure_mutex_);
-    if (failure_.empty()) failure_ = "building shell region " + std::to_string(r) + " on first hit failed";
-    region.state.store(Region::kFailed, std::memory_order_release);
+    fail(region, r, "unknown error");
   }
+}
+
+void EmbreeLazyRegions::fail(Region& region, size_t r, const char* why) {
+  std::lock_guard<std::mutex> lock(failure_mutex_);
+  if (failure_.empty()) failure_ = "building shell region " + std::to_string(r) + " on first hit: " + why;
+  region.state.store(Region::kFailed, std::memory_order_release);
 }
 
 uint32_t EmbreeLazyRegions::owner(size_t r, unsigned piece) const { return region_[r].pieces.pieces[piece].owner; }

@@ -55,7 +55,6 @@ class EmbreeLazyRegions {
   bool hit_prim(unsigned geom_id, unsigned prim_id, const TraceContext& tc, uint32_t& prim) const;
   // The pieces (with their planes and boxes) built so far.
   size_t piece_bytes() const { return piece_bytes_.load(); }
-  size_t built_regions() const { return built_.load(); }
   // A region whose build threw is left empty (a callback cannot throw through
   // Embree): the first such error, thrown here as std::runtime_error.
   void throw_if_failed() const;
@@ -75,6 +74,8 @@ class EmbreeLazyRegions {
   // the ray misses its pieces' box.
   RTCScene scene_of(size_t r, const RTCRay& ray);
   void build(Region& region, size_t r);
+  // Records the first failure and leaves the region empty.
+  void fail(Region& region, size_t r, const char* why);
   uint32_t owner(size_t r, unsigned piece) const;
 
   RTCDevice device_;
@@ -86,7 +87,7 @@ class EmbreeLazyRegions {
   std::deque<LazyGeometry> lazy_geometries_;  // one per world scene attached (a deque: stable addresses)
   size_t merged_pieces_ = 0;               // pieces in the last world scene's own BVH
   std::vector<uint32_t> attached_;         // regions the last attach merged
-  std::atomic<size_t> piece_bytes_{0}, built_{0}, built_pieces_{0};
+  std::atomic<size_t> piece_bytes_{0}, built_pieces_{0};
   mutable std::mutex failure_mutex_;
   std::string failure_;
 };
