@@ -26,8 +26,15 @@ struct KernelGeometry {
   std::vector<uint32_t> plain;    // prims intersected as plain triangles
   ShellPieces pieces;
   // Or, built lazily (use_pieces, pieces empty): the regions an Embree
-  // device builds on a ray's first visit (ShellPieceRegions).
+  // device traces through their triangles' own fields until building their
+  // pieces pays (ShellPieceRegions, EmbreeLazyRegions).
   std::unique_ptr<ShellPieceRegions> lazy_regions;
+  // When a lazy region's pieces are built: once the rays traced through its
+  // triangles' own boxes have cost what its build is expected to cost (a
+  // ski rental: at most about twice the cheaper of the two choices made in
+  // hindsight), or, for the tests of either tier, at once or never.
+  enum class LazyBuildRule { WhenItPays, OnFirstVisit, Never };
+  LazyBuildRule lazy_rule = LazyBuildRule::WhenItPays;
   // Surface space: the marched prims' prisms (marched[i] has prisms[i]).
   SurfaceGeometry surface;
   OctaveTable octaves{};

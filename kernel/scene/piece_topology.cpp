@@ -107,17 +107,20 @@ uint32_t spread_bits(uint32_t x) {
   return x;
 }
 
-void order_spatially(PieceTopology& t) {
+}  // namespace
+
+std::vector<uint32_t> spatial_order_of(const std::vector<PackedPrimitive>& prims,
+                                       const std::vector<uint32_t>& prim_ids) {
   Bounds all;
-  for (const float3& v : t.verts) all.grow(v);
+  for (uint32_t id : prim_ids)
+    for (const float* v : {prims[id].v0, prims[id].v1, prims[id].v2}) all.grow(make_f3(v[0], v[1], v[2]));
   const float3 extent = max(all.hi - all.lo, make_f3(1e-30f));
-  const size_t n = t.triangle_count();
+  const size_t n = prim_ids.size();
   std::vector<std::pair<uint32_t, uint32_t>> keys(n);
   tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 16384), [&](const tbb::blocked_range<size_t>& r) {
     for (size_t tri = r.begin(); tri != r.end(); ++tri) {
-      float3 c = (t.corner_pos(uint32_t(tri * 3)) + t.corner_pos(uint32_t(tri * 3 + 1)) +
-                  t.corner_pos(uint32_t(tri * 3 + 2))) *
-                 (1.0f / 3.0f);
+      const PackedPrimitive& p = prims[prim_ids[tri]];
+      float3 c = (prim_v0(p) + prim_v1(p) + prim_v2(p)) * (1.0f / 3.0f);
       c = (c - all.lo) / extent;
       uint32_t q[3];
       for (int k = 0; k < 3; ++k) q[k] = uint32_t(std::clamp((&c.x)[k], 0.0f, 1.0f) * 1023.0f);
@@ -125,11 +128,10 @@ void order_spatially(PieceTopology& t) {
     }
   });
   tbb::parallel_sort(keys.begin(), keys.end());  // distinct pairs: a deterministic order
-  t.spatial_order.resize(n);
-  for (size_t i = 0; i < n; ++i) t.spatial_order[i] = keys[i].second;
+  std::vector<uint32_t> order(n);
+  for (size_t i = 0; i < n; ++i) order[i] = keys[i].second;
+  return order;
 }
-
-}  // namespace
 
 PieceTopology make_piece_topology(const std::vector<PackedPrimitive>& prims, const std::vector<uint32_t>& prim_ids,
                                   const BuildMonitor* monitor) {
@@ -139,7 +141,6 @@ PieceTopology make_piece_topology(const std::vector<PackedPrimitive>& prims, con
   link_edges(t);
   throw_if_cancelled(monitor);
   link_vertices(t);
-  order_spatially(t);
   throw_if_cancelled(monitor);
   return t;
 }

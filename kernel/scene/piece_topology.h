@@ -1,7 +1,7 @@
 // The connectivity shell pieces are built from (scene/shell_pieces.cpp): the
 // marched triangles welded by position, each edge with the triangles that
-// share it, each vertex with its edges, and an order of the triangles along
-// a space-filling curve. Built with sorts rather than hash maps of vectors, so
+// share it and each vertex with its edges; and apart, for it needs no weld,
+// an order of the triangles along a space-filling curve. Built with sorts rather than hash maps of vectors, so
 // that a million triangles cost no million small allocations.
 #pragma once
 #include <cstdint>
@@ -28,9 +28,6 @@ struct PieceTopology {
   // its edges vertex_edges[vertex_edge_start[v] .. vertex_edge_start[v + 1]).
   std::vector<uint32_t> vertex_corner, vertex_edge_start, vertex_edges;
 
-  // The triangles along a Morton curve of their centroids.
-  std::vector<uint32_t> spatial_order;
-
   size_t triangle_count() const { return owners.size(); }
   size_t edge_count() const { return edge_start.empty() ? 0 : edge_start.size() - 1; }
   float3 corner_pos(uint32_t corner) const { return verts[tri_verts[corner]]; }
@@ -46,5 +43,10 @@ struct PieceTopology {
 // between the steps: throws Cancelled once it is set.
 PieceTopology make_piece_topology(const std::vector<PackedPrimitive>& prims, const std::vector<uint32_t>& prim_ids,
                                   const BuildMonitor* monitor);
+
+// The marched triangles (indices into prim_ids) along a Morton curve of
+// their centroids.
+std::vector<uint32_t> spatial_order_of(const std::vector<PackedPrimitive>& prims,
+                                       const std::vector<uint32_t>& prim_ids);
 
 }  // namespace sdf

@@ -1,13 +1,16 @@
 #include "scene/shell_pieces.h"
 
+#include "core/bounds.h"
 #include "core/shell_params.h"
 #include "scene/piece_topology.h"
 #include "scene/piece_writer.h"
 #include "scene/scene.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <memory>
+#include <mutex>
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -186,8 +189,13 @@ void append_pieces(ShellPieces& to, ShellPieces&& from) {
 }  // namespace
 
 // What every region's build reads: the welded topology, which triangles are
-// planar, the reach and the writers' settings.
+// planar (both made on the first build: welded), the triangles' order, the
+// reach and the writers' settings.
 struct ShellPieceRegions::State {
+  const std::vector<PackedPrimitive>* prims = nullptr;
+  std::vector<uint32_t> prim_ids, spatial_order;
+  std::once_flag weld_once;
+  std::atomic<bool> welded{false};
   PieceTopology topology;
   std::vector<uint8_t> planar_tri;
   DisplacementParams d;
@@ -233,7 +241,7 @@ struct ShellPieceRegions::State {
   // vertices) they lay far apart in memory, each rejected piece a cache miss.
   void add_triangle(size_t i, PieceWriter& w) const {
     const PieceTopology& t = topology;
-    const uint32_t tri = t.spatial_order[i];
+    const uint32_t tri = spatial_order[i];
     add_face_pieces(t, tri, rho, planar(tri), w);
     for (uint32_t e = 0; e < 3; ++e)
       if (t.corner_owns_edge(tri * 3 + e)) add_edge(tri * 3 + e, w);
@@ -247,55 +255,84 @@ ShellPieceRegions::ShellPieceRegions(const std::vector<PackedPrimitive>& prims, 
                                      bool compact)
     : s_(std::make_unique<State>()) {
   State& s = *s_;
-  s.topology = make_piece_topology(prims, prim_ids, monitor);
+  s.prims = &prims;
+  s.prim_ids = prim_ids;
+  s.spatial_order = spatial_order_of(prims, prim_ids);
+  throw_if_cancelled(monitor);
   s.d = d;
   s.margin = margin;
   s.rho = make_shell_params(d).reach;
   s.compact = compact;
-  const PieceTopology& t = s.topology;
-  const size_t tris = t.triangle_count();
-  s.planar_tri.resize(tris);
-  tbb::parallel_for(tbb::blocked_range<size_t>(0, tris, 4096), [&](const tbb::blocked_range<size_t>& r) {
-    for (size_t tri = r.begin(); tri != r.end(); ++tri)
-      s.planar_tri[tri] = triangle_is_planar(t.corner_pos(uint32_t(tri * 3)), t.corner_pos(uint32_t(tri * 3 + 1)),
-                                             t.corner_pos(uint32_t(tri * 3 + 2)))
-                              ? 1u
-                              : 0u;
+}
+
+bool ShellPieceRegions::welded() const { return s_->welded.load(std::memory_order_acquire); }
+
+void ShellPieceRegions::weld(const BuildMonitor* monitor) const {
+  State& s = *s_;
+  // A cancel throws out of call_once, which leaves it for the next call.
+  std::call_once(s.weld_once, [&] {
+    s.topology = make_piece_topology(*s.prims, s.prim_ids, monitor);
+    const PieceTopology& t = s.topology;
+    const size_t tris = t.triangle_count();
+    s.planar_tri.resize(tris);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, tris, 4096), [&](const tbb::blocked_range<size_t>& r) {
+      for (size_t tri = r.begin(); tri != r.end(); ++tri)
+        s.planar_tri[tri] = triangle_is_planar(t.corner_pos(uint32_t(tri * 3)), t.corner_pos(uint32_t(tri * 3 + 1)),
+                                               t.corner_pos(uint32_t(tri * 3 + 2)))
+                                ? 1u
+                                : 0u;
+    });
+    s.welded.store(true, std::memory_order_release);
   });
 }
 
 ShellPieceRegions::~ShellPieceRegions() = default;
 
 size_t ShellPieceRegions::region_count() const {
-  return (s_->topology.triangle_count() + kRegionTriangles - 1) / kRegionTriangles;
+  return (s_->prim_ids.size() + kRegionTriangles - 1) / kRegionTriangles;
 }
 
 // Region r's triangles along the space-filling curve: [first, end).
 void ShellPieceRegions::triangles_of(size_t r, size_t& first, size_t& end) const {
   first = r * kRegionTriangles;
-  end = std::min(s_->topology.triangle_count(), first + kRegionTriangles);
+  end = std::min(s_->prim_ids.size(), first + kRegionTriangles);
+}
+
+void ShellPieceRegions::region_prims(size_t r, std::vector<uint32_t>& prims) const {
+  size_t first, end;
+  triangles_of(r, first, end);
+  prims.clear();
+  for (size_t i = first; i < end; ++i) prims.push_back(s_->prim_ids[s_->spatial_order[i]]);
 }
 
 void ShellPieceRegions::region_box(size_t r, float box[6]) const {
-  const PieceTopology& t = s_->topology;
   Bounds b;
   size_t first, end;
   triangles_of(r, first, end);
-  for (size_t i = first; i < end; ++i)
-    for (uint32_t e = 0; e < 3; ++e) b.grow(t.corner_pos(t.spatial_order[i] * 3 + e));
+  Bounds fields;  // of the triangles' own fields' zeros (the coarse tier's boxes)
+  for (size_t i = first; i < end; ++i) {
+    const PackedPrimitive& p = (*s_->prims)[s_->prim_ids[s_->spatial_order[i]]];
+    for (uint32_t e = 0; e < 3; ++e) b.grow(prim_vertex(p, e));
+    float3 lo, hi;
+    primitive_bounds(SDF_DE_TRIANGLE, p, s_->d, lo, hi);
+    fields.grow(lo);
+    fields.grow(hi);
+  }
   // A piece reports hits inside its slab and planes only, and those lie
   // within 2 rho of its feature (a vertex, edge or face of these triangles)
   // in every axis: rho along a face's normal, rho / cos with cos > 0.5 for a
   // cone or wedge, rho for the boxed ones. So the region finds in this box
   // every hit its pieces can report, even those the marcher's tolerance
-  // accepts just off the surface. The margins and 1% absorb round-off.
+  // accepts just off the surface. The margins and 1% absorb round-off. It
+  // holds the triangles' own boxes too, which the coarse tier traces.
   const float grow = 1.01f * (2.0f * s_->rho + 3.0f * s_->margin) + 1e-6f * max_component(abs(b.hi - b.lo));
-  const float3 lo = b.lo - make_f3(grow), hi = b.hi + make_f3(grow);
+  const float3 lo = min(b.lo - make_f3(grow), fields.lo), hi = max(b.hi + make_f3(grow), fields.hi);
   const float out[6] = {lo.x, lo.y, lo.z, hi.x, hi.y, hi.z};
   std::copy(out, out + 6, box);
 }
 
 ShellPieces ShellPieceRegions::build_region(size_t r, const BuildMonitor* monitor) const {
+  weld(monitor);
   constexpr size_t kPoll = 16, kPart = 256;
   size_t first, end;
   triangles_of(r, first, end);
@@ -317,6 +354,7 @@ ShellPieces ShellPieceRegions::build_region(size_t r, const BuildMonitor* monito
 }
 
 ShellPieces ShellPieceRegions::build_all(const BuildMonitor* monitor) const {
+  weld(monitor);
   const PieceTopology& t = s_->topology;
   ShellPieces out;
   // At most two pieces per face and one per edge and vertex (kLayers = 1):
@@ -346,9 +384,11 @@ ShellPieces ShellPieceRegions::build_all(const BuildMonitor* monitor) const {
 size_t ShellPieceRegions::bytes() const {
   const PieceTopology& t = s_->topology;
   auto sz = [](const auto& v) { return v.size() * sizeof(v[0]); };
-  return sz(t.verts) + sz(t.tri_verts) + sz(t.owners) + sz(t.edge_verts) + sz(t.edge_start) + sz(t.edge_corners) +
+  const size_t always = sz(s_->prim_ids) + sz(s_->spatial_order);
+  if (!welded()) return always;  // the topology may be being written
+  return always + sz(t.verts) + sz(t.tri_verts) + sz(t.owners) + sz(t.edge_verts) + sz(t.edge_start) + sz(t.edge_corners) +
          sz(t.edge_of_corner) + sz(t.vertex_corner) + sz(t.vertex_edge_start) + sz(t.vertex_edges) +
-         sz(t.spatial_order) + sz(s_->planar_tri);
+         sz(s_->planar_tri);
 }
 
 ShellPieces build_shell_pieces(const std::vector<PackedPrimitive>& prims, const std::vector<uint32_t>& prim_ids,

@@ -38,10 +38,11 @@ ShellPieces build_shell_pieces(const std::vector<PackedPrimitive>& prims, const 
 // The same pieces region by region, for a build on first use (Embree's
 // lazy_geometry): a region is kRegionTriangles consecutive triangles along
 // the topology's space-filling curve, with the pieces of their faces and of
-// the edges and vertices they own. The constructor welds the topology (the
-// part every region needs); build_region is const and may run on many
-// threads at once. build_all appends every region in order:
-// build_shell_pieces' pieces, in its order.
+// the edges and vertices they own. The constructor only orders the
+// triangles (the regions and their boxes need no more); the first build
+// welds the topology every region's pieces read. build_region is const and
+// may run on many threads at once. build_all appends every region in order:
+// build_shell_pieces' pieces, in its order. prims must outlive this.
 class ShellPieceRegions {
  public:
   static constexpr size_t kRegionTriangles = 4096;
@@ -53,13 +54,22 @@ class ShellPieceRegions {
   ShellPieceRegions& operator=(const ShellPieceRegions&) = delete;
 
   size_t region_count() const;
-  // A box (lo xyz, hi xyz) that holds every hit region r's pieces can report.
+  // A box (lo xyz, hi xyz) that holds every hit region r's pieces can report,
+  // and every hit of its triangles' own fields (primitive_bounds).
   void region_box(size_t r, float box[6]) const;
+  // Region r's packed primitives, along the curve.
+  void region_prims(size_t r, std::vector<uint32_t>& prims) const;
+  // The topology, welded once for all regions (0.5 s at a million triangles):
+  // build_region and build_all call it. Thread-safe; a second caller waits
+  // for the first. monitor (may be null): throws Cancelled once it is set.
+  void weld(const BuildMonitor* monitor = nullptr) const;
+  bool welded() const;
   // monitor (may be null) is polled every 16 triangles: a cancelled build
   // returns what it has, for the caller to throw.
   ShellPieces build_region(size_t r, const BuildMonitor* monitor = nullptr) const;
   ShellPieces build_all(const BuildMonitor* monitor = nullptr) const;
-  // The topology and flags kept for the regions not built yet.
+  // The order, and once welded the topology and flags, kept for the regions
+  // not built yet.
   size_t bytes() const;
 
  private:

@@ -1,9 +1,10 @@
-// The CPU render loop: sample passes over 16x16 tiles of the traced rectangle
-// in parallel (oneTBB), run on a worker thread while the calling thread
+// The CPU render loop: sample passes over 16x16 tiles (smaller in a small
+// rectangle) of the traced rectangle in parallel (oneTBB), run on a worker thread while the calling thread
 // serves progress, previews and cancellation (polled_job.h).
 #include "device/cpu/cpu_accel.h"
 
 #include <tbb/enumerable_thread_specific.h>
+#include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
 
 #include <atomic>
@@ -21,8 +22,22 @@
 namespace sdf {
 namespace {
 
-constexpr int kTile = 16;
+constexpr int kTile = 16, kMinTile = 4;
 using Clock = std::chrono::steady_clock;
+
+int tile_count(const PixelRect& r, int side) {
+  return ((r.width() + side - 1) / side) * ((r.height() + side - 1) / side);
+}
+
+// 16x16, halved down to 4x4 while the rectangle holds fewer than four tiles
+// a thread: a 16x16 first image or a small crop was one tile, on one core.
+// The sampler hashes pixel coordinates, so the image does not depend on it.
+int tile_side(const PixelRect& r) {
+  const int threads = int(tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism));
+  int side = kTile;
+  while (side > kMinTile && tile_count(r, side) < 4 * threads) side /= 2;
+  return side;
+}
 
 // The traced rectangle's pixels (core/film_accumulate.h): colour sums and
 // counts here, the other layers straight in the Image.
@@ -50,15 +65,16 @@ struct RenderJob {
   std::atomic<bool> out_of_time{false};
   std::atomic<int64_t> tiles_done{0};
   int64_t tiles_total = 0;
+  int tile = kTile;  // side in pixels
   std::atomic<int64_t> nonfinite_samples{0};  // discarded, reported as a warning
   tbb::enumerable_thread_specific<TraceCounters> counters;
 };
 
 void render_tile(RenderJob& job, Accumulator& acc, int tile, int sample) {
-  int tiles_x = (acc.rect.width() + kTile - 1) / kTile;
+  const int side = job.tile, tiles_x = (acc.rect.width() + side - 1) / side;
   // Full-image pixel coordinates: the sampler hashes them.
-  int x0 = acc.rect.x0 + (tile % tiles_x) * kTile, y0 = acc.rect.y0 + (tile / tiles_x) * kTile;
-  int x1 = std::min(x0 + kTile, acc.rect.x1), y1 = std::min(y0 + kTile, acc.rect.y1);
+  int x0 = acc.rect.x0 + (tile % tiles_x) * side, y0 = acc.rect.y0 + (tile / tiles_x) * side;
+  int x1 = std::min(x0 + side, acc.rect.x1), y1 = std::min(y0 + side, acc.rect.y1);
   CpuTracer tracer{job.accel, &job.counters.local()};
   for (int y = y0; y < y1; ++y) {
     for (int x = x0; x < x1; ++x) {
@@ -122,7 +138,8 @@ Image cpu_render_frame(const CpuAccel& accel, const FrameInputs& in, const Rende
   job.previews = bool(callbacks.preview);
   job.preview_interval = callbacks.preview_interval;
   job.last_preview = start;
-  int tiles = ((img.width + kTile - 1) / kTile) * ((img.height + kTile - 1) / kTile);
+  job.tile = tile_side(r);
+  int tiles = tile_count(r, job.tile);
   job.tiles_total = int64_t(tiles) * in.spp;
   poll.fraction = [&job] { return float(job.tiles_done.load()) / float(job.tiles_total); };
 

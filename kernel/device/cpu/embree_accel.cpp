@@ -207,7 +207,7 @@ EmbreeAccel::EmbreeAccel(const PackedScene& packed, const KernelGeometry& geomet
       lazy_geom_id_ = unsigned(geometries_.size());
       geometries_.emplace_back();
       lazy_ = std::make_unique<EmbreeLazyRegions>(device_, kd_, *geometry.lazy_regions, lazy_geom_id_,
-                                                  lazy_geom_id_ + 1);
+                                                  lazy_geom_id_ + 1, geometry.lazy_rule);
       lazy_->attach(scene_);
     }
     add_instances(geometry);
@@ -360,12 +360,14 @@ void EmbreeAccel::between_passes() const {
   lazy_->attached_scene_committed();
 }
 
+size_t EmbreeAccel::lazy_built_regions() const { return lazy_ ? lazy_->built_regions() : 0; }
+
 void EmbreeAccel::throw_if_build_failed() const {
   if (lazy_) lazy_->throw_if_failed();
 }
 
 size_t EmbreeAccel::geometry_bytes() const {
-  size_t bytes = lazy_ ? lazy_->piece_bytes() : 0;
+  size_t bytes = lazy_ ? lazy_->bytes() : 0;
   for (const GeometryData& g : geometries_) bytes += g.vertices.size() * sizeof(float) + g.indices.size() * sizeof(uint32_t);
   return bytes;
 }

@@ -41,6 +41,8 @@ class EmbreeAccel : public CpuAccel {
   void throw_if_build_failed() const override;
   // Merges the lazy regions built so far into the world scene's BVH.
   void between_passes() const override;
+  // Lazy regions whose pieces are built (0 without lazy regions).
+  size_t lazy_built_regions() const;
   const KernelData& geometry() const override { return kd_; }
 
   // Per-geometry data the Embree callbacks read.

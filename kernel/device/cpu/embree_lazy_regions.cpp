@@ -2,8 +2,10 @@
 
 #include <tbb/task_arena.h>
 
+#include <chrono>
 #include <stdexcept>
 
+#include "core/bounds.h"
 #include "core/region.h"
 #include "device/cpu/embree_callbacks.h"
 #include "scene/scene.h"
@@ -13,22 +15,58 @@ namespace sdf {
 struct EmbreeLazyRegions::Region {
   enum State : int { kUnbuilt, kBuilt, kFailed };
   std::atomic<int> state{kUnbuilt};
-  std::mutex mutex;  // held by the one thread that builds
+  std::mutex mutex;  // held by the one thread that builds the pieces
   ShellPieces pieces;
   KernelData kd{};  // the accel's, with this region's pieces
   EmbreeAccel::GeometryData data;
   RTCGeometry geometry = nullptr;  // the pieces as user geometry, in the region's scene and once merged the world's
   RTCScene scene = nullptr;        // traced nested until merged
   Bounds box;  // of the pieces built, tighter than the region's box in the world BVH
+  // The coarse tier: the triangles' own prims, until the pieces are merged.
+  std::mutex coarse_mutex;  // held while it is built
+  std::atomic<bool> coarse_ready{false};
+  EmbreeAccel::GeometryData coarse_data;
+  RTCScene coarse = nullptr;
+  std::atomic<int64_t> coarse_ns{0};  // what its rays have cost there
 };
 
 namespace {
+
+// Guesses before anything is measured, in nanoseconds of one core. A
+// region's pieces: between the 991k-triangle Suzanne's sinxyz small and fbm
+// large builds; the weld: that mesh's, about 1 us a triangle.
+constexpr int64_t kFirstRegionBuildNs = int64_t(ShellPieceRegions::kRegionTriangles) * 10000;
+constexpr int64_t kWeldNsPerTriangle = 1000;
+
+int64_t now_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
 
 // Whether the ray's [tnear, tfar] meets box (the core's slab test).
 bool ray_meets_box(const RTCRay& r, const Bounds& box) {
   const Ray ray = make_ray(make_f3(r.org_x, r.org_y, r.org_z), make_f3(r.dir_x, r.dir_y, r.dir_z), r.tnear, r.tfar);
   float t0 = r.tnear, t1 = r.tfar;
   return !box.empty() && clip_ray_box(ray, box.lo, box.hi, t0, t1);
+}
+
+// A scene of one user geometry over data's boxes, committed; throws on an
+// Embree error. Its geometry goes to *geometry when asked for.
+RTCScene commit_marched_scene(RTCDevice device, EmbreeAccel::GeometryData& data, unsigned count,
+                              RTCGeometry* geometry) {
+  RTCScene scene = rtcNewScene(device);
+  rtcSetSceneBuildQuality(scene, RTC_BUILD_QUALITY_MEDIUM);  // as the accel's own scenes
+  RTCGeometry geom = new_user_geometry(device, count, &data, marched_bounds, marched_intersect, marched_occluded);
+  rtcAttachGeometryByID(scene, geom, 0);
+  if (geometry) *geometry = geom;
+  else rtcReleaseGeometry(geom);
+  rtcCommitScene(scene);
+  RTCError err = rtcGetDeviceError(device);
+  if (err != RTC_ERROR_NONE) {
+    rtcReleaseScene(scene);
+    throw std::runtime_error("Embree error " + std::to_string(int(err)));
+  }
+  return scene;
 }
 
 }  // namespace
@@ -38,6 +76,19 @@ void lazy_region_bounds(const RTCBoundsFunctionArguments* args) {
   write_rtc_bounds(&g->self->boxes_[size_t(g->regions[args->primID]) * 6], args->bounds_o);
 }
 
+template <class Trace>
+void EmbreeLazyRegions::trace_counted(size_t r, bool coarse, Trace trace) {
+  if (!coarse) {
+    trace();
+    return;
+  }
+  const int64_t start = now_ns();
+  trace();
+  const int64_t spent = now_ns() - start;
+  region_[r].coarse_ns.fetch_add(spent, std::memory_order_relaxed);
+  coarse_ns_.fetch_add(spent, std::memory_order_relaxed);
+}
+
 // The region's scene traced with the ray as it is (its tfar the closest hit
 // so far); a hit there becomes the region's, with its prim in the context.
 void lazy_region_intersect(const RTCIntersectFunctionNArguments* args) {
@@ -45,16 +96,17 @@ void lazy_region_intersect(const RTCIntersectFunctionNArguments* args) {
   auto* g = static_cast<const EmbreeLazyRegions::LazyGeometry*>(args->geometryUserPtr);
   const uint32_t r = g->regions[args->primID];
   RTCRayHit* rh = reinterpret_cast<RTCRayHit*>(args->rayhit);
-  RTCScene scene = g->self->scene_of(r, rh->ray);
+  bool coarse = false;
+  RTCScene scene = g->self->scene_of(r, rh->ray, coarse);
   if (!scene) return;
   const unsigned before = rh->hit.geomID;
   rh->hit.geomID = RTC_INVALID_GEOMETRY_ID;
-  rtcIntersect1(scene, args->context, rh);
+  g->self->trace_counted(r, coarse, [&] { rtcIntersect1(scene, args->context, rh); });
   if (rh->hit.geomID == RTC_INVALID_GEOMETRY_ID) {
     rh->hit.geomID = before;
     return;
   }
-  reinterpret_cast<TraceContext*>(args->context)->region_prim = g->self->owner(r, rh->hit.primID);
+  reinterpret_cast<TraceContext*>(args->context)->region_prim = g->self->hit_prim_of(r, coarse, rh->hit.primID);
   rh->hit.geomID = args->geomID;
   rh->hit.primID = args->primID;
 }
@@ -62,27 +114,34 @@ void lazy_region_intersect(const RTCIntersectFunctionNArguments* args) {
 void lazy_region_occluded(const RTCOccludedFunctionNArguments* args) {
   if (args->N != 1 || !args->valid[0]) return;
   auto* g = static_cast<const EmbreeLazyRegions::LazyGeometry*>(args->geometryUserPtr);
+  const uint32_t r = g->regions[args->primID];
   RTCRay* ray = reinterpret_cast<RTCRay*>(args->ray);
-  RTCScene scene = g->self->scene_of(g->regions[args->primID], *ray);
-  if (scene) rtcOccluded1(scene, args->context, ray);
+  bool coarse = false;
+  RTCScene scene = g->self->scene_of(r, *ray, coarse);
+  if (scene) g->self->trace_counted(r, coarse, [&] { rtcOccluded1(scene, args->context, ray); });
 }
 
 EmbreeLazyRegions::EmbreeLazyRegions(RTCDevice device, const KernelData& kd, const ShellPieceRegions& regions,
-                                     unsigned lazy_id, unsigned first_region_id)
+                                     unsigned lazy_id, unsigned first_region_id, Rule rule)
     : device_(device),
       kd_(kd),
       regions_(regions),
       lazy_id_(lazy_id),
       first_region_id_(first_region_id),
-      region_(new Region[regions.region_count()]) {
+      rule_(rule),
+      region_(new Region[regions.region_count()]),
+      region_build_ns_(kFirstRegionBuildNs),
+      weld_ns_(kWeldNsPerTriangle * int64_t(regions.region_count() * ShellPieceRegions::kRegionTriangles)) {
   boxes_.resize(regions.region_count() * 6);
   for (size_t r = 0; r < regions.region_count(); ++r) regions.region_box(r, &boxes_[r * 6]);
 }
 
 EmbreeLazyRegions::~EmbreeLazyRegions() {
+  if (getenv("SDF_LAZY_DEBUG")) fprintf(stderr, "lazy: %zu of %zu regions built, coarse %.3f s, region build %.3f ms\n", built_regions_.load(), regions_.region_count(), coarse_ns_.load()*1e-9, region_build_ns_.load()*1e-6);
   for (size_t r = 0; r < regions_.region_count(); ++r) {
     if (region_[r].scene) rtcReleaseScene(region_[r].scene);
     if (region_[r].geometry) rtcReleaseGeometry(region_[r].geometry);
+    if (region_[r].coarse) rtcReleaseScene(region_[r].coarse);
   }
 }
 
@@ -111,12 +170,20 @@ void EmbreeLazyRegions::attached_scene_committed() {
   for (uint32_t r : attached_) {
     Region& region = region_[r];
     merged_pieces_ += region.pieces.pieces.size();
-    // Its rays now go through the world's BVH: its own scene is not traced
+    // Its rays now go through the world's BVH: its own scenes are not traced
     // again (none is in flight, by attach's contract).
     if (region.scene) rtcReleaseScene(region.scene);
     region.scene = nullptr;
+    release_coarse(region);
   }
   attached_.clear();
+}
+
+void EmbreeLazyRegions::release_coarse(Region& region) {
+  if (region.coarse) rtcReleaseScene(region.coarse);
+  region.coarse = nullptr;
+  bytes_.fetch_sub(region.coarse_data.prim_index.size() * sizeof(uint32_t));
+  region.coarse_data.prim_index = std::vector<uint32_t>();
 }
 
 bool EmbreeLazyRegions::worth_merging() const {
@@ -134,15 +201,74 @@ bool EmbreeLazyRegions::hit_prim(unsigned geom_id, unsigned prim_id, const Trace
   return true;
 }
 
-RTCScene EmbreeLazyRegions::scene_of(size_t r, const RTCRay& ray) {
+RTCScene EmbreeLazyRegions::scene_of(size_t r, const RTCRay& ray, bool& coarse) {
   Region& region = region_[r];
-  int state = region.state.load(std::memory_order_acquire);
-  if (state == Region::kUnbuilt) {
-    std::lock_guard<std::mutex> lock(region.mutex);
-    if (region.state.load(std::memory_order_relaxed) == Region::kUnbuilt) build(region, r);
-    state = region.state.load(std::memory_order_relaxed);
-  }
+  if (region.state.load(std::memory_order_acquire) == Region::kUnbuilt && pays_to_build(region)) try_build(region, r);
+  const int state = region.state.load(std::memory_order_acquire);
+  coarse = state == Region::kUnbuilt;
+  if (coarse) return coarse_scene(region, r);
   return state == Region::kBuilt && ray_meets_box(ray, region.box) ? region.scene : nullptr;
+}
+
+bool EmbreeLazyRegions::pays_to_build(const Region& region) const {
+  if (rule_ != Rule::WhenItPays) return rule_ == Rule::OnFirstVisit;
+  if (region.coarse_ns.load(std::memory_order_relaxed) < region_build_ns_.load(std::memory_order_relaxed))
+    return false;
+  // The first build welds the topology too: once all regions' rays have
+  // cost that.
+  return regions_.welded() || coarse_ns_.load(std::memory_order_relaxed) >= weld_ns_;
+}
+
+void EmbreeLazyRegions::try_build(Region& region, size_t r) {
+  // Once it pays, one ray builds while the region's others go on through
+  // its coarse tier; the tests' rule waits, so each region builds on its
+  // first visit.
+  const bool wait = rule_ == Rule::OnFirstVisit;
+  std::unique_lock<std::mutex> lock(region.mutex, std::defer_lock);
+  std::unique_lock<std::mutex> weld_lock(weld_mutex_, std::defer_lock);
+  if (wait) lock.lock();
+  else if (!lock.try_lock()) return;
+  if (region.state.load(std::memory_order_relaxed) != Region::kUnbuilt) return;
+  if (!regions_.welded()) {
+    if (wait) weld_lock.lock();
+    else if (!weld_lock.try_lock()) return;  // another ray welds: this one stays coarse
+  }
+  build(region, r);
+}
+
+RTCScene EmbreeLazyRegions::coarse_scene(Region& region, size_t r) {
+  if (region.coarse_ready.load(std::memory_order_acquire)) return region.coarse;
+  std::lock_guard<std::mutex> lock(region.coarse_mutex);
+  if (region.coarse_ready.load(std::memory_order_relaxed) || region.state.load() == Region::kFailed)
+    return region.coarse;
+  static std::atomic<int64_t> dbg{0}; int64_t st = now_ns(); struct D { int64_t st; ~D(){ dbg += now_ns()-st; if (getenv("SDF_LAZY_DEBUG")) fprintf(stderr, "coarse builds %.3f s\n", dbg.load()*1e-9);} } dd{st};
+  try {
+    // Isolated, as build(): no other tile's rays come back to this lock.
+    tbb::this_task_arena::isolate([&] {
+      EmbreeAccel::GeometryData& data = region.coarse_data;
+      data.kd = &kd_;
+      data.item_kind = SDF_BVH_ITEM_PRIM;
+      regions_.region_prims(r, data.prim_index);
+      data.boxes.resize(data.prim_index.size() * 6);
+      for (size_t i = 0; i < data.prim_index.size(); ++i) {
+        float3 lo, hi;
+        primitive_bounds(kd_.intersect.de_kind, kd_.prims[data.prim_index[i]], kd_.intersect.disp, lo, hi);
+        const float b[6] = {lo.x, lo.y, lo.z, hi.x, hi.y, hi.z};
+        std::copy(b, b + 6, &data.boxes[i * 6]);
+      }
+      region.coarse = commit_marched_scene(device_, data, unsigned(data.prim_index.size()), nullptr);
+      data.boxes = std::vector<float>();  // read during the commit only
+      bytes_.fetch_add(data.prim_index.size() * sizeof(uint32_t));
+    });
+  } catch (const std::exception& e) {
+    fail(region, r, e.what());
+    return nullptr;
+  } catch (...) {
+    fail(region, r, "unknown error");
+    return nullptr;
+  }
+  region.coarse_ready.store(true, std::memory_order_release);
+  return region.coarse;
 }
 
 void EmbreeLazyRegions::build(Region& region, size_t r) {
@@ -150,6 +276,8 @@ void EmbreeLazyRegions::build(Region& region, size_t r) {
     // Isolated: while this thread waits inside the build's parallel loops it
     // takes no other tile, whose rays could come back to this region's lock.
     tbb::this_task_arena::isolate([&] {
+      regions_.weld();
+      const int64_t start = now_ns();
       region.pieces = regions_.build_region(r);
       region.kd = kd_;
       region.kd.pieces = region.pieces.pieces.data();
@@ -159,14 +287,10 @@ void EmbreeLazyRegions::build(Region& region, size_t r) {
       region.data.item_kind = SDF_BVH_ITEM_PIECE;
       region.data.borrowed_boxes = region.pieces.bounds.data();
       region.data.borrowed_count = region.pieces.pieces.size();
-      region.scene = rtcNewScene(device_);
-      rtcSetSceneBuildQuality(region.scene, RTC_BUILD_QUALITY_MEDIUM);  // as the accel's own scenes
-      region.geometry = new_user_geometry(device_, unsigned(region.data.borrowed_count), &region.data, marched_bounds,
-                                          marched_intersect, marched_occluded);
-      rtcAttachGeometryByID(region.scene, region.geometry, 0);
-      rtcCommitScene(region.scene);
-      RTCError err = rtcGetDeviceError(device_);
-      if (err != RTC_ERROR_NONE) throw std::runtime_error("Embree error " + std::to_string(int(err)));
+      region.scene = commit_marched_scene(device_, region.data, unsigned(region.data.borrowed_count), &region.geometry);
+      // The next regions' threshold: what this one cost (wall time, as the
+      // rays' time is counted).
+      region_build_ns_.store(now_ns() - start, std::memory_order_relaxed);
     });
     // The union of the boxes: a ray that misses it skips the nested trace.
     // The boxes themselves stay for the world scene's commits (merging).
@@ -175,8 +299,9 @@ void EmbreeLazyRegions::build(Region& region, size_t r) {
       region.box.grow(make_f3(b[i], b[i + 1], b[i + 2]));
       region.box.grow(make_f3(b[i + 3], b[i + 4], b[i + 5]));
     }
-    piece_bytes_.fetch_add(region.pieces.bytes());
+    bytes_.fetch_add(region.pieces.bytes());
     built_pieces_.fetch_add(region.pieces.pieces.size());
+    built_regions_.fetch_add(1);
     region.state.store(Region::kBuilt, std::memory_order_release);
   } catch (const std::exception& e) {
     fail(region, r, e.what());
@@ -187,11 +312,15 @@ void EmbreeLazyRegions::build(Region& region, size_t r) {
 
 void EmbreeLazyRegions::fail(Region& region, size_t r, const char* why) {
   std::lock_guard<std::mutex> lock(failure_mutex_);
-  if (failure_.empty()) failure_ = "building shell region " + std::to_string(r) + " on first hit: " + why;
+  if (failure_.empty()) failure_ = "building shell region " + std::to_string(r) + ": " + why;
   region.state.store(Region::kFailed, std::memory_order_release);
 }
 
 uint32_t EmbreeLazyRegions::owner(size_t r, unsigned piece) const { return region_[r].pieces.pieces[piece].owner; }
+
+uint32_t EmbreeLazyRegions::hit_prim_of(size_t r, bool coarse, unsigned prim_id) const {
+  return coarse ? region_[r].coarse_data.prim_index[prim_id] : owner(r, prim_id);
+}
 
 void EmbreeLazyRegions::throw_if_failed() const {
   std::lock_guard<std::mutex> lock(failure_mutex_);
