@@ -198,7 +198,7 @@ void register_bench_command(CLI::App& app, std::function<int()>& action) {
   cmd->add_flag("--lazy-build", o->lazy_build,
                 "Build lazily (RenderSettings.lazy_build: from 64 regions of 4096 triangles, e.g. "
                 "--suzanne-triangles 1000000) and time each sdf case's second render of one session, after the "
-                "first built the regions its rays reach (default: everything built first)");
+                "first built the regions whose rays paid for it (default: everything built first)");
   cmd->add_flag("--eager-build", o->eager_build,
                 "--ttfp: build every shell piece before the first sample (RenderSettings.lazy_build = False; "
                 "default: lazy, as the product)");

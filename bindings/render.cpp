@@ -253,9 +253,10 @@ void init_render(py::module_& m) {
          "    about half the pieces and BVH), slower renders where the displacement is tall against\n"
          "    the triangles.\n"
          "lazy_build: on the Embree device, in a scene without instances of 64 regions of 4096\n"
-         "    triangles or more (about 262k), each region builds its shell pieces and their BVH when\n"
-         "    a ray first reaches it (merged into one BVH between sample passes): less memory and\n"
-         "    a shorter wait before the first sample; False: everything is built before it.\n"
+         "    triangles or more (about 262k), rays trace each region through its triangles' own\n"
+         "    fields first, and a region builds its shell pieces once those rays have cost a quarter\n"
+         "    of their build (merged into one BVH between sample passes): a first image at about the\n"
+         "    cost of native triangles, less memory; False: everything is built before it.\n"
          "time_limit: seconds (0 = none) of sample passes, the scene build not counted; the render\n"
          "    stops cleanly with the samples finished so far (Image.stats['samples_done'],\n"
          "    ['time_limited']).\n"
@@ -308,8 +309,9 @@ void init_render(py::module_& m) {
       .def_readwrite("compact_shell", &RenderSettings::compact_shell,
                      "Every face one shell piece: less memory, a faster build, slower tall displacement.")
       .def_readwrite("lazy_build", &RenderSettings::lazy_build,
-                     "Build each region's shell pieces when a ray first reaches it (Embree device, no\n"
-                     "instances, from 64 regions of 4096 triangles); False: everything before the first sample.")
+                     "Trace each region through its triangles' own fields until building its shell pieces\n"
+                     "pays (Embree device, no instances, from 64 regions of 4096 triangles); False:\n"
+                     "everything built before the first sample.")
       .def_readwrite("transparent_background", &RenderSettings::transparent_background,
                      "Alpha 0 where the camera sees the environment (else alpha 1 everywhere).")
       .def_readwrite("film_transparent", &RenderSettings::film_transparent,

@@ -81,10 +81,10 @@ class SDFDisplaceSceneSettings(bpy.types.PropertyGroup):
                                             "displacement is tall against the triangles")
     # A build field too: off, the whole shell is built before the first sample.
     lazy_build: BoolProperty(name="Lazy Build", default=True,
-                             description="Build each region of a mesh's shell when a ray first reaches it "
-                                         "(Embree device, meshes from about 262k displaced triangles): "
-                                         "less memory, a shorter wait for the first sample. Off: build "
-                                         "everything first")
+                             description="Trace each region of a mesh through its triangles' own fields "
+                                         "until building its shell pays (Embree device, meshes from about "
+                                         "262k displaced triangles): the first sample at about the wait of "
+                                         "plain triangles, less memory. Off: build everything first")
     # Final renders reuse the build of an earlier one with the same geometry and displacement
     # (build_cache.py), holding at most this much.
     build_cache_mb: IntProperty(name="Build Cache", default=1024, min=0, soft_max=16384, subtype="NONE",

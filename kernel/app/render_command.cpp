@@ -153,7 +153,8 @@ void register_render_command(CLI::App& app, std::function<int()>& action) {
   // Lazy is the product default: the flag turns it off (a CLI11 bool flag could only set it true).
   cmd->add_flag_callback("--eager-build", [o] { o->settings.lazy_build = false; },
                          "Build every shell piece before the first sample (RenderSettings.lazy_build = False); by "
-                         "default the Embree device builds each region of the mesh when a ray first reaches it");
+                         "default the Embree device traces each region of a large mesh through its triangles' own "
+                         "fields until building its pieces pays");
   cmd->add_option("--subdivide", o->subdivide, "Flat-subdivide every mesh N times, 0-8 (each level x4 triangles)")
       ->capture_default_str();
   cmd->add_option("--time-limit", o->settings.time_limit, "Stop after this many seconds (0: no limit)")

@@ -93,12 +93,15 @@ struct RenderSettings {
   bool compact_shell = false;
   // A build field: on the Embree device, in a scene without instances of
   // 64 regions or more (a region: 4096 triangles along the space-filling
-  // curve, so from about 262k marched triangles), each region builds its
-  // shell pieces and their BVH when a ray first reaches it, as Embree's
-  // lazy_geometry tutorial does: the first sample waits for the topology
-  // only, and regions no ray reaches cost no memory. Between sample passes
-  // the built regions merge into one BVH (then the render runs as fast as
-  // the eager build's). false: everything is built before the first sample.
+  // curve, so from about 262k marched triangles), rays first trace each
+  // region through its triangles' own fields (a BVH of their boxes, built
+  // in a millisecond), and a region builds its shell pieces once those rays
+  // have cost a quarter of what the pieces are expected to (Embree's
+  // lazy_geometry pattern, and a ski rental): a first image waits for no
+  // topology and no pieces, and regions few rays reach cost little memory.
+  // Between sample passes the built regions merge into one BVH (then the
+  // render runs about as fast as the eager build's). false: everything is
+  // built before the first sample.
   bool lazy_build = true;
   double time_limit = 0.0;     // seconds of sample passes (the build is not counted), 0: none; stops with
                                // the samples finished so far

@@ -337,7 +337,7 @@ ShellPieces ShellPieceRegions::build_region(size_t r, const BuildMonitor* monito
   size_t first, end;
   triangles_of(r, first, end);
   // In parts on oneTBB's threads, appended in order: a region built on a
-  // ray's first visit keeps every core busy, not only the tracing thread's.
+  // ray's visit keeps every core busy, not only the tracing thread's.
   std::vector<ShellPieces> parts((end - first + kPart - 1) / kPart);
   tbb::parallel_for(size_t(0), parts.size(), [&](size_t j) {
     PieceWriter w(parts[j], s_->d, s_->margin, s_->compact);

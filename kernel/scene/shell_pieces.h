@@ -35,8 +35,8 @@ ShellPieces build_shell_pieces(const std::vector<PackedPrimitive>& prims, const 
                                const DisplacementParams& d, float margin, const BuildMonitor* monitor = nullptr,
                                bool compact = false);
 
-// The same pieces region by region, for a build on first use (Embree's
-// lazy_geometry): a region is kRegionTriangles consecutive triangles along
+// The same pieces region by region, for a build when it pays (Embree's
+// lazy_geometry, device/cpu/embree_lazy_regions.h): a region is kRegionTriangles consecutive triangles along
 // the topology's space-filling curve, with the pieces of their faces and of
 // the edges and vertices they own. The constructor only orders the
 // triangles (the regions and their boxes need no more); the first build

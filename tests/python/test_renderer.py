@@ -210,10 +210,13 @@ def test_cancel_a_million_triangle_build_within_a_second(quad_scene, models):
         assert len(times) >= 3 and max(np.diff(times)) < 0.25
         return time.perf_counter() - requested[0], sorted(set(phases))
 
+    # The eager build's cancel: lazy, the build before the first sample is
+    # the triangles' order and the regions' boxes, 0.3 s in all.
+    eager = settings(lazy_build=False)
     for what, phase, make in [
-        ("render() 0.2 s in", None, lambda p: sd.render(scene, settings(), DISP, p)),
-        ("Renderer() 0.2 s in", None, lambda p: sd.Renderer(scene, DISP, settings(), p)),
-        ("Renderer() 0.2 s into the shell pieces", "shell_pieces", lambda p: sd.Renderer(scene, DISP, settings(), p)),
+        ("render() 0.2 s in", None, lambda p: sd.render(scene, eager, DISP, p)),
+        ("Renderer() 0.2 s in", None, lambda p: sd.Renderer(scene, DISP, eager, p)),
+        ("Renderer() 0.2 s into the shell pieces", "shell_pieces", lambda p: sd.Renderer(scene, DISP, eager, p)),
     ]:
         latency, phases = cancel_after(0.2, phase, make)
         print(f"{what}: cancelled {latency:.3f} s after the request, phases seen {phases}")

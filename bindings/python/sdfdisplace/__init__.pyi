@@ -306,7 +306,7 @@ class RenderSettings:
     compact_shell: bool
     """One shell piece per face: less memory and a faster build, slower tall displacement."""
     lazy_build: bool
-    """Build each region's shell pieces when a ray first reaches it (Embree); False: all first."""
+    """Trace each region through its triangles' own fields until building its shell pieces pays (Embree); False: all built first."""
     time_limit: float
     transparent_background: bool
     film_transparent: bool

@@ -32,11 +32,19 @@ struct EmbreeLazyRegions::Region {
 
 namespace {
 
-// Guesses before anything is measured, in nanoseconds of one core. A
-// region's pieces: between the 991k-triangle Suzanne's sinxyz small and fbm
-// large builds; the weld: that mesh's, about 1 us a triangle.
+// Guesses before anything is measured, in nanoseconds. A region's pieces:
+// 10 us a triangle, under what the 991k-triangle Suzanne's took with sinxyz
+// large (56 ms a region) and fbm large (231 ms); the weld: that mesh's,
+// 0.5 s on 2 cores, about 1 us a triangle of one core.
 constexpr int64_t kFirstRegionBuildNs = int64_t(ShellPieceRegions::kRegionTriangles) * 10000;
 constexpr int64_t kWeldNsPerTriangle = 1000;
+// A region is built once its coarse rays have cost this fraction of its
+// build. The coarse tier is far slower per ray than the pieces (fbm large at
+// 991k triangles, 320x240: a region's build paid for itself after about a
+// thousand rays), so waiting for the whole build's worth (1) made a 16-spp
+// render 1.7x the eager one's time; waiting for none would build regions a
+// single ray grazes. The weld's gate keeps a first image coarse either way.
+constexpr double kBuildPaysAt = 0.25;
 
 int64_t now_ns() {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch())
@@ -137,7 +145,6 @@ EmbreeLazyRegions::EmbreeLazyRegions(RTCDevice device, const KernelData& kd, con
 }
 
 EmbreeLazyRegions::~EmbreeLazyRegions() {
-  if (getenv("SDF_LAZY_DEBUG")) fprintf(stderr, "lazy: %zu of %zu regions built, coarse %.3f s, region build %.3f ms\n", built_regions_.load(), regions_.region_count(), coarse_ns_.load()*1e-9, region_build_ns_.load()*1e-6);
   for (size_t r = 0; r < regions_.region_count(); ++r) {
     if (region_[r].scene) rtcReleaseScene(region_[r].scene);
     if (region_[r].geometry) rtcReleaseGeometry(region_[r].geometry);
@@ -212,8 +219,8 @@ RTCScene EmbreeLazyRegions::scene_of(size_t r, const RTCRay& ray, bool& coarse) 
 
 bool EmbreeLazyRegions::pays_to_build(const Region& region) const {
   if (rule_ != Rule::WhenItPays) return rule_ == Rule::OnFirstVisit;
-  if (region.coarse_ns.load(std::memory_order_relaxed) < region_build_ns_.load(std::memory_order_relaxed))
-    return false;
+  const double threshold = kBuildPaysAt * double(region_build_ns_.load(std::memory_order_relaxed));
+  if (double(region.coarse_ns.load(std::memory_order_relaxed)) < threshold) return false;
   // The first build welds the topology too: once all regions' rays have
   // cost that.
   return regions_.welded() || coarse_ns_.load(std::memory_order_relaxed) >= weld_ns_;
@@ -241,7 +248,6 @@ RTCScene EmbreeLazyRegions::coarse_scene(Region& region, size_t r) {
   std::lock_guard<std::mutex> lock(region.coarse_mutex);
   if (region.coarse_ready.load(std::memory_order_relaxed) || region.state.load() == Region::kFailed)
     return region.coarse;
-  static std::atomic<int64_t> dbg{0}; int64_t st = now_ns(); struct D { int64_t st; ~D(){ dbg += now_ns()-st; if (getenv("SDF_LAZY_DEBUG")) fprintf(stderr, "coarse builds %.3f s\n", dbg.load()*1e-9);} } dd{st};
   try {
     // Isolated, as build(): no other tile's rays come back to this lock.
     tbb::this_task_arena::isolate([&] {
