@@ -1,5 +1,6 @@
 #include "device/cpu/embree_lazy_regions.h"
 
+#include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
 #include <chrono>
@@ -61,9 +62,9 @@ bool ray_meets_box(const RTCRay& r, const Bounds& box) {
 // A scene of one user geometry over data's boxes, committed; throws on an
 // Embree error. Its geometry goes to *geometry when asked for.
 RTCScene commit_marched_scene(RTCDevice device, EmbreeAccel::GeometryData& data, unsigned count,
-                              RTCGeometry* geometry) {
+                              RTCGeometry* geometry, RTCBuildQuality quality = RTC_BUILD_QUALITY_MEDIUM) {
   RTCScene scene = rtcNewScene(device);
-  rtcSetSceneBuildQuality(scene, RTC_BUILD_QUALITY_MEDIUM);  // as the accel's own scenes
+  rtcSetSceneBuildQuality(scene, quality);
   RTCGeometry geom = new_user_geometry(device, count, &data, marched_bounds, marched_intersect, marched_occluded);
   rtcAttachGeometryByID(scene, geom, 0);
   if (geometry) *geometry = geom;
@@ -141,7 +142,7 @@ EmbreeLazyRegions::EmbreeLazyRegions(RTCDevice device, const KernelData& kd, con
       region_build_ns_(kFirstRegionBuildNs),
       weld_ns_(kWeldNsPerTriangle * int64_t(regions.region_count() * ShellPieceRegions::kRegionTriangles)) {
   boxes_.resize(regions.region_count() * 6);
-  for (size_t r = 0; r < regions.region_count(); ++r) regions.region_box(r, &boxes_[r * 6]);
+  tbb::parallel_for(size_t(0), regions.region_count(), [&](size_t r) { regions.region_box(r, &boxes_[r * 6]); });
 }
 
 EmbreeLazyRegions::~EmbreeLazyRegions() {
@@ -262,7 +263,12 @@ RTCScene EmbreeLazyRegions::coarse_scene(Region& region, size_t r) {
         const float b[6] = {lo.x, lo.y, lo.z, hi.x, hi.y, hi.z};
         std::copy(b, b + 6, &data.boxes[i * 6]);
       }
-      region.coarse = commit_marched_scene(device_, data, unsigned(data.prim_index.size()), nullptr);
+      // Low quality (Embree's Morton builder): the tier lives for a few
+      // rays. Time to first pixel at 991k, two runs of 3: sinxyz large
+      // 1.54 / 1.92x against 1.90 / 2.02x at medium, fbm large 1.80 / 2.01x
+      // against 2.43 / 2.00x; its BVH 31 MiB against 86.
+      region.coarse = commit_marched_scene(device_, data, unsigned(data.prim_index.size()), nullptr,
+                                           RTC_BUILD_QUALITY_LOW);
       data.boxes = std::vector<float>();  // read during the commit only
       bytes_.fetch_add(data.prim_index.size() * sizeof(uint32_t));
     });
