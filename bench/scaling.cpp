@@ -39,6 +39,10 @@ int run_scaling(const ScalingOptions& o) {
   s.spp = 1;
   s.bounces = 1;
   s.threads = o.threads;
+  // Time per ray of the built scene, as the render-only bench: a lazy first
+  // render's rays would include the coarse tier and the regions' builds
+  // (bench --ttfp measures those).
+  s.lazy_build = false;
   Scene base = load_gltf(o.models_dir + "/suzanne.glb");
   float diagonal = base.bounds().diagonal();
   const float amplitude = 0.003f * diagonal, wavelength = 0.05f * diagonal;

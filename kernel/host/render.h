@@ -95,7 +95,7 @@ struct RenderSettings {
   // 64 regions or more (a region: 4096 triangles along the space-filling
   // curve, so from about 262k marched triangles), rays first trace each
   // region through its triangles' own fields (a BVH of their boxes, built
-  // in a millisecond), and a region builds its shell pieces once those rays
+  // in milliseconds), and a region builds its shell pieces once those rays
   // have cost a quarter of what the pieces are expected to (Embree's
   // lazy_geometry pattern, and a ski rental): a first image waits for no
   // topology and no pieces, and regions few rays reach cost little memory.

@@ -3,7 +3,7 @@
 // region (ShellPieceRegions), boxed to hold every hit its triangles can
 // report. Rays reaching a region trace its coarse tier first: its
 // triangles' own boxes and fields (the seed technique's prims, prism-clipped;
-// the same surface), whose BVH takes a millisecond. The time they spend
+// the same surface), whose BVH takes milliseconds. The time they spend
 // there is counted, and once it reaches what the region's pieces are
 // expected to cost to build (the builds so far measured, and the topology's
 // weld before the first), the ray that sees it builds them (a ski rental).
