@@ -54,7 +54,6 @@ void weld(const std::vector<PackedPrimitive>& prims, const std::vector<uint32_t>
     }
     t.tri_verts[keys[i].corner] = uint32_t(t.verts.size() - 1);
   }
-  t.owners = prim_ids;
 }
 
 // Edges from the corners sorted by (edge, corner): runs of one edge, its

@@ -15,8 +15,7 @@ namespace sdf {
 
 struct PieceTopology {
   std::vector<float3> verts;
-  std::vector<uint32_t> tri_verts;  // 3 per marched triangle (welded vertex ids)
-  std::vector<uint32_t> owners;     // packed prim per marched triangle
+  std::vector<uint32_t> tri_verts;  // 3 per marched triangle (welded vertex ids); triangle i is prim_ids[i]
 
   // Corner c = tri * 3 + e is vertex e of triangle tri; it starts the edge
   // from vertex e to vertex e + 1. Edge k joins edge_verts[2k] < edge_verts[2k+1];
@@ -28,7 +27,7 @@ struct PieceTopology {
   // its edges vertex_edges[vertex_edge_start[v] .. vertex_edge_start[v + 1]).
   std::vector<uint32_t> vertex_corner, vertex_edge_start, vertex_edges;
 
-  size_t triangle_count() const { return owners.size(); }
+  size_t triangle_count() const { return tri_verts.size() / 3; }
   size_t edge_count() const { return edge_start.empty() ? 0 : edge_start.size() - 1; }
   float3 corner_pos(uint32_t corner) const { return verts[tri_verts[corner]]; }
   float3 triangle_normal(size_t tri) const {

@@ -29,7 +29,7 @@ uint32_t piece_kind(uint32_t kind, uint32_t local, bool planar) {
 
 // Face pieces: the right prism over the triangle, one half per side, each
 // band cut as a piece of its own; merged into one where that pays.
-void add_face_pieces(const PieceTopology& t, size_t tri, float rho, bool planar, PieceWriter& w) {
+void add_face_pieces(const PieceTopology& t, size_t tri, uint32_t owner, float rho, bool planar, PieceWriter& w) {
   const uint32_t c0 = uint32_t(tri * 3);
   float3 a = t.corner_pos(c0), b = t.corner_pos(c0 + 1), c = t.corner_pos(c0 + 2);
   float3 n = t.triangle_normal(tri);
@@ -41,7 +41,7 @@ void add_face_pieces(const PieceTopology& t, size_t tri, float rho, bool planar,
       float3 m = normalize(cross(q - p, n));  // outward, in the triangle's plane
       w.plane(m, p);
     }
-    w.finish_layers(t.owners[tri], piece_kind(SDF_PIECE_FACE, 0, planar), axis, v, 3, &axis, 1, rho);
+    w.finish_layers(owner, piece_kind(SDF_PIECE_FACE, 0, planar), axis, v, 3, &axis, 1, rho);
   }
   w.merge_back_side();
 }
@@ -221,7 +221,7 @@ struct ShellPieceRegions::State {
       inward.push_back(in);
     }
     const uint32_t tri = corner / 3;
-    add_edge_piece(t.verts[lo], t.verts[hi], inward, t.owners[tri], piece_kind(SDF_PIECE_EDGE, corner % 3, planar(tri)),
+    add_edge_piece(t.verts[lo], t.verts[hi], inward, prim_ids[tri], piece_kind(SDF_PIECE_EDGE, corner % 3, planar(tri)),
                    rho, w);
   }
   void add_vertex(uint32_t corner, PieceWriter& w) const {
@@ -233,7 +233,7 @@ struct ShellPieceRegions::State {
       const uint32_t k = t.vertex_edges[i], other = t.edge_verts[k * 2] == v ? t.edge_verts[k * 2 + 1] : t.edge_verts[k * 2];
       edges.push_back(t.verts[other] - t.verts[v]);
     }
-    add_vertex_piece(t.verts[v], edges, t.owners[tri], piece_kind(SDF_PIECE_VERTEX, corner % 3, planar(tri)), rho, w);
+    add_vertex_piece(t.verts[v], edges, prim_ids[tri], piece_kind(SDF_PIECE_VERTEX, corner % 3, planar(tri)), rho, w);
   }
   // Triangle i along the space-filling curve, with its face pieces and the
   // edges and vertices it owns: a ray meets pieces that are neighbours in
@@ -242,7 +242,7 @@ struct ShellPieceRegions::State {
   void add_triangle(size_t i, PieceWriter& w) const {
     const PieceTopology& t = topology;
     const uint32_t tri = spatial_order[i];
-    add_face_pieces(t, tri, rho, planar(tri), w);
+    add_face_pieces(t, tri, prim_ids[tri], rho, planar(tri), w);
     for (uint32_t e = 0; e < 3; ++e)
       if (t.corner_owns_edge(tri * 3 + e)) add_edge(tri * 3 + e, w);
     for (uint32_t e = 0; e < 3; ++e)
@@ -386,7 +386,7 @@ size_t ShellPieceRegions::bytes() const {
   auto sz = [](const auto& v) { return v.size() * sizeof(v[0]); };
   const size_t always = sz(s_->prim_ids) + sz(s_->spatial_order);
   if (!welded()) return always;  // the topology may be being written
-  return always + sz(t.verts) + sz(t.tri_verts) + sz(t.owners) + sz(t.edge_verts) + sz(t.edge_start) + sz(t.edge_corners) +
+  return always + sz(t.verts) + sz(t.tri_verts) + sz(t.edge_verts) + sz(t.edge_start) + sz(t.edge_corners) +
          sz(t.edge_of_corner) + sz(t.vertex_corner) + sz(t.vertex_edge_start) + sz(t.vertex_edges) +
          sz(s_->planar_tri);
 }

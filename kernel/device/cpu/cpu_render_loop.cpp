@@ -1,6 +1,7 @@
 // The CPU render loop: sample passes over 16x16 tiles (smaller in a small
-// rectangle) of the traced rectangle in parallel (oneTBB), run on a worker thread while the calling thread
-// serves progress, previews and cancellation (polled_job.h).
+// rectangle) of the traced rectangle in parallel (oneTBB), run on a worker
+// thread while the calling thread serves progress, previews and
+// cancellation (polled_job.h).
 #include "device/cpu/cpu_accel.h"
 
 #include <tbb/enumerable_thread_specific.h>

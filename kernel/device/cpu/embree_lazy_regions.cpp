@@ -288,7 +288,7 @@ void EmbreeLazyRegions::build(Region& region, size_t r) {
     // Isolated: while this thread waits inside the build's parallel loops it
     // takes no other tile, whose rays could come back to this region's lock.
     tbb::this_task_arena::isolate([&] {
-      regions_.weld();
+      regions_.weld();  // first (build_region would), so the time below is the region's alone
       const int64_t start = now_ns();
       region.pieces = regions_.build_region(r);
       region.kd = kd_;
