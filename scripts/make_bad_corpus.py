@@ -148,18 +148,20 @@ def dag(n):
     return json.dumps(g).encode()
 
 
-def many_instances(indices=40002):
+def many_copies(indices=40002):
     """A small GLB whose one mesh (3 vertices, `indices` ubyte indices) is
-    instanced by enough nodes to go over the loader's geometry budget: the
-    256 MiB floor of max(256 MiB, 64 x file size), charged at 32 bytes a
-    vertex and 8 an index per instance."""
+    drawn by enough nodes with a singular transform (scale 0: no instance,
+    each reads a copy) to go over the loader's geometry budget: the 256 MiB
+    floor of max(256 MiB, 64 x file size), charged at 32 bytes a vertex and
+    8 an index per copy. (Nodes with invertible transforms would be
+    instances of one stored copy, which the budget does not charge.)"""
     nodes = (256 << 20) // (3 * 32 + 8 * indices) + 2
     g = triangle()
     g["meshes"][0]["primitives"][0].pop("material")
     g.pop("materials")
     g["accessors"][1].update(componentType=5121, count=indices)
     g["bufferViews"][1].update(byteLength=indices)
-    g["nodes"] = [{"mesh": 0} for _ in range(nodes)]
+    g["nodes"] = [{"mesh": 0, "scale": [0, 0, 0]} for _ in range(nodes)]
     g["scenes"] = [{"nodes": list(range(nodes))}]
     return glb(g, bin_bytes=POS + bytes(i % 3 for i in range(indices)))
 
@@ -274,9 +276,9 @@ def cases():
     yield "scene_lists_node_twice.gltf", edit(set_path(["scenes", 0, "nodes"], [0, 0])), E("listed twice")
     yield "exponential_dag.gltf", dag(64), E("more than one parent")
     yield "deep_hierarchy.gltf", chain(1100), E("deeper than 1000 levels")
-    # Resource limits: one mesh instanced past the geometry budget.
-    yield "many_instances.glb", many_instances(), E(
-        "instances more geometry than its size allows (over 256 MiB of vertices and indices)")
+    # Resource limits: one mesh copied past the geometry budget.
+    yield "many_copies.glb", many_copies(), E(
+        "reads more geometry than its size allows (over 256 MiB of vertices and indices)")
     # External references.
     yield "uri_absolute.gltf", buffer_uri("/etc/passwd"), E("'/etc/passwd' refused: absolute path")
     yield "uri_dotdot.gltf", buffer_uri("../secret.bin"), E("'../secret.bin' refused: '..' leaves")

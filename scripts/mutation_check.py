@@ -35,7 +35,7 @@ MUTATIONS = [
      "if (view.byteOffset > data.size() || view.byteLength > data.size() - view.byteOffset) {",
      "if (false) {", ["fuzz_jpeg_view_past_buffer.glb"]),
     ("geometry budget", "kernel/scene/gltf_loader.cpp",
-     "if (used_bytes > budget_bytes)", "if (false)", ["many_instances.glb"]),
+     "if (used_bytes > budget_bytes)", "if (false)", ["many_copies.glb"]),
     ("node cycles", "kernel/scene/gltf_loader.cpp",
      "if (on_path[size_t(index)]) fail(", "if (false) fail(", ["cycle.gltf", "self_child.gltf"]),
     ("accessor bounds", "kernel/scene/gltf_accessor.cpp",

@@ -149,12 +149,15 @@ struct Loader {
     return read_index_accessor(model, index, path);
   }
 
-  // Geometry instanced so far, against the budget (nodes may share a mesh, so
-  // a small file could otherwise ask for unbounded memory).
+  // Geometry read so far, against the budget: a small file could otherwise
+  // ask for unbounded memory (short index types, or nodes whose singular
+  // transforms each read a copy of a shared mesh). Instances of a shared
+  // mesh cost a transform each; a render that must realize them checks its
+  // own memory (realize_instances).
   void charge(size_t vertices, size_t indices) {
     used_bytes += vertices * (sizeof(float3) * 2 + sizeof(float2)) + indices * sizeof(uint32_t) * 2;
     if (used_bytes > budget_bytes)
-      fail("instances more geometry than its size allows (over " + std::to_string(budget_bytes >> 20) +
+      fail("reads more geometry than its size allows (over " + std::to_string(budget_bytes >> 20) +
            " MiB of vertices and indices)");
   }
 
@@ -381,11 +384,6 @@ struct Loader {
           mesh.name = model.meshes[size_t(node.mesh)].name;
           index = mesh.indices.empty() ? kEmpty : int(scene.meshes.size());
           if (index != kEmpty) scene.meshes.push_back(std::move(mesh));
-        } else if (index != kEmpty) {
-          // Each further instance is charged as a copy: a render that cannot
-          // share the build (world-space displacement) realizes it.
-          const Mesh& mesh = scene.meshes[size_t(index)];
-          charge(mesh.positions.size(), mesh.indices.size());
         }
         if (index == kEmpty) return;
         inst.mesh = uint32_t(index);
@@ -599,8 +597,8 @@ Scene load_gltf_from_memory(const uint8_t* data, size_t size, const std::string&
   for (const std::string& r : access.refusals) scene.warnings.push_back(path + ": image " + r);
   for (const std::string& w : access.image_warnings) scene.warnings.push_back(path + ": " + w);
   Loader loader(path, model, scene);
-  // Vertices and indices may take 64x the file's size (a mesh instanced by
-  // several nodes), and at least 256 MiB.
+  // Vertices and indices read may take 64x the file's size, and at least
+  // 256 MiB.
   loader.budget_bytes = std::max<size_t>(size_t(256) << 20, size * 64);
   loader.run();
   // Geometry hygiene: triangles with non-finite vertices or zero area cannot

@@ -1,6 +1,9 @@
 #include "scene/instances.h"
 
+#include <unistd.h>
+
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
 #include <string>
 
@@ -11,6 +14,24 @@ double det3(const float m[12]) {
   return double(m[0]) * (double(m[5]) * m[10] - double(m[6]) * m[9]) -
          double(m[1]) * (double(m[4]) * m[10] - double(m[6]) * m[8]) +
          double(m[2]) * (double(m[4]) * m[9] - double(m[5]) * m[8]);
+}
+
+// The bytes of a mesh's arrays.
+size_t mesh_bytes(const Mesh& m) {
+  return m.positions.size() * sizeof(float3) + m.normals.size() * sizeof(float3) + m.uvs.size() * sizeof(float2) +
+         m.tangents.size() * sizeof(float4) + m.indices.size() * sizeof(uint32_t) +
+         m.material_ids.size() * sizeof(int32_t);
+}
+
+double physical_memory_bytes() {
+  const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGE_SIZE);
+  return pages > 0 && page > 0 ? double(pages) * double(page) : 0.0;
+}
+
+std::string gib(double bytes) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.1f GiB", bytes / double(size_t(1) << 30));
+  return text;
 }
 
 float3 point(const float m[12], float3 p) { return xform_point(m, p); }
@@ -100,10 +121,38 @@ Mesh transformed_mesh(const Mesh& mesh, const float m[12]) {
   return out;
 }
 
+void realized_copies_fit(const std::vector<Mesh>& meshes, const std::vector<Instance>& instances,
+                         const std::function<bool(const Mesh&)>& share, double limit_bytes) {
+  if (!(limit_bytes > 0.0)) return;  // memory unknown
+  std::vector<size_t> copies(meshes.size(), 0);
+  std::vector<int8_t> shared(meshes.size(), -1);
+  double bytes = 0.0;
+  size_t count = 0, largest = 0;
+  for (const Instance& inst : instances) {
+    if (inst.mesh >= meshes.size()) continue;  // instanced_meshes names it
+    if (shared[inst.mesh] < 0) shared[inst.mesh] = share(meshes[inst.mesh]) ? 1 : 0;
+    if (shared[inst.mesh]) continue;
+    bytes += double(mesh_bytes(meshes[inst.mesh]));
+    ++count;
+    if (++copies[inst.mesh] > copies[largest]) largest = inst.mesh;
+  }
+  if (bytes <= limit_bytes) return;
+  const std::string mesh = meshes[largest].name.empty() ? "mesh " + std::to_string(largest)
+                                                        : "mesh '" + meshes[largest].name + "'";
+  throw std::invalid_argument(
+      "realizing " + std::to_string(count) + " instances as copies needs " + gib(bytes) +
+      " for their meshes alone, more than " + gib(limit_bytes) + " (half of this machine's memory); " + mesh +
+      " has " + std::to_string(copies[largest]) +
+      " of them. World-space displacement, emissive materials and the Metal device build each instance as a "
+      "copy; surface-space displacement (a height map, or the operator at the object-space base point) shares "
+      "one build. Or use fewer instances");
+}
+
 void realize_instances(std::vector<Mesh>& meshes, std::vector<Instance>& instances,
                        const std::function<bool(const Mesh&)>& share) {
   if (instances.empty()) return;
   const std::vector<uint8_t> instanced = instanced_meshes(meshes, instances);
+  realized_copies_fit(meshes, instances, share, physical_memory_bytes() / 2.0);
   std::vector<Mesh> realized;
   std::vector<Instance> kept;
   std::vector<uint8_t> still_instanced(meshes.size(), 0u);

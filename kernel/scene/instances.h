@@ -35,9 +35,17 @@ Bounds transformed_bounds(const Bounds& b, const float m[12]);
 // mirror), winding reversed by a mirror as glTF does.
 Mesh transformed_mesh(const Mesh& mesh, const float m[12]);
 
+// Throws std::invalid_argument, naming the count, the bytes and the mesh
+// with the most copies, when the meshes of the instances `share` rejects
+// would take more than limit_bytes as copies.
+void realized_copies_fit(const std::vector<Mesh>& meshes, const std::vector<Instance>& instances,
+                         const std::function<bool(const Mesh&)>& share, double limit_bytes);
+
 // Every instance whose mesh `share` rejects becomes a world-space mesh of
 // its own; a mesh left with no instance is removed (it was drawn only
-// through them), and the instances' mesh indices follow.
+// through them), and the instances' mesh indices follow. Copies that would
+// take more than half of the machine's memory are refused first
+// (realized_copies_fit): a small file can instance a mesh many times.
 void realize_instances(std::vector<Mesh>& meshes, std::vector<Instance>& instances,
                        const std::function<bool(const Mesh&)>& share);
 inline void realize_instances(Scene& scene, const std::function<bool(const Mesh&)>& share) {

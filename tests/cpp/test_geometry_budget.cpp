@@ -1,10 +1,12 @@
-// The loader's geometry budget: a file may instance (nodes sharing one mesh)
-// at most max(256 MiB, 64 x its size) of vertices and indices, counted as the
-// loader stores them (32 bytes a vertex: position, normal, uv; 8 bytes an
-// index: the mesh and the packed copy). Files are built here in memory: one
-// triangle's three vertices and a long ubyte index accessor, instanced by K
-// nodes. A ubyte index costs 1 byte of file and 8 of budget, so a few
-// hundred nodes are enough to go over.
+// The loader's geometry budget: a file may make the loader read at most
+// max(256 MiB, 64 x its size) of vertices and indices, counted as the loader
+// stores them (32 bytes a vertex: position, normal, uv; 8 bytes an index: the
+// mesh and the packed copy). Files are built here in memory: one triangle's
+// three vertices and a long ubyte index accessor, drawn by K nodes. Nodes
+// sharing the mesh with invertible transforms are instances of one stored
+// copy and cost nothing; a node with a singular transform (scale 0) reads a
+// copy of its own, so a ubyte index costs 1 byte of file and 8 of budget
+// per such node, and a few hundred are enough to go over.
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -23,8 +25,9 @@ constexpr size_t kVertexCost = 32, kIndexCost = 8;
 size_t budget_for(size_t file_size) { return std::max(256 * kMiB, 64 * file_size); }
 
 // A GLB: one 3-vertex triangle, `indices` ubyte indices (0,1,2 repeated),
-// the mesh instanced by `nodes` root nodes.
-std::vector<uint8_t> instanced_glb(size_t indices, size_t nodes) {
+// the mesh drawn by one node with the identity and by `nodes` root nodes
+// scaled by `scale` (0: singular, each reads a copy).
+std::vector<uint8_t> instanced_glb(size_t indices, size_t nodes, float scale = 0.0f) {
   std::vector<uint8_t> bin(36);
   const float pos[9] = {0, 0, 0, 1, 0, 0, 0, 1, 0};
   std::memcpy(bin.data(), pos, sizeof pos);
@@ -42,8 +45,9 @@ std::vector<uint8_t> instanced_glb(size_t indices, size_t nodes) {
   };
   g["nodes"] = nlohmann::json::array();
   g["scenes"] = {{{"nodes", nlohmann::json::array()}}};
-  for (size_t n = 0; n < nodes; ++n) {
+  for (size_t n = 0; n <= nodes; ++n) {
     g["nodes"].push_back({{"mesh", 0}});
+    if (n > 0) g["nodes"][n]["scale"] = {scale, scale, scale};
     g["scenes"][0]["nodes"].push_back(n);
   }
   return test_glb::make_glb(g, bin);
@@ -68,31 +72,45 @@ size_t first_over(size_t indices, size_t file_size) {
 
 void expect_budget_error(const std::string& what, const std::string& name, size_t file_size) {
   EXPECT_EQ(what.rfind(name + ": ", 0), 0u) << what;
-  EXPECT_NE(what.find("instances more geometry than its size allows"), std::string::npos) << what;
+  EXPECT_NE(what.find("reads more geometry than its size allows"), std::string::npos) << what;
   const std::string budget = "over " + std::to_string(budget_for(file_size) / kMiB) + " MiB";
   EXPECT_NE(what.find(budget), std::string::npos) << "expected '" << budget << "' in: " << what;
   EXPECT_EQ(what.find('\n'), std::string::npos) << what;
 }
 
-// A 50 KB file: the 256 MiB floor applies. 10% under it loads (with every
-// instanced triangle), one instance over it is refused.
+// A 50 KB file: the 256 MiB floor applies. Singular copies 10% under it
+// load (their triangles are degenerate and dropped: the identity node's
+// remain), one copy over it is refused.
 TEST(GeometryBudget, SmallFileCappedAtTheFloor) {
   const size_t indices = 40002;
   const size_t probe = instanced_glb(indices, 1).size();
   const size_t over = first_over(indices, probe);
   const std::vector<uint8_t> big = instanced_glb(indices, over + 1);
   ASSERT_LT(big.size() * 64, 256 * kMiB) << "the file should be small enough for the floor";
-  expect_budget_error(load_error(big, "many_instances.glb"), "many_instances.glb", big.size());
+  expect_budget_error(load_error(big, "many_copies.glb"), "many_copies.glb", big.size());
 
   const size_t ok_nodes = over * 9 / 10;
   const std::vector<uint8_t> fits = instanced_glb(indices, ok_nodes);
   const sdf::Scene scene = sdf::load_gltf_from_memory(fits.data(), fits.size(), "fits.glb", "");
-  EXPECT_EQ(scene.triangle_count(), ok_nodes * indices / 3);
+  EXPECT_EQ(scene.triangle_count(), indices / 3);
+}
+
+// Instances of one stored mesh cost the budget nothing: twice the copies
+// that went over it load, as instances of the one mesh, every one drawn.
+TEST(GeometryBudget, InstancesOfASharedMeshAreNotCopies) {
+  const size_t indices = 40002;
+  const size_t nodes = 2 * first_over(indices, instanced_glb(indices, 1).size());
+  const std::vector<uint8_t> file = instanced_glb(indices, nodes, 2.0f);
+  const sdf::Scene scene = sdf::load_gltf_from_memory(file.data(), file.size(), "many_instances.glb", "");
+  ASSERT_EQ(scene.meshes.size(), 1u);
+  EXPECT_EQ(scene.meshes[0].triangle_count(), indices / 3);
+  EXPECT_EQ(scene.instances.size(), nodes + 1);
+  EXPECT_EQ(scene.triangle_count(), (nodes + 1) * (indices / 3));
 }
 
 // A 5 MiB file: the budget is 64 x its size (320 MiB), above the floor. 300
-// MiB of instances load; 64 x its size plus one instance is refused, naming
-// the 64x figure.
+// MiB of singular copies load; 64 x its size plus one copy is refused,
+// naming the 64x figure.
 TEST(GeometryBudget, LargeFileCappedAt64TimesItsSize) {
   const size_t indices = 5 * kMiB / 3 * 3;
   const size_t size = instanced_glb(indices, 1).size();
@@ -103,7 +121,7 @@ TEST(GeometryBudget, LargeFileCappedAt64TimesItsSize) {
   const std::vector<uint8_t> fits = instanced_glb(indices, ok_nodes);
   ASSERT_LT(ok_nodes * per, budget_for(fits.size()));
   const sdf::Scene scene = sdf::load_gltf_from_memory(fits.data(), fits.size(), "fits.glb", "");
-  EXPECT_EQ(scene.triangle_count(), ok_nodes * indices / 3);
+  EXPECT_EQ(scene.triangle_count(), indices / 3);
 
   const std::vector<uint8_t> big = instanced_glb(indices, first_over(indices, size) + 1);
   expect_budget_error(load_error(big, "large.glb"), "large.glb", big.size());

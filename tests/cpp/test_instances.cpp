@@ -256,6 +256,39 @@ TEST(Instances, AThousandInstancesPackOneMesh) {
   EXPECT_EQ(scene.triangle_count(), 1000 * scene.meshes[0].triangle_count() + 2);
 }
 
+// Copies that would not fit are refused before any is made, naming the
+// count, the bytes and the mesh; instances that share a build cost nothing.
+// The bytes are counted here from the mesh's arrays.
+TEST(Instances, CopiesOverTheMemoryLimitAreRefused) {
+  sdf::Scene scene = instanced_scene(false);
+  scene.meshes[scene.instances[0].mesh].name = "rock";
+  const sdf::Mesh& mesh = scene.meshes[scene.instances[0].mesh];
+  const size_t per_copy = mesh.positions.size() * 12 + mesh.normals.size() * 12 + mesh.uvs.size() * 8 +
+                          mesh.tangents.size() * 16 + mesh.indices.size() * 4 + mesh.material_ids.size() * 4;
+  size_t all = 0;
+  for (const sdf::Instance& inst : scene.instances) {
+    const sdf::Mesh& m = scene.meshes[inst.mesh];
+    all += m.positions.size() * 12 + m.normals.size() * 12 + m.uvs.size() * 8 + m.tangents.size() * 16 +
+           m.indices.size() * 4 + m.material_ids.size() * 4;
+  }
+  ASSERT_GT(per_copy, 0u);
+  auto none = [](const sdf::Mesh&) { return false; };
+  EXPECT_NO_THROW(sdf::realized_copies_fit(scene.meshes, scene.instances, none, double(all)));
+  try {
+    sdf::realized_copies_fit(scene.meshes, scene.instances, none, double(all - 1));
+    FAIL() << "copies one byte over the limit were accepted";
+  } catch (const std::invalid_argument& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("realizing " + std::to_string(scene.instances.size()) + " instances as copies"),
+              std::string::npos)
+        << what;
+    EXPECT_NE(what.find("mesh 'rock' has"), std::string::npos) << what;
+    EXPECT_NE(what.find("surface-space displacement"), std::string::npos) << what;
+  }
+  auto all_shared = [](const sdf::Mesh&) { return true; };
+  EXPECT_NO_THROW(sdf::realized_copies_fit(scene.meshes, scene.instances, all_shared, 1.0));
+}
+
 TEST(Instances, BadTablesAreNamed) {
   sdf::Scene scene = instanced_scene(false);
   sdf::RenderSettings rs = small_settings(DeviceKind::Embree, sdf::RenderMode::Triangles);
