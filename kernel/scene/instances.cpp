@@ -18,9 +18,9 @@ double det3(const float m[12]) {
 
 // The bytes of a mesh's arrays.
 size_t mesh_bytes(const Mesh& m) {
-  return m.positions.size() * sizeof(float3) + m.normals.size() * sizeof(float3) + m.uvs.size() * sizeof(float2) +
-         m.tangents.size() * sizeof(float4) + m.indices.size() * sizeof(uint32_t) +
-         m.material_ids.size() * sizeof(int32_t);
+  return m.positions.size() * sizeof(float3) + m.normals.size() * sizeof(float3) +
+         m.uvs.size() * sizeof(float2) + m.tangents.size() * sizeof(float4) +
+         m.indices.size() * sizeof(uint32_t) + m.material_ids.size() * sizeof(int32_t);
 }
 
 double physical_memory_bytes() {
@@ -144,7 +144,8 @@ void realized_copies_fit(const std::vector<Mesh>& meshes, const std::vector<Inst
       " for their meshes alone, more than " + gib(limit_bytes) + " (half of this machine's memory); " + mesh +
       " has " + std::to_string(copies[largest]) +
       " of them. World-space displacement, emissive materials and the Metal device build each instance as a "
-      "copy; surface-space displacement (a height map, or the operator at the object-space base point) shares "
+      "copy; surface-space displacement (a height map, or the operator at the object-space base point) "
+      "shares "
       "one build. Or use fewer instances");
 }
 

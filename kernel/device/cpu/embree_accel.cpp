@@ -101,6 +101,20 @@ RTCGeometry new_user_geometry(RTCDevice device, unsigned count, void* data, RTCB
   return geom;
 }
 
+RTCError commit_scene(RTCDevice device, RTCScene scene) {
+  rtcCommitScene(scene);
+  return rtcGetDeviceError(device);
+}
+
+std::string embree_error_text(RTCError err) {
+  static const char* const kNames[] = {"no error",          "unknown error", "invalid argument",
+                                       "invalid operation", "out of memory", "unsupported CPU",
+                                       "cancelled"};
+  const int i = int(err);
+  const char* what = i >= 0 && i < int(sizeof kNames / sizeof kNames[0]) ? kNames[i] : "unknown error";
+  return std::string(what) + " (error " + std::to_string(i) + ")";
+}
+
 namespace {
 
 // Embree polls this during rtcCommitScene; false aborts the build.
@@ -142,8 +156,9 @@ EmbreeAccel::EmbreeAccel(const PackedScene& packed, const KernelGeometry& geomet
     : packed_(packed) {
   geometry.bind(kd_, packed);
   device_ = rtcNewDevice(nullptr);
-  if (!device_) throw std::runtime_error("Embree: cannot create a device (error " +
-                                         std::to_string(int(rtcGetDeviceError(nullptr))) + ")");
+  if (!device_)
+    throw std::runtime_error("Embree: cannot create a device: " +
+                             embree_error_text(rtcGetDeviceError(nullptr)));
   rtcSetDeviceMemoryMonitorFunction(device_, memory_monitor, &device_bytes_);
   // A throwing constructor runs no destructor: a cancelled or failed build
   // releases the Embree objects here.
@@ -259,11 +274,10 @@ void EmbreeAccel::fill_scene(RTCScene scene, ItemGroup& group, uint32_t marched_
 void EmbreeAccel::commit(RTCScene scene, BuildMonitor* monitor) {
   throw_if_cancelled(monitor);
   if (monitor) rtcSetSceneProgressMonitorFunction(scene, build_progress, monitor);
-  rtcCommitScene(scene);
-  RTCError err = rtcGetDeviceError(device_);
+  const RTCError err = commit_scene(device_, scene);
   if (err == RTC_ERROR_CANCELLED || build_cancelled(monitor)) throw Cancelled();
-  if (err != RTC_ERROR_NONE) throw std::runtime_error("Embree: scene build failed (error " +
-                                                      std::to_string(int(err)) + ")");
+  if (err != RTC_ERROR_NONE)
+    throw std::runtime_error("Embree: scene build failed: " + embree_error_text(err));
 }
 
 EmbreeAccel::~EmbreeAccel() {
@@ -350,8 +364,7 @@ void EmbreeAccel::between_passes() const {
   rtcSetSceneBuildQuality(merged, RTC_BUILD_QUALITY_MEDIUM);  // as fill_scene's
   for (unsigned id : world_ids_) rtcAttachGeometryByID(merged, rtcGetGeometry(scene_, id), id);
   lazy_->attach(merged);
-  rtcCommitScene(merged);
-  if (rtcGetDeviceError(device_) != RTC_ERROR_NONE) {
+  if (commit_scene(device_, merged) != RTC_ERROR_NONE) {
     rtcReleaseScene(merged);  // the nested regions still trace: only slower
     return;
   }

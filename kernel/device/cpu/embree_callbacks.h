@@ -6,6 +6,7 @@
 #include <embree3/rtcore.h>
 
 #include <cstdint>
+#include <string>
 
 #include "core/shell_piece.h"
 #include "host/device.h"
@@ -36,6 +37,12 @@ void marched_bounds(const RTCBoundsFunctionArguments* args);
 // callbacks; the caller attaches it and releases its reference.
 RTCGeometry new_user_geometry(RTCDevice device, unsigned count, void* data, RTCBoundsFunction bounds,
                               RTCIntersectFunctionN intersect, RTCOccludedFunctionN occluded);
+
+// Commits the scene; RTC_ERROR_NONE, or the device's error after it (Embree
+// keeps one per thread and clears it when read).
+RTCError commit_scene(RTCDevice device, RTCScene scene);
+// An Embree error as text, e.g. "out of memory (error 4)".
+std::string embree_error_text(RTCError err);
 
 // A box of 6 floats (lo xyz, hi xyz) as Embree's bounds.
 inline void write_rtc_bounds(const float* b, RTCBounds* o) {

@@ -69,11 +69,10 @@ RTCScene commit_marched_scene(RTCDevice device, EmbreeAccel::GeometryData& data,
   rtcAttachGeometryByID(scene, geom, 0);
   if (geometry) *geometry = geom;
   else rtcReleaseGeometry(geom);
-  rtcCommitScene(scene);
-  RTCError err = rtcGetDeviceError(device);
+  const RTCError err = commit_scene(device, scene);
   if (err != RTC_ERROR_NONE) {
     rtcReleaseScene(scene);
-    throw std::runtime_error("Embree error " + std::to_string(int(err)));
+    throw std::runtime_error("scene build failed: " + embree_error_text(err));
   }
   return scene;
 }
