@@ -23,6 +23,10 @@ struct PyTracer {
   std::unique_ptr<KernelGeometry> geometry;  // reads *packed
   std::unique_ptr<Device> device;            // reads both
   RenderMode mode = RenderMode::Sdf;
+  // The scene's instance behind each packed instance and each packed mesh
+  // (-1: a mesh of the scene's own), where some instances were realized;
+  // empty: the packed instances are the scene's.
+  InstanceSources sources;
   // Alpha-masked materials (glTF MASK): the materials and textures as a render
   // in texture mode hit reads them, for hit_alpha_culled. Unused otherwise.
   KernelData alpha_kd{};
@@ -76,6 +80,7 @@ PyTracer make_tracer(PyScene& scene, const PyDisplacement& disp, const std::stri
   settings.surface = disp.surface;
   std::unique_ptr<RealizedMeshes> realized = realize_unshared_instances(scene.scene, settings, disp.params);
   t.packed = std::make_unique<PackedScene>(pack_scene(scene.scene, packing_realized(PackOptions{}, realized.get())));
+  if (realized) t.sources = std::move(realized->sources);
   realized.reset();
   if (t.packed->prims.empty()) throw std::invalid_argument("scene: has no triangles to trace");
   IntersectParams ip = make_intersect_params(de_kind, strat, disp.params, t.packed->bounds);
@@ -88,6 +93,16 @@ PyTracer make_tracer(PyScene& scene, const PyDisplacement& disp, const std::stri
     t.alpha_kd.scene_scale = scene_scale_of(t.packed->bounds);
   }
   return t;
+}
+
+// The scene's instance (add_instance order) a hit is on, or -1 for a mesh
+// drawn without instances: through a packed instance, or on the copy a
+// realized instance became.
+int32_t scene_instance_of(const PyTracer& tr, const SurfaceHit& hit) {
+  if (hit.instance != SDF_NO_INSTANCE)
+    return tr.sources.instance.empty() ? int32_t(hit.instance) : int32_t(tr.sources.instance[hit.instance]);
+  const uint32_t mesh = prim_object(tr.packed->prims[hit.prim]);
+  return mesh < tr.sources.mesh.size() ? tr.sources.mesh[mesh] : -1;
 }
 
 py::dict trace(const PyTracer& tr, const ArrayArg& origins, const ArrayArg& directions, float tmin,
@@ -114,13 +129,14 @@ py::dict trace(const PyTracer& tr, const ArrayArg& origins, const ArrayArg& dire
                             std::to_string(tmax_rows.shape(0)));
   }
   py::array_t<float> t_out(n);
-  py::array_t<int32_t> prim_out(n);
+  py::array_t<int32_t> prim_out(n), instance_out(n);
   py::array_t<float> n_out({n, py::ssize_t(3)});
   const float* op = o.data();
   const float* dp = d.data();
   const float* tp = per_ray ? tmax_rows.data() : nullptr;
   float* t_w = t_out.mutable_data();
   int32_t* p_w = prim_out.mutable_data();
+  int32_t* i_w = instance_out.mutable_data();
   float* n_w = n_out.mutable_data();
   int64_t bad_row = -1;
   TraceCounters counters;
@@ -142,6 +158,7 @@ py::dict trace(const PyTracer& tr, const ArrayArg& origins, const ArrayArg& dire
       float hi = tp ? tp[i] : tmax_all;
       t_w[i] = std::numeric_limits<float>::infinity();
       p_w[i] = -1;
+      i_w[i] = -1;
       n_w[3 * i] = n_w[3 * i + 1] = n_w[3 * i + 2] = 0.0f;
       bool ok = len > 0.0f && std::isfinite(len) && std::isfinite(org.x) && std::isfinite(org.y) &&
                 std::isfinite(org.z) && hi >= tmin;
@@ -169,6 +186,7 @@ py::dict trace(const PyTracer& tr, const ArrayArg& origins, const ArrayArg& dire
       float3 ng = dot(hit.ng, rays[k].dir) > 0.0f ? -hit.ng : hit.ng;  // facing the ray
       t_w[i] = hit.t / lens[k];
       p_w[i] = int32_t(hit.prim);
+      i_w[i] = scene_instance_of(tr, hit);
       n_w[3 * i] = ng.x;
       n_w[3 * i + 1] = ng.y;
       n_w[3 * i + 2] = ng.z;
@@ -181,6 +199,7 @@ py::dict trace(const PyTracer& tr, const ArrayArg& origins, const ArrayArg& dire
   py::dict out;
   out["t"] = t_out;
   out["prim"] = prim_out;
+  out["instance"] = instance_out;
   out["normal"] = n_out;
   return out;
 }
@@ -193,7 +212,9 @@ const char* kTraceDoc =
     "tmax: a number or an (N,) array: hits farther than this are ignored.\n\n"
     "Returns a dict of numpy arrays: 't' (N,) float32, inf for a miss; 'prim' (N,) int32, the hit\n"
     "packed primitive (the scene's triangles in mesh order, less any degenerate ones; see\n"
-    "Tracer.triangles()), -1 for a miss; 'normal' (N, 3) float32, the unit geometric normal (the\n"
+    "Tracer.triangles()), -1 for a miss; 'instance' (N,) int32, the Scene.add_instance index of\n"
+    "the instance hit (whether it shares its mesh's build or was built as a copy), -1 for a miss or\n"
+    "a mesh drawn without instances; 'normal' (N, 3) float32, the unit geometric normal (the\n"
     "field gradient for displaced triangles) turned to face the ray, 0 for a miss.\n"
     "Alpha-masked materials (glTF alphaMode MASK) are holes where their base colour alpha is\n"
     "below the cutoff, as for a render's camera rays: rays go on through them.\n"

@@ -150,19 +150,25 @@ void realized_copies_fit(const std::vector<Mesh>& meshes, const std::vector<Inst
 }
 
 void realize_instances(std::vector<Mesh>& meshes, std::vector<Instance>& instances,
-                       const std::function<bool(const Mesh&)>& share) {
+                       const std::function<bool(const Mesh&)>& share, InstanceSources* sources) {
+  if (sources) *sources = InstanceSources{};
   if (instances.empty()) return;
   const std::vector<uint8_t> instanced = instanced_meshes(meshes, instances);
   realized_copies_fit(meshes, instances, share, physical_memory_bytes() / 2.0);
   std::vector<Mesh> realized;
   std::vector<Instance> kept;
   std::vector<uint8_t> still_instanced(meshes.size(), 0u);
-  for (const Instance& inst : instances) {
+  std::vector<uint32_t> kept_source;
+  std::vector<int32_t> realized_source;
+  for (size_t i = 0; i < instances.size(); ++i) {
+    const Instance& inst = instances[i];
     if (share(meshes[inst.mesh])) {
       kept.push_back(inst);
+      kept_source.push_back(uint32_t(i));
       still_instanced[inst.mesh] = 1u;
     } else {
       realized.push_back(transformed_mesh(meshes[inst.mesh], inst.transform));
+      realized_source.push_back(int32_t(i));
     }
   }
   // Meshes drawn only through instances that are all realized now go.
@@ -174,6 +180,11 @@ void realize_instances(std::vector<Mesh>& meshes, std::vector<Instance>& instanc
     out.push_back(std::move(meshes[i]));
   }
   for (Instance& inst : kept) inst.mesh = new_index[inst.mesh];
+  if (sources) {
+    sources->instance = std::move(kept_source);
+    sources->mesh.assign(out.size(), -1);
+    sources->mesh.insert(sources->mesh.end(), realized_source.begin(), realized_source.end());
+  }
   for (Mesh& m : realized) out.push_back(std::move(m));
   meshes = std::move(out);
   instances = std::move(kept);

@@ -46,8 +46,15 @@ void realized_copies_fit(const std::vector<Mesh>& meshes, const std::vector<Inst
 // through them), and the instances' mesh indices follow. Copies that would
 // take more than half of the machine's memory are refused first
 // (realized_copies_fit): a small file can instance a mesh many times.
+// Where realize_instances' output came from: per output instance, the
+// input instance it is; per output mesh, the input instance it copies, or
+// -1 for an input mesh.
+struct InstanceSources {
+  std::vector<uint32_t> instance;
+  std::vector<int32_t> mesh;
+};
 void realize_instances(std::vector<Mesh>& meshes, std::vector<Instance>& instances,
-                       const std::function<bool(const Mesh&)>& share);
+                       const std::function<bool(const Mesh&)>& share, InstanceSources* sources = nullptr);
 inline void realize_instances(Scene& scene, const std::function<bool(const Mesh&)>& share) {
   realize_instances(scene.meshes, scene.instances, share);
 }

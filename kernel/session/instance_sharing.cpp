@@ -48,7 +48,7 @@ std::unique_ptr<RealizedMeshes> realize_unshared_instances(const Scene& scene, c
   auto out = std::make_unique<RealizedMeshes>();
   out->meshes = scene.meshes;
   out->instances = scene.instances;
-  realize_instances(out->meshes, out->instances, share);
+  realize_instances(out->meshes, out->instances, share, &out->sources);
   return out;
 }
 

@@ -12,6 +12,7 @@
 
 #include "core/displacement.h"
 #include "host/render.h"
+#include "scene/instances.h"
 #include "scene/packing.h"
 #include "scene/scene.h"
 
@@ -23,6 +24,7 @@ bool instances_share_build(const Mesh& mesh, const Scene& scene, const RenderSet
 struct RealizedMeshes {
   std::vector<Mesh> meshes;
   std::vector<Instance> instances;
+  InstanceSources sources;  // the scene's instance behind each instance and copy
 };
 
 // Points the options at the realized meshes and instances (none: left as they are).

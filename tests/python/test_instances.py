@@ -69,3 +69,29 @@ def test_bad_instances_are_refused():
     with pytest.raises(ValueError, match="last row"):
         scene.add_instance(mesh, np.ones((4, 4)))
     assert scene.instance_count == 0
+
+
+@pytest.mark.parametrize("mode, displacement", [
+    ("triangles", sd.Displacement(op="none")),  # shares the mesh's build
+    ("sdf", sd.Displacement(op="sinxyz", scale=0.02, freq=5.0)),  # world space: realized as copies
+    ("sdf", sd.Displacement(op="sinxyz", scale=0.02, freq=5.0, space="surface")),  # shared
+])
+def test_tracer_names_the_instance_hit(mode, displacement):
+    p, f = octahedron()
+    scene = base_scene()
+    mesh = scene.add_mesh(p, f)
+    ms = transforms()
+    for m in ms:
+        scene.add_instance(mesh, m)
+    tracer = sd.Tracer(scene, displacement, mode=mode)
+    # Straight down onto each instance's centre, then onto the bare floor.
+    origins = np.array([[m[0, 3], 5.0, m[2, 3]] for m in ms] + [[6.0, 5.0, 6.0]], dtype=np.float32)
+    down = np.tile(np.array([[0, -1, 0]], dtype=np.float32), (len(origins), 1))
+    hits = tracer.intersect(origins, down)
+    assert np.isfinite(hits["t"]).all()
+    assert hits["instance"].dtype == np.int32
+    assert hits["instance"].tolist() == [0, 1, 2, 3, -1]
+    # Each hit lies on its instance: within its scaled octahedron's reach of the centre.
+    points = origins + hits["t"][:, None] * down
+    for i, m in enumerate(ms):
+        assert np.linalg.norm(points[i] - m[:3, 3]) < 1.3 * 0.9 + 0.05

@@ -126,9 +126,10 @@ def test_result_layout_and_units():
     origins = np.array([[0.3, -0.2, 2], [0.2, 0.1, 2], [5, 5, 2], [0.3, -0.2, -3]], np.float32)
     dirs = np.array([[0, 0, -1], [0, 0, -4], [0, 0, -1], [0, 0, 1]], np.float32)  # not all unit length
     r = sd.intersect(s, sd.Displacement("none"), origins, dirs)
-    assert set(r) == {"t", "prim", "normal"}
+    assert set(r) == {"t", "prim", "instance", "normal"}
     assert r["t"].shape == (4,) and r["t"].dtype == np.float32
     assert r["prim"].shape == (4,) and r["prim"].dtype == np.int32
+    assert r["instance"].tolist() == [-1] * 4  # no instances in this scene
     assert r["normal"].shape == (4, 3) and r["normal"].dtype == np.float32
     assert r["t"][0] == pytest.approx(2.0) and r["t"][1] == pytest.approx(0.5)  # origins + t * directions
     assert r["prim"][2] == -1 and np.isinf(r["t"][2]) and np.all(r["normal"][2] == 0)
