@@ -13,7 +13,9 @@
 #define SDF_PRIM_NO_SHADOW 8u      // shadow rays pass through it (it casts no shadow)
 #define SDF_PRIM_HOLDOUT 16u       // camera rays that hit it see nothing: radiance 0, alpha 0
 
-struct PackedPrimitive {
+// Aligned to a cache line, so that reading one prim touches one line (an
+// array from malloc starts 16 bytes into one: every prim straddled two).
+struct alignas(64) PackedPrimitive {
   float v0[3], v1[3], v2[3];  // world-space vertex positions
   uint32_t n0, n1, n2;        // octahedral unit vertex normals, 2 x 16 bit
   uint32_t base_color;        // linear RGB, 3 x 8 bit sRGB-encoded, + 8 bit spare

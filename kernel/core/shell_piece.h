@@ -45,7 +45,8 @@
 // face piece (slab and three edge planes), most of the pieces, is read in
 // one go; the rest are more[more_planes ...] in a shared array.
 #define SDF_PIECE_INLINE_PLANES 4
-struct ShellPiece {
+// Aligned to 32 bytes, so that its 96 touch two cache lines, never three.
+struct alignas(32) ShellPiece {
   float4 planes[SDF_PIECE_INLINE_PLANES];
   uint32_t owner;        // packed primitive whose field is marched
   uint32_t more_planes;  // index of plane SDF_PIECE_INLINE_PLANES in the shared array
