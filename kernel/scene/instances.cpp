@@ -154,7 +154,13 @@ void realize_instances(std::vector<Mesh>& meshes, std::vector<Instance>& instanc
   if (sources) *sources = InstanceSources{};
   if (instances.empty()) return;
   const std::vector<uint8_t> instanced = instanced_meshes(meshes, instances);
-  realized_copies_fit(meshes, instances, share, physical_memory_bytes() / 2.0);
+  // Once per mesh: a predicate may scan the mesh (its materials), and a
+  // mesh may have thousands of instances.
+  std::vector<uint8_t> shared(meshes.size(), 0u);
+  for (size_t m = 0; m < meshes.size(); ++m)
+    if (instanced[m]) shared[m] = share(meshes[m]) ? 1u : 0u;
+  auto mesh_shared = [&](const Mesh& mesh) { return shared[size_t(&mesh - meshes.data())] != 0u; };
+  realized_copies_fit(meshes, instances, mesh_shared, physical_memory_bytes() / 2.0);
   std::vector<Mesh> realized;
   std::vector<Instance> kept;
   std::vector<uint8_t> still_instanced(meshes.size(), 0u);
@@ -162,7 +168,7 @@ void realize_instances(std::vector<Mesh>& meshes, std::vector<Instance>& instanc
   std::vector<int32_t> realized_source;
   for (size_t i = 0; i < instances.size(); ++i) {
     const Instance& inst = instances[i];
-    if (share(meshes[inst.mesh])) {
+    if (shared[inst.mesh]) {
       kept.push_back(inst);
       kept_source.push_back(uint32_t(i));
       still_instanced[inst.mesh] = 1u;

@@ -41,11 +41,6 @@ Mesh transformed_mesh(const Mesh& mesh, const float m[12]);
 void realized_copies_fit(const std::vector<Mesh>& meshes, const std::vector<Instance>& instances,
                          const std::function<bool(const Mesh&)>& share, double limit_bytes);
 
-// Every instance whose mesh `share` rejects becomes a world-space mesh of
-// its own; a mesh left with no instance is removed (it was drawn only
-// through them), and the instances' mesh indices follow. Copies that would
-// take more than half of the machine's memory are refused first
-// (realized_copies_fit): a small file can instance a mesh many times.
 // Where realize_instances' output came from: per output instance, the
 // input instance it is; per output mesh, the input instance it copies, or
 // -1 for an input mesh.
@@ -53,6 +48,13 @@ struct InstanceSources {
   std::vector<uint32_t> instance;
   std::vector<int32_t> mesh;
 };
+
+// Every instance whose mesh `share` rejects becomes a world-space mesh of
+// its own; a mesh left with no instance is removed (it was drawn only
+// through them), and the instances' mesh indices follow. Copies that would
+// take more than half of the machine's memory are refused first
+// (realized_copies_fit): a small file can instance a mesh many times.
+// `share` is asked once per mesh.
 void realize_instances(std::vector<Mesh>& meshes, std::vector<Instance>& instances,
                        const std::function<bool(const Mesh&)>& share, InstanceSources* sources = nullptr);
 inline void realize_instances(Scene& scene, const std::function<bool(const Mesh&)>& share) {

@@ -270,7 +270,9 @@ def test_exceptions_from_callbacks_propagate(quad_scene):
             raise Stop(phase)
 
     scene = sd.Scene()
-    scene.add_mesh(*grid(400))  # long enough for a report during the build
+    scene.add_mesh(*grid(400))
+    # Eager: its pieces take seconds, so the 50 ms progress poll reports during the build (the
+    # lazy build before the first sample took 40 ms here).
     with pytest.raises(Stop):
-        sd.Renderer(scene, DISP, settings(), progress)
+        sd.Renderer(scene, DISP, settings(lazy_build=False), progress)
     assert sd.render(quad_scene, settings(), DISP).stats["samples_done"] == 2
