@@ -122,16 +122,13 @@ Mesh transformed_mesh(const Mesh& mesh, const float m[12]) {
 }
 
 void realized_copies_fit(const std::vector<Mesh>& meshes, const std::vector<Instance>& instances,
-                         const std::function<bool(const Mesh&)>& share, double limit_bytes) {
+                         const std::vector<uint8_t>& shared, double limit_bytes) {
   if (!(limit_bytes > 0.0)) return;  // memory unknown
   std::vector<size_t> copies(meshes.size(), 0);
-  std::vector<int8_t> shared(meshes.size(), -1);
   double bytes = 0.0;
   size_t count = 0, largest = 0;
   for (const Instance& inst : instances) {
-    if (inst.mesh >= meshes.size()) continue;  // instanced_meshes names it
-    if (shared[inst.mesh] < 0) shared[inst.mesh] = share(meshes[inst.mesh]) ? 1 : 0;
-    if (shared[inst.mesh]) continue;
+    if (inst.mesh >= meshes.size() || shared[inst.mesh]) continue;  // instanced_meshes names a bad index
     bytes += double(mesh_bytes(meshes[inst.mesh]));
     ++count;
     if (++copies[inst.mesh] > copies[largest]) largest = inst.mesh;
@@ -145,8 +142,7 @@ void realized_copies_fit(const std::vector<Mesh>& meshes, const std::vector<Inst
       " has " + std::to_string(copies[largest]) +
       " of them. World-space displacement, emissive materials and the Metal device build each instance as a "
       "copy; surface-space displacement (a height map, or the operator at the object-space base point) "
-      "shares "
-      "one build. Or use fewer instances");
+      "shares one build. Or use fewer instances");
 }
 
 void realize_instances(std::vector<Mesh>& meshes, std::vector<Instance>& instances,
@@ -159,8 +155,7 @@ void realize_instances(std::vector<Mesh>& meshes, std::vector<Instance>& instanc
   std::vector<uint8_t> shared(meshes.size(), 0u);
   for (size_t m = 0; m < meshes.size(); ++m)
     if (instanced[m]) shared[m] = share(meshes[m]) ? 1u : 0u;
-  auto mesh_shared = [&](const Mesh& mesh) { return shared[size_t(&mesh - meshes.data())] != 0u; };
-  realized_copies_fit(meshes, instances, mesh_shared, physical_memory_bytes() / 2.0);
+  realized_copies_fit(meshes, instances, shared, physical_memory_bytes() / 2.0);
   std::vector<Mesh> realized;
   std::vector<Instance> kept;
   std::vector<uint8_t> still_instanced(meshes.size(), 0u);

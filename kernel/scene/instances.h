@@ -36,10 +36,10 @@ Bounds transformed_bounds(const Bounds& b, const float m[12]);
 Mesh transformed_mesh(const Mesh& mesh, const float m[12]);
 
 // Throws std::invalid_argument, naming the count, the bytes and the mesh
-// with the most copies, when the meshes of the instances `share` rejects
-// would take more than limit_bytes as copies.
+// with the most copies, when the meshes of the instances whose mesh is not
+// shared (shared[mesh] = 0) would take more than limit_bytes as copies.
 void realized_copies_fit(const std::vector<Mesh>& meshes, const std::vector<Instance>& instances,
-                         const std::function<bool(const Mesh&)>& share, double limit_bytes);
+                         const std::vector<uint8_t>& shared, double limit_bytes);
 
 // Where realize_instances' output came from: per output instance, the
 // input instance it is; per output mesh, the input instance it copies, or

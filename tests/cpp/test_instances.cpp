@@ -262,17 +262,14 @@ TEST(Instances, AThousandInstancesPackOneMesh) {
 TEST(Instances, CopiesOverTheMemoryLimitAreRefused) {
   sdf::Scene scene = instanced_scene(false);
   scene.meshes[scene.instances[0].mesh].name = "rock";
-  const sdf::Mesh& mesh = scene.meshes[scene.instances[0].mesh];
-  const size_t per_copy = mesh.positions.size() * 12 + mesh.normals.size() * 12 + mesh.uvs.size() * 8 +
-                          mesh.tangents.size() * 16 + mesh.indices.size() * 4 + mesh.material_ids.size() * 4;
   size_t all = 0;
   for (const sdf::Instance& inst : scene.instances) {
     const sdf::Mesh& m = scene.meshes[inst.mesh];
     all += m.positions.size() * 12 + m.normals.size() * 12 + m.uvs.size() * 8 + m.tangents.size() * 16 +
            m.indices.size() * 4 + m.material_ids.size() * 4;
   }
-  ASSERT_GT(per_copy, 0u);
-  auto none = [](const sdf::Mesh&) { return false; };
+  ASSERT_GT(all, 0u);
+  const std::vector<uint8_t> none(scene.meshes.size(), 0u), every(scene.meshes.size(), 1u);
   EXPECT_NO_THROW(sdf::realized_copies_fit(scene.meshes, scene.instances, none, double(all)));
   try {
     sdf::realized_copies_fit(scene.meshes, scene.instances, none, double(all - 1));
@@ -285,8 +282,7 @@ TEST(Instances, CopiesOverTheMemoryLimitAreRefused) {
     EXPECT_NE(what.find("mesh 'rock' has"), std::string::npos) << what;
     EXPECT_NE(what.find("surface-space displacement"), std::string::npos) << what;
   }
-  auto all_shared = [](const sdf::Mesh&) { return true; };
-  EXPECT_NO_THROW(sdf::realized_copies_fit(scene.meshes, scene.instances, all_shared, 1.0));
+  EXPECT_NO_THROW(sdf::realized_copies_fit(scene.meshes, scene.instances, every, 1.0));
 }
 
 TEST(Instances, BadTablesAreNamed) {
