@@ -131,12 +131,13 @@ RenderCallbacks python_callbacks(const py::object& progress, const py::object& p
 }
 
 void init_renderer(py::module_& m) {
-  py::class_<PyRenderer>(m, "Renderer",
-                         "Build once, render many: packs the scene and builds its acceleration structure once,\n"
-                         "then renders frames with other per-frame settings, another camera or updated\n"
-                         "shading without a rebuild (the viewport's case). render() is one Renderer used once.\n"
-                         "Use it from one thread at a time (a call from another thread meanwhile raises\n"
-                         "RuntimeError); render() releases the GIL.")
+  py::class_<PyRenderer>(
+      m, "Renderer",
+      "Build once, render many: packs the scene and builds its acceleration structure once,\n"
+      "then renders frames with other per-frame settings, another camera or updated\n"
+      "shading without a rebuild (the viewport's case). render() is one Renderer used once.\n"
+      "Use it from one thread at a time (a call from another thread meanwhile raises\n"
+      "RuntimeError); render() releases the GIL.")
       .def(py::init(&make_renderer), py::arg("scene"), py::arg("displacement") = py::none(),
            py::arg("settings") = py::none(), py::arg("progress") = py::none(),
            "Renderer(scene, displacement=None, settings=None, progress=None)\n\n"
@@ -147,8 +148,8 @@ void init_renderer(py::module_& m) {
            "(phases 'packing', 'shell_pieces', 'bvh'); returning False cancels within a second and\n"
            "raises sdfdisplace.Cancelled. ValueError for an empty scene or bad settings.")
       .def("render", &renderer_render, py::arg("settings") = py::none(), py::arg("progress") = py::none(),
-           py::arg("preview") = py::none(), py::arg("preview_interval") = 2.0, py::arg("keep_partial") = false,
-           py::arg("camera") = py::none(),
+           py::arg("preview") = py::none(), py::arg("preview_interval") = 2.0,
+           py::arg("keep_partial") = false, py::arg("camera") = py::none(),
            "render(settings=None, progress=None, preview=None, preview_interval=2.0, keep_partial=False,\n"
            "       camera=None) -> Image\n\n"
            "One frame with the built scene. settings (None: the construction's): width, height, spp,\n"
@@ -160,15 +161,18 @@ void init_renderer(py::module_& m) {
       .def("update_shading", &renderer_update_shading, py::arg("scene"),
            "update_shading(scene)\n\n"
            "Re-reads materials (colour, roughness, metallic, emission), lights, environment and\n"
-           "camera from a scene with the SAME triangles (same meshes, counts and positions) and\n"
-           "updates the built scene without rebuilding the BVH. ValueError 'geometry changed: build\n"
-           "a new Renderer' otherwise.")
-      .def_property_readonly("build_seconds", [](const PyRenderer& r) { return r.session->build_seconds(); },
-                             "Seconds the construction took (packing, shell pieces, BVH).")
-      .def_property_readonly("prim_count", [](const PyRenderer& r) { return r.session->prim_count(); },
-                             "Packed primitives (triangles after validation and max_edge splitting).")
-      .def_property_readonly("warnings", [](const PyRenderer& r) { return r.session->warnings(); },
-                             "Packing and scene-proportion warnings (list of str).")
+           "camera from a scene with the SAME triangles (same meshes, counts and positions, and\n"
+           "under a height map the same UVs) and updates the built scene without rebuilding the\n"
+           "BVH. ValueError 'geometry changed: build a new Renderer' otherwise.")
+      .def_property_readonly(
+          "build_seconds", [](const PyRenderer& r) { return r.session->build_seconds(); },
+          "Seconds the construction took (packing, shell pieces, BVH).")
+      .def_property_readonly(
+          "prim_count", [](const PyRenderer& r) { return r.session->prim_count(); },
+          "Packed primitives (triangles after validation and max_edge splitting).")
+      .def_property_readonly(
+          "warnings", [](const PyRenderer& r) { return r.session->warnings(); },
+          "Packing and scene-proportion warnings (list of str).")
       .def("__repr__", [](const PyRenderer& r) {
         return py::str("Renderer({} primitives, built in {:.3f} s)").format(r.session->prim_count(),
                                                                            r.session->build_seconds());

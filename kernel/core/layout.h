@@ -148,15 +148,14 @@ SDF_ASSERT_OFFSET(KernelHeightMap, midlevel, 24);
 SDF_ASSERT_OFFSET(KernelHeightMap, scale, 28);
 SDF_ASSERT_OFFSET(KernelHeightMap, level_offset, 32);
 
-SDF_ASSERT_SIZE(SurfacePrism, 176);
+SDF_ASSERT_SIZE(SurfacePrism, 144);
 SDF_ASSERT_OFFSET(SurfacePrism, a0, 0);
 SDF_ASSERT_OFFSET(SurfacePrism, grad, 12);
-SDF_ASSERT_OFFSET(SurfacePrism, uv, 120);
-SDF_ASSERT_OFFSET(SurfacePrism, d_lo, 144);
-SDF_ASSERT_OFFSET(SurfacePrism, d_hi, 148);
-SDF_ASSERT_OFFSET(SurfacePrism, prim, 152);
-SDF_ASSERT_OFFSET(SurfacePrism, map, 156);
-SDF_ASSERT_OFFSET(SurfacePrism, order, 160);
+SDF_ASSERT_OFFSET(SurfacePrism, d_lo, 120);
+SDF_ASSERT_OFFSET(SurfacePrism, d_hi, 124);
+SDF_ASSERT_OFFSET(SurfacePrism, prim, 128);
+SDF_ASSERT_OFFSET(SurfacePrism, map, 132);
+SDF_ASSERT_OFFSET(SurfacePrism, order, 136);
 
 SDF_ASSERT_SIZE(KernelSurface, 64);
 SDF_ASSERT_OFFSET(KernelSurface, prisms, 0);
@@ -168,6 +167,7 @@ SDF_ASSERT_OFFSET(KernelSurface, prism_count, 40);
 SDF_ASSERT_OFFSET(KernelSurface, map_count, 44);
 SDF_ASSERT_OFFSET(KernelSurface, layer_lo, 48);
 SDF_ASSERT_OFFSET(KernelSurface, layer_hi, 52);
+SDF_ASSERT_OFFSET(KernelSurface, prim_uvs, 56);
 
 SDF_ASSERT_SIZE(KernelMaterial, 64);
 SDF_ASSERT_OFFSET(KernelMaterial, base_color, 0);

@@ -50,12 +50,11 @@
 struct SurfacePrism {
   float a0[3];          // corner a0
   float grad[3][9];     // per tetrahedron: g_a xyz, g_b xyz, g_s xyz
-  float uv[3][2];       // texture coordinates of a, b, c
   float d_lo, d_hi;     // the range of d over this triangle: its surface lies between these layers
-  uint32_t prim;        // the packed primitive
+  uint32_t prim;        // the packed primitive; its UVs are KernelSurface::prim_uvs'
   uint32_t map;         // KernelHeightMap index, or SDF_SURFACE_NO_MAP: the procedural operator
   uint32_t order;       // the prim's vertex (0..2) of a, b, c in bits 0-1, 2-3, 4-5
-  uint32_t pad[3];
+  uint32_t pad;
 };
 
 // The contract's part for surface space (KernelData::surface): one prism per
@@ -69,11 +68,14 @@ struct KernelSurface {
   const SDF_GLOBAL float* minmax;
   uint32_t prism_count, map_count;
   float layer_lo, layer_hi;
-  uint32_t pad[2];
+  // The packing's UVs (6 floats per prim, its vertex order; null: all 0),
+  // which the maps are read at and the prisms' ranges were taken at: the
+  // packing keeps this buffer as long as the prisms (update_shading).
+  const SDF_GLOBAL float* prim_uvs;
 };
 #define SDF_SURFACE_NO_PRISM 0xffffffffu
 
-// What a prism's search reads besides the prism.
+// What one prism's search reads besides the prism.
 struct SurfaceShell {
   const SDF_GLOBAL KernelHeightMap* maps;
   const SDF_GLOBAL float* texels;
@@ -81,6 +83,7 @@ struct SurfaceShell {
   const SDF_GLOBAL OctaveTable* octaves;
   DisplacementParams op;  // the procedural operator (where a prism has no map)
   float layer_lo, layer_hi;
+  float2 uv[3];  // the prism's texture coordinates of a, b, c (read once per call)
 };
 
 SDF_DEVICE uint32_t prism_prim_vertex(const SDF_GLOBAL SurfacePrism& pr, int k) { return (pr.order >> (2 * k)) & 3u; }
@@ -148,9 +151,18 @@ SDF_DEVICE void tet_gradients(const SDF_PRIVATE TetFrame& f, SDF_PRIVATE float3*
 
 // --- the height under a point -------------------------------------------------
 
-SDF_DEVICE float2 prism_uv(const SDF_GLOBAL SurfacePrism& pr, float wa, float wb, float wc) {
-  return make_f2(pr.uv[0][0] * wa + pr.uv[1][0] * wb + pr.uv[2][0] * wc,
-                 pr.uv[0][1] * wa + pr.uv[1][1] * wb + pr.uv[2][1] * wc);
+// The UVs of a, b, c from the prim's (prim_uvs may be null: all 0).
+SDF_DEVICE void load_prism_uvs(const SDF_GLOBAL float* prim_uvs, const SDF_GLOBAL SurfacePrism& pr,
+                               SDF_PRIVATE float2* uv) {
+  for (int j = 0; j < 3; ++j) {
+    const uint32_t i = 6u * pr.prim + 2u * prism_prim_vertex(pr, j);
+    uv[j] = prim_uvs != 0 ? make_f2(prim_uvs[i], prim_uvs[i + 1u]) : make_f2(0.0f, 0.0f);
+  }
+}
+
+SDF_DEVICE float2 prism_uv(const SDF_PRIVATE SurfaceShell& sh, float wa, float wb, float wc) {
+  return make_f2(sh.uv[0].x * wa + sh.uv[1].x * wb + sh.uv[2].x * wc,
+                 sh.uv[0].y * wa + sh.uv[1].y * wb + sh.uv[2].y * wc);
 }
 
 // The base point (the prim's own vertices, which are the bottom layer moved
@@ -165,12 +177,12 @@ SDF_DEVICE float prism_height(const SDF_PRIVATE SurfaceShell& sh, const SDF_GLOB
                               SDF_PRIVATE float* dd_dw) {
   if (pr.map != SDF_SURFACE_NO_MAP) {
     const SDF_GLOBAL KernelHeightMap& m = sh.maps[pr.map];
-    float2 uv = prism_uv(pr, wa, wb, wc);
+    float2 uv = prism_uv(sh, wa, wb, wc);
     float dx, dy;
     float2 x = map_texel_coords(m, uv);
     float h = height_at(sh.texels, m, x.x, x.y, dx, dy);
     for (int k = 0; k < 3; ++k)
-      dd_dw[k] = m.scale * (dx * float(m.width) * pr.uv[k][0] + dy * float(m.height) * pr.uv[k][1]);
+      dd_dw[k] = m.scale * (dx * float(m.width) * sh.uv[k].x + dy * float(m.height) * sh.uv[k].y);
     return height_displacement(m, h);
   }
   float3 a = prism_base_vertex(pr, prim, 0), b = prism_base_vertex(pr, prim, 1), c = prism_base_vertex(pr, prim, 2);

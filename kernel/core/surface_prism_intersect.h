@@ -107,8 +107,9 @@ SDF_DEVICE bool make_prism_segment(const SDF_PRIVATE SurfaceShell& sh, const SDF
 }
 
 // Texel coordinates of the map at segment coords c.
-SDF_DEVICE float2 segment_texel(const SDF_GLOBAL SurfacePrism& pr, const SDF_GLOBAL KernelHeightMap& m, float4 c) {
-  float2 uv = prism_uv(pr, c.x, c.y, c.z);
+SDF_DEVICE float2 segment_texel(const SDF_PRIVATE SurfaceShell& sh, const SDF_GLOBAL KernelHeightMap& m,
+                                float4 c) {
+  float2 uv = prism_uv(sh, c.x, c.y, c.z);
   return map_texel_coords(m, uv);
 }
 
@@ -182,8 +183,8 @@ SDF_DEVICE float cell_root(const SDF_PRIVATE SurfaceShell& sh, const SDF_GLOBAL 
                            const SDF_PRIVATE PrismSegment& seg, float la, float lb) {
   const SDF_GLOBAL KernelHeightMap& m = sh.maps[pr.map];
   float4 ca = segment_coords(seg, la), cb = segment_coords(seg, lb);
-  float x = cell_root_fraction(sh, m, segment_texel(pr, m, ca), segment_texel(pr, m, cb), shell_layer(sh, ca.w),
-                               shell_layer(sh, cb.w));
+  float x = cell_root_fraction(sh, m, segment_texel(sh, m, ca), segment_texel(sh, m, cb),
+                               shell_layer(sh, ca.w), shell_layer(sh, cb.w));
   return x < 0.0f ? -1.0f : la + x * (lb - la);
 }
 
@@ -256,8 +257,8 @@ SDF_DEVICE float segment_first_root(const SDF_PRIVATE SurfaceShell& sh, const SD
     float2 xa = make_f2(0.0f, 0.0f), xb = xa;
     if (has_map) {
       const SDF_GLOBAL KernelHeightMap& m = sh.maps[pr.map];
-      xa = segment_texel(pr, m, ca);
-      xb = segment_texel(pr, m, cb);
+      xa = segment_texel(sh, m, ca);
+      xb = segment_texel(sh, m, cb);
       segment_map_range(sh, m, xa, xb, d_lo, d_hi);
     } else {
       segment_procedural_range(sh, pr, prim, ca, cb, d_lo, d_hi);

@@ -297,16 +297,14 @@ SurfaceGeometry build_surface_geometry(const Scene& scene, const PackedScene& pa
       };
       std::sort(k, k + 3, before);
       pr.order = k[0] | (k[1] << 2) | (k[2] << 4);
-      for (int j = 0; j < 3; ++j) {
-        pr.uv[j][0] = packed.uvs.empty() ? 0.0f : packed.uvs[6 * size_t(prim) + 2 * k[j]];
-        pr.uv[j][1] = packed.uvs.empty() ? 0.0f : packed.uvs[6 * size_t(prim) + 2 * k[j] + 1];
-      }
       float lo, hi;
       if (pr.map != kNone) {
         const KernelHeightMap& m = g.maps[pr.map];
+        float2 uv[3];
+        load_prism_uvs(packed.uvs.empty() ? nullptr : packed.uvs.data(), pr, uv);
         float x[3], y[3];
         for (int j = 0; j < 3; ++j) {
-          const float2 t = map_texel_coords(m, make_f2(pr.uv[j][0], pr.uv[j][1]));
+          const float2 t = map_texel_coords(m, uv[j]);
           x[j] = t.x, y[j] = t.y;
         }
         float h_lo, h_hi;

@@ -173,6 +173,16 @@ void RenderSession::update_shading(const Scene& scene) {
   if (!same)
     throw std::invalid_argument("geometry changed: build a new Renderer (update_shading takes a scene with the "
                                 "same meshes, triangle counts and positions)");
+  // Height maps are read at the UVs, through the accel's own contract, and
+  // the prisms' ranges were taken there: under a map the UVs are geometry,
+  // and their buffer stays.
+  if (!geometry_->surface.maps.empty()) {
+    if (fresh.uvs != packed_->uvs)
+      throw std::invalid_argument(
+          "geometry changed: build a new Renderer (the UVs differ, and a height map is read "
+          "at them; update_shading takes a scene with the same UVs there)");
+    fresh.uvs = std::move(packed_->uvs);
+  }
   // Positions and flags are equal, so the BVH, shell pieces and triangle
   // buffers (all derived from positions) stay valid. The prims are copied
   // into the buffer the accel's geometries point to, which then moves back

@@ -118,6 +118,51 @@ TEST(RenderSession, UpdateShadingEqualsAFreshRenderOfTheChangedScene) {
   EXPECT_THROW(session.update_shading(fewer), std::invalid_argument);
 }
 
+// Under a height map the prisms read the packing's UVs through the accel:
+// update_shading keeps that buffer (ASan sees a read of the freed one), and
+// a scene whose UVs differ there is changed geometry. In world space UVs
+// are shading only.
+TEST(RenderSession, UpdateShadingKeepsTheUVsAHeightMapIsReadAt) {
+  sdf::Scene scene = sdf::load_gltf(std::string(SDF_MODELS_DIR) + "/spot.glb");
+  ASSERT_FALSE(scene.meshes[0].uvs.empty());
+  sdf::RenderSettings s = settings();
+  auto map = std::make_shared<sdf::Texture>();
+  map->name = "ripples";
+  map->width = map->height = 32;
+  map->channels = 1;
+  for (int y = 0; y < 32; ++y)
+    for (int x = 0; x < 32; ++x)
+      map->pixels.push_back(0.5f + 0.5f * std::sin(0.7f * float(x)) * std::cos(0.5f * float(y)));
+  s.surface.space = sdf::DisplaceSpace::Surface;
+  s.surface.height_map = map;
+  s.surface.scale = 0.05f;
+  const DisplacementParams none = make_displacement_none();
+  sdf::RenderSession session(scene, s, none);
+  ASSERT_FALSE(session.geometry().surface.maps.empty());
+  ASSERT_FALSE(session.geometry().surface.prisms.empty());
+  sdf::Scene changed = scene;
+  for (sdf::Material& m : changed.materials) m.base_color = make_f3(0.9f, 0.3f, 0.1f);
+  if (changed.materials.empty()) changed.materials.push_back(sdf::Material{});
+  // The reference first: its packing must not be what refills a freed buffer.
+  const sdf::Image reference = sdf::render(changed, s, none);
+  session.update_shading(changed);
+  expect_same_image(session.render(s), reference);
+
+  sdf::Scene other_uvs = changed;
+  other_uvs.meshes[0].uvs[0].x += 0.25f;
+  try {
+    session.update_shading(other_uvs);
+    FAIL() << "other UVs under a height map accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("the UVs differ"), std::string::npos) << e.what();
+  }
+  expect_same_image(session.render(s), reference);  // the refused update changed nothing
+
+  sdf::RenderSettings world = settings();
+  sdf::RenderSession world_session(scene, world, fbm());
+  EXPECT_NO_THROW(world_session.update_shading(other_uvs));
+}
+
 TEST(RenderSession, PreviewsEqualRendersOfTheirSampleCounts) {
   sdf::Scene scene = suzanne();
   sdf::RenderSettings s = settings();

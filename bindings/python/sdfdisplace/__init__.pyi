@@ -453,7 +453,8 @@ class Renderer:
     ) -> Image:
         """One frame; build fields of settings must equal the construction's (ValueError)."""
     def update_shading(self, scene: Scene) -> None:
-        """New materials, lights, environment and camera from a scene with the same triangles."""
+        """New materials, lights, environment and camera from a scene with the same triangles
+        (and, under a height map, the same UVs); ValueError 'geometry changed' otherwise."""
     @property
     def build_seconds(self) -> float:
         """Seconds the construction took."""

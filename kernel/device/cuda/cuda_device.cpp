@@ -67,6 +67,7 @@ CudaDevice::CudaDevice(const PackedScene& packed, const KernelGeometry& geometry
   height_texels_.upload(surface.texels);
   height_minmax_.upload(surface.minmax);
   geometry.bind(geometry_kd_, packed);  // counts, intersect params, march_displaced, layers
+  if (geometry_kd_.surface.prim_uvs) surface_uvs_.upload(packed.uvs);
   geometry_kd_.prims = prims_.get();
   geometry_kd_.pieces = pieces_.get();
   geometry_kd_.piece_planes = piece_planes_.get();
@@ -80,6 +81,7 @@ CudaDevice::CudaDevice(const PackedScene& packed, const KernelGeometry& geometry
     geometry_kd_.surface.maps = height_maps_.get();
     geometry_kd_.surface.texels = height_texels_.get();
     geometry_kd_.surface.minmax = height_minmax_.get();
+    if (geometry_kd_.surface.prim_uvs) geometry_kd_.surface.prim_uvs = surface_uvs_.get();
   }
   batch_kd_.upload(&geometry_kd_, 1);
 }

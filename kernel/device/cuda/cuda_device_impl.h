@@ -20,8 +20,9 @@ class CudaDevice : public Device {
                  TraceCounters& counters) const override;
   size_t bvh_bytes() const override { return bvh_nodes_.bytes() + bvh_items_.bytes() + instances_.bytes(); }
   size_t geometry_bytes() const override {
-    return prims_.bytes() + pieces_.bytes() + piece_planes_.bytes() + octaves_.bytes() + surface_prisms_.bytes() +
-           prim_prisms_.bytes() + height_maps_.bytes() + height_texels_.bytes() + height_minmax_.bytes();
+    return prims_.bytes() + pieces_.bytes() + piece_planes_.bytes() + octaves_.bytes() +
+           surface_prisms_.bytes() + prim_prisms_.bytes() + height_maps_.bytes() + height_texels_.bytes() +
+           height_minmax_.bytes() + surface_uvs_.bytes();
   }
   void update_prims(const PackedPrimitive* prims, size_t count) override;
 
@@ -61,6 +62,7 @@ class CudaDevice : public Device {
   DeviceArray<uint32_t> prim_prisms_;
   DeviceArray<KernelHeightMap> height_maps_;
   DeviceArray<float> height_texels_, height_minmax_;
+  DeviceArray<float> surface_uvs_;    // the UVs the maps are read at (KernelSurface::prim_uvs)
   DeviceArray<KernelData> batch_kd_;  // geometry_kd_ in device memory, for intersect()
 };
 

@@ -260,6 +260,9 @@ class MetalDevice final : public Device {
         new_buffer(device_, sg.texels.data(), sg.texels.size() * sizeof(float), "height texels", buffers_);
     id<MTLBuffer> minmax =
         new_buffer(device_, sg.minmax.data(), sg.minmax.size() * sizeof(float), "height pyramids", buffers_);
+    // The UVs the maps are read at (KernelSurface::prim_uvs): bound only with a map.
+    id<MTLBuffer> surface_uvs = new_buffer(device_, host.surface.prim_uvs,
+                                           host.prim_count * 6 * sizeof(float), "surface UVs", buffers_);
     for (id<MTLBuffer> b in buffers_) geometry_bytes_ += b.length;
     geometry_kd_ = host;
     geometry_kd_.prims = gpu_pointer<PackedPrimitive>(prims_);
@@ -275,6 +278,7 @@ class MetalDevice final : public Device {
     geometry_kd_.surface.maps = gpu_pointer<KernelHeightMap>(maps);
     geometry_kd_.surface.texels = gpu_pointer<float>(texels);
     geometry_kd_.surface.minmax = gpu_pointer<float>(minmax);
+    geometry_kd_.surface.prim_uvs = gpu_pointer<float>(surface_uvs);
     if (items.empty()) return;  // nothing to build: every ray misses
 
     id<MTLBuffer> box_buffer =
