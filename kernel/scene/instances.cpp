@@ -149,12 +149,25 @@ void realize_instances(std::vector<Mesh>& meshes, std::vector<Instance>& instanc
                        const std::function<bool(const Mesh&)>& share, InstanceSources* sources) {
   if (sources) *sources = InstanceSources{};
   if (instances.empty()) return;
+  realize_instances(meshes, instances, shared_meshes(meshes, instances, share), sources);
+}
+
+std::vector<uint8_t> shared_meshes(const std::vector<Mesh>& meshes, const std::vector<Instance>& instances,
+                                   const std::function<bool(const Mesh&)>& share) {
   const std::vector<uint8_t> instanced = instanced_meshes(meshes, instances);
-  // Once per mesh: a predicate may scan the mesh (its materials), and a
-  // mesh may have thousands of instances.
   std::vector<uint8_t> shared(meshes.size(), 0u);
   for (size_t m = 0; m < meshes.size(); ++m)
     if (instanced[m]) shared[m] = share(meshes[m]) ? 1u : 0u;
+  return shared;
+}
+
+void realize_instances(std::vector<Mesh>& meshes, std::vector<Instance>& instances,
+                       const std::vector<uint8_t>& shared, InstanceSources* sources) {
+  if (sources) *sources = InstanceSources{};
+  if (instances.empty()) return;
+  const std::vector<uint8_t> instanced = instanced_meshes(meshes, instances);
+  if (shared.size() != meshes.size())
+    throw std::invalid_argument("realize_instances: one sharing flag per mesh");
   realized_copies_fit(meshes, instances, shared, physical_memory_bytes() / 2.0);
   std::vector<Mesh> realized;
   std::vector<Instance> kept;

@@ -54,9 +54,17 @@ struct InstanceSources {
 // through them), and the instances' mesh indices follow. Copies that would
 // take more than half of the machine's memory are refused first
 // (realized_copies_fit): a small file can instance a mesh many times.
-// `share` is asked once per mesh.
+// `share` is asked once per instanced mesh (shared_meshes).
 void realize_instances(std::vector<Mesh>& meshes, std::vector<Instance>& instances,
                        const std::function<bool(const Mesh&)>& share, InstanceSources* sources = nullptr);
+// The predicate's answers, asked once per instanced mesh (a predicate may
+// scan the mesh's materials, and a mesh may have thousands of instances):
+// 1 where it shares, 0 where it does not or has no instance.
+std::vector<uint8_t> shared_meshes(const std::vector<Mesh>& meshes, const std::vector<Instance>& instances,
+                                   const std::function<bool(const Mesh&)>& share);
+// realize_instances with those answers given.
+void realize_instances(std::vector<Mesh>& meshes, std::vector<Instance>& instances,
+                       const std::vector<uint8_t>& shared, InstanceSources* sources = nullptr);
 inline void realize_instances(Scene& scene, const std::function<bool(const Mesh&)>& share) {
   realize_instances(scene.meshes, scene.instances, share);
 }

@@ -41,19 +41,15 @@ std::unique_ptr<RealizedMeshes> realize_unshared_instances(const Scene& scene, c
                                                             const DisplacementParams& displacement) {
   if (scene.instances.empty()) return nullptr;
   auto share = [&](const Mesh& m) { return instances_share_build(m, scene, settings, displacement); };
-  // Once per instanced mesh (instances_share_build scans its materials).
-  std::vector<uint8_t> asked(scene.meshes.size(), 0u);
+  const std::vector<uint8_t> shared = shared_meshes(scene.meshes, scene.instances, share);
   bool all_shared = true;
-  for (const Instance& inst : scene.instances) {
-    if (inst.mesh >= scene.meshes.size() || asked[inst.mesh]) continue;
-    asked[inst.mesh] = 1u;
-    all_shared = all_shared && share(scene.meshes[inst.mesh]);
-  }
+  for (const Instance& inst : scene.instances)
+    all_shared = all_shared && inst.mesh < shared.size() && shared[inst.mesh];
   if (all_shared) return nullptr;
   auto out = std::make_unique<RealizedMeshes>();
   out->meshes = scene.meshes;
   out->instances = scene.instances;
-  realize_instances(out->meshes, out->instances, share, &out->sources);
+  realize_instances(out->meshes, out->instances, shared, &out->sources);
   return out;
 }
 
