@@ -2,6 +2,7 @@
 // g = layer displacement - height along the ray, tetrahedron by tetrahedron,
 // and the normals at a hit.
 #pragma once
+#include "lanes.h"
 #include "shell_map_exact.h"
 
 #define SDF_SURFACE_STACK 48
@@ -56,6 +57,32 @@ SDF_DEVICE bool clip_linear(float b0, float b1, float lo, float grow, float anch
   return t0 <= t1;  // false for NaN too
 }
 
+// clip_linear on a tetrahedron's four faces (barycentric weights b0 + (l -
+// anchor) b1 >= 0), each grown by `grow` along the ray, in lanes without a
+// branch per face: most prism calls miss every tetrahedron, and the early
+// exits were mispredicted. The same operations per face: the same interval.
+SDF_DEVICE bool clip_tet_faces(const SDF_PRIVATE float* b0, const SDF_PRIVATE float* b1, float grow,
+                               float anchor, SDF_PRIVATE float& t0, SDF_PRIVATE float& t1) {
+  lanes_f w, dw;
+  for (int j = 0; j < 4; ++j) {
+    w[j] = b0[j];
+    dw[j] = b1[j];
+  }
+  const lanes_f big = lanes_splat(SDF_FLT_MAX), zero = lanes_splat(0.0f);
+  // A face the ray runs along: inside everywhere or nowhere.
+  lanes_i parallel = lanes_less(uint_as_float(float_as_uint(dw) & 0x7fffffffu), lanes_splat(1e-30f));
+  lanes_f l = lanes_splat(anchor) + (zero - w) / lanes_select(parallel, lanes_splat(1.0f), dw);
+  lanes_i enters = lanes_greater(dw, zero);
+  lanes_f in = lanes_select(parallel, lanes_select(lanes_less(w, zero), big, -big),
+                            lanes_select(enters, l - grow, -big));
+  lanes_f out = lanes_select(parallel, big, lanes_select(enters, big, l + grow));
+  for (int j = 0; j < 4; ++j) {
+    t0 = max_f(t0, in[j]);
+    t1 = min_f(t1, out[j]);
+  }
+  return t0 <= t1;  // false for NaN too
+}
+
 // Clips the ray to tetrahedron `tet`, grown by `slack` (world units, along
 // the ray) so that neighbours overlap by a hair instead of leaving float
 // gaps, and to the prism's layers [d_lo, d_hi]. False: no part of [t0, t1]
@@ -86,9 +113,7 @@ SDF_DEVICE bool make_prism_segment(const SDF_PRIVATE SurfaceShell& sh, const SDF
   float b0[4], b1[4];
   tet_betas(tet, c0, 1.0f, b0);
   tet_betas(tet, seg.slope, 0.0f, b1);
-  // The tetrahedron's faces, each grown by the slack along the ray.
-  for (int j = 0; j < 4; ++j)
-    if (!clip_linear(b0[j], b1[j], 0.0f, slack, an.t, t0, t1)) return false;
+  if (!clip_tet_faces(b0, b1, slack, an.t, t0, t1)) return false;
   // The prism's own layers: s in [s(d_lo), s(d_hi)].
   float span = sh.layer_hi - sh.layer_lo;
   float s_lo = (pr.d_lo - sh.layer_lo) / span, s_hi = (pr.d_hi - sh.layer_lo) / span;
