@@ -169,11 +169,13 @@ EmbreeAccel::EmbreeAccel(const PackedScene& packed, const KernelGeometry& geomet
     // Every item into its group: the world's, or its instanced mesh's.
     std::vector<uint32_t> items;
     std::vector<float> boxes;
-    // Without instances the pieces' boxes are read where they are: a copy
-    // was 24 bytes a piece of peak memory (38 MB at 991k triangles).
+    // Without instances the pieces' or prisms' boxes are read where they
+    // are: a copy was 24 bytes a piece of peak memory (38 MB at 991k
+    // triangles), and 28 a prism with its item.
     const bool lazy = geometry.lazy_regions != nullptr;
-    const bool borrow_pieces = packed_.instances.empty() && geometry.use_pieces && geometry.surface.empty();
-    if (!borrow_pieces) geometry_items(geometry, packed_, items, boxes, /*with_plain=*/false);
+    const bool surface = !geometry.surface.empty();
+    const bool borrow_boxes = packed_.instances.empty() && (surface || geometry.use_pieces);
+    if (!borrow_boxes) geometry_items(geometry, packed_, items, boxes, /*with_plain=*/false);
     ItemGroup world;
     std::vector<ItemGroup> meshes(packed_.mesh_instanced.size());
     auto group_of = [&](uint32_t prim) -> ItemGroup& {
@@ -187,7 +189,10 @@ EmbreeAccel::EmbreeAccel(const PackedScene& packed, const KernelGeometry& geomet
       // No instances: the marched items in order (primID i is item i), their
       // boxes as they are.
       world.marched_boxes = std::move(boxes);
-      if (borrow_pieces && !lazy) {
+      if (borrow_boxes && surface) {
+        world.borrowed_boxes = geometry.surface.boxes.data();
+        world.borrowed_count = geometry.surface.prisms.size();
+      } else if (borrow_boxes && !lazy) {
         world.borrowed_boxes = geometry.pieces.bounds.data();
         world.borrowed_count = geometry.pieces.pieces.size();
       }
