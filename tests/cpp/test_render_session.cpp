@@ -9,9 +9,10 @@
 #include <cstring>
 
 #include "host/render.h"
-#include "session/render_session.h"
 #include "scene/gltf_loader.h"
 #include "scene/mesh_ops.h"
+#include "session/render_session.h"
+#include "surface_brute_force.h"
 
 namespace {
 
@@ -126,15 +127,8 @@ TEST(RenderSession, UpdateShadingKeepsTheUVsAHeightMapIsReadAt) {
   sdf::Scene scene = sdf::load_gltf(std::string(SDF_MODELS_DIR) + "/spot.glb");
   ASSERT_FALSE(scene.meshes[0].uvs.empty());
   sdf::RenderSettings s = settings();
-  auto map = std::make_shared<sdf::Texture>();
-  map->name = "ripples";
-  map->width = map->height = 32;
-  map->channels = 1;
-  for (int y = 0; y < 32; ++y)
-    for (int x = 0; x < 32; ++x)
-      map->pixels.push_back(0.5f + 0.5f * std::sin(0.7f * float(x)) * std::cos(0.5f * float(y)));
   s.surface.space = sdf::DisplaceSpace::Surface;
-  s.surface.height_map = map;
+  s.surface.height_map = surface_brute::map_texture();
   s.surface.scale = 0.05f;
   const DisplacementParams none = make_displacement_none();
   sdf::RenderSession session(scene, s, none);
