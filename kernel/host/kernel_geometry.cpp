@@ -80,7 +80,7 @@ void KernelGeometry::bind(KernelData& kd, const PackedScene& packed) const {
   kd.march_displaced = march_displaced ? 1u : 0u;
   surface.bind(kd.surface);
   // Only the maps read them: without one, update_shading may replace them.
-  if (!surface.maps.empty() && !packed.uvs.empty()) kd.surface.prim_uvs = packed.uvs.data();
+  if (surface.reads_uvs() && !packed.uvs.empty()) kd.surface.prim_uvs = packed.uvs.data();
   kd.instances = instances.empty() ? nullptr : instances.data();
   kd.instance_count = uint32_t(instances.size());
   bind_hit_textures(kd, packed);

@@ -22,6 +22,9 @@ struct SurfaceGeometry {
   float layer_lo = 0.0f, layer_hi = 0.0f;
 
   bool empty() const { return prisms.empty(); }
+  // Whether prisms read the packing's UVs (KernelSurface::prim_uvs): only
+  // under a height map.
+  bool reads_uvs() const { return !prisms.empty() && !maps.empty(); }
   size_t bytes() const {
     return prisms.size() * sizeof(SurfacePrism) + prim_prisms.size() * sizeof(uint32_t) + boxes.size() * sizeof(float) +
            maps.size() * sizeof(KernelHeightMap) + (texels.size() + minmax.size()) * sizeof(float);

@@ -147,8 +147,6 @@ void realized_copies_fit(const std::vector<Mesh>& meshes, const std::vector<Inst
 
 void realize_instances(std::vector<Mesh>& meshes, std::vector<Instance>& instances,
                        const std::function<bool(const Mesh&)>& share, InstanceSources* sources) {
-  if (sources) *sources = InstanceSources{};
-  if (instances.empty()) return;
   realize_instances(meshes, instances, shared_meshes(meshes, instances, share), sources);
 }
 

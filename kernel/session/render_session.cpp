@@ -176,7 +176,7 @@ void RenderSession::update_shading(const Scene& scene) {
   // Height maps are read at the UVs, through the accel's own contract, and
   // the prisms' ranges were taken there: under a map the UVs are geometry,
   // and their buffer stays.
-  if (!geometry_->surface.maps.empty()) {
+  if (geometry_->surface.reads_uvs()) {
     if (fresh.uvs != packed_->uvs)
       throw std::invalid_argument(
           "geometry changed: build a new Renderer (the UVs differ, and a height map is read "
