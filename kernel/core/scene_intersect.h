@@ -31,9 +31,9 @@ SDF_DEVICE RayHSample make_ray_h_sample() {
   return s;
 }
 
-// What prism pr's search reads, copied out of the contract.
-SDF_DEVICE SurfaceShell make_surface_shell(const SDF_GLOBAL KernelData& kd,
-                                           const SDF_GLOBAL SurfacePrism& pr) {
+// What the prisms' search reads, copied out of the contract (the UVs are
+// the prism's to load).
+SDF_DEVICE SurfaceShell make_surface_shell(const SDF_GLOBAL KernelData& kd) {
   SurfaceShell sh;
   sh.maps = kd.surface.maps;
   sh.texels = kd.surface.texels;
@@ -42,7 +42,7 @@ SDF_DEVICE SurfaceShell make_surface_shell(const SDF_GLOBAL KernelData& kd,
   sh.op = SDF_LOAD(DisplacementParams, kd.intersect.disp);
   sh.layer_lo = kd.surface.layer_lo;
   sh.layer_hi = kd.surface.layer_hi;
-  load_prism_uvs(kd.surface.prim_uvs, pr, sh.uv);
+  sh.prim_uvs = kd.surface.prim_uvs;
   return sh;
 }
 
@@ -74,7 +74,7 @@ SDF_DEVICE bool intersect_item(const SDF_GLOBAL KernelData& kd, uint32_t item, R
     MarchSettings ms = SDF_LOAD(MarchSettings, kd.intersect.march);
     ms.any_hit = any_hit ? 1 : 0;
     const SDF_GLOBAL SurfacePrism& pr = kd.surface.prisms[index];
-    r = intersect_surface_prism(make_surface_shell(kd, pr), pr, kd.prims[pr.prim], ray, ms);
+    r = intersect_surface_prism(make_surface_shell(kd), pr, kd.prims[pr.prim], ray, ms);
   } else if (kind == SDF_BVH_ITEM_PIECE) {
     MarchSettings ms = SDF_LOAD(MarchSettings, kd.intersect.march);
     DisplacementParams d = SDF_LOAD(DisplacementParams, kd.intersect.disp);
@@ -123,8 +123,10 @@ SDF_DEVICE void finish_hit(const SDF_GLOBAL KernelData& kd, Ray ray, float3 ng_c
   uint32_t prism = marched ? prim_surface_prism(kd, hit.prim) : SDF_SURFACE_NO_PRISM;
   if (prism != SDF_SURFACE_NO_PRISM) {
     // Surface space: the exact shell map gives the normals and the base point.
-    hit.ng = surface_prism_normals(make_surface_shell(kd, kd.surface.prisms[prism]), kd.surface.prisms[prism],
-                                   prim, p, hit.ns, hit.base_w);
+    const SDF_GLOBAL SurfacePrism& pr = kd.surface.prisms[prism];
+    SurfaceShell sh = make_surface_shell(kd);
+    load_prism_uvs(sh.prim_uvs, pr, sh.uv);
+    hit.ng = surface_prism_normals(sh, pr, prim, p, hit.ns, hit.base_w);
     return;
   }
   // Triangles and world space: the closest point of the base triangle.

@@ -83,7 +83,10 @@ struct SurfaceShell {
   const SDF_GLOBAL OctaveTable* octaves;
   DisplacementParams op;  // the procedural operator (where a prism has no map)
   float layer_lo, layer_hi;
-  float2 uv[3];  // the prism's texture coordinates of a, b, c (read once per call)
+  const SDF_GLOBAL float* prim_uvs;  // KernelSurface::prim_uvs
+  // The prism's texture coordinates of a, b, c, read from prim_uvs once a
+  // call needs them (load_prism_uvs): most calls miss every tetrahedron.
+  float2 uv[3];
 };
 
 SDF_DEVICE uint32_t prism_prim_vertex(const SDF_GLOBAL SurfacePrism& pr, int k) { return (pr.order >> (2 * k)) & 3u; }

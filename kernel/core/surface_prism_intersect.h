@@ -328,7 +328,7 @@ SDF_DEVICE float segment_first_root(const SDF_PRIVATE SurfaceShell& sh, const SD
 // over the exact one, just past a point the ray left) is stepped past and
 // the search goes on; one that does not converge stays where the affine
 // map put it.
-SDF_DEVICE MarchResult intersect_surface_prism(const SDF_PRIVATE SurfaceShell& sh, const SDF_GLOBAL SurfacePrism& pr,
+SDF_DEVICE MarchResult intersect_surface_prism(SurfaceShell sh, const SDF_GLOBAL SurfacePrism& pr,
                                                const SDF_GLOBAL PackedPrimitive& prim, Ray ray,
                                                const SDF_PRIVATE MarchSettings& ms) {
   MarchResult r = march_miss(ray.tmax);
@@ -339,9 +339,12 @@ SDF_DEVICE MarchResult intersect_surface_prism(const SDF_PRIVATE SurfaceShell& s
   // the extra clip (5-13 % of a height-map render).
   const bool thin_shell = sh.layer_hi - sh.layer_lo < 256.0f * slack;
   float reach = -1.0f;  // exact_root_reach, once a root needs it
+  bool uvs_loaded = false;
   for (int tet = 0; tet < 3; ++tet) {
     PrismSegment seg;
     if (!make_prism_segment(sh, pr, tet, ray, an, ray.tmin, best, slack, thin_shell, seg)) continue;
+    if (!uvs_loaded) load_prism_uvs(sh.prim_uvs, pr, sh.uv);  // the first segment needs them
+    uvs_loaded = true;
     float tol = march_tolerance(ray, ms, seg.l0);
     for (int tries = 0; tries < 4 && seg.l0 <= seg.l1; ++tries) {
       float t = segment_first_root(sh, pr, prim, seg, best, tol, r.steps);
