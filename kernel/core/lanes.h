@@ -1,5 +1,5 @@
 // Four lanes of float, uint32 and int32 for loops whose iterations are
-// independent (the octaves of the fractal noises): SIMD registers on CPU
+// independent (the octaves of the fractal noises, the planes of a clip): SIMD registers on CPU
 // (GCC / Clang vector extensions, SSE2 at least), the built-in vectors on
 // Metal, plain structs on CUDA, where a thread is scalar anyway. Each lane
 // does exactly the float operations the scalar code would, so lane results
@@ -7,7 +7,9 @@
 //
 // Arithmetic is by operators (lane-wise, with scalars broadcast); masks are
 // lanes_i with -1 (true) or 0; the rest is the functions below, the same
-// names on every backend. Like compat.h, the only file with #ifs for them.
+// names on every backend. lanes_transpose reads four rows of four floats
+// (float4s) as four columns: lane i of x, y, z, w is row i. Like compat.h,
+// the only file with #ifs for them.
 #pragma once
 #include "compat.h"
 
@@ -25,6 +27,19 @@ inline lanes_f lanes_float(lanes_i a) { return float4(a); }
 inline lanes_u lanes_uint(lanes_i a) { return as_type<uint4>(a); }
 inline lanes_u float_as_uint(lanes_f a) { return as_type<uint4>(a); }
 inline lanes_f uint_as_float(lanes_u a) { return as_type<float4>(a); }
+inline lanes_f lanes_swap_pairs(lanes_f a) { return a.zwxy; }
+inline lanes_f lanes_swap_neighbours(lanes_f a) { return a.yxwz; }
+inline void lanes_transpose(const device float* r0, const device float* r1, const device float* r2,
+                            const device float* r3, thread lanes_f& x, thread lanes_f& y, thread lanes_f& z,
+                            thread lanes_f& w) {
+  const device float* rows[4] = {r0, r1, r2, r3};
+  for (int i = 0; i < 4; ++i) {
+    x[i] = rows[i][0];
+    y[i] = rows[i][1];
+    z[i] = rows[i][2];
+    w[i] = rows[i][3];
+  }
+}
 #elif defined(__CUDACC__)
 #  define SDF_LANES_STRUCT(T, S)                                      \
     struct T {                                                        \
@@ -85,7 +100,19 @@ __host__ __device__ inline lanes_f lanes_float(lanes_i a) { SDF_LANES_MAP(lanes_
 __host__ __device__ inline lanes_u lanes_uint(lanes_i a) { SDF_LANES_MAP(lanes_u, uint32_t(a.v[i])); }
 __host__ __device__ inline lanes_u float_as_uint(lanes_f a) { SDF_LANES_MAP(lanes_u, float_as_uint(a.v[i])); }
 __host__ __device__ inline lanes_f uint_as_float(lanes_u a) { SDF_LANES_MAP(lanes_f, uint_as_float(a.v[i])); }
+__host__ __device__ inline lanes_f lanes_swap_pairs(lanes_f a) { SDF_LANES_MAP(lanes_f, a.v[i ^ 2]); }
+__host__ __device__ inline lanes_f lanes_swap_neighbours(lanes_f a) { SDF_LANES_MAP(lanes_f, a.v[i ^ 1]); }
 #  undef SDF_LANES_MAP
+__host__ __device__ inline void lanes_transpose(const float* r0, const float* r1, const float* r2, const float* r3,
+                                                lanes_f& x, lanes_f& y, lanes_f& z, lanes_f& w) {
+  const float* rows[4] = {r0, r1, r2, r3};
+  for (int i = 0; i < 4; ++i) {
+    x.v[i] = rows[i][0];
+    y.v[i] = rows[i][1];
+    z.v[i] = rows[i][2];
+    w.v[i] = rows[i][3];
+  }
+}
 #else
 typedef float lanes_f __attribute__((vector_size(16)));
 typedef uint32_t lanes_u __attribute__((vector_size(16)));
@@ -100,6 +127,22 @@ inline lanes_f lanes_float(lanes_i a) { return __builtin_convertvector(a, lanes_
 inline lanes_u lanes_uint(lanes_i a) { return lanes_u(a); }
 inline lanes_u float_as_uint(lanes_f a) { return lanes_u(a); }
 inline lanes_f uint_as_float(lanes_u a) { return lanes_f(a); }
+inline lanes_f lanes_swap_pairs(lanes_f a) { return __builtin_shufflevector(a, a, 2, 3, 0, 1); }
+inline lanes_f lanes_swap_neighbours(lanes_f a) { return __builtin_shufflevector(a, a, 1, 0, 3, 2); }
+inline void lanes_transpose(const float* r0, const float* r1, const float* r2, const float* r3, lanes_f& x,
+                            lanes_f& y, lanes_f& z, lanes_f& w) {
+  lanes_f a, b, c, d;
+  memcpy(&a, r0, sizeof a);
+  memcpy(&b, r1, sizeof b);
+  memcpy(&c, r2, sizeof c);
+  memcpy(&d, r3, sizeof d);
+  const lanes_f ab_xy = __builtin_shufflevector(a, b, 0, 4, 1, 5), cd_xy = __builtin_shufflevector(c, d, 0, 4, 1, 5);
+  const lanes_f ab_zw = __builtin_shufflevector(a, b, 2, 6, 3, 7), cd_zw = __builtin_shufflevector(c, d, 2, 6, 3, 7);
+  x = __builtin_shufflevector(ab_xy, cd_xy, 0, 1, 4, 5);
+  y = __builtin_shufflevector(ab_xy, cd_xy, 2, 3, 6, 7);
+  z = __builtin_shufflevector(ab_zw, cd_zw, 0, 1, 4, 5);
+  w = __builtin_shufflevector(ab_zw, cd_zw, 2, 3, 6, 7);
+}
 #endif
 
 // min_f / max_f of math.h, lane-wise.
@@ -110,4 +153,16 @@ SDF_DEVICE lanes_f lanes_max(lanes_f a, lanes_f b) { return lanes_select(lanes_g
 SDF_DEVICE lanes_f lanes_clamp(lanes_f x, float lo, float hi) {
   lanes_f l = lanes_splat(lo), h = lanes_splat(hi);
   return lanes_select(lanes_greater(x, l), lanes_select(lanes_less(x, h), x, h), l);
+}
+
+// The smallest and the largest of the four lanes, by min_f / max_f: in
+// two shuffles instead of three dependent scalar steps (the same value
+// unless a lane is NaN).
+SDF_DEVICE float lanes_hmin(lanes_f a) {
+  a = lanes_min(a, lanes_swap_pairs(a));
+  return lanes_min(a, lanes_swap_neighbours(a))[0];
+}
+SDF_DEVICE float lanes_hmax(lanes_f a) {
+  a = lanes_max(a, lanes_swap_pairs(a));
+  return lanes_max(a, lanes_swap_neighbours(a))[0];
 }

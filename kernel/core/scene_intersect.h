@@ -51,13 +51,10 @@ SDF_DEVICE uint32_t prim_surface_prism(const SDF_GLOBAL KernelData& kd, uint32_t
   return kd.surface.prim_prisms != 0 && kd.march_displaced != 0u ? kd.surface.prim_prisms[prim] : SDF_SURFACE_NO_PRISM;
 }
 
-// The item's first surface point on the ray within (tmin, tmax) into t.
-// any_hit: occlusion, the first bracketed zero unrefined. known: the value
-// of h the last marched piece left on this ray (shell_piece.h); a fresh
-// make_ray_h_sample() is always correct, only slower.
-SDF_DEVICE bool intersect_item(const SDF_GLOBAL KernelData& kd, uint32_t item, Ray ray, bool any_hit,
-                               SDF_PRIVATE RayHSample& known, SDF_PRIVATE float& t,
-                               SDF_PRIVATE TraceCounts& counts) {
+// intersect_item past its shell pieces' first test.
+SDF_DEVICE bool intersect_item_inside(const SDF_GLOBAL KernelData& kd, uint32_t item, Ray ray, bool any_hit,
+                                      SDF_PRIVATE RayHSample& known, SDF_PRIVATE float& t,
+                                      SDF_PRIVATE TraceCounts& counts) {
   uint32_t kind = bvh_item_kind(item), index = bvh_item_index(item);
   if (ray.skip_flags != 0u && (kd.prims[bvh_item_prim(kd, item)].flags & ray.skip_flags) != 0u) return false;
   if (kind == SDF_BVH_ITEM_TRIANGLE) {
@@ -79,8 +76,8 @@ SDF_DEVICE bool intersect_item(const SDF_GLOBAL KernelData& kd, uint32_t item, R
     MarchSettings ms = SDF_LOAD(MarchSettings, kd.intersect.march);
     DisplacementParams d = SDF_LOAD(DisplacementParams, kd.intersect.disp);
     ms.any_hit = any_hit ? 1 : 0;
-    r = intersect_shell_piece(kd.intersect.de_kind, d, kd.octaves, ms, kd.prims, kd.pieces[index], kd.piece_planes,
-                              ray, known);
+    r = march_shell_piece(kd.intersect.de_kind, d, kd.octaves, ms, kd.prims, kd.pieces[index], kd.piece_planes,
+                          ray, known);
   } else {
     IntersectParams ip = SDF_LOAD(IntersectParams, kd.intersect);
     ip.march.any_hit = any_hit ? 1 : 0;
@@ -91,6 +88,23 @@ SDF_DEVICE bool intersect_item(const SDF_GLOBAL KernelData& kd, uint32_t item, R
   if (!r.hit) return false;
   t = r.t;
   return true;
+}
+
+// The item's first surface point on the ray within (tmin, tmax) into t.
+// any_hit: occlusion, the first bracketed zero unrefined. known: the value
+// of h the last marched piece left on this ray (shell_piece.h); a fresh
+// make_ray_h_sample() is always correct, only slower. A ray that misses a
+// shell piece's slab and half-spaces (most calls on a piece) goes back
+// before the march's setup, inlined into the caller.
+SDF_DEVICE bool intersect_item(const SDF_GLOBAL KernelData& kd, uint32_t item, Ray ray, bool any_hit,
+                               SDF_PRIVATE RayHSample& known, SDF_PRIVATE float& t,
+                               SDF_PRIVATE TraceCounts& counts) {
+  if (bvh_item_kind(item) == SDF_BVH_ITEM_PIECE && ray.skip_flags == 0u &&
+      !ray_meets_piece(ray, kd.pieces[bvh_item_index(item)], kd.piece_planes)) {
+    counts.calls += 1u;
+    return false;
+  }
+  return intersect_item_inside(kd, item, ray, any_hit, known, t, counts);
 }
 
 // Whether hits on this prim come from the marcher (its field's gradient is

@@ -22,6 +22,7 @@
 // projection of p onto the edge, so |p - x| >= |p - q|; for a vertex v with
 // (p - v).e <= 0 for the owner's two edges e at v, likewise |p - x| >= |p - v|.
 #pragma once
+#include "lanes.h"
 #include "marcher.h"
 #include "region.h"
 #include "shell_params.h"
@@ -86,47 +87,87 @@ SDF_DEVICE float4 piece_plane(const SDF_GLOBAL ShellPiece& piece, const SDF_GLOB
 // more than float round-off.
 SDF_DEVICE float shell_piece_margin(const SDF_PRIVATE MarchSettings& ms) { return 4.0f * ms.abs_eps; }
 
+// Where the ray crosses four of the piece's half-spaces, planes i0 .. i0 + 3
+// (spare lanes repeat the last plane), read as rows and transposed: four
+// planes per step (a face piece's three in one), without a branch per plane.
+struct PlaneCrossings {
+  lanes_f t;         // the crossing; a parallel ray: -+FLT_MAX, inside everywhere or nowhere
+  lanes_f dist;      // >= 0 where the origin is inside
+  lanes_f inv;       // 1 / dot(n, dir) (1 where parallel)
+  lanes_i parallel;  // |dot(n, dir)| < 1e-30
+  lanes_i exits;     // the ray leaves the half-space at t (or is parallel)
+};
+
+SDF_DEVICE PlaneCrossings piece_plane_crossings(Ray ray, const SDF_GLOBAL ShellPiece& piece,
+                                                const SDF_GLOBAL float4* more, uint32_t i0) {
+  const uint32_t last = piece.plane_count - 1u;
+  const SDF_GLOBAL float* row[4];
+  for (uint32_t j = 0; j < 4u; ++j) {
+    uint32_t i = i0 + j < last ? i0 + j : last;
+    row[j] = (const SDF_GLOBAL float*)(i < SDF_PIECE_INLINE_PLANES
+                                           ? piece.planes + i
+                                           : more + (piece.more_planes + i - SDF_PIECE_INLINE_PLANES));
+  }
+  lanes_f nx, ny, nz, w;
+  lanes_transpose(row[0], row[1], row[2], row[3], nx, ny, nz, w);
+  const lanes_f big = lanes_splat(SDF_FLT_MAX), zero = lanes_splat(0.0f);
+  PlaneCrossings c;
+  lanes_f denom = nx * ray.dir.x + ny * ray.dir.y + nz * ray.dir.z;
+  c.dist = w - (nx * ray.origin.x + ny * ray.origin.y + nz * ray.origin.z);
+  c.parallel = lanes_less(uint_as_float(float_as_uint(denom) & 0x7fffffffu), lanes_splat(1e-30f));
+  c.inv = 1.0f / lanes_select(c.parallel, lanes_splat(1.0f), denom);
+  c.t = lanes_select(c.parallel, lanes_select(lanes_less(c.dist, zero), -big, big), c.dist * c.inv);
+  c.exits = c.parallel | lanes_greater(denom, zero);
+  return c;
+}
+
+// Clips [t0, t1] to the piece's slab (both sides of a two-sided piece).
+SDF_DEVICE bool clip_ray_piece_slab(Ray ray, const SDF_GLOBAL ShellPiece& piece, SDF_PRIVATE float& t0,
+                                    SDF_PRIVATE float& t1) {
+  PieceSide front = piece_side(piece, 0);
+  // Both sides at once: heights [-back_hi, slab_hi] along the front's normal.
+  float lo = piece_is_two_sided(piece) ? -piece.back_hi : front.lo;
+  return clip_ray_slab(ray, front.n, front.w + lo, front.w + front.hi, t0, t1);
+}
+
+// Whether the ray meets the piece (its slab and half-spaces) within [tmin,
+// tmax]: the same intervals as intersect_shell_piece's, without its core.
+// Most calls end here (72% on the bunny sinxyz large), and kept apart they
+// do no more than this.
+SDF_DEVICE bool ray_meets_piece(Ray ray, const SDF_GLOBAL ShellPiece& piece, const SDF_GLOBAL float4* more) {
+  float t0 = ray.tmin, t1 = ray.tmax;
+  if (!clip_ray_piece_slab(ray, piece, t0, t1)) return false;
+  const lanes_f big = lanes_splat(SDF_FLT_MAX);
+  lanes_f in = -big, out = big;
+  for (uint32_t i0 = 1; i0 < piece.plane_count; i0 += 4u) {
+    PlaneCrossings c = piece_plane_crossings(ray, piece, more, i0);
+    out = lanes_min(out, lanes_select(c.exits, c.t, big));
+    in = lanes_max(in, lanes_select(c.exits, -big, c.t));
+  }
+  return max_f(t0, lanes_hmax(in)) <= min_f(t1, lanes_hmin(out));
+}
+
 // Clips [t0, t1] to the piece's half-spaces and [c0, c1] to them moved in by
-// `shrink`; false when the first is empty. Four planes per step in lanes
-// (a face piece's three in one), without a branch per plane: most calls end
-// here (72% on the bunny sinxyz large), and the early exits were
-// mispredicted. The same operations per plane as scalar code: the same t.
+// `shrink`; false when the first is empty. The same operations per plane as
+// scalar code: the same t.
 SDF_DEVICE bool clip_ray_planes(Ray ray, const SDF_GLOBAL ShellPiece& piece, const SDF_GLOBAL float4* more,
                                 float shrink, SDF_PRIVATE float& t0, SDF_PRIVATE float& t1, SDF_PRIVATE float& c0,
                                 SDF_PRIVATE float& c1) {
-  lanes_f in = lanes_splat(-SDF_FLT_MAX), out = lanes_splat(SDF_FLT_MAX), core_in = in, core_out = out;
-  const lanes_f big = lanes_splat(SDF_FLT_MAX), zero = lanes_splat(0.0f);
+  const lanes_f big = lanes_splat(SDF_FLT_MAX);
+  lanes_f in = -big, out = big, core_in = in, core_out = out;
   for (uint32_t i0 = 1; i0 < piece.plane_count; i0 += 4u) {
-    lanes_f nx, ny, nz, w;
-    for (uint32_t j = 0; j < 4u; ++j) {
-      uint32_t i = i0 + j < piece.plane_count ? i0 + j : piece.plane_count - 1u;  // spare lanes repeat a plane
-      float4 pl = piece_plane(piece, more, i);
-      nx[j] = pl.x;
-      ny[j] = pl.y;
-      nz[j] = pl.z;
-      w[j] = pl.w;
-    }
-    lanes_f denom = nx * ray.dir.x + ny * ray.dir.y + nz * ray.dir.z;
-    lanes_f dist = w - (nx * ray.origin.x + ny * ray.origin.y + nz * ray.origin.z);  // >= 0 where the origin is inside
-    // A ray parallel to a plane is inside it everywhere or nowhere: an exit
-    // at +-FLT_MAX says which.
-    lanes_i parallel = lanes_less(uint_as_float(float_as_uint(denom) & 0x7fffffffu), lanes_splat(1e-30f));
-    lanes_f inv = 1.0f / lanes_select(parallel, lanes_splat(1.0f), denom);
-    lanes_f t = lanes_select(parallel, lanes_select(lanes_less(dist, zero), -big, big), dist * inv);
-    lanes_f tc = lanes_select(parallel, lanes_select(lanes_less(dist, lanes_splat(shrink)), -big, big),
-                              t - shrink * inv);
-    lanes_i exits = parallel | lanes_greater(denom, zero);
-    out = lanes_min(out, lanes_select(exits, t, big));
-    core_out = lanes_min(core_out, lanes_select(exits, tc, big));
-    in = lanes_max(in, lanes_select(exits, -big, t));
-    core_in = lanes_max(core_in, lanes_select(exits, -big, tc));
+    PlaneCrossings c = piece_plane_crossings(ray, piece, more, i0);
+    lanes_f tc = lanes_select(c.parallel, lanes_select(lanes_less(c.dist, lanes_splat(shrink)), -big, big),
+                              c.t - shrink * c.inv);
+    out = lanes_min(out, lanes_select(c.exits, c.t, big));
+    core_out = lanes_min(core_out, lanes_select(c.exits, tc, big));
+    in = lanes_max(in, lanes_select(c.exits, -big, c.t));
+    core_in = lanes_max(core_in, lanes_select(c.exits, -big, tc));
   }
-  for (int j = 0; j < 4; ++j) {
-    t1 = min_f(t1, out[j]);
-    c1 = min_f(c1, core_out[j]);
-    t0 = max_f(t0, in[j]);
-    c0 = max_f(c0, core_in[j]);
-  }
+  t1 = min_f(t1, lanes_hmin(out));
+  c1 = min_f(c1, lanes_hmin(core_out));
+  t0 = max_f(t0, lanes_hmax(in));
+  c0 = max_f(c0, lanes_hmax(core_in));
   return t0 <= t1;
 }
 
@@ -233,7 +274,7 @@ SDF_DEVICE MarchResult march_piece_side(int de_kind, const SDF_PRIVATE Displacem
 // A two-sided piece's sides are marched in the ray's order, as two pieces
 // would be: the far one only up to a hit on the near one (the sides
 // overlap by the margin at the face).
-SDF_DEVICE MarchResult intersect_shell_piece(int de_kind, const SDF_PRIVATE DisplacementParams& d,
+SDF_DEVICE MarchResult march_shell_piece(int de_kind, const SDF_PRIVATE DisplacementParams& d,
                                              const SDF_GLOBAL OctaveTable* octaves,
                                              const SDF_PRIVATE MarchSettings& ms,
                                              const SDF_GLOBAL PackedPrimitive* prims,
@@ -244,9 +285,7 @@ SDF_DEVICE MarchResult intersect_shell_piece(int de_kind, const SDF_PRIVATE Disp
   const bool two_sided = piece_is_two_sided(piece);
   PieceSide front = piece_side(piece, 0);
   float t0 = ray.tmin, t1 = ray.tmax;
-  // Both sides at once: heights [-back_hi, slab_hi] along the front's normal.
-  if (!clip_ray_slab(ray, front.n, front.w + (two_sided ? -piece.back_hi : front.lo), front.w + front.hi, t0, t1))
-    return miss;
+  if (!clip_ray_piece_slab(ray, piece, t0, t1)) return miss;
   float margin = shell_piece_margin(ms);
   float c0 = t0, c1 = t1;
   if (!clip_ray_planes(ray, piece, more, 2.0f * margin, t0, t1, c0, c1)) return miss;
@@ -274,4 +313,17 @@ SDF_DEVICE MarchResult intersect_shell_piece(int de_kind, const SDF_PRIVATE Disp
     best.steps = steps;
   }
   return best;
+}
+
+// The piece's first zero on the ray. The rays that miss it (most) are
+// sent back after ray_meets_piece alone, before the march's setup.
+SDF_DEVICE MarchResult intersect_shell_piece(int de_kind, const SDF_PRIVATE DisplacementParams& d,
+                                             const SDF_GLOBAL OctaveTable* octaves,
+                                             const SDF_PRIVATE MarchSettings& ms,
+                                             const SDF_GLOBAL PackedPrimitive* prims,
+                                             const SDF_GLOBAL ShellPiece& piece,
+                                             const SDF_GLOBAL float4* more, Ray ray,
+                                             SDF_PRIVATE RayHSample& known) {
+  if (!ray_meets_piece(ray, piece, more)) return march_miss(ray.tmax);
+  return march_shell_piece(de_kind, d, octaves, ms, prims, piece, more, ray, known);
 }

@@ -76,10 +76,8 @@ SDF_DEVICE bool clip_tet_faces(const SDF_PRIVATE float* b0, const SDF_PRIVATE fl
   lanes_f in = lanes_select(parallel, lanes_select(lanes_less(w, zero), big, -big),
                             lanes_select(enters, l - grow, -big));
   lanes_f out = lanes_select(parallel, big, lanes_select(enters, big, l + grow));
-  for (int j = 0; j < 4; ++j) {
-    t0 = max_f(t0, in[j]);
-    t1 = min_f(t1, out[j]);
-  }
+  t0 = max_f(t0, lanes_hmax(in));
+  t1 = min_f(t1, lanes_hmin(out));
   return t0 <= t1;  // false for NaN too
 }
 
