@@ -11,6 +11,7 @@
 // also clamps to [-H, H] so the bound survives float rounding.
 #pragma once
 #include "noise.h"
+#include "sin_lanes.h"
 
 enum DisplacementOp {
   SDF_OP_NONE = 0,
@@ -178,9 +179,19 @@ SDF_DEVICE DisplacementParams make_displacement_none() {
 
 // --- evaluation --------------------------------------------------------------------
 
+// The three sines' arguments f p as lanes (the fourth unused).
+SDF_DEVICE lanes_f sinxyz_args(float f, float3 p) {
+  lanes_f a = lanes_splat(0.0f);
+  a[0] = f * p.x;
+  a[1] = f * p.y;
+  a[2] = f * p.z;
+  return a;
+}
+
 SDF_DEVICE float sinxyz_grad(float s, float f, float3 p, SDF_PRIVATE float3& grad) {
-  float sx = sinf(f * p.x), sy = sinf(f * p.y), sz = sinf(f * p.z);
-  float cx = cosf(f * p.x), cy = cosf(f * p.y), cz = cosf(f * p.z);
+  lanes_f sl, cl;
+  sincos_lanes(sinxyz_args(f, p), sl, cl);
+  float sx = sl[0], sy = sl[1], sz = sl[2], cx = cl[0], cy = cl[1], cz = cl[2];
   float sfs = s * f;
   grad = make_f3(sfs * cx * sy * sz, sfs * sx * cy * sz, sfs * sx * sy * cz);
   return s * sx * sy * sz;
@@ -256,8 +267,11 @@ SDF_DEVICE float displacement_eval_with(const SDF_PRIVATE DisplacementParams& d,
   float h = 0.0f, H = fabsf(d.scale);
   switch (d.op) {
     case SDF_OP_SINXYZ:
-      h = d.scale * sinf(d.freq * p.x) * sinf(d.freq * p.y) * sinf(d.freq * p.z);
+    {
+      lanes_f sl = sin_lanes(sinxyz_args(d.freq, p));
+      h = d.scale * sl[0] * sl[1] * sl[2];
       break;
+    }
     case SDF_OP_FBM:
     case SDF_OP_RIDGED: {
       bool ridged = d.op == SDF_OP_RIDGED;
@@ -298,6 +312,8 @@ SDF_DEVICE float displacement_eval(const SDF_PRIVATE DisplacementParams& d, floa
 // Range of sin over [a, b]: the endpoint values, widened to +-1 where the
 // interval (grown by a little for the float rounding of the test) holds a
 // crest or a trough. Falls back to [-1, 1] where float can't resolve a period.
+// The 1e-6 widening also holds sinxyz's own sines (sin_lanes: within 1e-7
+// of the true sine, like libm's sinf here).
 SDF_DEVICE void sin_range(float a, float b, SDF_PRIVATE float& lo, SDF_PRIVATE float& hi) {
   const float two_pi = 2.0f * SDF_PI;
   if (!(b - a < two_pi) || max_f(fabsf(a), fabsf(b)) > 1.0e5f) {

@@ -80,6 +80,7 @@ SDF_LANES_OP(lanes_u, uint32_t, >>)
 SDF_LANES_OP(lanes_u, uint32_t, <<)
 SDF_LANES_OP(lanes_i, int32_t, +)
 SDF_LANES_OP(lanes_i, int32_t, |)
+SDF_LANES_OP(lanes_i, int32_t, &)
 #  undef SDF_LANES_OP
 #  undef SDF_LANES_STRUCT
 // One lane-wise function body for the helpers below.
