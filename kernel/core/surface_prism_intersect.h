@@ -57,75 +57,106 @@ SDF_DEVICE bool clip_linear(float b0, float b1, float lo, float grow, float anch
   return t0 <= t1;  // false for NaN too
 }
 
-// clip_linear on a tetrahedron's four faces (barycentric weights b0 + (l -
-// anchor) b1 >= 0), each grown by `grow` along the ray, in lanes without a
-// branch per face: most prism calls miss every tetrahedron, and the early
-// exits were mispredicted. The same operations per face: the same interval.
-SDF_DEVICE bool clip_tet_faces(const SDF_PRIVATE float* b0, const SDF_PRIVATE float* b1, float grow,
-                               float anchor, SDF_PRIVATE float& t0, SDF_PRIVATE float& t1) {
-  lanes_f w, dw;
-  for (int j = 0; j < 4; ++j) {
-    w[j] = b0[j];
-    dw[j] = b1[j];
-  }
+// The ray's intervals in the prism's three tetrahedra at once, lane k for
+// tetrahedron k (lane 3 repeats 2, unused): most prism calls miss every
+// tetrahedron, and one at a time, with a branch per face, they were 570
+// instructions a call. Each lane does the operations the tetrahedron's own
+// clip did, in the same order: the same intervals.
+struct PrismTetSpans {
+  lanes_f t0, t1;      // inside the tetrahedron (grown by the slack) and its layers; empty: t0 > t1
+  lanes_f da, db, ds;  // slopes of w_a, w_b and s along the ray
+};
+
+// Narrows [t0, t1] lane-wise to where b0 + (l - anchor) b1 >= lo, grown by
+// `grow` along the ray (clip_linear, lane-wise).
+SDF_DEVICE void clip_linear_lanes(lanes_f b0, lanes_f b1, lanes_f lo, float grow, float anchor,
+                                  SDF_PRIVATE lanes_f& t0, SDF_PRIVATE lanes_f& t1) {
   const lanes_f big = lanes_splat(SDF_FLT_MAX), zero = lanes_splat(0.0f);
   // A face the ray runs along: inside everywhere or nowhere.
-  lanes_i parallel = lanes_less(uint_as_float(float_as_uint(dw) & 0x7fffffffu), lanes_splat(1e-30f));
-  lanes_f l = lanes_splat(anchor) + (zero - w) / lanes_select(parallel, lanes_splat(1.0f), dw);
-  lanes_i enters = lanes_greater(dw, zero);
-  lanes_f in = lanes_select(parallel, lanes_select(lanes_less(w, zero), big, -big),
-                            lanes_select(enters, l - grow, -big));
-  lanes_f out = lanes_select(parallel, big, lanes_select(enters, big, l + grow));
-  t0 = max_f(t0, lanes_hmax(in));
-  t1 = min_f(t1, lanes_hmin(out));
-  return t0 <= t1;  // false for NaN too
+  lanes_i parallel = lanes_less(uint_as_float(float_as_uint(b1) & 0x7fffffffu), lanes_splat(1e-30f));
+  lanes_f l = lanes_splat(anchor) + (lo - b0) / lanes_select(parallel, lanes_splat(1.0f), b1);
+  lanes_i enters = lanes_greater(b1, zero);
+  t0 = lanes_max(t0, lanes_select(parallel, lanes_select(lanes_less(b0, lo), big, -big),
+                                  lanes_select(enters, l - grow, -big)));
+  t1 = lanes_min(t1, lanes_select(parallel, big, lanes_select(enters, big, l + grow)));
 }
 
-// Clips the ray to tetrahedron `tet`, grown by `slack` (world units, along
+// Clips the ray to each tetrahedron, grown by `slack` (world units, along
 // the ray) so that neighbours overlap by a hair instead of leaving float
-// gaps, and to the prism's layers [d_lo, d_hi]. False: no part of [t0, t1]
-// is inside. Each constraint returns as soon as the interval is empty: most
-// rays that reach a prism's box miss the tetrahedron.
-SDF_DEVICE bool make_prism_segment(const SDF_PRIVATE SurfaceShell& sh, const SDF_GLOBAL SurfacePrism& pr, int tet,
-                                   Ray ray, PrismAnchor an, float t0, float t1, float slack, bool thin_shell,
-                                   SDF_PRIVATE PrismSegment& seg) {
-  TetFrame f = make_tet_frame(pr, tet);
-  if (!f.valid) return false;
-  float4 c0 = coords_from_dots(dot(f.g_a, an.r), dot(f.g_b, an.r), dot(f.g_s, an.r));
-  float da = dot(f.g_a, ray.dir), db = dot(f.g_b, ray.dir);
-  seg.slope = make_f4(da, db, -(da + db), dot(f.g_s, ray.dir));
+// gaps, and to the prism's layers [d_lo, d_hi].
+SDF_DEVICE PrismTetSpans prism_tet_spans(const SDF_PRIVATE SurfaceShell& sh, const SDF_GLOBAL SurfacePrism& pr,
+                                         Ray ray, PrismAnchor an, float slack, bool thin_shell) {
+  // The gradients as lanes: g[i] holds component i of g_a, g_b, g_s (xyz) of each tetrahedron.
+  lanes_f g[9];
+  for (int i = 0; i < 9; ++i)
+    for (int k = 0; k < 4; ++k) g[i][k] = pr.grad[k < 3 ? k : 2][i];
+  const lanes_f ra = g[0] * an.r.x + g[1] * an.r.y + g[2] * an.r.z;
+  const lanes_f rb = g[3] * an.r.x + g[4] * an.r.y + g[5] * an.r.z;
+  const lanes_f rs = g[6] * an.r.x + g[7] * an.r.y + g[8] * an.r.z;
+  PrismTetSpans sp;
+  sp.da = g[0] * ray.dir.x + g[1] * ray.dir.y + g[2] * ray.dir.z;
+  sp.db = g[3] * ray.dir.x + g[4] * ray.dir.y + g[5] * ray.dir.z;
+  sp.ds = g[6] * ray.dir.x + g[7] * ray.dir.y + g[8] * ray.dir.z;
+  const lanes_f big = lanes_splat(SDF_FLT_MAX), zero = lanes_splat(0.0f), one = lanes_splat(1.0f);
+  // A flat tetrahedron (g_s = 0) holds nothing.
+  const lanes_i valid = lanes_greater(g[6] * g[6] + g[7] * g[7] + g[8] * g[8], zero);
+  sp.t0 = lanes_select(valid, lanes_splat(ray.tmin), big);
+  sp.t1 = lanes_splat(ray.tmax);
+  // coords (w_a, w_b, w_c, s) at the anchor, and their slopes.
+  const lanes_f wa = one + ra, wb = rb, wc = -(ra + rb), ws = rs;
+  const lanes_f sa = sp.da, sb = sp.db, sc = -(sp.da + sp.db), ss = sp.ds;
   // In a shell not much thicker than the slack, the faces that bound one
   // base weight through s (w_c - s and s, say) are slivers, and a slack
   // along the ray reaches far past them: the prism would spill onto its
-  // neighbours (by slack / thickness of the triangle). That weight is then
-  // clipped on its own first, `slack` world units past the triangle's edge
-  // (|g|_1 >= |g|_2: a little more).
+  // neighbours (by slack / thickness of the triangle). That weight (w_c, w_b,
+  // w_a for tetrahedra 0, 1, 2) is then clipped on its own first, `slack`
+  // world units past the triangle's edge (|g|_1 >= |g|_2: a little more).
+  lanes_i lane0 = lanes_less(zero, zero), lane1 = lane0;  // masks of lanes 0 and 1
+  lane0[0] = -1;
+  lane1[1] = -1;
   if (thin_shell) {
-    int k = tet == 0 ? 2 : (tet == 1 ? 1 : 0);
-    float3 g_w = k == 0 ? f.g_a : (k == 1 ? f.g_b : -(f.g_a + f.g_b));
-    float w_at = k == 0 ? c0.x : (k == 1 ? c0.y : c0.z);
-    float w_slope = k == 0 ? seg.slope.x : (k == 1 ? seg.slope.y : seg.slope.z);
-    float w_lo = -slack * (fabsf(g_w.x) + fabsf(g_w.y) + fabsf(g_w.z));
-    if (!clip_linear(w_at, w_slope, w_lo, 0.0f, an.t, t0, t1)) return false;
+    const lanes_f gx = lanes_select(lane0, -(g[0] + g[3]), lanes_select(lane1, g[3], g[0]));
+    const lanes_f gy = lanes_select(lane0, -(g[1] + g[4]), lanes_select(lane1, g[4], g[1]));
+    const lanes_f gz = lanes_select(lane0, -(g[2] + g[5]), lanes_select(lane1, g[5], g[2]));
+    const lanes_u abs_mask = lanes_splat(0x7fffffffu);
+    const lanes_f l1 = uint_as_float(float_as_uint(gx) & abs_mask) + uint_as_float(float_as_uint(gy) & abs_mask) +
+                       uint_as_float(float_as_uint(gz) & abs_mask);
+    clip_linear_lanes(lanes_select(lane0, wc, lanes_select(lane1, wb, wa)),
+                      lanes_select(lane0, sc, lanes_select(lane1, sb, sa)), -slack * l1, 0.0f, an.t, sp.t0, sp.t1);
   }
-  float b0[4], b1[4];
-  tet_betas(tet, c0, 1.0f, b0);
-  tet_betas(tet, seg.slope, 0.0f, b1);
-  if (!clip_tet_faces(b0, b1, slack, an.t, t0, t1)) return false;
+  // The corners' barycentric weights (tet_betas), at the anchor and as
+  // slopes: (a0 b0 c0 c1): w_a, w_b, w_c - s, s; (a0 b0 b1 c1): w_a,
+  // w_b + w_c - s, s - w_c, w_c; (a0 a1 b1 c1): 1 - s, s - w_b - w_c, w_b, w_c.
+  clip_linear_lanes(lanes_select(lane0 | lane1, wa, one - ws), lanes_select(lane0 | lane1, sa, zero - ss), zero,
+                    slack, an.t, sp.t0, sp.t1);
+  clip_linear_lanes(lanes_select(lane0, wb, lanes_select(lane1, wb + wc - ws, ws - wb - wc)),
+                    lanes_select(lane0, sb, lanes_select(lane1, sb + sc - ss, ss - sb - sc)), zero, slack, an.t,
+                    sp.t0, sp.t1);
+  clip_linear_lanes(lanes_select(lane0, wc - ws, lanes_select(lane1, ws - wc, wb)),
+                    lanes_select(lane0, sc - ss, lanes_select(lane1, ss - sc, sb)), zero, slack, an.t, sp.t0,
+                    sp.t1);
+  clip_linear_lanes(lanes_select(lane0, ws, wc), lanes_select(lane0, ss, sc), zero, slack, an.t, sp.t0, sp.t1);
   // The prism's own layers: s in [s(d_lo), s(d_hi)].
   float span = sh.layer_hi - sh.layer_lo;
   float s_lo = (pr.d_lo - sh.layer_lo) / span, s_hi = (pr.d_hi - sh.layer_lo) / span;
-  if (fabsf(seg.slope.w) < 1e-30f) {
-    if (c0.w < s_lo || c0.w > s_hi) return false;
-  } else {
-    float la = an.t + (s_lo - c0.w) / seg.slope.w, lb = an.t + (s_hi - c0.w) / seg.slope.w;
-    t0 = max_f(t0, min_f(la, lb) - slack);
-    t1 = min_f(t1, max_f(la, lb) + slack);
-  }
-  if (!(t0 <= t1)) return false;
-  seg.l0 = t0;
-  seg.l1 = t1;
-  seg.base = tet_point_coords(f, ray_at(ray, t0));
+  lanes_i parallel = lanes_less(uint_as_float(float_as_uint(ss) & 0x7fffffffu), lanes_splat(1e-30f));
+  lanes_f denom = lanes_select(parallel, one, ss);
+  lanes_f la = an.t + (s_lo - ws) / denom, lb = an.t + (s_hi - ws) / denom;
+  lanes_i outside = lanes_less(ws, lanes_splat(s_lo)) | lanes_greater(ws, lanes_splat(s_hi));
+  sp.t0 = lanes_max(sp.t0, lanes_select(parallel, lanes_select(outside, big, -big), lanes_min(la, lb) - slack));
+  sp.t1 = lanes_min(sp.t1, lanes_select(parallel, big, lanes_max(la, lb) + slack));
+  return sp;
+}
+
+// Tetrahedron tet's segment, its interval cut at t1. False: empty.
+SDF_DEVICE bool prism_segment(const SDF_GLOBAL SurfacePrism& pr, const SDF_PRIVATE PrismTetSpans& sp, int tet,
+                              Ray ray, float t1, SDF_PRIVATE PrismSegment& seg) {
+  seg.l0 = sp.t0[tet];
+  seg.l1 = min_f(sp.t1[tet], t1);
+  if (!(seg.l0 <= seg.l1)) return false;
+  float da = sp.da[tet], db = sp.db[tet];
+  seg.slope = make_f4(da, db, -(da + db), sp.ds[tet]);
+  seg.base = tet_point_coords(make_tet_frame(pr, tet), ray_at(ray, seg.l0));
   return true;
 }
 
@@ -338,9 +369,10 @@ SDF_DEVICE MarchResult intersect_surface_prism(SurfaceShell sh, const SDF_GLOBAL
   const bool thin_shell = sh.layer_hi - sh.layer_lo < 256.0f * slack;
   float reach = -1.0f;  // exact_root_reach, once a root needs it
   bool uvs_loaded = false;
+  const PrismTetSpans spans = prism_tet_spans(sh, pr, ray, an, slack, thin_shell);
   for (int tet = 0; tet < 3; ++tet) {
     PrismSegment seg;
-    if (!make_prism_segment(sh, pr, tet, ray, an, ray.tmin, best, slack, thin_shell, seg)) continue;
+    if (!prism_segment(pr, spans, tet, ray, best, seg)) continue;
     if (!uvs_loaded) load_prism_uvs(sh.prim_uvs, pr, sh.uv);  // the first segment needs them
     uvs_loaded = true;
     float tol = march_tolerance(ray, ms, seg.l0);
