@@ -266,8 +266,7 @@ SDF_DEVICE float displacement_eval_with(const SDF_PRIVATE DisplacementParams& d,
                                         const SDF_GLOBAL OctaveTable* octaves, float3 p) {
   float h = 0.0f, H = fabsf(d.scale);
   switch (d.op) {
-    case SDF_OP_SINXYZ:
-    {
+    case SDF_OP_SINXYZ: {
       lanes_f sl = sin_lanes(sinxyz_args(d.freq, p));
       h = d.scale * sl[0] * sl[1] * sl[2];
       break;

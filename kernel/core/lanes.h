@@ -104,8 +104,9 @@ __host__ __device__ inline lanes_f uint_as_float(lanes_u a) { SDF_LANES_MAP(lane
 __host__ __device__ inline lanes_f lanes_swap_pairs(lanes_f a) { SDF_LANES_MAP(lanes_f, a.v[i ^ 2]); }
 __host__ __device__ inline lanes_f lanes_swap_neighbours(lanes_f a) { SDF_LANES_MAP(lanes_f, a.v[i ^ 1]); }
 #  undef SDF_LANES_MAP
-__host__ __device__ inline void lanes_transpose(const float* r0, const float* r1, const float* r2, const float* r3,
-                                                lanes_f& x, lanes_f& y, lanes_f& z, lanes_f& w) {
+__host__ __device__ inline void lanes_transpose(const float* r0, const float* r1, const float* r2,
+                                                const float* r3, lanes_f& x, lanes_f& y, lanes_f& z,
+                                                lanes_f& w) {
   const float* rows[4] = {r0, r1, r2, r3};
   for (int i = 0; i < 4; ++i) {
     x.v[i] = rows[i][0];
@@ -137,8 +138,10 @@ inline void lanes_transpose(const float* r0, const float* r1, const float* r2, c
   memcpy(&b, r1, sizeof b);
   memcpy(&c, r2, sizeof c);
   memcpy(&d, r3, sizeof d);
-  const lanes_f ab_xy = __builtin_shufflevector(a, b, 0, 4, 1, 5), cd_xy = __builtin_shufflevector(c, d, 0, 4, 1, 5);
-  const lanes_f ab_zw = __builtin_shufflevector(a, b, 2, 6, 3, 7), cd_zw = __builtin_shufflevector(c, d, 2, 6, 3, 7);
+  const lanes_f ab_xy = __builtin_shufflevector(a, b, 0, 4, 1, 5),
+                cd_xy = __builtin_shufflevector(c, d, 0, 4, 1, 5);
+  const lanes_f ab_zw = __builtin_shufflevector(a, b, 2, 6, 3, 7),
+                cd_zw = __builtin_shufflevector(c, d, 2, 6, 3, 7);
   x = __builtin_shufflevector(ab_xy, cd_xy, 0, 1, 4, 5);
   y = __builtin_shufflevector(ab_xy, cd_xy, 2, 3, 6, 7);
   z = __builtin_shufflevector(ab_zw, cd_zw, 0, 1, 4, 5);

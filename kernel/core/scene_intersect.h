@@ -76,8 +76,8 @@ SDF_DEVICE bool intersect_item_inside(const SDF_GLOBAL KernelData& kd, uint32_t 
     MarchSettings ms = SDF_LOAD(MarchSettings, kd.intersect.march);
     DisplacementParams d = SDF_LOAD(DisplacementParams, kd.intersect.disp);
     ms.any_hit = any_hit ? 1 : 0;
-    r = march_shell_piece(kd.intersect.de_kind, d, kd.octaves, ms, kd.prims, kd.pieces[index], kd.piece_planes,
-                          ray, known);
+    r = march_shell_piece(kd.intersect.de_kind, d, kd.octaves, ms, kd.prims, kd.pieces[index],
+                          kd.piece_planes, ray, known);
   } else {
     IntersectParams ip = SDF_LOAD(IntersectParams, kd.intersect);
     ip.march.any_hit = any_hit ? 1 : 0;

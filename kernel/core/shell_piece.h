@@ -275,12 +275,11 @@ SDF_DEVICE MarchResult march_piece_side(int de_kind, const SDF_PRIVATE Displacem
 // would be: the far one only up to a hit on the near one (the sides
 // overlap by the margin at the face).
 SDF_DEVICE MarchResult march_shell_piece(int de_kind, const SDF_PRIVATE DisplacementParams& d,
-                                             const SDF_GLOBAL OctaveTable* octaves,
-                                             const SDF_PRIVATE MarchSettings& ms,
-                                             const SDF_GLOBAL PackedPrimitive* prims,
-                                             const SDF_GLOBAL ShellPiece& piece,
-                                             const SDF_GLOBAL float4* more, Ray ray,
-                                             SDF_PRIVATE RayHSample& known) {
+                                         const SDF_GLOBAL OctaveTable* octaves,
+                                         const SDF_PRIVATE MarchSettings& ms,
+                                         const SDF_GLOBAL PackedPrimitive* prims,
+                                         const SDF_GLOBAL ShellPiece& piece, const SDF_GLOBAL float4* more,
+                                         Ray ray, SDF_PRIVATE RayHSample& known) {
   MarchResult miss = march_miss(ray.tmax);
   const bool two_sided = piece_is_two_sided(piece);
   PieceSide front = piece_side(piece, 0);

@@ -19,7 +19,8 @@ SDF_DEVICE lanes_f sin_poly(lanes_f r, lanes_f z) {
   return r + r * z * ((-1.9515295891e-4f * z + 8.3321608736e-3f) * z - 1.6666654611e-1f);
 }
 SDF_DEVICE lanes_f cos_poly(lanes_f z) {
-  return 1.0f - 0.5f * z + z * z * ((2.443315711809948e-5f * z - 1.388731625493765e-3f) * z + 4.166664568298827e-2f);
+  return 1.0f - 0.5f * z +
+         z * z * ((2.443315711809948e-5f * z - 1.388731625493765e-3f) * z + 4.166664568298827e-2f);
 }
 
 SDF_DEVICE void sincos_lanes(lanes_f x, SDF_PRIVATE lanes_f& s, SDF_PRIVATE lanes_f& c) {

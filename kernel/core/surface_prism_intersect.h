@@ -84,8 +84,9 @@ SDF_DEVICE void clip_linear_lanes(lanes_f b0, lanes_f b1, lanes_f lo, float grow
 // Clips the ray to each tetrahedron, grown by `slack` (world units, along
 // the ray) so that neighbours overlap by a hair instead of leaving float
 // gaps, and to the prism's layers [d_lo, d_hi].
-SDF_DEVICE PrismTetSpans prism_tet_spans(const SDF_PRIVATE SurfaceShell& sh, const SDF_GLOBAL SurfacePrism& pr,
-                                         Ray ray, PrismAnchor an, float slack, bool thin_shell) {
+SDF_DEVICE PrismTetSpans prism_tet_spans(const SDF_PRIVATE SurfaceShell& sh,
+                                         const SDF_GLOBAL SurfacePrism& pr, Ray ray, PrismAnchor an,
+                                         float slack, bool thin_shell) {
   // The gradients as lanes: g[i] holds component i of g_a, g_b, g_s (xyz) of each tetrahedron.
   lanes_f g[9];
   for (int i = 0; i < 9; ++i)
@@ -119,23 +120,26 @@ SDF_DEVICE PrismTetSpans prism_tet_spans(const SDF_PRIVATE SurfaceShell& sh, con
     const lanes_f gy = lanes_select(lane0, -(g[1] + g[4]), lanes_select(lane1, g[4], g[1]));
     const lanes_f gz = lanes_select(lane0, -(g[2] + g[5]), lanes_select(lane1, g[5], g[2]));
     const lanes_u abs_mask = lanes_splat(0x7fffffffu);
-    const lanes_f l1 = uint_as_float(float_as_uint(gx) & abs_mask) + uint_as_float(float_as_uint(gy) & abs_mask) +
+    const lanes_f l1 = uint_as_float(float_as_uint(gx) & abs_mask) +
+                       uint_as_float(float_as_uint(gy) & abs_mask) +
                        uint_as_float(float_as_uint(gz) & abs_mask);
     clip_linear_lanes(lanes_select(lane0, wc, lanes_select(lane1, wb, wa)),
-                      lanes_select(lane0, sc, lanes_select(lane1, sb, sa)), -slack * l1, 0.0f, an.t, sp.t0, sp.t1);
+                      lanes_select(lane0, sc, lanes_select(lane1, sb, sa)), -slack * l1, 0.0f, an.t, sp.t0,
+                      sp.t1);
   }
   // The corners' barycentric weights (tet_betas), at the anchor and as
   // slopes: (a0 b0 c0 c1): w_a, w_b, w_c - s, s; (a0 b0 b1 c1): w_a,
   // w_b + w_c - s, s - w_c, w_c; (a0 a1 b1 c1): 1 - s, s - w_b - w_c, w_b, w_c.
-  clip_linear_lanes(lanes_select(lane0 | lane1, wa, one - ws), lanes_select(lane0 | lane1, sa, zero - ss), zero,
-                    slack, an.t, sp.t0, sp.t1);
+  clip_linear_lanes(lanes_select(lane0 | lane1, wa, one - ws), lanes_select(lane0 | lane1, sa, zero - ss),
+                    zero, slack, an.t, sp.t0, sp.t1);
   clip_linear_lanes(lanes_select(lane0, wb, lanes_select(lane1, wb + wc - ws, ws - wb - wc)),
-                    lanes_select(lane0, sb, lanes_select(lane1, sb + sc - ss, ss - sb - sc)), zero, slack, an.t,
-                    sp.t0, sp.t1);
+                    lanes_select(lane0, sb, lanes_select(lane1, sb + sc - ss, ss - sb - sc)), zero, slack,
+                    an.t, sp.t0, sp.t1);
   clip_linear_lanes(lanes_select(lane0, wc - ws, lanes_select(lane1, ws - wc, wb)),
                     lanes_select(lane0, sc - ss, lanes_select(lane1, ss - sc, sb)), zero, slack, an.t, sp.t0,
                     sp.t1);
-  clip_linear_lanes(lanes_select(lane0, ws, wc), lanes_select(lane0, ss, sc), zero, slack, an.t, sp.t0, sp.t1);
+  clip_linear_lanes(lanes_select(lane0, ws, wc), lanes_select(lane0, ss, sc), zero, slack, an.t, sp.t0,
+                    sp.t1);
   // The prism's own layers: s in [s(d_lo), s(d_hi)].
   float span = sh.layer_hi - sh.layer_lo;
   float s_lo = (pr.d_lo - sh.layer_lo) / span, s_hi = (pr.d_hi - sh.layer_lo) / span;
@@ -143,7 +147,8 @@ SDF_DEVICE PrismTetSpans prism_tet_spans(const SDF_PRIVATE SurfaceShell& sh, con
   lanes_f denom = lanes_select(parallel, one, ss);
   lanes_f la = an.t + (s_lo - ws) / denom, lb = an.t + (s_hi - ws) / denom;
   lanes_i outside = lanes_less(ws, lanes_splat(s_lo)) | lanes_greater(ws, lanes_splat(s_hi));
-  sp.t0 = lanes_max(sp.t0, lanes_select(parallel, lanes_select(outside, big, -big), lanes_min(la, lb) - slack));
+  sp.t0 =
+      lanes_max(sp.t0, lanes_select(parallel, lanes_select(outside, big, -big), lanes_min(la, lb) - slack));
   sp.t1 = lanes_min(sp.t1, lanes_select(parallel, big, lanes_max(la, lb) + slack));
   return sp;
 }

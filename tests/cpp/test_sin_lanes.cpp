@@ -63,8 +63,8 @@ TEST(SinLanes, WithinATenMillionthOfSineAndCosineBelow8192) {
   while (xs.size() % 4 != 0) xs.push_back(1.0f);
   LaneErrors e;
   check(xs, e);
-  std::printf("sin_lanes: max |error| sin %.3g cos %.3g (at x = %.9g) over %zu arguments\n", e.sin_err, e.cos_err,
-              double(e.worst_x), xs.size());
+  std::printf("sin_lanes: max |error| sin %.3g cos %.3g (at x = %.9g) over %zu arguments\n", e.sin_err,
+              e.cos_err, double(e.worst_x), xs.size());
   EXPECT_LE(e.sin_err, 1e-7);
   EXPECT_LE(e.cos_err, 1e-7);
   EXPECT_TRUE(e.within_one);
