@@ -79,8 +79,15 @@ SDF_DEVICE PieceSide piece_side(const SDF_GLOBAL ShellPiece& piece, int side) {
   return r;
 }
 
+// Where plane i of the piece is: inline, or in the shared array.
+SDF_DEVICE const SDF_GLOBAL float4* piece_plane_at(const SDF_GLOBAL ShellPiece& piece,
+                                                   const SDF_GLOBAL float4* more, uint32_t i) {
+  return i < SDF_PIECE_INLINE_PLANES ? piece.planes + i
+                                     : more + (piece.more_planes + i - SDF_PIECE_INLINE_PLANES);
+}
+
 SDF_DEVICE float4 piece_plane(const SDF_GLOBAL ShellPiece& piece, const SDF_GLOBAL float4* more, uint32_t i) {
-  return i < SDF_PIECE_INLINE_PLANES ? piece.planes[i] : more[piece.more_planes + i - SDF_PIECE_INLINE_PLANES];
+  return *piece_plane_at(piece, more, i);
 }
 
 // How far every piece is grown beyond its cone, so neighbours overlap by
@@ -102,12 +109,8 @@ SDF_DEVICE PlaneCrossings piece_plane_crossings(Ray ray, const SDF_GLOBAL ShellP
                                                 const SDF_GLOBAL float4* more, uint32_t i0) {
   const uint32_t last = piece.plane_count - 1u;
   const SDF_GLOBAL float* row[4];
-  for (uint32_t j = 0; j < 4u; ++j) {
-    uint32_t i = i0 + j < last ? i0 + j : last;
-    row[j] = (const SDF_GLOBAL float*)(i < SDF_PIECE_INLINE_PLANES
-                                           ? piece.planes + i
-                                           : more + (piece.more_planes + i - SDF_PIECE_INLINE_PLANES));
-  }
+  for (uint32_t j = 0; j < 4u; ++j)
+    row[j] = (const SDF_GLOBAL float*)piece_plane_at(piece, more, i0 + j < last ? i0 + j : last);
   lanes_f nx, ny, nz, w;
   lanes_transpose(row[0], row[1], row[2], row[3], nx, ny, nz, w);
   const lanes_f big = lanes_splat(SDF_FLT_MAX), zero = lanes_splat(0.0f);
@@ -131,7 +134,7 @@ SDF_DEVICE bool clip_ray_piece_slab(Ray ray, const SDF_GLOBAL ShellPiece& piece,
 }
 
 // Whether the ray meets the piece (its slab and half-spaces) within [tmin,
-// tmax]: the same intervals as intersect_shell_piece's, without its core.
+// tmax]: the same intervals as march_shell_piece's, without its core.
 // Most calls end here (72% on the bunny sinxyz large), and kept apart they
 // do no more than this.
 SDF_DEVICE bool ray_meets_piece(Ray ray, const SDF_GLOBAL ShellPiece& piece, const SDF_GLOBAL float4* more) {
@@ -271,8 +274,9 @@ SDF_DEVICE MarchResult march_piece_side(int de_kind, const SDF_PRIVATE Displacem
   return r;
 }
 
-// A two-sided piece's sides are marched in the ray's order, as two pieces
-// would be: the far one only up to a hit on the near one (the sides
+// intersect_shell_piece past its first test (intersect_item makes that test
+// itself). A two-sided piece's sides are marched in the ray's order, as two
+// pieces would be: the far one only up to a hit on the near one (the sides
 // overlap by the margin at the face).
 SDF_DEVICE MarchResult march_shell_piece(int de_kind, const SDF_PRIVATE DisplacementParams& d,
                                          const SDF_GLOBAL OctaveTable* octaves,

@@ -44,31 +44,20 @@ SDF_DEVICE PrismAnchor make_prism_anchor(const SDF_GLOBAL SurfacePrism& pr, Ray 
   return an;
 }
 
-// Narrows [t0, t1] to where b0 + (l - anchor) b1 >= lo, that interval
-// grown by `grow` along the ray. False: empty.
-SDF_DEVICE bool clip_linear(float b0, float b1, float lo, float grow, float anchor, SDF_PRIVATE float& t0,
-                            SDF_PRIVATE float& t1) {
-  if (fabsf(b1) < 1e-30f) return b0 >= lo;
-  float l = anchor + (lo - b0) / b1;
-  if (b1 > 0.0f)
-    t0 = max_f(t0, l - grow);
-  else
-    t1 = min_f(t1, l + grow);
-  return t0 <= t1;  // false for NaN too
-}
-
 // The ray's intervals in the prism's three tetrahedra at once, lane k for
 // tetrahedron k (lane 3 repeats 2, unused): most prism calls miss every
 // tetrahedron, and one at a time, with a branch per face, they were 570
-// instructions a call. Each lane does the operations the tetrahedron's own
-// clip did, in the same order: the same intervals.
+// instructions a call. Each lane does what clipping its tetrahedron alone
+// would (clip_linear_lanes on each of tet_betas' weights, in order): the
+// same intervals, the images pixel for pixel.
 struct PrismTetSpans {
   lanes_f t0, t1;      // inside the tetrahedron (grown by the slack) and its layers; empty: t0 > t1
   lanes_f da, db, ds;  // slopes of w_a, w_b and s along the ray
 };
 
-// Narrows [t0, t1] lane-wise to where b0 + (l - anchor) b1 >= lo, grown by
-// `grow` along the ray (clip_linear, lane-wise).
+// Narrows [t0, t1] lane-wise to where b0 + (l - anchor) b1 >= lo, that
+// interval grown by `grow` along the ray; a lane with b1 = 0 is inside
+// everywhere or nowhere. Empty: t0 > t1 (or NaN).
 SDF_DEVICE void clip_linear_lanes(lanes_f b0, lanes_f b1, lanes_f lo, float grow, float anchor,
                                   SDF_PRIVATE lanes_f& t0, SDF_PRIVATE lanes_f& t1) {
   const lanes_f big = lanes_splat(SDF_FLT_MAX), zero = lanes_splat(0.0f);
