@@ -1,7 +1,8 @@
 // Four lanes of float, uint32 and int32 for loops whose iterations are
-// independent (the octaves of the fractal noises, the planes of a clip): SIMD registers on CPU
-// (GCC / Clang vector extensions, SSE2 at least), the built-in vectors on
-// Metal, plain structs on CUDA, where a thread is scalar anyway. Each lane
+// independent (the octaves of the fractal noises, the planes of a clip):
+// SIMD registers on CPU (GCC / Clang vector extensions, SSE2 at least), the
+// built-in vectors on Metal, plain structs on CUDA, where a thread is scalar
+// anyway. Each lane
 // does exactly the float operations the scalar code would, so lane results
 // are bit-identical to scalar ones.
 //
@@ -29,17 +30,6 @@ inline lanes_u float_as_uint(lanes_f a) { return as_type<uint4>(a); }
 inline lanes_f uint_as_float(lanes_u a) { return as_type<float4>(a); }
 inline lanes_f lanes_swap_pairs(lanes_f a) { return a.zwxy; }
 inline lanes_f lanes_swap_neighbours(lanes_f a) { return a.yxwz; }
-inline void lanes_transpose(const device float* r0, const device float* r1, const device float* r2,
-                            const device float* r3, thread lanes_f& x, thread lanes_f& y, thread lanes_f& z,
-                            thread lanes_f& w) {
-  const device float* rows[4] = {r0, r1, r2, r3};
-  for (int i = 0; i < 4; ++i) {
-    x[i] = rows[i][0];
-    y[i] = rows[i][1];
-    z[i] = rows[i][2];
-    w[i] = rows[i][3];
-  }
-}
 #elif defined(__CUDACC__)
 #  define SDF_LANES_STRUCT(T, S)                                      \
     struct T {                                                        \
@@ -103,18 +93,7 @@ __host__ __device__ inline lanes_u float_as_uint(lanes_f a) { SDF_LANES_MAP(lane
 __host__ __device__ inline lanes_f uint_as_float(lanes_u a) { SDF_LANES_MAP(lanes_f, uint_as_float(a.v[i])); }
 __host__ __device__ inline lanes_f lanes_swap_pairs(lanes_f a) { SDF_LANES_MAP(lanes_f, a.v[i ^ 2]); }
 __host__ __device__ inline lanes_f lanes_swap_neighbours(lanes_f a) { SDF_LANES_MAP(lanes_f, a.v[i ^ 1]); }
-#  undef SDF_LANES_MAP
-__host__ __device__ inline void lanes_transpose(const float* r0, const float* r1, const float* r2,
-                                                const float* r3, lanes_f& x, lanes_f& y, lanes_f& z,
-                                                lanes_f& w) {
-  const float* rows[4] = {r0, r1, r2, r3};
-  for (int i = 0; i < 4; ++i) {
-    x.v[i] = rows[i][0];
-    y.v[i] = rows[i][1];
-    z.v[i] = rows[i][2];
-    w.v[i] = rows[i][3];
-  }
-}
+#undef SDF_LANES_MAP
 #else
 typedef float lanes_f __attribute__((vector_size(16)));
 typedef uint32_t lanes_u __attribute__((vector_size(16)));
@@ -149,6 +128,22 @@ inline void lanes_transpose(const float* r0, const float* r1, const float* r2, c
 }
 #endif
 
+#if defined(__METAL_VERSION__) || defined(__CUDACC__)
+// A GPU thread is scalar: the rows' floats one by one.
+SDF_DEVICE void lanes_transpose(const SDF_GLOBAL float* r0, const SDF_GLOBAL float* r1,
+                                const SDF_GLOBAL float* r2, const SDF_GLOBAL float* r3,
+                                SDF_PRIVATE lanes_f& x, SDF_PRIVATE lanes_f& y, SDF_PRIVATE lanes_f& z,
+                                SDF_PRIVATE lanes_f& w) {
+  const SDF_GLOBAL float* rows[4] = {r0, r1, r2, r3};
+  for (int i = 0; i < 4; ++i) {
+    x[i] = rows[i][0];
+    y[i] = rows[i][1];
+    z[i] = rows[i][2];
+    w[i] = rows[i][3];
+  }
+}
+#endif
+
 // min_f / max_f of math.h, lane-wise.
 SDF_DEVICE lanes_f lanes_min(lanes_f a, lanes_f b) { return lanes_select(lanes_less(a, b), a, b); }
 SDF_DEVICE lanes_f lanes_max(lanes_f a, lanes_f b) { return lanes_select(lanes_greater(a, b), a, b); }
@@ -158,6 +153,9 @@ SDF_DEVICE lanes_f lanes_clamp(lanes_f x, float lo, float hi) {
   lanes_f l = lanes_splat(lo), h = lanes_splat(hi);
   return lanes_select(lanes_greater(x, l), lanes_select(lanes_less(x, h), x, h), l);
 }
+
+// |a| lane-wise, by the sign bit (fabsf's result).
+SDF_DEVICE lanes_f lanes_abs(lanes_f a) { return uint_as_float(float_as_uint(a) & 0x7fffffffu); }
 
 // The smallest and the largest of the four lanes, by min_f / max_f: in
 // two shuffles instead of three dependent scalar steps (the same value

@@ -117,7 +117,7 @@ SDF_DEVICE PlaneCrossings piece_plane_crossings(Ray ray, const SDF_GLOBAL ShellP
   PlaneCrossings c;
   lanes_f denom = nx * ray.dir.x + ny * ray.dir.y + nz * ray.dir.z;
   c.dist = w - (nx * ray.origin.x + ny * ray.origin.y + nz * ray.origin.z);
-  c.parallel = lanes_less(uint_as_float(float_as_uint(denom) & 0x7fffffffu), lanes_splat(1e-30f));
+  c.parallel = lanes_less(lanes_abs(denom), lanes_splat(1e-30f));
   c.inv = 1.0f / lanes_select(c.parallel, lanes_splat(1.0f), denom);
   c.t = lanes_select(c.parallel, lanes_select(lanes_less(c.dist, zero), -big, big), c.dist * c.inv);
   c.exits = c.parallel | lanes_greater(denom, zero);

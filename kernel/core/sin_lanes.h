@@ -25,7 +25,7 @@ SDF_DEVICE lanes_f cos_poly(lanes_f z) {
 
 SDF_DEVICE void sincos_lanes(lanes_f x, SDF_PRIVATE lanes_f& s, SDF_PRIVATE lanes_f& c) {
   const lanes_u sign_bit = lanes_splat(0x80000000u);
-  const lanes_f ax = uint_as_float(float_as_uint(x) & 0x7fffffffu);
+  const lanes_f ax = lanes_abs(x);
   const lanes_f zero = lanes_splat(0.0f), one = lanes_splat(1.0f);
   // Any lane out of range (or NaN): the fallback, after the lanes' work
   // (the reduction below would be garbage there, never a trap).

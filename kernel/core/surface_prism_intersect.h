@@ -62,7 +62,7 @@ SDF_DEVICE void clip_linear_lanes(lanes_f b0, lanes_f b1, lanes_f lo, float grow
                                   SDF_PRIVATE lanes_f& t0, SDF_PRIVATE lanes_f& t1) {
   const lanes_f big = lanes_splat(SDF_FLT_MAX), zero = lanes_splat(0.0f);
   // A face the ray runs along: inside everywhere or nowhere.
-  lanes_i parallel = lanes_less(uint_as_float(float_as_uint(b1) & 0x7fffffffu), lanes_splat(1e-30f));
+  lanes_i parallel = lanes_less(lanes_abs(b1), lanes_splat(1e-30f));
   lanes_f l = lanes_splat(anchor) + (lo - b0) / lanes_select(parallel, lanes_splat(1.0f), b1);
   lanes_i enters = lanes_greater(b1, zero);
   t0 = lanes_max(t0, lanes_select(parallel, lanes_select(lanes_less(b0, lo), big, -big),
@@ -108,10 +108,7 @@ SDF_DEVICE PrismTetSpans prism_tet_spans(const SDF_PRIVATE SurfaceShell& sh,
     const lanes_f gx = lanes_select(lane0, -(g[0] + g[3]), lanes_select(lane1, g[3], g[0]));
     const lanes_f gy = lanes_select(lane0, -(g[1] + g[4]), lanes_select(lane1, g[4], g[1]));
     const lanes_f gz = lanes_select(lane0, -(g[2] + g[5]), lanes_select(lane1, g[5], g[2]));
-    const lanes_u abs_mask = lanes_splat(0x7fffffffu);
-    const lanes_f l1 = uint_as_float(float_as_uint(gx) & abs_mask) +
-                       uint_as_float(float_as_uint(gy) & abs_mask) +
-                       uint_as_float(float_as_uint(gz) & abs_mask);
+    const lanes_f l1 = lanes_abs(gx) + lanes_abs(gy) + lanes_abs(gz);
     clip_linear_lanes(lanes_select(lane0, wc, lanes_select(lane1, wb, wa)),
                       lanes_select(lane0, sc, lanes_select(lane1, sb, sa)), -slack * l1, 0.0f, an.t, sp.t0,
                       sp.t1);
@@ -132,13 +129,9 @@ SDF_DEVICE PrismTetSpans prism_tet_spans(const SDF_PRIVATE SurfaceShell& sh,
   // The prism's own layers: s in [s(d_lo), s(d_hi)].
   float span = sh.layer_hi - sh.layer_lo;
   float s_lo = (pr.d_lo - sh.layer_lo) / span, s_hi = (pr.d_hi - sh.layer_lo) / span;
-  lanes_i parallel = lanes_less(uint_as_float(float_as_uint(ss) & 0x7fffffffu), lanes_splat(1e-30f));
-  lanes_f denom = lanes_select(parallel, one, ss);
-  lanes_f la = an.t + (s_lo - ws) / denom, lb = an.t + (s_hi - ws) / denom;
-  lanes_i outside = lanes_less(ws, lanes_splat(s_lo)) | lanes_greater(ws, lanes_splat(s_hi));
-  sp.t0 =
-      lanes_max(sp.t0, lanes_select(parallel, lanes_select(outside, big, -big), lanes_min(la, lb) - slack));
-  sp.t1 = lanes_min(sp.t1, lanes_select(parallel, big, lanes_max(la, lb) + slack));
+  // (The upper bound as -s >= -s_hi: the same crossing, (s_hi - s) / slope.)
+  clip_linear_lanes(ws, ss, lanes_splat(s_lo), slack, an.t, sp.t0, sp.t1);
+  clip_linear_lanes(-ws, -ss, lanes_splat(-s_hi), slack, an.t, sp.t0, sp.t1);
   return sp;
 }
 
