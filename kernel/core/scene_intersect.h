@@ -54,7 +54,7 @@ SDF_DEVICE uint32_t prim_surface_prism(const SDF_GLOBAL KernelData& kd, uint32_t
 // intersect_item past its shell pieces' first test.
 SDF_DEVICE bool intersect_item_inside(const SDF_GLOBAL KernelData& kd, uint32_t item, Ray ray, bool any_hit,
                                       SDF_PRIVATE RayHSample& known, SDF_PRIVATE float& t,
-                                      SDF_PRIVATE TraceCounts& counts) {
+                                      SDF_PRIVATE HitHint& hint, SDF_PRIVATE TraceCounts& counts) {
   uint32_t kind = bvh_item_kind(item), index = bvh_item_index(item);
   if (ray.skip_flags != 0u && (kd.prims[bvh_item_prim(kd, item)].flags & ray.skip_flags) != 0u) return false;
   if (kind == SDF_BVH_ITEM_TRIANGLE) {
@@ -62,16 +62,18 @@ SDF_DEVICE bool intersect_item_inside(const SDF_GLOBAL KernelData& kd, uint32_t 
     float th = intersect_triangle(ray, prim_v0(p), prim_v1(p), prim_v2(p));
     if (th < 0.0f) return false;
     t = th;
+    hint = make_hit_hint();
     return true;
   }
   // The core takes its parameters by thread reference: copies out of the
   // contract (device memory on a GPU).
   MarchResult r;
+  HitHint found = make_hit_hint();
   if (kind == SDF_BVH_ITEM_SURFACE) {
     MarchSettings ms = SDF_LOAD(MarchSettings, kd.intersect.march);
     ms.any_hit = any_hit ? 1 : 0;
     const SDF_GLOBAL SurfacePrism& pr = kd.surface.prisms[index];
-    r = intersect_surface_prism(make_surface_shell(kd), pr, kd.prims[pr.prim], ray, ms);
+    r = intersect_surface_prism(make_surface_shell(kd), pr, kd.prims[pr.prim], ray, ms, found);
   } else if (kind == SDF_BVH_ITEM_PIECE) {
     MarchSettings ms = SDF_LOAD(MarchSettings, kd.intersect.march);
     DisplacementParams d = SDF_LOAD(DisplacementParams, kd.intersect.disp);
@@ -87,24 +89,26 @@ SDF_DEVICE bool intersect_item_inside(const SDF_GLOBAL KernelData& kd, uint32_t 
   counts.steps += uint32_t(r.steps);
   if (!r.hit) return false;
   t = r.t;
+  hint = found;
   return true;
 }
 
-// The item's first surface point on the ray within (tmin, tmax) into t.
+// The item's first surface point on the ray within (tmin, tmax) into t,
+// and what finish_hit may take from it into hint (surface_hit.h).
 // any_hit: occlusion, the first bracketed zero unrefined. known: the value
 // of h the last marched piece left on this ray (shell_piece.h); a fresh
 // make_ray_h_sample() is always correct, only slower. A ray that misses a
 // shell piece's slab and half-spaces (most calls on a piece) goes back
 // before the march's setup, inlined into the caller.
 SDF_DEVICE bool intersect_item(const SDF_GLOBAL KernelData& kd, uint32_t item, Ray ray, bool any_hit,
-                               SDF_PRIVATE RayHSample& known, SDF_PRIVATE float& t,
+                               SDF_PRIVATE RayHSample& known, SDF_PRIVATE float& t, SDF_PRIVATE HitHint& hint,
                                SDF_PRIVATE TraceCounts& counts) {
   if (bvh_item_kind(item) == SDF_BVH_ITEM_PIECE && ray.skip_flags == 0u &&
       !ray_meets_piece(ray, kd.pieces[bvh_item_index(item)], kd.piece_planes)) {
     counts.calls += 1u;
     return false;
   }
-  return intersect_item_inside(kd, item, ray, any_hit, known, t, counts);
+  return intersect_item_inside(kd, item, ray, any_hit, known, t, hint, counts);
 }
 
 // Whether hits on this prim come from the marcher (its field's gradient is
@@ -140,7 +144,7 @@ SDF_DEVICE void finish_hit(const SDF_GLOBAL KernelData& kd, Ray ray, float3 ng_c
     const SDF_GLOBAL SurfacePrism& pr = kd.surface.prisms[prism];
     SurfaceShell sh = make_surface_shell(kd);
     load_prism_uvs(sh.prim_uvs, pr, sh.uv);
-    hit.ng = surface_prism_normals(sh, pr, prim, p, hit.ns, hit.base_w);
+    hit.ng = surface_prism_normals(sh, pr, prim, p, hit.hint, hit.ns, hit.base_w);
     return;
   }
   // Triangles and world space: the closest point of the base triangle.
@@ -262,10 +266,12 @@ SDF_DEVICE bool traverse_nodes(const SDF_GLOBAL KernelData& kd, uint32_t root, S
           continue;
         }
         float t;
-        if (!intersect_item(kd, item, ray, any_hit, known, t, counts)) continue;
+        HitHint hint;
+        if (!intersect_item(kd, item, ray, any_hit, known, t, hint, counts)) continue;
         if (any_hit) return true;
         ray.tmax = t;
         hit.t = t;
+        hit.hint = hint;
         hit.prim = bvh_item_prim(kd, item);
         hit.instance = SDF_NO_INSTANCE;
         found = true;

@@ -92,10 +92,8 @@ SDF_DEVICE bool invert_shell_map(const SDF_PRIVATE ShellFrame& f, float3 x, SDF_
 
 // The exact shell point at x, starting from the tetrahedra's affine coords
 // (w_a, w_b, w_c, s). False: the affine coords are all there is.
-SDF_DEVICE bool exact_shell_point(const SDF_PRIVATE SurfaceShell& sh, const SDF_GLOBAL SurfacePrism& pr,
-                                  const SDF_GLOBAL PackedPrimitive& prim, float3 x, float4 affine,
-                                  SDF_PRIVATE ShellPoint& q) {
-  ShellFrame f = make_shell_frame(pr, prim);
+SDF_DEVICE bool exact_shell_point(const SDF_PRIVATE SurfaceShell& sh, const SDF_PRIVATE ShellFrame& f,
+                                  float3 x, float4 affine, SDF_PRIVATE ShellPoint& q) {
   q.wa = affine.x;
   q.wb = affine.y;
   q.d = sh.layer_lo + affine.w * (sh.layer_hi - sh.layer_lo);
@@ -124,10 +122,11 @@ SDF_DEVICE float exact_root_reach(const SDF_PRIVATE SurfaceShell& sh, const SDF_
 // exact surface: Newton on ray(t) = X(w) = P(w) + height(w) N(w) in (w_a,
 // w_b, t), the surface's tangents X_a = e_a + height dn_a + h_a N (and b)
 // and -dir the columns. False: it did not converge within exact_root_reach
-// of t; t is then left as it was.
+// of t; t is then left as it was. True: wa, wb are the base weights there.
 SDF_DEVICE bool refine_to_exact_surface(const SDF_PRIVATE SurfaceShell& sh, const SDF_GLOBAL SurfacePrism& pr,
                                         const SDF_GLOBAL PackedPrimitive& prim, Ray ray, float4 affine,
-                                        float precision, SDF_PRIVATE float& t) {
+                                        float precision, SDF_PRIVATE float& t, SDF_PRIVATE float& wa,
+                                        SDF_PRIVATE float& wb) {
   ShellFrame f = make_shell_frame(pr, prim);
   float reach = exact_root_reach(sh, f, ray);
   ShellPoint q;
@@ -149,6 +148,8 @@ SDF_DEVICE bool refine_to_exact_surface(const SDF_PRIVATE SurfaceShell& sh, cons
     if (!(fabsf(t_new - t) <= reach)) return false;  // NaN too
     if (fabsf(step.z) <= precision) {
       t = t_new;
+      wa = q.wa;
+      wb = q.wb;
       return true;
     }
   }

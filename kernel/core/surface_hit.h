@@ -4,6 +4,26 @@
 #pragma once
 #include "math.h"
 
+// What an intersection learnt about its hit that finish_hit would otherwise
+// work out again from the hit point: for a surface prism's hit, the base
+// weights (w_a, w_b in the prism's a b c order) of the exact shell point
+// its root was moved to (shell_map_exact.h). prim: the hit's prim, or
+// SDF_NO_HINT; a tracer keeps the hint of the closest hit it accepted, and
+// finish_hit takes it only for that prim.
+#define SDF_NO_HINT 0xffffffffu
+struct HitHint {
+  uint32_t prim;
+  float wa, wb;
+};
+
+SDF_DEVICE HitHint make_hit_hint() {
+  HitHint h;
+  h.prim = SDF_NO_HINT;
+  h.wa = 0.0f;
+  h.wb = 0.0f;
+  return h;
+}
+
 struct SurfaceHit {
   float t;        // ray distance of the hit, tmin < t < tmax
   uint32_t prim;  // index into KernelData::prims
@@ -16,6 +36,7 @@ struct SurfaceHit {
   float3 ns;
   float3 base_w;
   uint32_t instance;  // KernelData::instances entry the prim was hit through, or SDF_NO_INSTANCE (0xffffffff)
+  HitHint hint;       // the tracer's, for finish_hit
 };
 
 // A hit before any query has filled it.
@@ -29,5 +50,6 @@ SDF_DEVICE SurfaceHit make_surface_hit() {
   h.ns = make_f3(0.0f);
   h.base_w = make_f3(0.0f);
   h.instance = 0xffffffffu;
+  h.hint = make_hit_hint();
   return h;
 }

@@ -4,6 +4,7 @@
 #pragma once
 #include "lanes.h"
 #include "shell_map_exact.h"
+#include "surface_hit.h"
 
 #define SDF_SURFACE_STACK 48
 #define SDF_SURFACE_MAX_VISITS 4096
@@ -343,10 +344,12 @@ SDF_DEVICE float segment_first_root(const SDF_PRIVATE SurfaceShell& sh, const SD
 // (shell_map_exact.h). A root that moves behind tmin (the affine surface
 // over the exact one, just past a point the ray left) is stepped past and
 // the search goes on; one that does not converge stays where the affine
-// map put it.
+// map put it. hint: at a hit, the exact point's base weights (prim
+// SDF_NO_HINT where it was not found).
 SDF_DEVICE MarchResult intersect_surface_prism(SurfaceShell sh, const SDF_GLOBAL SurfacePrism& pr,
                                                const SDF_GLOBAL PackedPrimitive& prim, Ray ray,
-                                               const SDF_PRIVATE MarchSettings& ms) {
+                                               const SDF_PRIVATE MarchSettings& ms,
+                                               SDF_PRIVATE HitHint& hint) {
   MarchResult r = march_miss(ray.tmax);
   float best = ray.tmax;
   PrismAnchor an = make_prism_anchor(pr, ray);
@@ -366,19 +369,29 @@ SDF_DEVICE MarchResult intersect_surface_prism(SurfaceShell sh, const SDF_GLOBAL
     for (int tries = 0; tries < 4 && seg.l0 <= seg.l1; ++tries) {
       float t = segment_first_root(sh, pr, prim, seg, best, tol, r.steps);
       if (t < 0.0f) break;
-      float t_exact = t;
+      float t_exact = t, wa = 0.0f, wb = 0.0f;
+      bool exact = false;
       // Occlusion needs only to know a root is in (tmin, tmax): one farther
       // than the reach from both ends is.
       if (ms.any_hit != 0 && reach < 0.0f) reach = exact_root_reach(sh, make_shell_frame(pr, prim), ray);
       bool decided = ms.any_hit != 0 && t - ray.tmin > reach && ray.tmax - t > reach;
       if (!decided) {
-        refine_to_exact_surface(sh, pr, prim, ray, segment_coords(seg, t), ms.abs_eps, t_exact);
+        exact =
+            refine_to_exact_surface(sh, pr, prim, ray, segment_coords(seg, t), ms.abs_eps, t_exact, wa, wb);
         r.steps += 1;
       }
       if (t_exact > ray.tmin && t_exact < best) {
         best = t_exact;
         r.hit = true;
         r.t = t_exact;
+        // A base point more than the triangle's size outside it is the
+        // extrapolated map's (rare, on folded shells): finish_hit locates
+        // the hit point itself there, as it did before the hint.
+        const float wc = 1.0f - wa - wb;
+        const bool near = min_f(min_f(wa, wb), wc) >= -1.0f && max_f(max_f(wa, wb), wc) <= 2.0f;
+        hint.prim = exact && near ? pr.prim : SDF_NO_HINT;
+        hint.wa = wa;
+        hint.wb = wb;
         break;
       }
       if (t_exact >= best) break;
@@ -420,10 +433,10 @@ SDF_DEVICE TetFrame locate_in_prism(const SDF_GLOBAL SurfacePrism& pr, float3 p,
 // holding it. False: the map did not invert there; q then holds the affine
 // coords.
 SDF_DEVICE bool locate_exact(const SDF_PRIVATE SurfaceShell& sh, const SDF_GLOBAL SurfacePrism& pr,
-                             const SDF_GLOBAL PackedPrimitive& prim, float3 p, SDF_PRIVATE ShellPoint& q) {
+                             const SDF_PRIVATE ShellFrame& f, float3 p, SDF_PRIVATE ShellPoint& q) {
   float4 c;
   locate_in_prism(pr, p, c);
-  if (exact_shell_point(sh, pr, prim, p, c, q)) return true;
+  if (exact_shell_point(sh, f, p, c, q)) return true;
   q.wa = c.x;
   q.wb = c.y;
   q.d = shell_layer(sh, c.w);
@@ -436,11 +449,20 @@ SDF_DEVICE bool locate_exact(const SDF_PRIVATE SurfaceShell& sh, const SDF_GLOBA
 // vertex normal tilted by the height's gradient over the base triangle (the
 // displaced surface's normal without the base's facets), on the geometric
 // normal's side; and the base point's weights in the prim's vertex order.
+// A hint for this prim (the intersection's exact point) saves locating p.
 SDF_DEVICE float3 surface_prism_normals(const SDF_PRIVATE SurfaceShell& sh, const SDF_GLOBAL SurfacePrism& pr,
-                                        const SDF_GLOBAL PackedPrimitive& prim, float3 p,
+                                        const SDF_GLOBAL PackedPrimitive& prim, float3 p, HitHint hint,
                                         SDF_PRIVATE float3& shading, SDF_PRIVATE float3& base_w) {
+  const ShellFrame f = make_shell_frame(pr, prim);
   ShellPoint q;
-  bool exact = locate_exact(sh, pr, prim, p, q);
+  const bool hinted = hint.prim == pr.prim;
+  bool exact = hinted;
+  if (hinted) {
+    q.wa = hint.wa;
+    q.wb = hint.wb;
+  } else {
+    exact = locate_exact(sh, pr, f, p, q);
+  }
   float w_prim[3] = {0.0f, 0.0f, 0.0f};
   w_prim[prism_prim_vertex(pr, 0)] = q.wa;
   w_prim[prism_prim_vertex(pr, 1)] = q.wb;
@@ -448,7 +470,11 @@ SDF_DEVICE float3 surface_prism_normals(const SDF_PRIVATE SurfaceShell& sh, cons
   base_w = make_f3(w_prim[0], w_prim[1], w_prim[2]);
   float dd_dw[3];
   const float wa = q.wa, wb = q.wb, wc = 1.0f - q.wa - q.wb;
-  prism_height(sh, pr, prim, wa, wb, wc, dd_dw);
+  float height = prism_height(sh, pr, prim, wa, wb, wc, dd_dw);
+  if (hinted) {  // the point on the surface: d = height there
+    q.d = height;
+    shell_derivatives(f, q);
+  }
   float3 face = prim_face_normal(prim);
   float3 ng = face;
   if (exact) ng = exact_surface_normal(q, dd_dw[0] - dd_dw[2], dd_dw[1] - dd_dw[2]);
@@ -461,15 +487,14 @@ SDF_DEVICE float3 surface_prism_normals(const SDF_PRIVATE SurfaceShell& sh, cons
     for (int k = 0; k < 3; ++k) g -= grad_w[k] * dd_dw[k];
     ng = dot(g, g) > 1e-30f ? normalize(g) : face;
   }
-  // Base-triangle gradients of the weights, in a b c order.
-  float3 a = prism_base_vertex(pr, prim, 0), b = prism_base_vertex(pr, prim, 1), cc = prism_base_vertex(pr, prim, 2);
-  float3 n2 = cross(b - a, cc - a);
+  // Base-triangle gradients of the weights, in a b c order, from the
+  // frame's edges e_a = a - c and e_b = b - c.
+  float3 n2 = cross(f.e_a, f.e_b);
   float area2 = dot(n2, n2);
   float3 ns = face;
   if (area2 > 0.0f) {
-    float3 gb[3] = {cross(n2, cc - b) / area2, cross(n2, a - cc) / area2, cross(n2, b - a) / area2};
-    float3 n_interp = prism_vertex_normal(pr, prim, 0) * wa + prism_vertex_normal(pr, prim, 1) * wb +
-                      prism_vertex_normal(pr, prim, 2) * wc;
+    float3 gb[3] = {cross(n2, -f.e_b) / area2, cross(n2, f.e_a) / area2, cross(n2, f.e_b - f.e_a) / area2};
+    float3 n_interp = f.n_c + f.dn_a * wa + f.dn_b * wb;  // N(w)
     float3 tilt = n_interp * (1.0f / max_f(length(n_interp), 1e-20f));
     for (int k = 0; k < 3; ++k) tilt -= gb[k] * dd_dw[k];
     if (dot(tilt, tilt) > 1e-30f) ns = normalize(tilt);

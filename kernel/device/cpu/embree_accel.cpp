@@ -51,11 +51,14 @@ void marched_intersect(const RTCIntersectFunctionNArguments* args) {
   RTCRayHit* rh = reinterpret_cast<RTCRayHit*>(args->rayhit);
   TraceCounts counts = make_trace_counts();
   float t, len;
+  HitHint hint;
   Ray ray = ray_from_embree(rh->ray, tc, len);
-  bool hit = intersect_item(*g->kd, item_of(g, args->primID), ray, false, tc->known, t, counts);
+  bool hit = intersect_item(*g->kd, item_of(g, args->primID), ray, false, tc->known, t, hint, counts);
   tc->counters->intersect_calls += counts.calls;
   tc->counters->march_steps += counts.steps;
   if (!hit) return;
+  // Each accepted hit is closer than the last (t < tfar): the last hint is the closest's.
+  tc->hint = hint;
   rh->ray.tfar = t / len;
   rh->hit.Ng_x = 0.0f;
   rh->hit.Ng_y = 0.0f;
@@ -75,8 +78,9 @@ void marched_occluded(const RTCOccludedFunctionNArguments* args) {
   RTCRay* rr = reinterpret_cast<RTCRay*>(args->ray);
   TraceCounts counts = make_trace_counts();
   float t, len;
-  bool hit = intersect_item(*g->kd, item_of(g, args->primID), ray_from_embree(*rr, tc, len), true, tc->known, t,
-                            counts);
+  HitHint unused;
+  bool hit = intersect_item(*g->kd, item_of(g, args->primID), ray_from_embree(*rr, tc, len), true, tc->known,
+                            t, unused, counts);
   tc->counters->intersect_calls += counts.calls;
   tc->counters->march_steps += counts.steps;
   if (hit) rr->tfar = -std::numeric_limits<float>::infinity();
@@ -133,6 +137,7 @@ void init_context(TraceContext& tc, const Ray& ray, TraceCounters* counters) {
   tc.known = make_ray_h_sample();
   tc.skip_flags = ray.skip_flags;
   tc.region_prim = 0;
+  tc.hint = make_hit_hint();
 }
 
 void init_embree_ray(RTCRay& r, const Ray& ray) {
@@ -405,6 +410,7 @@ bool EmbreeAccel::intersect(Ray ray, SurfaceHit& hit, TraceCounters* counters) c
   if (!lazy_ || !lazy_->hit_prim(rh.hit.geomID, rh.hit.primID, tc, hit.prim))
     hit.prim = bvh_item_prim(kd_, item_of(&geometries_[rh.hit.geomID], rh.hit.primID));
   hit.instance = rh.hit.instID[0] == RTC_INVALID_GEOMETRY_ID ? SDF_NO_INSTANCE : rh.hit.instID[0] - instance_base_;
+  hit.hint = tc.hint;  // finish_hit checks it is this prim's
   // Native triangles keep Embree's own normal (user geometry reports 0);
   // under an instance the core's face normal, in the object space it works in.
   float3 ng = hit.instance == SDF_NO_INSTANCE ? make_f3(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z) : make_f3(0.0f);

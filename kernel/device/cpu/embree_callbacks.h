@@ -24,6 +24,7 @@ struct TraceContext {
   // The packed prim of the closest hit a lazy region reported (its Embree
   // hit names the region, not the piece).
   uint32_t region_prim;
+  HitHint hint;  // the closest accepted marched hit's (surface_hit.h)
 };
 
 // User geometry whose user data is an EmbreeAccel::GeometryData: the

@@ -57,6 +57,10 @@ struct MetalRayPayload {
   uint32_t any_hit;  // 1: an occlusion query, any bracketed zero will do
   uint32_t steps;    // field evaluations, summed over the items tested (TraceCounts)
   uint32_t calls;    // marched items tested
+  // The closest accepted hit's HitHint (core/surface_hit.h): each accepted
+  // hit is closer than the last, so the last one written.
+  uint32_t hint_prim;
+  float hint_wa, hint_wb;
 };
 
 // Set by the host (setBytes, shared buffers): the same bytes in C++ and MSL.

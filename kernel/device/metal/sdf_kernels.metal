@@ -54,10 +54,16 @@ Ray payload_ray(float3 origin, float3 direction, float tmin, float tmax,
   RayHSample known = make_ray_h_sample();
   TraceCounts counts = make_trace_counts();
   float t = max_distance;
+  HitHint hint = make_hit_hint();
   bool any_hit = payload.any_hit != 0u;
-  bool hit = intersect_item(kd, kd.bvh_items[primitive_id], ray, any_hit, known, t, counts);
+  bool hit = intersect_item(kd, kd.bvh_items[primitive_id], ray, any_hit, known, t, hint, counts);
   payload.steps += counts.steps;
   payload.calls += counts.calls;
+  if (hit) {
+    payload.hint_prim = hint.prim;
+    payload.hint_wa = hint.wa;
+    payload.hint_wb = hint.wb;
+  }
   ItemHit result;
   result.accept = hit;
   result.continue_search = !(hit && any_hit);
@@ -72,14 +78,14 @@ struct MetalTracer {
   mrt::primitive_acceleration_structure accel;
   mrt::intersection_function_table<> table;
 
-  mrt::intersection_result<> trace(Ray ray, bool any_hit) const {
-    MetalRayPayload payload;
+  mrt::intersection_result<> trace(Ray ray, bool any_hit, thread MetalRayPayload& payload) const {
     payload.cone_width = ray.cone_width;
     payload.cone_spread = ray.cone_spread;
     payload.skip_flags = ray.skip_flags;
     payload.any_hit = any_hit ? 1u : 0u;
     payload.steps = 0u;
     payload.calls = 0u;
+    payload.hint_prim = SDF_NO_HINT;
     mrt::intersector<> isect;
     isect.assume_geometry_type(mrt::geometry_type::bounding_box);
     isect.accept_any_intersection(any_hit);
@@ -88,16 +94,23 @@ struct MetalTracer {
   }
 
   bool intersect(Ray ray, thread SurfaceHit& hit) const {
-    mrt::intersection_result<> found = trace(ray, false);
+    MetalRayPayload payload;
+    mrt::intersection_result<> found = trace(ray, false, payload);
     if (found.type == mrt::intersection_type::none) return false;
     hit.t = found.distance;
     hit.prim = bvh_item_prim(*kd, kd->bvh_items[found.primitive_id]);
     hit.instance = SDF_NO_INSTANCE;  // the Metal device realizes instances (session)
+    hit.hint.prim = payload.hint_prim;
+    hit.hint.wa = payload.hint_wa;
+    hit.hint.wb = payload.hint_wb;
     finish_hit(*kd, ray, make_f3(0.0f), hit);
     return true;
   }
 
-  bool occluded(Ray ray) const { return trace(ray, true).type != mrt::intersection_type::none; }
+  bool occluded(Ray ray) const {
+    MetalRayPayload payload;
+    return trace(ray, true, payload).type != mrt::intersection_type::none;
+  }
 
   float3 shading_normal(SurfaceHit hit, float3 p) const { return hit_shading_normal(*kd, hit, p); }
 };
