@@ -214,6 +214,16 @@ SDF_DEVICE float cell_root_fraction(const SDF_PRIVATE SurfaceShell& sh, const SD
                                     float2 xb, float ta, float tb) {
   float ci = floorf(0.5f * (xa.x + xb.x)), cj = floorf(0.5f * (xa.y + xb.y));
   HeightCell c = height_cell(sh.texels, m, int32_t(ci), int32_t(cj));
+  // The bilinear height lies between the cell's corners: a layer range
+  // apart from theirs has no root (most cells a walk visits), and needs no
+  // quadratic. The slack covers end points a float off the cell (texel
+  // coordinates up to the map's width) and the root window's 1e-5.
+  float d_lo, d_hi;
+  displacement_range(m, min_f(min_f(c.h00, c.h10), min_f(c.h01, c.h11)),
+                     max_f(max_f(c.h00, c.h10), max_f(c.h01, c.h11)), d_lo, d_hi);
+  const float slack = 1e-6f * (fabsf(sh.layer_lo) + fabsf(sh.layer_hi)) + 1e-3f * (d_hi - d_lo) +
+                      1e-4f * fabsf(tb - ta);
+  if (max_f(ta, tb) < d_lo - slack || min_f(ta, tb) > d_hi + slack) return -1.0f;
   float p = xa.x - ci, q = xb.x - xa.x, r = xa.y - cj, s = xb.y - xa.y;
   float A = c.h10 - c.h00, B = c.h01 - c.h00, C = c.h00 - c.h10 - c.h01 + c.h11;
   float k0 = c.h00 + A * p + B * r + C * p * r - m.midlevel, k1 = A * q + B * s + C * (p * s + q * r), k2 = C * q * s;
