@@ -215,6 +215,15 @@ SDF_DEVICE float de_eval(int kind, float3 a, float3 b, float3 c, float3 p) {
 // DE with its unit gradient. Where the gradient does not exist (on the
 // triangle, at the sphere centre, on the cube's medial planes) a unit
 // subgradient is returned: the face normal towards p, +z, the dominant axis.
+// The triangle distance's gradient at p from p's closest point t of it.
+SDF_DEVICE float3 de_triangle_grad(float3 p, float3 a, float3 b, float3 c, const SDF_PRIVATE TriangleClosest& t) {
+  // Within ~8 ulps of the coordinates (or below 1e-18, where |d|^2 leaves the
+  // normal float range) the direction of d is rounding noise: the face normal
+  // is the better subgradient there.
+  float noise = fmaxf(1.0e-6f * max_component(abs(p)), 1.0e-18f);
+  return t.distance > noise ? de_unit(p - t.point) : triangle_normal_towards(p, a, b, c);
+}
+
 SDF_DEVICE float de_eval_grad(int kind, float3 a, float3 b, float3 c, float3 p, SDF_PRIVATE float3& grad) {
   if (kind == SDF_DE_SPHERE || kind == SDF_DE_BOX) {
     float3 m;
@@ -244,12 +253,7 @@ SDF_DEVICE float de_eval_grad(int kind, float3 a, float3 b, float3 c, float3 p, 
     return fminf(qm, 0.0f);
   }
   TriangleClosest t = triangle_closest_point(p, a, b, c);
-  float3 d = p - t.point;
-  // Within ~8 ulps of the coordinates (or below 1e-18, where |d|^2 leaves the
-  // normal float range) the direction of d is rounding noise: the face normal
-  // is the better subgradient there.
-  float noise = fmaxf(1.0e-6f * max_component(abs(p)), 1.0e-18f);
-  grad = t.distance > noise ? de_unit(d) : triangle_normal_towards(p, a, b, c);
+  grad = de_triangle_grad(p, a, b, c, t);
   return t.distance;
 }
 

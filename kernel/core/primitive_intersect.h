@@ -72,11 +72,11 @@ SDF_DEVICE MarchResult intersect_displaced_primitive(const SDF_PRIVATE Intersect
 }
 
 // Geometric normal at a hit: the field gradient, or the face normal for the
-// bare triangle; grad_h as field_normal's (0 for the bare triangle).
+// bare triangle; grad_h and closest as field_normal's (0 for the bare triangle).
 SDF_DEVICE float3 displaced_hit_normal(const SDF_PRIVATE IntersectParams& ip,
                                        const SDF_GLOBAL PackedPrimitive& prim, float3 p,
-                                       SDF_PRIVATE float3& grad_h) {
+                                       const SDF_PRIVATE TriangleClosest& closest, SDF_PRIVATE float3& grad_h) {
   grad_h = make_f3(0.0f);
   if (field_is_bare_triangle(ip)) return prim_face_normal(prim);
-  return field_normal(ip.de_kind, prim, ip.disp, p, grad_h);
+  return field_normal(ip.de_kind, prim, ip.disp, p, closest, grad_h);
 }

@@ -148,12 +148,12 @@ SDF_DEVICE void finish_hit(const SDF_GLOBAL KernelData& kd, Ray ray, float3 ng_c
     return;
   }
   // Triangles and world space: the closest point of the base triangle.
-  TriangleClosest c = triangle_closest_point(p, prim_v0(prim), prim_v1(prim), prim_v2(prim));
+  TriangleClosest c = prim_closest_point(prim, p);
   hit.base_w = make_f3(c.wa, c.wb, c.wc);
   if (marched) {
     IntersectParams ip = SDF_LOAD(IntersectParams, kd.intersect);
-    hit.ng = displaced_hit_normal(ip, prim, p, hit.grad_h);
-    hit.ns = field_shading_normal(kd.intersect.de_kind, prim, p, hit.ng, hit.grad_h);
+    hit.ng = displaced_hit_normal(ip, prim, p, c, hit.grad_h);
+    hit.ns = field_shading_normal(kd.intersect.de_kind, prim, p, c, hit.ng, hit.grad_h);
     return;
   }
   bool given = dot(ng_closed_form, ng_closed_form) > 0.0f;

@@ -78,7 +78,8 @@ struct ArrayTracer {
         ray.tmax = m.t;
         hit.t = m.t;
         hit.prim = uint32_t(i);
-        hit.ng = displaced_hit_normal(ip, prims[i], ray_at(ray, m.t), hit.grad_h);
+        float3 p = ray_at(ray, m.t);
+        hit.ng = displaced_hit_normal(ip, prims[i], p, prim_closest_point(prims[i], p), hit.grad_h);
         hit.eps = 16.0f * ip.march.abs_eps;
         found = true;
       }
@@ -90,7 +91,8 @@ struct ArrayTracer {
     return intersect(ray, h);
   }
   __device__ float3 shading_normal(SurfaceHit hit, float3 p) const {
-    return field_shading_normal(ip.de_kind, prims[hit.prim], p, hit.ng, hit.grad_h);
+    return field_shading_normal(ip.de_kind, prims[hit.prim], p, prim_closest_point(prims[hit.prim], p), hit.ng,
+                                hit.grad_h);
   }
 };
 

@@ -60,7 +60,8 @@ kernel void core_msl_shell_piece(const device PackedPrimitive* prims [[buffer(0)
   MarchResult r = intersect_shell_piece(ip.de_kind, ip.disp, octaves, ip.march, prims, pieces[i], more_planes,
                                         ray, known);
   float3 grad_h;
-  float3 n = displaced_hit_normal(ip, prims[pieces[i].owner], ray_at(ray, r.t), grad_h);
+  float3 p = ray_at(ray, r.t);
+  float3 n = displaced_hit_normal(ip, prims[pieces[i].owner], p, prim_closest_point(prims[pieces[i].owner], p), grad_h);
   out[i] = r.hit ? r.t + n.x : -1.0f;
 }
 
@@ -78,7 +79,8 @@ struct ArrayTracer {
       ray.tmax = m.t;
       hit.t = m.t;
       hit.prim = i;
-      hit.ng = displaced_hit_normal(ip, prims[i], ray_at(ray, m.t), hit.grad_h);
+      float3 p = ray_at(ray, m.t);
+      hit.ng = displaced_hit_normal(ip, prims[i], p, prim_closest_point(prims[i], p), hit.grad_h);
       hit.eps = 16.0f * ip.march.abs_eps;
       found = true;
     }
@@ -89,7 +91,8 @@ struct ArrayTracer {
     return intersect(ray, h);
   }
   float3 shading_normal(SurfaceHit hit, float3 p) const {
-    return field_shading_normal(ip.de_kind, prims[hit.prim], p, hit.ng, hit.grad_h);
+    return field_shading_normal(ip.de_kind, prims[hit.prim], p, prim_closest_point(prims[hit.prim], p), hit.ng,
+                                hit.grad_h);
   }
 };
 
