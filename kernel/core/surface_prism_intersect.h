@@ -398,8 +398,8 @@ SDF_DEVICE MarchResult intersect_surface_prism(SurfaceShell sh, const SDF_GLOBAL
         // extrapolated map's (rare, on folded shells): finish_hit locates
         // the hit point itself there, as it did before the hint.
         const float wc = 1.0f - wa - wb;
-        const bool near = min_f(min_f(wa, wb), wc) >= -1.0f && max_f(max_f(wa, wb), wc) <= 2.0f;
-        hint.prim = exact && near ? pr.prim : SDF_NO_HINT;
+        const bool on_triangle = min_f(min_f(wa, wb), wc) >= -1.0f && max_f(max_f(wa, wb), wc) <= 2.0f;
+        hint.prim = exact && on_triangle ? pr.prim : SDF_NO_HINT;
         hint.wa = wa;
         hint.wb = wb;
         break;
