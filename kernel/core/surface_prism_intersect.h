@@ -490,9 +490,9 @@ SDF_DEVICE float3 surface_prism_normals(const SDF_PRIVATE SurfaceShell& sh, cons
   if (exact) ng = exact_surface_normal(q, dd_dw[0] - dd_dw[2], dd_dw[1] - dd_dw[2]);
   if (!exact || dot(ng, ng) == 0.0f) {
     float4 c;
-    TetFrame f = locate_in_prism(pr, p, c);
+    TetFrame tet = locate_in_prism(pr, p, c);
     float3 grad_w[3], grad_s;
-    tet_gradients(f, grad_w, grad_s);
+    tet_gradients(tet, grad_w, grad_s);
     float3 g = grad_s * (sh.layer_hi - sh.layer_lo);
     for (int k = 0; k < 3; ++k) g -= grad_w[k] * dd_dw[k];
     ng = dot(g, g) > 1e-30f ? normalize(g) : face;
