@@ -31,6 +31,10 @@ struct RayField {
   // so that the distance outside the core needs no full triangle distance.
   const SDF_GLOBAL float4* edge_planes;
   float edge_margin;
+  // A face piece with an open edge (shell_piece.h): edge_planes[open_edge]
+  // is the wedge's far plane there, open_plane the edge's own (-1: none).
+  int open_edge;
+  float4 open_plane;
   const SDF_GLOBAL OctaveTable* octaves;  // null: computed per evaluation
 };
 
@@ -51,6 +55,8 @@ SDF_DEVICE RayField make_ray_field(int de_kind, const SDF_GLOBAL PackedPrimitive
   rf.slope_hi = 1.0f;
   rf.edge_planes = 0;
   rf.edge_margin = 0.0f;
+  rf.open_edge = -1;
+  rf.open_plane = make_f4(0.0f, 0.0f, 0.0f, 0.0f);
   rf.octaves = 0;
   return rf;
 }
@@ -67,7 +73,7 @@ SDF_DEVICE float face_piece_distance(const SDF_PRIVATE RayField& rf, float3 p) {
   float3 v[3] = {prim_v0(prim), prim_v1(prim), prim_v2(prim)};
   float best2 = SDF_FLT_MAX;
   for (int j = 0; j < 3; ++j) {
-    float4 pl = rf.edge_planes[j];
+    float4 pl = j == rf.open_edge ? rf.open_plane : rf.edge_planes[j];
     if (dot(make_f3(pl.x, pl.y, pl.z), p) > pl.w - rf.edge_margin)
       best2 = min_f(best2, segment_dist2(p - v[j], v[(j + 1) % 3] - v[j]));
   }

@@ -36,6 +36,12 @@
 #define SDF_PIECE_LOCAL_MASK 3u
 #define SDF_PIECE_NO_CORE 16u    // owner too thin for a trusted plane: full DE everywhere
 #define SDF_PIECE_TWO_SIDED 32u  // a face piece holding its face's back too (back_lo, back_hi)
+// A one-sided face piece holding the wedge of its owner's edge `local` too
+// (the edge piece it replaces): plane 1 + local is the wedge's far plane, and
+// the edge's own plane, which bounds only the face's core, is
+// more[more_planes], past plane_count. Exact: the owner holds that edge, so
+// its field is the union's in the wedge; elsewhere it is never below it.
+#define SDF_PIECE_OPEN_EDGE 64u
 
 // Plane 0 (nx, ny, nz, c) is the piece's slab: slab_lo <= dot(n, p) - c <= slab_hi.
 // A two-sided face piece also holds back_lo <= c - dot(n, p) <= back_hi, the
@@ -180,8 +186,9 @@ SDF_DEVICE bool clip_ray_planes(Ray ray, const SDF_GLOBAL ShellPiece& piece, con
 // half-spaces are the feature's normal cone).
 SDF_DEVICE RayField shell_piece_ray_field(int de_kind, const SDF_PRIVATE DisplacementParams& d,
                                           const SDF_GLOBAL PackedPrimitive& prim,
-                                          const SDF_GLOBAL ShellPiece& piece, const SDF_PRIVATE PieceSide& side,
-                                          float margin, Ray ray, float c0, float c1) {
+                                          const SDF_GLOBAL ShellPiece& piece, const SDF_GLOBAL float4* more,
+                                          const SDF_PRIVATE PieceSide& side, float margin, Ray ray, float c0,
+                                          float c1) {
   RayField rf = make_ray_field(de_kind, &prim, d);
   uint32_t kind = piece.kind & SDF_PIECE_KIND_MASK;
   if (de_kind != SDF_DE_TRIANGLE || (piece.kind & SDF_PIECE_NO_CORE) != 0u) return rf;
@@ -193,6 +200,14 @@ SDF_DEVICE RayField shell_piece_ray_field(int de_kind, const SDF_PRIVATE Displac
     rf.edge_margin = margin;
     rf.axis = side.n;
     rf.w = side.w;
+    if ((piece.kind & SDF_PIECE_OPEN_EDGE) != 0u) {
+      // The face's core stays inside the open edge's own plane too (moved in
+      // as clip_ray_planes moves the others).
+      rf.open_edge = int(k);
+      rf.open_plane = more[piece.more_planes];
+      float3 n = make_f3(rf.open_plane.x, rf.open_plane.y, rf.open_plane.z);
+      if (!clip_ray_halfspace(ray, n, rf.open_plane.w - 2.0f * margin, c0, c1)) return rf;
+    }
     if (!clip_ray_halfspace(ray, -rf.axis, -(rf.w + margin), c0, c1)) return rf;
     rf.slope_lo = rf.slope_hi = dot(rf.axis, ray.dir);
   } else if (kind == SDF_PIECE_EDGE) {
@@ -248,10 +263,12 @@ SDF_DEVICE bool piece_may_hold_zero(Ray ray, float3 n, float w, float offset, fl
 // The march over one side of a piece: [t0, t1] on the ray inside it, [c0,
 // c1] inside its core.
 SDF_DEVICE MarchResult march_piece_side(int de_kind, const SDF_PRIVATE DisplacementParams& d,
-                                        const SDF_GLOBAL OctaveTable* octaves, const SDF_PRIVATE MarchSettings& ms,
-                                        const SDF_GLOBAL PackedPrimitive& prim, const SDF_GLOBAL ShellPiece& piece,
-                                        const SDF_PRIVATE PieceSide& side, float margin, Ray ray, float t0, float t1,
-                                        float c0, float c1, SDF_PRIVATE RayHSample& known) {
+                                        const SDF_GLOBAL OctaveTable* octaves,
+                                        const SDF_PRIVATE MarchSettings& ms,
+                                        const SDF_GLOBAL PackedPrimitive& prim,
+                                        const SDF_GLOBAL ShellPiece& piece, const SDF_GLOBAL float4* more,
+                                        const SDF_PRIVATE PieceSide& side, float margin, Ray ray, float t0,
+                                        float t1, float c0, float c1, SDF_PRIVATE RayHSample& known) {
   if (known.valid && (piece.kind & SDF_PIECE_NO_CORE) == 0u) {
     // The owner's plane: a face piece's slab plane, else from its vertices.
     float3 n = side.n;
@@ -264,7 +281,7 @@ SDF_DEVICE MarchResult march_piece_side(int de_kind, const SDF_PRIVATE Displacem
     if (!piece_may_hold_zero(ray, n, w, shell.offset, shell.lip_h, known, ms.abs_eps, t0, t1))
       return march_miss(ray.tmax);
   }
-  RayField rf = shell_piece_ray_field(de_kind, d, prim, piece, side, margin, ray, c0, c1);
+  RayField rf = shell_piece_ray_field(de_kind, d, prim, piece, more, side, margin, ray, c0, c1);
   rf.octaves = octaves;
   MarchResult r = march_ray_field(rf, ray, t0, t1, ms);
   known.t = r.h_t;
@@ -293,8 +310,9 @@ SDF_DEVICE MarchResult march_shell_piece(int de_kind, const SDF_PRIVATE Displace
   float c0 = t0, c1 = t1;
   if (!clip_ray_planes(ray, piece, more, 2.0f * margin, t0, t1, c0, c1)) return miss;
   const SDF_GLOBAL PackedPrimitive& prim = prims[piece.owner];
-  if (!two_sided) return march_piece_side(de_kind, d, octaves, ms, prim, piece, front, margin, ray, t0, t1, c0, c1,
-                                          known);
+  if (!two_sided)
+    return march_piece_side(de_kind, d, octaves, ms, prim, piece, more, front, margin, ray, t0, t1, c0, c1,
+                            known);
   // The front first where the ray runs against its normal (towards the face).
   const int first = dot(front.n, ray.dir) < 0.0f ? 0 : 1;
   MarchResult best = miss;
@@ -302,7 +320,7 @@ SDF_DEVICE MarchResult march_shell_piece(int de_kind, const SDF_PRIVATE Displace
     PieceSide side = piece_side(piece, first ^ k);
     float s0 = t0, s1 = min_f(t1, ray.tmax);
     if (!clip_ray_slab(ray, side.n, side.w + side.lo, side.w + side.hi, s0, s1)) continue;
-    MarchResult r = march_piece_side(de_kind, d, octaves, ms, prim, piece, side, margin, ray, s0, s1,
+    MarchResult r = march_piece_side(de_kind, d, octaves, ms, prim, piece, more, side, margin, ray, s0, s1,
                                      max_f(c0, s0), min_f(c1, s1), known);
     int steps = best.steps + r.steps;
     if (r.hit) {

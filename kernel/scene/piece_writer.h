@@ -42,6 +42,19 @@ constexpr int kNoiseSplit[2] = {2, 3};
 // render's time.
 constexpr float kGridMinPhase = 1.0f;
 
+// An edge piece's sector: the points a + x (b - a) + u l / u.m, x in [0, 1],
+// u between u1 and u2, l its band's heights along m.
+struct EdgeWedge {
+  float3 a, b, u1, u2, m;
+  bool valid;
+};
+
+// How much a face's band may grow (as a fraction of it) to take an edge's
+// wedge in (merge_edge_into_face): the grown band is marched over the whole
+// face. callgrind, one thread, 80x60, bunny sinxyz large against no merging:
+// -3.0 % instructions at 0, -4.9 % at 0.25 and 1; Suzanne 0, +0.7 %, +3.3 %.
+constexpr float kWedgeBandGrowth = 0.25f;
+
 // Accumulates one piece: its slab, its planes and the box of what it holds.
 class PieceWriter {
  public:
@@ -53,6 +66,7 @@ class PieceWriter {
         margin_(margin),
         feature_freq_(feature_freq(d)),
         compact_(compact) {}
+  size_t piece_count() const { return out_.pieces.size(); }
   void plane(float3 n, float3 through) { plane(n, dot(n, through)); }
   void plane(float3 n, float c) { planes_.push_back(make_f4(n.x, n.y, n.z, c + margin_)); }
   void point(float3 p) { box_.grow(p); }
@@ -82,6 +96,75 @@ class PieceWriter {
     float lo = 0.0f, hi = rho;
     zero_band(cone, lo, hi);
     set_layers(cone, lo, hi);
+  }
+
+  // Folds the last piece, edge `e` of the owner's triangle v (its wedge
+  // w), into one of the owner's one-sided face pieces first .. first +
+  // count, on the side the wedge leans to: the face's plane at e gives way
+  // to the wedge's far plane (through e, normal far, the other face's inward
+  // direction) and the face's band grows to the wedge's heights, where the
+  // joined box has less surface than the two (as merge_back_side). Only
+  // where that face piece holds the whole wedge and keeps its own prism,
+  // and its band grows by at most kWedgeBandGrowth.
+  void merge_edge_into_face(size_t first, size_t count, uint32_t e, const EdgeWedge& w, float3 far,
+                            const float3* v) {
+    const size_t edge = out_.pieces.size() - 1;
+    const ShellPiece ep = out_.pieces[edge];
+    const float e_lo = ep.slab_lo + margin_, e_hi = ep.slab_hi - margin_;
+    float3 q[8];
+    int nq = 0;
+    for (float3 apex : {w.a, w.b})
+      for (float3 u : {w.u1, w.u2})
+        for (float l : {e_lo, e_hi}) q[nq++] = apex + u * (l / dot(u, w.m));
+    const float4 far_plane = make_f4(far.x, far.y, far.z, dot(far, w.a) + margin_);
+    for (size_t f = first; f < first + count; ++f) {
+      ShellPiece& fp = out_.pieces[f];
+      const float3 axis = make_f3(fp.planes[0].x, fp.planes[0].y, fp.planes[0].z);
+      if (piece_is_two_sided(fp) || (fp.kind & SDF_PIECE_OPEN_EDGE) != 0u || !(dot(axis, w.m) > 0.0f))
+        continue;
+      const float face_lo = fp.slab_lo + margin_, face_hi = fp.slab_hi - margin_;
+      float lo = face_lo, hi = face_hi;
+      bool holds = true;
+      for (int i = 0; i < nq && holds; ++i) {
+        for (uint32_t j = 0; j < 3; ++j) {
+          const float4 pl = fp.planes[1 + j];
+          if (j != e && dot(make_f3(pl.x, pl.y, pl.z), q[i]) > pl.w) holds = false;
+        }
+        const float height = dot(axis, q[i]) - fp.planes[0].w;
+        lo = std::min(lo, height);
+        hi = std::max(hi, height);
+      }
+      // The face's own prism (band corners) on the inner side of the far plane.
+      for (int k = 0; k < 3 && holds; ++k)
+        for (float l : {face_lo, face_hi})
+          if (dot(far, v[k] + axis * l) > far_plane.w - 0.5f * margin_) holds = false;
+      if (!holds) return;
+      if ((face_lo - lo) + (hi - face_hi) > kWedgeBandGrowth * (face_hi - face_lo)) return;
+      Bounds prism;
+      for (int k = 0; k < 3; ++k)
+        for (float l : {lo, hi}) prism.grow(v[k] + axis * l);
+      float joined[6];
+      const float* fb = &out_.bounds[f * 6];
+      const float* eb = &out_.bounds[edge * 6];
+      for (int a = 0; a < 3; ++a) {
+        joined[a] = std::min((&prism.lo.x)[a] - margin_, eb[a]);
+        joined[a + 3] = std::max((&prism.hi.x)[a] + margin_, eb[a + 3]);
+      }
+      if (box_surface(joined) >= box_surface(fb) + box_surface(eb)) return;
+      const uint32_t local_bits = SDF_PIECE_LOCAL_MASK << SDF_PIECE_LOCAL_SHIFT;
+      fp.kind = (fp.kind & ~local_bits) | (e << SDF_PIECE_LOCAL_SHIFT) | SDF_PIECE_OPEN_EDGE;
+      const float4 own = fp.planes[1 + e];
+      fp.planes[1 + e] = far_plane;
+      out_.planes.resize(ep.more_planes);  // the edge piece's planes were the last
+      fp.more_planes = uint32_t(out_.planes.size());
+      out_.planes.push_back(own);
+      fp.slab_lo = lo - margin_;
+      fp.slab_hi = hi + margin_;
+      std::copy(joined, joined + 6, &out_.bounds[f * 6]);
+      out_.pieces.pop_back();
+      out_.bounds.resize(out_.bounds.size() - 6);
+      return;
+    }
   }
 
   // Folds the last piece, a face's back, into the one before it, the same

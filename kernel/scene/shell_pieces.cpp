@@ -18,6 +18,7 @@
 namespace sdf {
 namespace {
 
+using shell_detail::EdgeWedge;
 using shell_detail::kLayers;
 using shell_detail::PieceWriter;
 
@@ -48,8 +49,11 @@ void add_face_pieces(const PieceTopology& t, size_t tri, uint32_t owner, float r
 
 // Edge piece: points whose closest point is inside edge (a, b): directions
 // u perpendicular to the edge with u.w_k <= 0 for every incident triangle.
+// wedge: where the arc is under 120 degrees, the sector that bounds the
+// piece (PieceWriter::merge_edge_into_face).
 void add_edge_piece(float3 a, float3 b, const std::vector<float3>& inward, uint32_t owner, uint32_t kind,
-                    float rho, PieceWriter& w) {
+                    float rho, PieceWriter& w, EdgeWedge& wedge) {
+  wedge.valid = false;
   float3 e = normalize(b - a);
   float3 x, y;
   make_basis(e, x, y);
@@ -102,6 +106,7 @@ void add_edge_piece(float3 a, float3 b, const std::vector<float3>& inward, uint3
     // Arc under 120 degrees: the triangle of tangents bounds the sector.
     const float3 ends[2] = {a, b}, tangents[2] = {u1, u2};
     w.finish_layers(owner, kind, m, ends, 2, tangents, 2, rho);
+    wedge = EdgeWedge{a, b, u1, u2, m, true};
     return;
   }
   float3 side = cross(e, m);
@@ -205,7 +210,9 @@ struct ShellPieceRegions::State {
   bool planar(uint32_t tri) const { return planar_tri[tri] != 0u; }
   // A feature belongs to the first triangle that has it (its owner and its
   // piece kind come from that corner).
-  void add_edge(uint32_t corner, PieceWriter& w) const {
+  // faces: the owner's face pieces, first .. first + count; the edge's
+  // wedge goes into one of them where that pays.
+  void add_edge(uint32_t corner, PieceWriter& w, size_t first_face, size_t face_count) const {
     const PieceTopology& t = topology;
     const uint32_t k = t.edge_of_corner[corner];
     const uint32_t lo = t.edge_verts[k * 2], hi = t.edge_verts[k * 2 + 1];
@@ -221,8 +228,15 @@ struct ShellPieceRegions::State {
       inward.push_back(in);
     }
     const uint32_t tri = corner / 3;
-    add_edge_piece(t.verts[lo], t.verts[hi], inward, prim_ids[tri], piece_kind(SDF_PIECE_EDGE, corner % 3, planar(tri)),
-                   rho, w);
+    EdgeWedge wedge;
+    const size_t before = w.piece_count();
+    add_edge_piece(t.verts[lo], t.verts[hi], inward, prim_ids[tri],
+                   piece_kind(SDF_PIECE_EDGE, corner % 3, planar(tri)), rho, w, wedge);
+    // Two faces: the other one's inward direction is the wedge's far side
+    // (the owner's corner comes first among the edge's corners).
+    if (!wedge.valid || inward.size() != 2 || w.piece_count() != before + 1) return;
+    const float3 v[3] = {t.corner_pos(tri * 3), t.corner_pos(tri * 3 + 1), t.corner_pos(tri * 3 + 2)};
+    w.merge_edge_into_face(first_face, face_count, corner % 3, wedge, inward[1], v);
   }
   void add_vertex(uint32_t corner, PieceWriter& w) const {
     const PieceTopology& t = topology;
@@ -242,9 +256,11 @@ struct ShellPieceRegions::State {
   void add_triangle(size_t i, PieceWriter& w) const {
     const PieceTopology& t = topology;
     const uint32_t tri = spatial_order[i];
+    const size_t first_face = w.piece_count();
     add_face_pieces(t, tri, prim_ids[tri], rho, planar(tri), w);
+    const size_t face_count = w.piece_count() - first_face;
     for (uint32_t e = 0; e < 3; ++e)
-      if (t.corner_owns_edge(tri * 3 + e)) add_edge(tri * 3 + e, w);
+      if (t.corner_owns_edge(tri * 3 + e)) add_edge(tri * 3 + e, w, first_face, face_count);
     for (uint32_t e = 0; e < 3; ++e)
       if (t.vertex_corner[t.tri_verts[tri * 3 + e]] == tri * 3 + e) add_vertex(tri * 3 + e, w);
   }

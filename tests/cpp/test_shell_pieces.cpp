@@ -64,6 +64,7 @@ TEST(ShellPieces, EveryZeroLiesInAPieceOfAClosestTriangle) {
   float margin = 4.0f * 1e-6f * diag;
   std::mt19937 rng(21);
   std::uniform_real_distribution<float> u01(0.0f, 1.0f), u(-1.0f, 1.0f);
+  size_t open_edge_pieces = 0;
   for (OpCase c : {OpCase{"sinxyz small", SDF_OP_SINXYZ, 0.003f}, OpCase{"sinxyz large", SDF_OP_SINXYZ, 0.012f},
                    OpCase{"fbm large", SDF_OP_FBM, 0.012f}, OpCase{"sinxyz long", SDF_OP_SINXYZ, 0.012f, 0.25f},
                    OpCase{"compact", SDF_OP_SINXYZ, 0.012f, 0.05f, true}}) {
@@ -104,9 +105,15 @@ TEST(ShellPieces, EveryZeroLiesInAPieceOfAClosestTriangle) {
     }
     EXPECT_GT(zeros, 300) << c.name;
     EXPECT_EQ(uncovered, 0) << c.name;
-    std::printf("  %-12s %zu pieces, %d surface points, %d outside every piece of a closest triangle\n", c.name,
-                pieces.pieces.size(), zeros, uncovered);
+    size_t open_edges = 0;  // face pieces that hold an edge's wedge too
+    for (const ShellPiece& piece : pieces.pieces) open_edges += (piece.kind & SDF_PIECE_OPEN_EDGE) != 0u;
+    open_edge_pieces += open_edges;
+    std::printf(
+        "  %-12s %zu pieces (%zu with an edge's wedge), %d surface points, %d outside every piece of a "
+        "closest triangle\n",
+        c.name, pieces.pieces.size(), open_edges, zeros, uncovered);
   }
+  EXPECT_GT(open_edge_pieces, 200u);  // the wedges joined to faces are checked too
 }
 
 // The height band each face piece is cut to (zero_band: heights r - h for h

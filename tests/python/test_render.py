@@ -218,9 +218,13 @@ def test_compact_shell_is_the_same_surface_in_fewer_bytes(models):
     compact = sd.render(s, settings, disp)
     hit = np.isfinite(default.depth)
     assert hit.sum() > 500 and np.array_equal(hit, np.isfinite(compact.depth))
-    assert np.allclose(default.depth[hit], compact.depth[hit], rtol=1e-4)
-    assert compact.stats["primitive_bytes"] < 0.95 * default.stats["primitive_bytes"]
-    assert compact.stats["bvh_bytes"] < 0.9 * default.stats["bvh_bytes"]
+    # Each hit is refined to a hundredth of the pixel footprint (about 1.1e-4 of the depth
+    # here), and the two builds march a ray in different pieces: 3e-4 is two brackets apart.
+    assert np.allclose(default.depth[hit], compact.depth[hit], rtol=3e-4)
+    # The default build folds most edge wedges into their faces' pieces too (96 % and 91 %
+    # here; 89 % and 83 % before it did).
+    assert compact.stats["primitive_bytes"] < 0.98 * default.stats["primitive_bytes"]
+    assert compact.stats["bvh_bytes"] < 0.95 * default.stats["bvh_bytes"]
 
 
 def test_lazy_build_is_a_setting_lazy_by_default():
