@@ -220,6 +220,13 @@ def test_compact_shell_is_the_same_surface_in_fewer_bytes(models):
     assert hit.sum() > 500 and np.array_equal(hit, np.isfinite(compact.depth))
     # Each hit is refined to a hundredth of the pixel footprint (about 1.1e-4 of the depth
     # here), and the two builds march a ray in different pieces: 3e-4 is two brackets apart.
+    # Both against the seed technique too, which marches each triangle's whole box.
+    settings.compact_shell = False
+    settings.strategy = "reference"
+    reference = sd.render(s, settings, disp)
+    assert np.array_equal(hit, np.isfinite(reference.depth))
+    for img in (default, compact):
+        assert np.allclose(img.depth[hit], reference.depth[hit], rtol=3e-4)
     assert np.allclose(default.depth[hit], compact.depth[hit], rtol=3e-4)
     # The default build folds most edge wedges into their faces' pieces too (96 % and 91 %
     # here; 89 % and 83 % before it did).
