@@ -119,10 +119,11 @@ class PieceWriter {
     const float4 far_plane = make_f4(far.x, far.y, far.z, dot(far, w.a) + margin_);
     for (size_t f = first; f < first + count; ++f) {
       ShellPiece& fp = out_.pieces[f];
-      const float3 axis = make_f3(fp.planes[0].x, fp.planes[0].y, fp.planes[0].z);
+      const PieceSide face = piece_side(fp, 0);
+      const float3 axis = face.n;
       if (piece_is_two_sided(fp) || (fp.kind & SDF_PIECE_OPEN_EDGE) != 0u || !(dot(axis, w.m) > 0.0f))
         continue;
-      const float face_lo = fp.slab_lo + margin_, face_hi = fp.slab_hi - margin_;
+      const float face_lo = face.lo + margin_, face_hi = face.hi - margin_;
       float lo = face_lo, hi = face_hi;
       bool holds = true;
       for (int i = 0; i < nq && holds; ++i) {
@@ -130,7 +131,7 @@ class PieceWriter {
           const float4 pl = fp.planes[1 + j];
           if (j != e && dot(make_f3(pl.x, pl.y, pl.z), q[i]) > pl.w) holds = false;
         }
-        const float height = dot(axis, q[i]) - fp.planes[0].w;
+        const float height = dot(axis, q[i]) - face.w;
         lo = std::min(lo, height);
         hi = std::max(hi, height);
       }
