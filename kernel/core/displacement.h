@@ -155,6 +155,16 @@ SDF_DEVICE float displacement_lipschitz_of(const SDF_PRIVATE DisplacementParams&
   }
 }
 
+// A bound on h's second derivative along any unit line, where one is known
+// (0: none). SINXYZ: sx sy sz = (sin(x+y-z) + sin(y+z-x) + sin(z+x-y) -
+// sin(x+y+z)) / 4, so along p + t u it is at most s f^2 times the sum of the
+// four (u1 +- u2 +- u3)^2 over 4, which is |u|^2 = 1 (the cross terms cancel).
+// The noises' octaves multiply it by their frequencies squared: none.
+SDF_DEVICE float displacement_curvature_of(const SDF_PRIVATE DisplacementParams& d) {
+  if (d.op != SDF_OP_SINXYZ) return 0.0f;
+  return fabsf(d.scale) * d.freq * d.freq * 1.000001f;
+}
+
 // offset < 0 selects r = H, the smallest offset that leaves no holes with the
 // unsigned triangle distance (F = DE - r + h needs r - h >= 0 everywhere).
 SDF_DEVICE DisplacementParams make_displacement(int op, float scale, float freq, int octaves,

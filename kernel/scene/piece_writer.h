@@ -154,11 +154,11 @@ class PieceWriter {
       if (box_surface(joined) >= box_surface(fb) + box_surface(eb)) return;
       const uint32_t local_bits = SDF_PIECE_LOCAL_MASK << SDF_PIECE_LOCAL_SHIFT;
       fp.kind = (fp.kind & ~local_bits) | (e << SDF_PIECE_LOCAL_SHIFT) | SDF_PIECE_OPEN_EDGE;
-      const float4 own = fp.planes[1 + e];
+      // The edge's own plane goes to the shared array with the face's cap,
+      // once the triangle's pieces are done (finish_faces).
+      open_planes_.push_back({f, fp.planes[1 + e]});
       fp.planes[1 + e] = far_plane;
       out_.planes.resize(ep.more_planes);  // the edge piece's planes were the last
-      fp.more_planes = uint32_t(out_.planes.size());
-      out_.planes.push_back(own);
       fp.slab_lo = lo - margin_;
       fp.slab_hi = hi + margin_;
       std::copy(joined, joined + 6, &out_.bounds[f * 6]);
@@ -166,6 +166,23 @@ class PieceWriter {
       out_.bounds.resize(out_.bounds.size() - 6);
       return;
     }
+  }
+
+  // Writes what the face pieces first .. first + count of one triangle keep
+  // in the shared array, once its edges have been folded in:
+  // an open edge's own plane, then the cap (piece_cap_clears) where h has a
+  // second-derivative bound.
+  void finish_faces(size_t first, size_t count, const std::vector<PackedPrimitive>& prims) {
+    for (size_t f = first; f < first + count; ++f) {
+      ShellPiece& fp = out_.pieces[f];
+      fp.more_planes = uint32_t(out_.planes.size());
+      for (const auto& open : open_planes_)
+        if (open.first == f) out_.planes.push_back(open.second);
+      if (displacement_curvature_of(d_) > 0.0f && !piece_is_two_sided(fp) &&
+          (fp.kind & SDF_PIECE_NO_CORE) == 0u)
+        write_cap(f, prims[fp.owner]);
+    }
+    open_planes_.clear();
   }
 
   // Folds the last piece, a face's back, into the one before it, the same
@@ -219,6 +236,39 @@ class PieceWriter {
     out_.pieces.push_back(p);
     out_.bounds.resize(out_.bounds.size() + 6);
     write_bounds(out_.pieces.size() - 1, b);
+  }
+
+  // Face piece f's cap (piece_cap_clip) about c = piece_cap_center, in
+  // double from the float c the march computes. W0 carries the margin, the
+  // float error of h and of dot(n + a, p) at these magnitudes, and k (2 R
+  // delta + delta^2) for a c the device computes up to delta = 1e-6 |c| away
+  // (other rounding or contraction), R the box's diagonal.
+  void write_cap(size_t f, const PackedPrimitive& prim) {
+    ShellPiece& fp = out_.pieces[f];
+    const PieceSide side = piece_side(fp, 0);
+    const float3 cf = piece_cap_center(prim, fp);
+    const double c[3] = {cf.x, cf.y, cf.z}, s = d_.scale, fr = d_.freq;
+    double sn[3], cs[3];
+    for (int i = 0; i < 3; ++i) {
+      sn[i] = std::sin(fr * c[i]);
+      cs[i] = std::cos(fr * c[i]);
+    }
+    const double h = s * sn[0] * sn[1] * sn[2];
+    const double a[3] = {s * fr * cs[0] * sn[1] * sn[2], s * fr * sn[0] * cs[1] * sn[2],
+                         s * fr * sn[0] * sn[1] * cs[2]};
+    const float* box = &out_.bounds[f * 6];
+    double mag = 0.0, diag2 = 0.0;
+    for (int i = 0; i < 3; ++i) {
+      mag = std::max({mag, std::fabs(double(box[i])), std::fabs(double(box[i + 3]))});
+      diag2 += (double(box[i + 3]) - box[i]) * (double(box[i + 3]) - box[i]);
+    }
+    const double lip = std::fabs(s * fr), delta = 1e-6 * mag, k = 0.5 * double(displacement_curvature_of(d_));
+    const double slack = margin_ + 3.0 * std::fabs(s) * (1e-7 + 6e-8 * std::fabs(fr) * mag) +
+                         4e-7 * (1.0 + lip) * mag + k * (2.0 * std::sqrt(diag2) * delta + delta * delta);
+    const double w0 =
+        double(side.w) + double(d_.offset) - h + a[0] * c[0] + a[1] * c[1] + a[2] * c[2] + slack;
+    out_.planes.push_back(make_f4(float(a[0]), float(a[1]), float(a[2]), float(w0 + 1e-6 * std::fabs(w0))));
+    fp.kind |= SDF_PIECE_CAP;
   }
 
   // Half the surface of a box (lo xyz, hi xyz).
@@ -317,6 +367,7 @@ class PieceWriter {
   float feature_freq_;
   bool compact_;
   std::vector<float4> planes_, piece_planes_;
+  std::vector<std::pair<size_t, float4>> open_planes_;  // face piece, its open edge's own plane
   Bounds box_;
 };
 

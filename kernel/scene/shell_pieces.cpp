@@ -263,6 +263,7 @@ struct ShellPieceRegions::State {
       if (t.corner_owns_edge(tri * 3 + e)) add_edge(tri * 3 + e, w, first_face, face_count);
     for (uint32_t e = 0; e < 3; ++e)
       if (t.vertex_corner[t.tri_verts[tri * 3 + e]] == tri * 3 + e) add_vertex(tri * 3 + e, w);
+    w.finish_faces(first_face, face_count, *prims);
   }
 };
 

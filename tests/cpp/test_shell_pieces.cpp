@@ -23,6 +23,17 @@ float union_field(const std::vector<PackedPrimitive>& prims, const DisplacementP
   return best;
 }
 
+// Whether a face piece's cap (core/shell_piece.h) lets p be a zero: the
+// march's own clip, on the segment [p, p].
+bool cap_admits(const ShellPiece& piece, const std::vector<float4>& more, const PackedPrimitive& prim,
+                const DisplacementParams& d, float3 p) {
+  if ((piece.kind & SDF_PIECE_CAP) == 0u) return true;
+  float t0 = 0.0f, t1 = 0.0f;
+  const float3 n = make_f3(piece.planes[0].x, piece.planes[0].y, piece.planes[0].z);
+  return piece_cap_clip(make_ray(p, n, 0.0f, 1.0f), piece, more.data(), n, piece_cap_center(prim, piece),
+                        0.5f * displacement_curvature_of(d), t0, t1);
+}
+
 bool piece_holds(const ShellPiece& piece, const std::vector<float4>& more, float3 p) {
   float4 slab = piece.planes[0];
   float s = slab.x * p.x + slab.y * p.y + slab.z * p.z - slab.w;
@@ -95,7 +106,9 @@ TEST(ShellPieces, EveryZeroLiesInAPieceOfAClosestTriangle) {
       zeros++;
       bool covered = false;
       for (const ShellPiece& piece : pieces.pieces) {
-        if (!piece_holds(piece, pieces.planes, x)) continue;
+        if (!piece_holds(piece, pieces.planes, x) ||
+            !cap_admits(piece, pieces.planes, prims[piece.owner], d, x))
+          continue;
         if (field_eval(SDF_DE_TRIANGLE, prims[piece.owner], d, x) <= fx + 1e-5f * diag) {
           covered = true;
           break;
@@ -188,6 +201,87 @@ TEST(ShellPieces, FacePieceBandsHoldTheirOwnersZeros) {
     EXPECT_GT(zeros, 20000) << c.name;
     EXPECT_EQ(outside, 0) << c.name;
     std::printf("  %-12s %d zeros of face pieces' owners, %d outside their band\n", c.name, zeros, outside);
+  }
+}
+
+// A face piece's cap (sinxyz) admits every zero of its owner's field in the
+// piece: the owner's full field (triangle distance, so the open edge's
+// wedge and the margins too) bisected on random chords of the piece's box,
+// each zero inside the piece tested with the march's clip. It fails with
+// the cap's curvature term halved (zeros left out); the cap must also cut
+// away a real part of the pieces, or the test would pass on a cap that never
+// acts.
+TEST(ShellPieces, FaceCapsAdmitTheirOwnersZeros) {
+  const auto [prims, ids, diag] = load_suzanne();
+  float margin = 4.0f * 1e-6f * diag;
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> u01(0.0f, 1.0f);
+  // Thin bands make two-sided face pieces, which get no cap (small: a few);
+  // short waves curve too much for a cap to cut (steep: about 1 %).
+  struct CapCase {
+    OpCase c;
+    size_t min_capped;
+    int min_zeros;
+    double min_cut;
+  };
+  for (auto [c, min_capped, min_zeros, min_cut] :
+       {CapCase{{"sinxyz small", SDF_OP_SINXYZ, 0.003f}, 5, 20, 0.0},
+        CapCase{{"sinxyz large", SDF_OP_SINXYZ, 0.012f}, 300, 1000, 0.2},
+        CapCase{{"sinxyz long", SDF_OP_SINXYZ, 0.012f, 0.25f}, 500, 3000, 0.3},
+        CapCase{{"sinxyz steep", SDF_OP_SINXYZ, 0.02f, 0.02f}, 500, 5000, 0.0}}) {
+    const float freq = 2.0f * SDF_PI / (c.wavelength * diag);
+    DisplacementParams d = make_displacement(c.op, c.amplitude * diag, freq, 4, 2.0f, 0.5f, -1.0f, 0);
+    sdf::ShellPieces pieces = sdf::build_shell_pieces(prims, ids, d, margin, nullptr, c.compact);
+    size_t capped = 0, sampled = 0, cut_off = 0;
+    int zeros = 0, refused = 0;
+    for (size_t i = 0; i < pieces.pieces.size(); ++i) {
+      const ShellPiece& piece = pieces.pieces[i];
+      if ((piece.kind & SDF_PIECE_CAP) == 0u) continue;
+      capped++;
+      const PackedPrimitive& prim = prims[piece.owner];
+      const float* box = &pieces.bounds[i * 6];
+      auto in_box = [&](float x, int a) { return box[a] + x * (box[a + 3] - box[a]); };
+      auto field = [&](float3 p) { return field_eval(SDF_DE_TRIANGLE, prim, d, p); };
+      for (int chord = 0; chord < 24; ++chord) {
+        const float3 p0 = make_f3(in_box(u01(rng), 0), in_box(u01(rng), 1), in_box(u01(rng), 2));
+        const float3 p1 = make_f3(in_box(u01(rng), 0), in_box(u01(rng), 1), in_box(u01(rng), 2));
+        const int steps = 64;
+        float f_prev = field(p0);
+        for (int k = 1; k <= steps; ++k) {
+          const float3 p = p0 + (p1 - p0) * (float(k) / float(steps));
+          const float f = field(p);
+          if (piece_holds(piece, pieces.planes, p)) {
+            sampled++;
+            cut_off += !cap_admits(piece, pieces.planes, prim, d, p);
+          }
+          if ((f_prev <= 0.0f) != (f <= 0.0f)) {
+            float lo = float(k - 1) / float(steps), hi = float(k) / float(steps);
+            for (int it = 0; it < 30; ++it) {
+              const float mid = 0.5f * (lo + hi);
+              if ((field(p0 + (p1 - p0) * mid) <= 0.0f) == (f_prev <= 0.0f))
+                lo = mid;
+              else
+                hi = mid;
+            }
+            const float3 x = p0 + (p1 - p0) * (0.5f * (lo + hi));
+            if (piece_holds(piece, pieces.planes, x)) {
+              zeros++;
+              refused += !cap_admits(piece, pieces.planes, prim, d, x);
+            }
+          }
+          f_prev = f;
+        }
+      }
+    }
+    const double cut = double(cut_off) / double(std::max<size_t>(sampled, 1));
+    std::printf(
+        "  %-12s %zu capped face pieces, %d zeros in them, %d refused; the caps cut off %.0f %% of their "
+        "points\n",
+        c.name, capped, zeros, refused, 100.0 * cut);
+    EXPECT_GE(capped, min_capped) << c.name;
+    EXPECT_GE(zeros, min_zeros) << c.name;
+    EXPECT_EQ(refused, 0) << c.name;
+    EXPECT_GE(cut, min_cut) << c.name;
   }
 }
 
