@@ -57,6 +57,14 @@ constexpr float kWedgeBandGrowth = 0.25f;
 
 // Accumulates one piece: its slab, its planes and the box of what it holds.
 class PieceWriter {
+  // A face piece's open edge, until finish_faces: the edge's own plane and
+  // the corners of its wedge (whose hull the wedge is).
+  struct OpenEdge {
+    size_t face;
+    float4 own_plane;
+    float3 wedge[8];
+  };
+
  public:
   // d must outlive the writer.
   PieceWriter(ShellPieces& out, const DisplacementParams& d, float margin, bool compact)
@@ -156,7 +164,9 @@ class PieceWriter {
       fp.kind = (fp.kind & ~local_bits) | (e << SDF_PIECE_LOCAL_SHIFT) | SDF_PIECE_OPEN_EDGE;
       // The edge's own plane goes to the shared array with the face's cap,
       // once the triangle's pieces are done (finish_faces).
-      open_planes_.push_back({f, fp.planes[1 + e]});
+      OpenEdge open{f, fp.planes[1 + e], {}};
+      std::copy(q, q + 8, open.wedge);
+      open_edges_.push_back(open);
       fp.planes[1 + e] = far_plane;
       out_.planes.resize(ep.more_planes);  // the edge piece's planes were the last
       fp.slab_lo = lo - margin_;
@@ -176,13 +186,15 @@ class PieceWriter {
     for (size_t f = first; f < first + count; ++f) {
       ShellPiece& fp = out_.pieces[f];
       fp.more_planes = uint32_t(out_.planes.size());
-      for (const auto& open : open_planes_)
-        if (open.first == f) out_.planes.push_back(open.second);
+      const OpenEdge* open = nullptr;
+      for (const OpenEdge& o : open_edges_)
+        if (o.face == f) open = &o;
+      if (open) out_.planes.push_back(open->own_plane);
       if (displacement_curvature_of(d_) > 0.0f && !piece_is_two_sided(fp) &&
           (fp.kind & SDF_PIECE_NO_CORE) == 0u)
-        write_cap(f, prims[fp.owner]);
+        write_cap(f, prims[fp.owner], open);
     }
-    open_planes_.clear();
+    open_edges_.clear();
   }
 
   // Folds the last piece, a face's back, into the one before it, the same
@@ -243,7 +255,7 @@ class PieceWriter {
   // float error of h and of dot(n + a, p) at these magnitudes, and k (2 R
   // delta + delta^2) for a c the device computes up to delta = 1e-6 |c| away
   // (other rounding or contraction), R the box's diagonal.
-  void write_cap(size_t f, const PackedPrimitive& prim) {
+  void write_cap(size_t f, const PackedPrimitive& prim, const OpenEdge* open) {
     ShellPiece& fp = out_.pieces[f];
     const PieceSide side = piece_side(fp, 0);
     const float3 cf = piece_cap_center(prim, fp);
@@ -267,8 +279,59 @@ class PieceWriter {
                          4e-7 * (1.0 + lip) * mag + k * (2.0 * std::sqrt(diag2) * delta + delta * delta);
     const double w0 =
         double(side.w) + double(d_.offset) - h + a[0] * c[0] + a[1] * c[1] + a[2] * c[2] + slack;
-    out_.planes.push_back(make_f4(float(a[0]), float(a[1]), float(a[2]), float(w0 + 1e-6 * std::fabs(w0))));
+    const float w0f = float(w0 + 1e-6 * std::fabs(w0));
+    out_.planes.push_back(make_f4(float(a[0]), float(a[1]), float(a[2]), w0f));
     fp.kind |= SDF_PIECE_CAP;
+    shrink_capped_box(f, prim, open, make_f3(float(a[0]), float(a[1]), float(a[2])), w0, k);
+  }
+
+  // A capped face piece's zeros lie in its prism (corners at the band's
+  // heights), or its open edge's wedge, on the inner side of the cap's plane
+  // taken at the farthest corner from c: its box becomes that of the cut
+  // prism and wedge where smaller. A cut polytope's box is that of its
+  // corners inside and of its edges' crossings of the plane.
+  void shrink_capped_box(size_t f, const PackedPrimitive& prim, const OpenEdge* open, float3 a, double w0,
+                         double k) {
+    const ShellPiece& fp = out_.pieces[f];
+    const PieceSide side = piece_side(fp, 0);
+    const float3 c = piece_cap_center(prim, fp), m = side.n + a;
+    const float3 v[3] = {prim_v0(prim), prim_v1(prim), prim_v2(prim)};
+    float3 prism[6];
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 2; ++j) {
+        const float l = j == 0 ? fp.slab_lo + margin_ : fp.slab_hi - margin_;
+        prism[i * 2 + j] = v[i] + side.n * (l - (dot(side.n, v[i]) - side.w));
+      }
+    double r = 0.0;
+    for (const float3& p : prism) r = std::max(r, double(length(p - c)));
+    if (open)
+      for (const float3& p : open->wedge) r = std::max(r, double(length(p - c)));
+    r += 2.0 * margin_;
+    const double wmax = w0 + k * r * r;
+    Bounds cut;
+    auto clip = [&](const float3* q, int count, const int(*edges)[2], int edge_count) {
+      for (int i = 0; i < count; ++i)
+        if (double(dot(m, q[i])) <= wmax) cut.grow(q[i]);
+      for (int i = 0; i < edge_count; ++i) {
+        const float3 p0 = q[edges[i][0]], p1 = q[edges[i][1]];
+        const double b0 = double(dot(m, p0)) - wmax, b1 = double(dot(m, p1)) - wmax;
+        if ((b0 <= 0.0) != (b1 <= 0.0)) cut.grow(p0 + (p1 - p0) * float(b0 / (b0 - b1)));
+      }
+    };
+    // Prism corners 2i, 2i + 1: vertex i at the band's bottom, top. Wedge
+    // corners as merge_edge_into_face lists them: 4 apex + 2 u + l.
+    static const int kPrismEdges[9][2] = {{0, 1}, {2, 3}, {4, 5}, {0, 2}, {2, 4},
+                                          {4, 0}, {1, 3}, {3, 5}, {5, 1}};
+    static const int kWedgeEdges[12][2] = {{0, 4}, {1, 5}, {2, 6}, {3, 7}, {0, 2}, {1, 3},
+                                           {4, 6}, {5, 7}, {0, 1}, {2, 3}, {4, 5}, {6, 7}};
+    clip(prism, 6, kPrismEdges, 9);
+    if (open) clip(open->wedge, 8, kWedgeEdges, 12);
+    if (cut.empty()) return;
+    float* box = &out_.bounds[f * 6];
+    for (int i = 0; i < 3; ++i) {  // never past the box it had
+      box[i] = std::max(box[i], (&cut.lo.x)[i] - margin_);
+      box[i + 3] = std::min(box[i + 3], (&cut.hi.x)[i] + margin_);
+    }
   }
 
   // Half the surface of a box (lo xyz, hi xyz).
@@ -367,7 +430,7 @@ class PieceWriter {
   float feature_freq_;
   bool compact_;
   std::vector<float4> planes_, piece_planes_;
-  std::vector<std::pair<size_t, float4>> open_planes_;  // face piece, its open edge's own plane
+  std::vector<OpenEdge> open_edges_;
   Bounds box_;
 };
 

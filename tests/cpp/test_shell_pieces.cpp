@@ -34,6 +34,18 @@ bool cap_admits(const ShellPiece& piece, const std::vector<float4>& more, const 
                         0.5f * displacement_curvature_of(d), t0, t1);
 }
 
+// Whether p lies over its triangle (not over the margins around it, which
+// the neighbours' pieces take).
+bool over_face(const PackedPrimitive& prim, float3 p) {
+  const float3 v0 = prim_v0(prim), v1 = prim_v1(prim), v2 = prim_v2(prim), n = cross(v1 - v0, v2 - v0);
+  return dot(cross(v1 - v0, p - v0), n) >= 0.0f && dot(cross(v2 - v1, p - v1), n) >= 0.0f &&
+         dot(cross(v0 - v2, p - v2), n) >= 0.0f;
+}
+
+bool in_box(const float* box, float3 p) {
+  return p.x >= box[0] && p.y >= box[1] && p.z >= box[2] && p.x <= box[3] && p.y <= box[4] && p.z <= box[5];
+}
+
 bool piece_holds(const ShellPiece& piece, const std::vector<float4>& more, float3 p) {
   float4 slab = piece.planes[0];
   float s = slab.x * p.x + slab.y * p.y + slab.z * p.z - slab.w;
@@ -107,7 +119,8 @@ TEST(ShellPieces, EveryZeroLiesInAPieceOfAClosestTriangle) {
       bool covered = false;
       for (const ShellPiece& piece : pieces.pieces) {
         if (!piece_holds(piece, pieces.planes, x) ||
-            !cap_admits(piece, pieces.planes, prims[piece.owner], d, x))
+            !cap_admits(piece, pieces.planes, prims[piece.owner], d, x) ||
+            !in_box(&pieces.bounds[size_t(&piece - pieces.pieces.data()) * 6], x))
           continue;
         if (field_eval(SDF_DE_TRIANGLE, prims[piece.owner], d, x) <= fx + 1e-5f * diag) {
           covered = true;
@@ -205,12 +218,14 @@ TEST(ShellPieces, FacePieceBandsHoldTheirOwnersZeros) {
 }
 
 // A face piece's cap (sinxyz) admits every zero of its owner's field in the
-// piece: the owner's full field (triangle distance, so the open edge's
-// wedge and the margins too) bisected on random chords of the piece's box,
-// each zero inside the piece tested with the march's clip. It fails with
-// the cap's curvature term halved (zeros left out); the cap must also cut
-// away a real part of the pieces, or the test would pass on a cap that never
-// acts.
+// piece, and the piece's box, cut to the cap, holds those over its face: the owner's full
+// field (triangle distance, so the open edge's wedge and the margins too)
+// bisected on random chords of the box grown by half its size each way,
+// each zero inside the piece tested with the march's clip and against the
+// box. It fails with the cap's curvature term halved (zeros refused) and
+// with the box cut without it (zeros outside the box); the cap must also
+// cut away a real part of the pieces, or the test would pass on a cap that
+// never acts.
 TEST(ShellPieces, FaceCapsAdmitTheirOwnersZeros) {
   const auto [prims, ids, diag] = load_suzanne();
   float margin = 4.0f * 1e-6f * diag;
@@ -233,18 +248,18 @@ TEST(ShellPieces, FaceCapsAdmitTheirOwnersZeros) {
     DisplacementParams d = make_displacement(c.op, c.amplitude * diag, freq, 4, 2.0f, 0.5f, -1.0f, 0);
     sdf::ShellPieces pieces = sdf::build_shell_pieces(prims, ids, d, margin, nullptr, c.compact);
     size_t capped = 0, sampled = 0, cut_off = 0;
-    int zeros = 0, refused = 0;
+    int zeros = 0, refused = 0, outside_box = 0;
     for (size_t i = 0; i < pieces.pieces.size(); ++i) {
       const ShellPiece& piece = pieces.pieces[i];
       if ((piece.kind & SDF_PIECE_CAP) == 0u) continue;
       capped++;
       const PackedPrimitive& prim = prims[piece.owner];
       const float* box = &pieces.bounds[i * 6];
-      auto in_box = [&](float x, int a) { return box[a] + x * (box[a + 3] - box[a]); };
+      auto around = [&](float x, int a) { return box[a] + (2.0f * x - 0.5f) * (box[a + 3] - box[a]); };
       auto field = [&](float3 p) { return field_eval(SDF_DE_TRIANGLE, prim, d, p); };
-      for (int chord = 0; chord < 24; ++chord) {
-        const float3 p0 = make_f3(in_box(u01(rng), 0), in_box(u01(rng), 1), in_box(u01(rng), 2));
-        const float3 p1 = make_f3(in_box(u01(rng), 0), in_box(u01(rng), 1), in_box(u01(rng), 2));
+      for (int chord = 0; chord < 64; ++chord) {
+        const float3 p0 = make_f3(around(u01(rng), 0), around(u01(rng), 1), around(u01(rng), 2));
+        const float3 p1 = make_f3(around(u01(rng), 0), around(u01(rng), 1), around(u01(rng), 2));
         const int steps = 64;
         float f_prev = field(p0);
         for (int k = 1; k <= steps; ++k) {
@@ -267,6 +282,7 @@ TEST(ShellPieces, FaceCapsAdmitTheirOwnersZeros) {
             if (piece_holds(piece, pieces.planes, x)) {
               zeros++;
               refused += !cap_admits(piece, pieces.planes, prim, d, x);
+              outside_box += over_face(prim, x) && !in_box(box, x);
             }
           }
           f_prev = f;
@@ -275,12 +291,13 @@ TEST(ShellPieces, FaceCapsAdmitTheirOwnersZeros) {
     }
     const double cut = double(cut_off) / double(std::max<size_t>(sampled, 1));
     std::printf(
-        "  %-12s %zu capped face pieces, %d zeros in them, %d refused; the caps cut off %.0f %% of their "
-        "points\n",
-        c.name, capped, zeros, refused, 100.0 * cut);
+        "  %-12s %zu capped face pieces, %d zeros in them, %d refused, %d outside the box; the caps cut off "
+        "%.0f %% of their points\n",
+        c.name, capped, zeros, refused, outside_box, 100.0 * cut);
     EXPECT_GE(capped, min_capped) << c.name;
     EXPECT_GE(zeros, min_zeros) << c.name;
     EXPECT_EQ(refused, 0) << c.name;
+    EXPECT_EQ(outside_box, 0) << c.name;
     EXPECT_GE(cut, min_cut) << c.name;
   }
 }
