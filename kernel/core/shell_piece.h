@@ -167,8 +167,9 @@ SDF_DEVICE bool ray_meets_piece(Ray ray, const SDF_GLOBAL ShellPiece& piece, con
 //   (n + a).p <= W0 + k |p - c|^2,  W0 = w + r - h(c) + a.c.
 // On a segment |p - c| is largest at an end, so the zeros on [t0, t1] lie
 // where the segment is on the inner side of that plane (W0 carries the
-// margin, so touches within it too). more[cap] = (a, W0). On the bunny with
-// sinxyz large a third of the marched face calls end here.
+// margin, so touches within it too). more[cap] = (a, W0). About a third of
+// the marched one-sided face calls of bunny and Suzanne sinxyz large lay
+// wholly beyond it (a scratch count).
 SDF_DEVICE float3 piece_cap_center(const SDF_GLOBAL PackedPrimitive& prim,
                                    const SDF_GLOBAL ShellPiece& piece) {
   const float4 s = piece.planes[0];

@@ -179,9 +179,8 @@ class PieceWriter {
   }
 
   // Writes what the face pieces first .. first + count of one triangle keep
-  // in the shared array, once its edges have been folded in:
-  // an open edge's own plane, then the cap (piece_cap_clears) where h has a
-  // second-derivative bound.
+  // in the shared array, once its edges have been folded in: an open edge's
+  // own plane, then the cap (piece_cap_clip) where h has a curvature bound.
   void finish_faces(size_t first, size_t count, const std::vector<PackedPrimitive>& prims) {
     for (size_t f = first; f < first + count; ++f) {
       ShellPiece& fp = out_.pieces[f];
