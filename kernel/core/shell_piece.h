@@ -42,8 +42,8 @@
 // more[more_planes], past plane_count. Exact: the owner holds that edge, so
 // its field is the union's in the wedge; elsewhere it is never below it.
 #define SDF_PIECE_OPEN_EDGE 64u
-// A one-sided face piece with a cap (piece_cap_clip): one more plane's worth
-// in the shared array, past the open edge's plane if it has one.
+// A one-sided face or edge piece with a cap (piece_cap_clip): one more
+// plane's worth in the shared array, past its other planes there.
 #define SDF_PIECE_CAP 128u
 
 // Plane 0 (nx, ny, nz, c) is the piece's slab: slab_lo <= dot(n, p) - c <= slab_hi.
@@ -159,30 +159,45 @@ SDF_DEVICE bool ray_meets_piece(Ray ray, const SDF_GLOBAL ShellPiece& piece, con
   return max_f(t0, lanes_hmax(in)) <= min_f(t1, lanes_hmin(out));
 }
 
-// A face piece's cap, for operators whose second derivative along a line is
+// A piece's cap, for operators whose second derivative along a line is
 // bounded by 2 k (displacement_curvature_of): about the point c of
 // piece_cap_center, with a = grad h(c), h(p) >= h(c) + a.(p - c) - k |p -
 // c|^2. A zero has DE = r - h, and the owner's distance is never below the
-// height z = n.p - w over its plane (the piece's side), so every zero has
+// height z = n.p - w over its plane (either side n), so every zero has
 //   (n + a).p <= W0 + k |p - c|^2,  W0 = w + r - h(c) + a.c.
 // On a segment |p - c| is largest at an end, so the zeros on [t0, t1] lie
 // where the segment is on the inner side of that plane (W0 carries the
-// margin, so touches within it too). more[cap] = (a, W0). About a third of
-// the marched one-sided face calls of bunny and Suzanne sinxyz large lay
-// wholly beyond it (a scratch count).
+// margin, so touches within it too). more[piece_cap_index] = (n + a, W0),
+// n the owner's normal on the piece's side. About a third of the marched
+// one-sided face calls of bunny and Suzanne sinxyz large lay wholly beyond
+// it (a scratch count).
+SDF_DEVICE uint32_t piece_cap_index(const SDF_GLOBAL ShellPiece& piece) {
+  const uint32_t more =
+      piece.plane_count > SDF_PIECE_INLINE_PLANES ? piece.plane_count - SDF_PIECE_INLINE_PLANES : 0u;
+  return piece.more_planes + more + ((piece.kind & SDF_PIECE_OPEN_EDGE) != 0u ? 1u : 0u);
+}
+
+// A face piece's band over its owner's centroid, an edge piece's over its
+// edge's midpoint, at the middle height.
 SDF_DEVICE float3 piece_cap_center(const SDF_GLOBAL PackedPrimitive& prim,
                                    const SDF_GLOBAL ShellPiece& piece) {
   const float4 s = piece.planes[0];
-  const float3 g = (prim_v0(prim) + prim_v1(prim) + prim_v2(prim)) * (1.0f / 3.0f);
-  return g + make_f3(s.x, s.y, s.z) * (0.5f * (piece.slab_lo + piece.slab_hi));
+  float3 base;
+  if ((piece.kind & SDF_PIECE_KIND_MASK) == SDF_PIECE_EDGE) {
+    const uint32_t k = (piece.kind >> SDF_PIECE_LOCAL_SHIFT) & SDF_PIECE_LOCAL_MASK;
+    base = (prim_vertex(prim, k) + prim_vertex(prim, (k + 1u) % 3u)) * 0.5f;
+  } else {
+    base = (prim_v0(prim) + prim_v1(prim) + prim_v2(prim)) * (1.0f / 3.0f);
+  }
+  return base + make_f3(s.x, s.y, s.z) * (0.5f * (piece.slab_lo + piece.slab_hi));
 }
 
 // Narrows [t0, t1] to the side of the cap's plane that can hold a zero;
 // false: none left. k: half of displacement_curvature_of.
 SDF_DEVICE bool piece_cap_clip(Ray ray, const SDF_GLOBAL ShellPiece& piece, const SDF_GLOBAL float4* more,
-                               float3 n, float3 c, float k, SDF_PRIVATE float& t0, SDF_PRIVATE float& t1) {
-  const float4 aw = more[piece.more_planes + ((piece.kind & SDF_PIECE_OPEN_EDGE) != 0u ? 1u : 0u)];
-  const float3 m = n + make_f3(aw.x, aw.y, aw.z);
+                               float3 c, float k, SDF_PRIVATE float& t0, SDF_PRIVATE float& t1) {
+  const float4 aw = more[piece_cap_index(piece)];
+  const float3 m = make_f3(aw.x, aw.y, aw.z);
   const float3 p0 = ray_at(ray, t0), p1 = ray_at(ray, t1);
   const float w = aw.w + k * max_f(dot(p0 - c, p0 - c), dot(p1 - c, p1 - c));
   const float f0 = dot(m, p0) - w, f1 = dot(m, p1) - w;
@@ -307,9 +322,8 @@ SDF_DEVICE MarchResult march_piece_side(int de_kind, const SDF_PRIVATE Displacem
                                         const SDF_GLOBAL ShellPiece& piece, const SDF_GLOBAL float4* more,
                                         const SDF_PRIVATE PieceSide& side, float margin, Ray ray, float t0,
                                         float t1, float c0, float c1, SDF_PRIVATE RayHSample& known) {
-  if ((piece.kind & SDF_PIECE_CAP) != 0u &&
-      !piece_cap_clip(ray, piece, more, side.n, piece_cap_center(prim, piece),
-                      0.5f * displacement_curvature_of(d), t0, t1))
+  if ((piece.kind & SDF_PIECE_CAP) != 0u && !piece_cap_clip(ray, piece, more, piece_cap_center(prim, piece),
+                                                            0.5f * displacement_curvature_of(d), t0, t1))
     return march_miss(ray.tmax);
   if (known.valid && (piece.kind & SDF_PIECE_NO_CORE) == 0u) {
     // The owner's plane: a face piece's slab plane, else from its vertices.

@@ -55,6 +55,10 @@ struct EdgeWedge {
 // -3.0 % instructions at 0, -4.9 % at 0.25 and 1; Suzanne 0, +0.7 %, +3.3 %.
 constexpr float kWedgeBandGrowth = 0.25f;
 
+// An edge piece keeps its cap only where the cap cuts its box's surface to
+// under this fraction.
+constexpr float kCapMinShrink = 0.95f;
+
 // Accumulates one piece: its slab, its planes and the box of what it holds.
 class PieceWriter {
   // A face piece's open edge, until finish_faces: the edge's own plane and
@@ -120,10 +124,8 @@ class PieceWriter {
     const ShellPiece ep = out_.pieces[edge];
     const float e_lo = ep.slab_lo + margin_, e_hi = ep.slab_hi - margin_;
     float3 q[8];
-    int nq = 0;
-    for (float3 apex : {w.a, w.b})
-      for (float3 u : {w.u1, w.u2})
-        for (float l : {e_lo, e_hi}) q[nq++] = apex + u * (l / dot(u, w.m));
+    const int nq = 8;
+    wedge_corners(w, e_lo, e_hi, q);
     const float4 far_plane = make_f4(far.x, far.y, far.z, dot(far, w.a) + margin_);
     for (size_t f = first; f < first + count; ++f) {
       ShellPiece& fp = out_.pieces[f];
@@ -191,9 +193,23 @@ class PieceWriter {
       if (open) out_.planes.push_back(open->own_plane);
       if (displacement_curvature_of(d_) > 0.0f && !piece_is_two_sided(fp) &&
           (fp.kind & SDF_PIECE_NO_CORE) == 0u)
-        write_cap(f, prims[fp.owner], open);
+        write_face_cap(f, prims[fp.owner], open);
     }
     open_edges_.clear();
+  }
+
+  // The last piece, edge wedge w's (not folded into a face), gets a cap on
+  // the side of its owner's plane the wedge leans to, where h has a
+  // curvature bound; its box is cut to the wedge's hull below the cap.
+  void cap_edge(const PackedPrimitive& prim, const EdgeWedge& w) {
+    const size_t f = out_.pieces.size() - 1;
+    const ShellPiece& ep = out_.pieces[f];
+    if (displacement_curvature_of(d_) <= 0.0f || (ep.kind & SDF_PIECE_NO_CORE) != 0u) return;
+    float3 n = prim_face_normal(prim);
+    if (dot(n, w.m) < 0.0f) n = -n;
+    float3 hull[8];
+    wedge_corners(w, ep.slab_lo + margin_, ep.slab_hi - margin_, hull);
+    write_cap(f, prim, n, dot(n, prim_v0(prim)), hull, 8, kWedgeEdges, 12, nullptr, true);
   }
 
   // Folds the last piece, a face's back, into the one before it, the same
@@ -249,14 +265,49 @@ class PieceWriter {
     write_bounds(out_.pieces.size() - 1, b);
   }
 
-  // Face piece f's cap (piece_cap_clip) about c = piece_cap_center, in
-  // double from the float c the march computes. W0 carries the margin, the
-  // float error of h and of dot(n + a, p) at these magnitudes, and k (2 R
-  // delta + delta^2) for a c the device computes up to delta = 1e-6 |c| away
-  // (other rounding or contraction), R the box's diagonal.
-  void write_cap(size_t f, const PackedPrimitive& prim, const OpenEdge* open) {
-    ShellPiece& fp = out_.pieces[f];
+  // Corners as merge_edge_into_face lists them: 4 apex + 2 u + l.
+  static constexpr int kWedgeEdges[12][2] = {{0, 4}, {1, 5}, {2, 6}, {3, 7}, {0, 2}, {1, 3},
+                                             {4, 6}, {5, 7}, {0, 1}, {2, 3}, {4, 5}, {6, 7}};
+  // Prism corners 2i, 2i + 1: vertex i at the band's bottom, top.
+  static constexpr int kPrismEdges[9][2] = {{0, 1}, {2, 3}, {4, 5}, {0, 2}, {2, 4},
+                                            {4, 0}, {1, 3}, {3, 5}, {5, 1}};
+
+  static void wedge_corners(const EdgeWedge& w, float lo, float hi, float3* q) {
+    int nq = 0;
+    for (float3 apex : {w.a, w.b})
+      for (float3 u : {w.u1, w.u2})
+        for (float l : {lo, hi}) q[nq++] = apex + u * (l / dot(u, w.m));
+  }
+
+  // Face piece f's cap: its side of the owner's plane; the hull its zeros
+  // lie in is its prism, and its open edge's wedge.
+  void write_face_cap(size_t f, const PackedPrimitive& prim, const OpenEdge* open) {
+    const ShellPiece& fp = out_.pieces[f];
     const PieceSide side = piece_side(fp, 0);
+    float3 hull[14];
+    const float3 v[3] = {prim_v0(prim), prim_v1(prim), prim_v2(prim)};
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 2; ++j) {
+        const float l = j == 0 ? fp.slab_lo + margin_ : fp.slab_hi - margin_;
+        hull[i * 2 + j] = v[i] + side.n * (l - (dot(side.n, v[i]) - side.w));
+      }
+    if (open) std::copy(open->wedge, open->wedge + 8, hull + 6);
+    write_cap(f, prim, side.n, side.w, hull, 6, kPrismEdges, 9, open ? hull + 6 : nullptr, false);
+  }
+
+  // Piece f's cap (piece_cap_clip) on side (n, w) of its owner's plane,
+  // about c = piece_cap_center, in double from the float c the march
+  // computes. W0 carries the margin, the float error of h and of dot(n + a,
+  // p) at these magnitudes, and k (2 R delta + delta^2) for a c the device
+  // computes up to delta = 1e-6 |c| away (other rounding or contraction), R
+  // the box's diagonal. Then the box: the zeros lie in the hull (corners q,
+  // edges e; and a second hull, a face's open wedge) on the inner side of the
+  // cap's plane taken at the farthest corner from c, so the box becomes that
+  // cut hull's where smaller. A cut polytope's box is that of its corners
+  // inside and of its edges' crossings of the plane.
+  void write_cap(size_t f, const PackedPrimitive& prim, float3 n, float w, const float3* q, int corners,
+                 const int (*edges)[2], int edge_count, const float3* wedge, bool drop_unless_shrunk) {
+    ShellPiece& fp = out_.pieces[f];
     const float3 cf = piece_cap_center(prim, fp);
     const double c[3] = {cf.x, cf.y, cf.z}, s = d_.scale, fr = d_.freq;
     double sn[3], cs[3];
@@ -267,7 +318,7 @@ class PieceWriter {
     const double h = s * sn[0] * sn[1] * sn[2];
     const double a[3] = {s * fr * cs[0] * sn[1] * sn[2], s * fr * sn[0] * cs[1] * sn[2],
                          s * fr * sn[0] * sn[1] * cs[2]};
-    const float* box = &out_.bounds[f * 6];
+    float* box = &out_.bounds[f * 6];
     double mag = 0.0, diag2 = 0.0;
     for (int i = 0; i < 3; ++i) {
       mag = std::max({mag, std::fabs(double(box[i])), std::fabs(double(box[i + 3]))});
@@ -276,61 +327,40 @@ class PieceWriter {
     const double lip = std::fabs(s * fr), delta = 1e-6 * mag, k = 0.5 * double(displacement_curvature_of(d_));
     const double slack = margin_ + 3.0 * std::fabs(s) * (1e-7 + 6e-8 * std::fabs(fr) * mag) +
                          4e-7 * (1.0 + lip) * mag + k * (2.0 * std::sqrt(diag2) * delta + delta * delta);
-    const double w0 =
-        double(side.w) + double(d_.offset) - h + a[0] * c[0] + a[1] * c[1] + a[2] * c[2] + slack;
-    const float w0f = float(w0 + 1e-6 * std::fabs(w0));
-    out_.planes.push_back(make_f4(float(a[0]), float(a[1]), float(a[2]), w0f));
+    const double w0 = double(w) + double(d_.offset) - h + a[0] * c[0] + a[1] * c[1] + a[2] * c[2] + slack;
+    const float3 m = make_f3(float(double(n.x) + a[0]), float(double(n.y) + a[1]), float(double(n.z) + a[2]));
+    out_.planes.push_back(make_f4(m.x, m.y, m.z, float(w0 + 1e-6 * std::fabs(w0))));
     fp.kind |= SDF_PIECE_CAP;
-    shrink_capped_box(f, prim, open, make_f3(float(a[0]), float(a[1]), float(a[2])), w0, k);
-  }
-
-  // A capped face piece's zeros lie in its prism (corners at the band's
-  // heights), or its open edge's wedge, on the inner side of the cap's plane
-  // taken at the farthest corner from c: its box becomes that of the cut
-  // prism and wedge where smaller. A cut polytope's box is that of its
-  // corners inside and of its edges' crossings of the plane.
-  void shrink_capped_box(size_t f, const PackedPrimitive& prim, const OpenEdge* open, float3 a, double w0,
-                         double k) {
-    const ShellPiece& fp = out_.pieces[f];
-    const PieceSide side = piece_side(fp, 0);
-    const float3 c = piece_cap_center(prim, fp), m = side.n + a;
-    const float3 v[3] = {prim_v0(prim), prim_v1(prim), prim_v2(prim)};
-    float3 prism[6];
-    for (int i = 0; i < 3; ++i)
-      for (int j = 0; j < 2; ++j) {
-        const float l = j == 0 ? fp.slab_lo + margin_ : fp.slab_hi - margin_;
-        prism[i * 2 + j] = v[i] + side.n * (l - (dot(side.n, v[i]) - side.w));
-      }
     double r = 0.0;
-    for (const float3& p : prism) r = std::max(r, double(length(p - c)));
-    if (open)
-      for (const float3& p : open->wedge) r = std::max(r, double(length(p - c)));
+    for (int i = 0; i < corners; ++i) r = std::max(r, double(length(q[i] - cf)));
+    if (wedge)
+      for (int i = 0; i < 8; ++i) r = std::max(r, double(length(wedge[i] - cf)));
     r += 2.0 * margin_;
     const double wmax = w0 + k * r * r;
     Bounds cut;
-    auto clip = [&](const float3* q, int count, const int(*edges)[2], int edge_count) {
+    auto clip = [&](const float3* p, int count, const int(*e)[2], int e_count) {
       for (int i = 0; i < count; ++i)
-        if (double(dot(m, q[i])) <= wmax) cut.grow(q[i]);
-      for (int i = 0; i < edge_count; ++i) {
-        const float3 p0 = q[edges[i][0]], p1 = q[edges[i][1]];
+        if (double(dot(m, p[i])) <= wmax) cut.grow(p[i]);
+      for (int i = 0; i < e_count; ++i) {
+        const float3 p0 = p[e[i][0]], p1 = p[e[i][1]];
         const double b0 = double(dot(m, p0)) - wmax, b1 = double(dot(m, p1)) - wmax;
         if ((b0 <= 0.0) != (b1 <= 0.0)) cut.grow(p0 + (p1 - p0) * float(b0 / (b0 - b1)));
       }
     };
-    // Prism corners 2i, 2i + 1: vertex i at the band's bottom, top. Wedge
-    // corners as merge_edge_into_face lists them: 4 apex + 2 u + l.
-    static const int kPrismEdges[9][2] = {{0, 1}, {2, 3}, {4, 5}, {0, 2}, {2, 4},
-                                          {4, 0}, {1, 3}, {3, 5}, {5, 1}};
-    static const int kWedgeEdges[12][2] = {{0, 4}, {1, 5}, {2, 6}, {3, 7}, {0, 2}, {1, 3},
-                                           {4, 6}, {5, 7}, {0, 1}, {2, 3}, {4, 5}, {6, 7}};
-    clip(prism, 6, kPrismEdges, 9);
-    if (open) clip(open->wedge, 8, kWedgeEdges, 12);
+    clip(q, corners, edges, edge_count);
+    if (wedge) clip(wedge, 8, kWedgeEdges, 12);
     if (cut.empty()) return;
-    float* box = &out_.bounds[f * 6];
+    float cut_box[6];
     for (int i = 0; i < 3; ++i) {  // never past the box it had
-      box[i] = std::max(box[i], (&cut.lo.x)[i] - margin_);
-      box[i + 3] = std::min(box[i + 3], (&cut.hi.x)[i] + margin_);
+      cut_box[i] = std::max(box[i], (&cut.lo.x)[i] - margin_);
+      cut_box[i + 3] = std::min(box[i + 3], (&cut.hi.x)[i] + margin_);
     }
+    if (drop_unless_shrunk && !(box_surface(cut_box) < kCapMinShrink * box_surface(box))) {
+      out_.planes.pop_back();
+      fp.kind &= ~SDF_PIECE_CAP;
+      return;
+    }
+    std::copy(cut_box, cut_box + 6, box);
   }
 
   // Half the surface of a box (lo xyz, hi xyz).

@@ -237,6 +237,7 @@ struct ShellPieceRegions::State {
     if (!wedge.valid || inward.size() != 2 || w.piece_count() != before + 1) return;
     const float3 v[3] = {t.corner_pos(tri * 3), t.corner_pos(tri * 3 + 1), t.corner_pos(tri * 3 + 2)};
     w.merge_edge_into_face(first_face, face_count, corner % 3, wedge, inward[1], v);
+    if (w.piece_count() == before + 1) w.cap_edge((*prims)[prim_ids[tri]], wedge);
   }
   void add_vertex(uint32_t corner, PieceWriter& w) const {
     const PieceTopology& t = topology;

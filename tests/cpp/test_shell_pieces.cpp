@@ -30,33 +30,39 @@ bool cap_admits(const ShellPiece& piece, const std::vector<float4>& more, const 
   if ((piece.kind & SDF_PIECE_CAP) == 0u) return true;
   float t0 = 0.0f, t1 = 0.0f;
   const float3 n = make_f3(piece.planes[0].x, piece.planes[0].y, piece.planes[0].z);
-  return piece_cap_clip(make_ray(p, n, 0.0f, 1.0f), piece, more.data(), n, piece_cap_center(prim, piece),
+  return piece_cap_clip(make_ray(p, n, 0.0f, 1.0f), piece, more.data(), piece_cap_center(prim, piece),
                         0.5f * displacement_curvature_of(d), t0, t1);
-}
-
-// Whether p lies over its triangle (not over the margins around it, which
-// the neighbours' pieces take).
-bool over_face(const PackedPrimitive& prim, float3 p) {
-  const float3 v0 = prim_v0(prim), v1 = prim_v1(prim), v2 = prim_v2(prim), n = cross(v1 - v0, v2 - v0);
-  return dot(cross(v1 - v0, p - v0), n) >= 0.0f && dot(cross(v2 - v1, p - v1), n) >= 0.0f &&
-         dot(cross(v0 - v2, p - v2), n) >= 0.0f;
 }
 
 bool in_box(const float* box, float3 p) {
   return p.x >= box[0] && p.y >= box[1] && p.z >= box[2] && p.x <= box[3] && p.y <= box[4] && p.z <= box[5];
 }
 
-bool piece_holds(const ShellPiece& piece, const std::vector<float4>& more, float3 p) {
+// inset > 0: at least that far inside its slab and half-spaces.
+bool piece_holds(const ShellPiece& piece, const std::vector<float4>& more, float3 p, float inset = 0.0f) {
   float4 slab = piece.planes[0];
   float s = slab.x * p.x + slab.y * p.y + slab.z * p.z - slab.w;
   bool two_sided = (piece.kind & SDF_PIECE_TWO_SIDED) != 0u;  // also -s in the back's band
-  if (!(s >= piece.slab_lo && s <= piece.slab_hi) && !(two_sided && -s >= piece.back_lo && -s <= piece.back_hi))
+  if (!(s >= piece.slab_lo + inset && s <= piece.slab_hi - inset) &&
+      !(two_sided && -s >= piece.back_lo + inset && -s <= piece.back_hi - inset))
     return false;
   for (uint32_t i = 1; i < piece.plane_count; ++i) {
     float4 pl = piece_plane(piece, more.data(), i);
-    if (pl.x * p.x + pl.y * p.y + pl.z * p.z > pl.w) return false;
+    if (pl.x * p.x + pl.y * p.y + pl.z * p.z > pl.w - inset) return false;
   }
   return true;
+}
+
+// Where a capped piece's box must hold its owner's zeros: an edge piece's
+// wedge, inside by twice the margin (the margins are the neighbours'); a
+// face piece, over its triangle (a joined face's zeros past its hull, in
+// its margins, are not all in its box even uncut).
+bool box_must_hold(const ShellPiece& piece, const std::vector<float4>& more, const PackedPrimitive& prim,
+                   float margin, float3 p) {
+  if ((piece.kind & SDF_PIECE_KIND_MASK) == SDF_PIECE_EDGE) return piece_holds(piece, more, p, 2.0f * margin);
+  const float3 v0 = prim_v0(prim), v1 = prim_v1(prim), v2 = prim_v2(prim), n = cross(v1 - v0, v2 - v0);
+  return dot(cross(v1 - v0, p - v0), n) >= 0.0f && dot(cross(v2 - v1, p - v1), n) >= 0.0f &&
+         dot(cross(v0 - v2, p - v2), n) >= 0.0f;
 }
 
 // Suzanne's packed triangles, all marched, and its bounding-box diagonal.
@@ -217,16 +223,16 @@ TEST(ShellPieces, FacePieceBandsHoldTheirOwnersZeros) {
   }
 }
 
-// A face piece's cap (sinxyz) admits every zero of its owner's field in the
-// piece, and the piece's box, cut to the cap, holds those over its face: the owner's full
-// field (triangle distance, so the open edge's wedge and the margins too)
-// bisected on random chords of the box grown by half its size each way,
-// each zero inside the piece tested with the march's clip and against the
-// box. It fails with the cap's curvature term halved (zeros refused) and
-// with the box cut without it (zeros outside the box); the cap must also
-// cut away a real part of the pieces, or the test would pass on a cap that
-// never acts.
-TEST(ShellPieces, FaceCapsAdmitTheirOwnersZeros) {
+// A piece's cap (sinxyz: face pieces and the edge wedges not folded into a
+// face) admits every zero of its owner's field in the piece, and the
+// piece's box, cut to the cap, holds them (box_must_hold): the owner's full field (triangle
+// distance, so the open edges' wedges and the margins too) bisected on
+// random chords of the box grown by half its size each way, each zero
+// inside the piece tested with the march's clip and against the box. It
+// fails with the cap's curvature term halved (zeros refused) and with the
+// box cut without it (zeros outside the box); the cap must also cut away a
+// real part of the pieces, or the test would pass on a cap that never acts.
+TEST(ShellPieces, CapsAdmitTheirOwnersZeros) {
   const auto [prims, ids, diag] = load_suzanne();
   float margin = 4.0f * 1e-6f * diag;
   std::mt19937 rng(11);
@@ -247,12 +253,13 @@ TEST(ShellPieces, FaceCapsAdmitTheirOwnersZeros) {
     const float freq = 2.0f * SDF_PI / (c.wavelength * diag);
     DisplacementParams d = make_displacement(c.op, c.amplitude * diag, freq, 4, 2.0f, 0.5f, -1.0f, 0);
     sdf::ShellPieces pieces = sdf::build_shell_pieces(prims, ids, d, margin, nullptr, c.compact);
-    size_t capped = 0, sampled = 0, cut_off = 0;
+    size_t capped = 0, capped_edges = 0, sampled = 0, cut_off = 0;
     int zeros = 0, refused = 0, outside_box = 0;
     for (size_t i = 0; i < pieces.pieces.size(); ++i) {
       const ShellPiece& piece = pieces.pieces[i];
       if ((piece.kind & SDF_PIECE_CAP) == 0u) continue;
       capped++;
+      capped_edges += (piece.kind & SDF_PIECE_KIND_MASK) == SDF_PIECE_EDGE;
       const PackedPrimitive& prim = prims[piece.owner];
       const float* box = &pieces.bounds[i * 6];
       auto around = [&](float x, int a) { return box[a] + (2.0f * x - 0.5f) * (box[a + 3] - box[a]); };
@@ -282,7 +289,7 @@ TEST(ShellPieces, FaceCapsAdmitTheirOwnersZeros) {
             if (piece_holds(piece, pieces.planes, x)) {
               zeros++;
               refused += !cap_admits(piece, pieces.planes, prim, d, x);
-              outside_box += over_face(prim, x) && !in_box(box, x);
+              outside_box += box_must_hold(piece, pieces.planes, prim, margin, x) && !in_box(box, x);
             }
           }
           f_prev = f;
@@ -291,9 +298,10 @@ TEST(ShellPieces, FaceCapsAdmitTheirOwnersZeros) {
     }
     const double cut = double(cut_off) / double(std::max<size_t>(sampled, 1));
     std::printf(
-        "  %-12s %zu capped face pieces, %d zeros in them, %d refused, %d outside the box; the caps cut off "
+        "  %-12s %zu capped pieces (%zu edges), %d zeros in them, %d refused, %d outside the box; the caps "
+        "cut off "
         "%.0f %% of their points\n",
-        c.name, capped, zeros, refused, outside_box, 100.0 * cut);
+        c.name, capped, capped_edges, zeros, refused, outside_box, 100.0 * cut);
     EXPECT_GE(capped, min_capped) << c.name;
     EXPECT_GE(zeros, min_zeros) << c.name;
     EXPECT_EQ(refused, 0) << c.name;
