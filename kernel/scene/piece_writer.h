@@ -77,7 +77,8 @@ class PieceWriter {
         octaves_(make_octave_table(d)),
         margin_(margin),
         feature_freq_(feature_freq(d)),
-        compact_(compact) {}
+        compact_(compact),
+        caps_(d.op == SDF_OP_SINXYZ && displacement_curvature_of(d) > 0.0f) {}
   size_t piece_count() const { return out_.pieces.size(); }
   void plane(float3 n, float3 through) { plane(n, dot(n, through)); }
   void plane(float3 n, float c) { planes_.push_back(make_f4(n.x, n.y, n.z, c + margin_)); }
@@ -191,8 +192,7 @@ class PieceWriter {
       for (const OpenEdge& o : open_edges_)
         if (o.face == f) open = &o;
       if (open) out_.planes.push_back(open->own_plane);
-      if (displacement_curvature_of(d_) > 0.0f && !piece_is_two_sided(fp) &&
-          (fp.kind & SDF_PIECE_NO_CORE) == 0u)
+      if (caps_ && !piece_is_two_sided(fp) && (fp.kind & SDF_PIECE_NO_CORE) == 0u)
         write_face_cap(f, prims[fp.owner], open);
     }
     open_edges_.clear();
@@ -204,7 +204,7 @@ class PieceWriter {
   void cap_edge(const PackedPrimitive& prim, const EdgeWedge& w) {
     const size_t f = out_.pieces.size() - 1;
     const ShellPiece& ep = out_.pieces[f];
-    if (displacement_curvature_of(d_) <= 0.0f || (ep.kind & SDF_PIECE_NO_CORE) != 0u) return;
+    if (!caps_ || (ep.kind & SDF_PIECE_NO_CORE) != 0u) return;
     float3 n = prim_face_normal(prim);
     if (dot(n, w.m) < 0.0f) n = -n;
     float3 hull[8];
@@ -284,20 +284,19 @@ class PieceWriter {
   void write_face_cap(size_t f, const PackedPrimitive& prim, const OpenEdge* open) {
     const ShellPiece& fp = out_.pieces[f];
     const PieceSide side = piece_side(fp, 0);
-    float3 hull[14];
+    float3 hull[6];
     const float3 v[3] = {prim_v0(prim), prim_v1(prim), prim_v2(prim)};
     for (int i = 0; i < 3; ++i)
       for (int j = 0; j < 2; ++j) {
         const float l = j == 0 ? fp.slab_lo + margin_ : fp.slab_hi - margin_;
         hull[i * 2 + j] = v[i] + side.n * (l - (dot(side.n, v[i]) - side.w));
       }
-    if (open) std::copy(open->wedge, open->wedge + 8, hull + 6);
-    write_cap(f, prim, side.n, side.w, hull, 6, kPrismEdges, 9, open ? hull + 6 : nullptr, false);
+    write_cap(f, prim, side.n, side.w, hull, 6, kPrismEdges, 9, open ? open->wedge : nullptr, false);
   }
 
   // Piece f's cap (piece_cap_clip) on side (n, w) of its owner's plane,
-  // about c = piece_cap_center, in double from the float c the march
-  // computes. W0 carries the margin, the float error of h and of dot(n + a,
+  // about c = piece_cap_center, in double (sinxyz's h and gradient: caps_)
+  // from the float c the march computes. W0 carries the margin, the float error of h and of dot(n + a,
   // p) at these magnitudes, and k (2 R delta + delta^2) for a c the device
   // computes up to delta = 1e-6 |c| away (other rounding or contraction), R
   // the box's diagonal. Then the box: the zeros lie in the hull (corners q,
@@ -460,6 +459,9 @@ class PieceWriter {
   bool compact_;
   std::vector<float4> planes_, piece_planes_;
   std::vector<OpenEdge> open_edges_;
+  // Whether pieces get caps: h has a curvature bound, and write_cap
+  // evaluates it (sinxyz only).
+  bool caps_;
   Bounds box_;
 };
 

@@ -23,8 +23,8 @@ float union_field(const std::vector<PackedPrimitive>& prims, const DisplacementP
   return best;
 }
 
-// Whether a face piece's cap (core/shell_piece.h) lets p be a zero: the
-// march's own clip, on the segment [p, p].
+// Whether a piece's cap (core/shell_piece.h) lets p be a zero: the march's
+// own clip, on the segment [p, p].
 bool cap_admits(const ShellPiece& piece, const std::vector<float4>& more, const PackedPrimitive& prim,
                 const DisplacementParams& d, float3 p) {
   if ((piece.kind & SDF_PIECE_CAP) == 0u) return true;
@@ -225,10 +225,10 @@ TEST(ShellPieces, FacePieceBandsHoldTheirOwnersZeros) {
 
 // A piece's cap (sinxyz: face pieces and the edge wedges not folded into a
 // face) admits every zero of its owner's field in the piece, and the
-// piece's box, cut to the cap, holds them (box_must_hold): the owner's full field (triangle
-// distance, so the open edges' wedges and the margins too) bisected on
-// random chords of the box grown by half its size each way, each zero
-// inside the piece tested with the march's clip and against the box. It
+// piece's box, cut to the cap, holds them (box_must_hold): the owner's full
+// field (triangle distance, so the open edges' wedges and the margins too)
+// bisected on random chords of the box grown by half its size each way, each
+// zero inside the piece tested with the march's clip and against the box. It
 // fails with the cap's curvature term halved (zeros refused) and with the
 // box cut without it (zeros outside the box); the cap must also cut away a
 // real part of the pieces, or the test would pass on a cap that never acts.
