@@ -54,47 +54,114 @@ SDF_DEVICE float3 octave_shift(uint32_t seed, int k) {
 }
 
 // The per-octave constants, made once per render so that an evaluation
-// hashes only the noise cells' corners. count = 0: not made, computed on the fly.
-// Part of the kernel contract (a device buffer), so the shifts are float
-// triples, not float3 (16 bytes in MSL: core/layout.h).
+// hashes only the noise cells' corners and forms no per-octave products:
+// f_k and w_k as the octave loop forms them (one multiplication per octave),
+// norm = scale / sum_k |w_k|, octaves past count with weight and frequency 0.
+// count = 0: not made, computed on the fly. Part of the kernel contract (a
+// device buffer): arrays of floats (one octave's shift per index of three),
+// so that four octaves' constants are four consecutive floats.
 struct OctaveTable {
-  float shift[SDF_MAX_OCTAVES][3];
+  float shift_x[SDF_MAX_OCTAVES], shift_y[SDF_MAX_OCTAVES], shift_z[SDF_MAX_OCTAVES];
   uint32_t seed_hash[SDF_MAX_OCTAVES];
+  float freq[SDF_MAX_OCTAVES], weight[SDF_MAX_OCTAVES];
+  float norm;
   int count;
 };
 
 SDF_DEVICE OctaveTable make_octave_table(const SDF_PRIVATE DisplacementParams& d) {
   OctaveTable t;
   t.count = displacement_octaves(d);
+  float f = d.freq, w = 1.0f, w_sum = 0.0f;
   for (int k = 0; k < SDF_MAX_OCTAVES; ++k) {
     float3 shift = octave_shift(d.seed, k);
-    t.shift[k][0] = shift.x;
-    t.shift[k][1] = shift.y;
-    t.shift[k][2] = shift.z;
+    t.shift_x[k] = shift.x;
+    t.shift_y[k] = shift.y;
+    t.shift_z[k] = shift.z;
     t.seed_hash[k] = noise_seed_hash(octave_seed(d.seed, k));
+    bool used = k < t.count;
+    t.freq[k] = used ? f : 0.0f;
+    t.weight[k] = used ? w : 0.0f;
+    if (used) w_sum += fabsf(w);
+    f *= d.lacunarity;
+    w *= d.gain;
   }
+  t.norm = d.scale / w_sum;
   return t;
 }
 
-// The noise arguments p f_k + shift_k and hashed seeds of octaves k0 .. k0 + 3
-// (those below n; spare lanes 0) in lanes, f being octave k0's frequency:
-// the fractal operators evaluate their octaves four at a time, with the
-// frequencies and sums formed octave by octave as one at a time would.
-// `table` may be null, or make_octave_table(d).
-SDF_DEVICE void octave_lanes(const SDF_PRIVATE DisplacementParams& d, const SDF_GLOBAL OctaveTable* table, float3 p,
-                             int k0, int n, float f, SDF_PRIVATE lanes_f& x, SDF_PRIVATE lanes_f& y,
-                             SDF_PRIVATE lanes_f& z, SDF_PRIVATE lanes_u& hs) {
-  x = y = z = lanes_splat(0.0f);
-  hs = lanes_splat(0u);
-  for (int j = 0; j < 4 && k0 + j < n; ++j) {
-    int k = k0 + j;
-    float3 q = p * f + (table ? f3_load(table->shift[k]) : octave_shift(d.seed, k));
-    x[j] = q.x;
-    y[j] = q.y;
-    z[j] = q.z;
-    hs[j] = table ? table->seed_hash[k] : noise_seed_hash(octave_seed(d.seed, k));
-    f *= d.lacunarity;
+SDF_DEVICE float3 octave_table_shift(const SDF_GLOBAL OctaveTable& t, int k) {
+  return make_f3(t.shift_x[k], t.shift_y[k], t.shift_z[k]);
+}
+
+// `table` when it was made for d's octave count, else null (computed on the fly).
+SDF_DEVICE const SDF_GLOBAL OctaveTable* octave_table_for(const SDF_PRIVATE DisplacementParams& d,
+                                                          const SDF_GLOBAL OctaveTable* table) {
+  return table != 0 && table->count == displacement_octaves(d) ? table : 0;
+}
+
+// Octaves k0 .. k0 + 3 in lanes: frequency, weight, shift and hashed seed;
+// lanes past the octave count have weight 0 (and frequency 0). From the
+// table, or formed as make_octave_table forms them, f and w carrying octave
+// k0's frequency and weight from group to group (`table` may be null, or
+// make_octave_table(d)).
+struct OctaveGroup {
+  lanes_f freq, weight, sx, sy, sz;
+  lanes_u hs;
+};
+
+SDF_DEVICE OctaveGroup octave_group(const SDF_PRIVATE DisplacementParams& d,
+                                    const SDF_GLOBAL OctaveTable* table, int k0, SDF_PRIVATE float& f,
+                                    SDF_PRIVATE float& w) {
+  OctaveGroup g;
+  if (table != 0) {
+    g.freq = lanes_load(table->freq + k0);
+    g.weight = lanes_load(table->weight + k0);
+    g.sx = lanes_load(table->shift_x + k0);
+    g.sy = lanes_load(table->shift_y + k0);
+    g.sz = lanes_load(table->shift_z + k0);
+    g.hs = lanes_load(table->seed_hash + k0);
+    return g;
   }
+  int n = displacement_octaves(d);
+  g.freq = g.weight = g.sx = g.sy = g.sz = lanes_splat(0.0f);
+  g.hs = lanes_splat(0u);
+  for (int j = 0; j < 4 && k0 + j < n; ++j) {
+    float3 shift = octave_shift(d.seed, k0 + j);
+    g.freq[j] = f;
+    g.weight[j] = w;
+    g.sx[j] = shift.x;
+    g.sy[j] = shift.y;
+    g.sz[j] = shift.z;
+    g.hs[j] = noise_seed_hash(octave_seed(d.seed, k0 + j));
+    f *= d.lacunarity;
+    w *= d.gain;
+  }
+  return g;
+}
+
+// scale / sum_k |w_k| (the table's norm, or formed as it is).
+SDF_DEVICE float octave_norm(const SDF_PRIVATE DisplacementParams& d, const SDF_GLOBAL OctaveTable* table) {
+  if (table != 0) return table->norm;
+  int n = displacement_octaves(d);
+  float w = 1.0f, w_sum = 0.0f;
+  for (int k = 0; k < n; ++k) {
+    w_sum += fabsf(w);
+    w *= d.gain;
+  }
+  return d.scale / w_sum;
+}
+
+// The group's noise arguments p f_k + shift_k.
+SDF_DEVICE void octave_points(const SDF_PRIVATE OctaveGroup& g, float3 p, SDF_PRIVATE lanes_f& x,
+                              SDF_PRIVATE lanes_f& y, SDF_PRIVATE lanes_f& z) {
+  x = lanes_splat(p.x) * g.freq + g.sx;
+  y = lanes_splat(p.y) * g.freq + g.sy;
+  z = lanes_splat(p.z) * g.freq + g.sz;
+}
+
+// An octave's term from its noise value: n (fbm) or 2 |n| - 1 (ridged).
+SDF_DEVICE lanes_f octave_terms(lanes_f n, bool ridged) {
+  return ridged ? lanes_abs(n) * 2.0f - lanes_splat(1.0f) : n;
 }
 
 // W = sum_k |w_k| and Q = sum_k |w_k| f_k / freq = sum_k |gain|^k lacunarity^k.
@@ -208,37 +275,33 @@ SDF_DEVICE float sinxyz_grad(float s, float f, float3 p, SDF_PRIVATE float3& gra
 }
 
 // Octave sum for fbm (ridged = false) and ridged (ridged = true): one loop so
-// both share the bookkeeping and the bound proofs above.
+// both share the bookkeeping and the bound proofs above. Each lane sums its
+// octaves' weighted terms, the lanes are added in a fixed order (lanes_hsum),
+// as displacement_eval_with adds them: the same h.
 SDF_DEVICE float octave_sum_grad(const SDF_PRIVATE DisplacementParams& d, float3 p, bool ridged,
                                  SDF_PRIVATE float3& grad) {
   int n = displacement_octaves(d);
-  float w = 1.0f, f = d.freq, w_sum = 0.0f, h = 0.0f;
-  float3 g = make_f3(0.0f);
+  float f = d.freq, w = 1.0f;
+  lanes_f h = lanes_splat(0.0f), gx = h, gy = h, gz = h;
   for (int k0 = 0; k0 < n; k0 += 4) {
-    lanes_f x, y, z;
-    lanes_u hs;
-    octave_lanes(d, 0, p, k0, n, f, x, y, z, hs);
-    lanes_f gx, gy, gz;
-    lanes_f nl = gradient_noise_grad_lanes(x, y, z, hs, gx, gy, gz);
-    for (int j = 0; j < 4 && k0 + j < n; ++j) {
-      float nk = nl[j];
-      float3 gk = make_f3(gx[j], gy[j], gz[j]);
-      if (ridged) {
-        float sgn = nk > 0.0f ? 1.0f : (nk < 0.0f ? -1.0f : 0.0f);
-        h += w * (2.0f * fabsf(nk) - 1.0f);
-        g += gk * (2.0f * sgn * w * f);
-      } else {
-        h += w * nk;
-        g += gk * (w * f);
-      }
-      w_sum += fabsf(w);
-      w *= d.gain;
-      f *= d.lacunarity;
+    OctaveGroup o = octave_group(d, 0, k0, f, w);
+    lanes_f x, y, z, nx, ny, nz;
+    octave_points(o, p, x, y, z);
+    lanes_f nl = gradient_noise_grad_lanes(x, y, z, o.hs, nx, ny, nz);
+    h += o.weight * octave_terms(nl, ridged);
+    // d term / d p = w_k f_k grad n_k, times 2 sign(n_k) for ridged.
+    lanes_f k = o.weight * o.freq;
+    if (ridged) {
+      const lanes_f zero = lanes_splat(0.0f), two = lanes_splat(2.0f);
+      k *= lanes_select(lanes_greater(nl, zero), two, lanes_select(lanes_less(nl, zero), -two, zero));
     }
+    gx += nx * k;
+    gy += ny * k;
+    gz += nz * k;
   }
-  float k = d.scale / w_sum;
-  grad = g * k;
-  return h * k;
+  float norm = octave_norm(d, 0);
+  grad = make_f3(lanes_hsum(gx), lanes_hsum(gy), lanes_hsum(gz)) * norm;
+  return lanes_hsum(h) * norm;
 }
 
 SDF_DEVICE float displacement_eval_grad(const SDF_PRIVATE DisplacementParams& d, float3 p,
@@ -285,22 +348,16 @@ SDF_DEVICE float displacement_eval_with(const SDF_PRIVATE DisplacementParams& d,
     case SDF_OP_RIDGED: {
       bool ridged = d.op == SDF_OP_RIDGED;
       int n = displacement_octaves(d);
-      const SDF_GLOBAL OctaveTable* table = octaves != 0 && octaves->count == n ? octaves : 0;
-      float w = 1.0f, f = d.freq, w_sum = 0.0f;
+      const SDF_GLOBAL OctaveTable* table = octave_table_for(d, octaves);
+      float f = d.freq, w = 1.0f;
+      lanes_f sum = lanes_splat(0.0f);
       for (int k0 = 0; k0 < n; k0 += 4) {
+        OctaveGroup o = octave_group(d, table, k0, f, w);
         lanes_f x, y, z;
-        lanes_u hs;
-        octave_lanes(d, table, p, k0, n, f, x, y, z, hs);
-        lanes_f nl = gradient_noise_lanes(x, y, z, hs);
-        for (int j = 0; j < 4 && k0 + j < n; ++j) {
-          float nk = nl[j];
-          h += w * (ridged ? 2.0f * fabsf(nk) - 1.0f : nk);
-          w_sum += fabsf(w);
-          w *= d.gain;
-          f *= d.lacunarity;
-        }
+        octave_points(o, p, x, y, z);
+        sum += o.weight * octave_terms(gradient_noise_lanes(x, y, z, o.hs), ridged);
       }
-      h *= d.scale / w_sum;
+      h = lanes_hsum(sum) * octave_norm(d, table);
       break;
     }
     case SDF_OP_CELLS:
@@ -404,11 +461,11 @@ SDF_DEVICE void displacement_range_with(const SDF_PRIVATE DisplacementParams& d,
     case SDF_OP_RIDGED: {
       bool ridged = d.op == SDF_OP_RIDGED;
       int n = displacement_octaves(d);
-      bool table = octaves != 0 && octaves->count == n;
+      const SDF_GLOBAL OctaveTable* table = octave_table_for(d, octaves);
       float w = 1.0f, f = d.freq, w_sum = 0.0f;
       for (int k = 0; k < n; ++k) {
-        float3 shift = table ? f3_load(octaves->shift[k]) : octave_shift(d.seed, k);
-        uint32_t hs = table ? octaves->seed_hash[k] : noise_seed_hash(octave_seed(d.seed, k));
+        float3 shift = table ? octave_table_shift(*table, k) : octave_shift(d.seed, k);
+        uint32_t hs = table ? table->seed_hash[k] : noise_seed_hash(octave_seed(d.seed, k));
         float arg_err = range_arg_error(fabsf(f) * (cmag + R) + 64.0f);
         float e = SDF_NOISE_LIPSCHITZ * (fabsf(f) * R + arg_err);
         float nl = -1.0f, nh = 1.0f;

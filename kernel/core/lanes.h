@@ -126,6 +126,18 @@ inline void lanes_transpose(const float* r0, const float* r1, const float* r2, c
   z = __builtin_shufflevector(ab_zw, cd_zw, 0, 1, 4, 5);
   w = __builtin_shufflevector(ab_zw, cd_zw, 2, 3, 6, 7);
 }
+
+// Four consecutive floats (or uint32s) as lanes.
+inline lanes_f lanes_load(const float* p) {
+  lanes_f v;
+  memcpy(&v, p, sizeof v);
+  return v;
+}
+inline lanes_u lanes_load(const uint32_t* p) {
+  lanes_u v;
+  memcpy(&v, p, sizeof v);
+  return v;
+}
 #endif
 
 #if defined(__METAL_VERSION__) || defined(__CUDACC__)
@@ -141,6 +153,18 @@ SDF_DEVICE void lanes_transpose(const SDF_GLOBAL float* r0, const SDF_GLOBAL flo
     z[i] = rows[i][2];
     w[i] = rows[i][3];
   }
+}
+
+// Four consecutive floats (or uint32s) as lanes.
+SDF_DEVICE lanes_f lanes_load(const SDF_GLOBAL float* p) {
+  lanes_f v;
+  for (int i = 0; i < 4; ++i) v[i] = p[i];
+  return v;
+}
+SDF_DEVICE lanes_u lanes_load(const SDF_GLOBAL uint32_t* p) {
+  lanes_u v;
+  for (int i = 0; i < 4; ++i) v[i] = p[i];
+  return v;
 }
 #endif
 
@@ -167,4 +191,10 @@ SDF_DEVICE float lanes_hmin(lanes_f a) {
 SDF_DEVICE float lanes_hmax(lanes_f a) {
   a = lanes_max(a, lanes_swap_pairs(a));
   return lanes_max(a, lanes_swap_neighbours(a))[0];
+}
+
+// The sum of the four lanes, (a0 + a1) + (a2 + a3) on every backend.
+SDF_DEVICE float lanes_hsum(lanes_f a) {
+  a = a + lanes_swap_neighbours(a);
+  return (a + lanes_swap_pairs(a))[0];
 }

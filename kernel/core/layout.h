@@ -43,10 +43,15 @@ SDF_ASSERT_OFFSET(ShellPiece, slab_hi, 84);
 SDF_ASSERT_OFFSET(ShellPiece, back_lo, 88);
 SDF_ASSERT_OFFSET(ShellPiece, back_hi, 92);
 
-SDF_ASSERT_SIZE(OctaveTable, 260);
-SDF_ASSERT_OFFSET(OctaveTable, shift, 0);
+SDF_ASSERT_SIZE(OctaveTable, 392);
+SDF_ASSERT_OFFSET(OctaveTable, shift_x, 0);
+SDF_ASSERT_OFFSET(OctaveTable, shift_y, 64);
+SDF_ASSERT_OFFSET(OctaveTable, shift_z, 128);
 SDF_ASSERT_OFFSET(OctaveTable, seed_hash, 192);
-SDF_ASSERT_OFFSET(OctaveTable, count, 256);
+SDF_ASSERT_OFFSET(OctaveTable, freq, 256);
+SDF_ASSERT_OFFSET(OctaveTable, weight, 320);
+SDF_ASSERT_OFFSET(OctaveTable, norm, 384);
+SDF_ASSERT_OFFSET(OctaveTable, count, 388);
 
 SDF_ASSERT_SIZE(KernelLight, 92);
 SDF_ASSERT_OFFSET(KernelLight, type, 0);

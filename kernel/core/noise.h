@@ -117,14 +117,19 @@ SDF_DEVICE F noise_signed(F v, U bit) {
   return uint_as_float(float_as_uint(v) ^ ((bit ^ 1u) << 31u));
 }
 
-
 // Corner c's term g_c . (u - c), with g_c from three hash bits (bit set: +1).
 // No branch: compiled as branches, the random bits were mispredicted about
 // half the time at incoherent points (fbm's 4 octaves took 426 ns there, 151
 // ns without the branches; 108 ns with the xor against 115 with products).
+// Each bit goes to the sign bit by one shift of ~h (the same signs as
+// noise_signed, two instructions fewer per bit).
 template <class F, class U>
 SDF_DEVICE F noise_corner_value(U h, F dx, F dy, F dz) {
-  return noise_signed(dx, h & 1u) + noise_signed(dy, (h >> 1) & 1u) + noise_signed(dz, (h >> 2) & 1u);
+  const U flip = h ^ 0xffffffffu;
+  const uint32_t sign = 0x80000000u;
+  return uint_as_float(float_as_uint(dx) ^ (flip << 31u)) +
+         uint_as_float(float_as_uint(dy) ^ ((flip << 30u) & sign)) +
+         uint_as_float(float_as_uint(dz) ^ ((flip << 29u) & sign));
 }
 
 // noise_cell in each lane.
