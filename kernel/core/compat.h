@@ -14,6 +14,7 @@
 #  include <metal_stdlib>
 using namespace metal;
 #  define SDF_DEVICE inline
+#  define SDF_DEVICE_INLINE inline __attribute__((always_inline))
 #  define SDF_GLOBAL device
 #  define SDF_CONSTANT constant
 #  define SDF_PRIVATE thread
@@ -44,6 +45,7 @@ inline float uint_as_float(uint32_t u) { return as_type<float>(u); }
 #  define powf metal::pow
 #elif defined(__CUDACC__)
 #  define SDF_DEVICE __host__ __device__ inline
+#  define SDF_DEVICE_INLINE __host__ __device__ __forceinline__
 #  define SDF_GLOBAL
 #  define SDF_CONSTANT __constant__
 // Core tables are const and statically initialised, so the host shadow copy
@@ -59,6 +61,7 @@ inline float uint_as_float(uint32_t u) { return as_type<float>(u); }
 #  include <cstdint>
 #  include <string.h>
 #  define SDF_DEVICE inline
+#  define SDF_DEVICE_INLINE inline __attribute__((always_inline))
 #  define SDF_GLOBAL
 #  define SDF_CONSTANT
 #  define SDF_PRIVATE

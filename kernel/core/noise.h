@@ -153,7 +153,7 @@ struct NoiseCellLanes {
   lanes_u h[8];
 };
 
-SDF_DEVICE NoiseCellLanes noise_cell_eval(lanes_f x, lanes_f y, lanes_f z, lanes_u hs) {
+SDF_DEVICE_INLINE NoiseCellLanes noise_cell_eval(lanes_f x, lanes_f y, lanes_f z, lanes_u hs) {
   NoiseCellLanes c;
   // noise_lattice_hash with the coordinate products shared ((i + 1) k = i k + k
   // in wrapping uint32 arithmetic).
