@@ -68,10 +68,33 @@ struct OctaveTable {
   int count;
 };
 
+// W = sum_k |w_k| and Q = sum_k |w_k| f_k / freq = sum_k |gain|^k lacunarity^k.
+SDF_DEVICE void octave_sums(const SDF_PRIVATE DisplacementParams& d, SDF_PRIVATE float& w_sum,
+                            SDF_PRIVATE float& wf_sum) {
+  int n = displacement_octaves(d);
+  float w = 1.0f, l = 1.0f, g = fabsf(d.gain), lac = fabsf(d.lacunarity);
+  w_sum = 0.0f;
+  wf_sum = 0.0f;
+  for (int k = 0; k < n; ++k) {
+    w_sum += w;
+    wf_sum += w * l;
+    w *= g;
+    l *= lac;
+  }
+}
+
+// scale / sum_k |w_k| (the table's norm, or formed as it is).
+SDF_DEVICE float octave_norm(const SDF_PRIVATE DisplacementParams& d, const SDF_GLOBAL OctaveTable* table) {
+  if (table != 0) return table->norm;
+  float w_sum, wf_sum;
+  octave_sums(d, w_sum, wf_sum);
+  return d.scale / w_sum;
+}
+
 SDF_DEVICE OctaveTable make_octave_table(const SDF_PRIVATE DisplacementParams& d) {
   OctaveTable t;
   t.count = displacement_octaves(d);
-  float f = d.freq, w = 1.0f, w_sum = 0.0f;
+  float f = d.freq, w = 1.0f;
   for (int k = 0; k < SDF_MAX_OCTAVES; ++k) {
     float3 shift = octave_shift(d.seed, k);
     t.shift_x[k] = shift.x;
@@ -81,11 +104,10 @@ SDF_DEVICE OctaveTable make_octave_table(const SDF_PRIVATE DisplacementParams& d
     bool used = k < t.count;
     t.freq[k] = used ? f : 0.0f;
     t.weight[k] = used ? w : 0.0f;
-    if (used) w_sum += fabsf(w);
     f *= d.lacunarity;
     w *= d.gain;
   }
-  t.norm = d.scale / w_sum;
+  t.norm = octave_norm(d, 0);
   return t;
 }
 
@@ -139,18 +161,6 @@ SDF_DEVICE OctaveGroup octave_group(const SDF_PRIVATE DisplacementParams& d,
   return g;
 }
 
-// scale / sum_k |w_k| (the table's norm, or formed as it is).
-SDF_DEVICE float octave_norm(const SDF_PRIVATE DisplacementParams& d, const SDF_GLOBAL OctaveTable* table) {
-  if (table != 0) return table->norm;
-  int n = displacement_octaves(d);
-  float w = 1.0f, w_sum = 0.0f;
-  for (int k = 0; k < n; ++k) {
-    w_sum += fabsf(w);
-    w *= d.gain;
-  }
-  return d.scale / w_sum;
-}
-
 // The group's noise arguments p f_k + shift_k.
 SDF_DEVICE void octave_points(const SDF_PRIVATE OctaveGroup& g, float3 p, SDF_PRIVATE lanes_f& x,
                               SDF_PRIVATE lanes_f& y, SDF_PRIVATE lanes_f& z) {
@@ -162,21 +172,6 @@ SDF_DEVICE void octave_points(const SDF_PRIVATE OctaveGroup& g, float3 p, SDF_PR
 // An octave's term from its noise value: n (fbm) or 2 |n| - 1 (ridged).
 SDF_DEVICE lanes_f octave_terms(lanes_f n, bool ridged) {
   return ridged ? lanes_abs(n) * 2.0f - lanes_splat(1.0f) : n;
-}
-
-// W = sum_k |w_k| and Q = sum_k |w_k| f_k / freq = sum_k |gain|^k lacunarity^k.
-SDF_DEVICE void octave_sums(const SDF_PRIVATE DisplacementParams& d, SDF_PRIVATE float& w_sum,
-                            SDF_PRIVATE float& wf_sum) {
-  int n = displacement_octaves(d);
-  float w = 1.0f, l = 1.0f, g = fabsf(d.gain), lac = fabsf(d.lacunarity);
-  w_sum = 0.0f;
-  wf_sum = 0.0f;
-  for (int k = 0; k < n; ++k) {
-    w_sum += w;
-    wf_sum += w * l;
-    w *= g;
-    l *= lac;
-  }
 }
 
 // --- bounds ------------------------------------------------------------------------
