@@ -51,9 +51,10 @@ SDF_DEVICE uint32_t prim_surface_prism(const SDF_GLOBAL KernelData& kd, uint32_t
   return kd.surface.prim_prisms != 0 && kd.march_displaced != 0u ? kd.surface.prim_prisms[prim] : SDF_SURFACE_NO_PRISM;
 }
 
-// intersect_item past its shell pieces' first test.
+// intersect_item past its shell pieces' first test (span: where the ray is
+// in the piece; unused for other items).
 SDF_DEVICE bool intersect_item_inside(const SDF_GLOBAL KernelData& kd, uint32_t item, Ray ray, bool any_hit,
-                                      SDF_PRIVATE RayHSample& known, SDF_PRIVATE float& t,
+                                      PieceSpan span, SDF_PRIVATE RayHSample& known, SDF_PRIVATE float& t,
                                       SDF_PRIVATE HitHint& hint, SDF_PRIVATE TraceCounts& counts) {
   uint32_t kind = bvh_item_kind(item), index = bvh_item_index(item);
   if (ray.skip_flags != 0u && (kd.prims[bvh_item_prim(kd, item)].flags & ray.skip_flags) != 0u) return false;
@@ -79,7 +80,7 @@ SDF_DEVICE bool intersect_item_inside(const SDF_GLOBAL KernelData& kd, uint32_t 
     DisplacementParams d = SDF_LOAD(DisplacementParams, kd.intersect.disp);
     ms.any_hit = any_hit ? 1 : 0;
     r = march_shell_piece(kd.intersect.de_kind, d, kd.octaves, ms, kd.prims, kd.pieces[index],
-                          kd.piece_planes, ray, known);
+                          kd.piece_planes, ray, span, known);
   } else {
     IntersectParams ip = SDF_LOAD(IntersectParams, kd.intersect);
     ip.march.any_hit = any_hit ? 1 : 0;
@@ -103,12 +104,15 @@ SDF_DEVICE bool intersect_item_inside(const SDF_GLOBAL KernelData& kd, uint32_t 
 SDF_DEVICE bool intersect_item(const SDF_GLOBAL KernelData& kd, uint32_t item, Ray ray, bool any_hit,
                                SDF_PRIVATE RayHSample& known, SDF_PRIVATE float& t, SDF_PRIVATE HitHint& hint,
                                SDF_PRIVATE TraceCounts& counts) {
-  if (bvh_item_kind(item) == SDF_BVH_ITEM_PIECE && ray.skip_flags == 0u &&
-      !ray_meets_piece(ray, kd.pieces[bvh_item_index(item)], kd.piece_planes)) {
-    counts.calls += 1u;
-    return false;
+  PieceSpan span = {0.0f, 0.0f, 0.0f, 0.0f};
+  if (bvh_item_kind(item) == SDF_BVH_ITEM_PIECE) {
+    MarchSettings ms = SDF_LOAD(MarchSettings, kd.intersect.march);
+    if (!clip_ray_piece(ray, kd.pieces[bvh_item_index(item)], kd.piece_planes, ms, span)) {
+      counts.calls += 1u;
+      return false;
+    }
   }
-  return intersect_item_inside(kd, item, ray, any_hit, known, t, hint, counts);
+  return intersect_item_inside(kd, item, ray, any_hit, span, known, t, hint, counts);
 }
 
 // Whether hits on this prim come from the marcher (its field's gradient is

@@ -142,23 +142,6 @@ SDF_DEVICE bool clip_ray_piece_slab(Ray ray, const SDF_GLOBAL ShellPiece& piece,
   return clip_ray_slab(ray, front.n, front.w + lo, front.w + front.hi, t0, t1);
 }
 
-// Whether the ray meets the piece (its slab and half-spaces) within [tmin,
-// tmax]: the same intervals as march_shell_piece's, without its core.
-// Most calls end here (72% on the bunny sinxyz large), and kept apart they
-// do no more than this.
-SDF_DEVICE bool ray_meets_piece(Ray ray, const SDF_GLOBAL ShellPiece& piece, const SDF_GLOBAL float4* more) {
-  float t0 = ray.tmin, t1 = ray.tmax;
-  if (!clip_ray_piece_slab(ray, piece, t0, t1)) return false;
-  const lanes_f big = lanes_splat(SDF_FLT_MAX);
-  lanes_f in = -big, out = big;
-  for (uint32_t i0 = 1; i0 < piece.plane_count; i0 += 4u) {
-    PlaneCrossings c = piece_plane_crossings(ray, piece, more, i0);
-    out = lanes_min(out, lanes_select(c.exits, c.t, big));
-    in = lanes_max(in, lanes_select(c.exits, -big, c.t));
-  }
-  return max_f(t0, lanes_hmax(in)) <= min_f(t1, lanes_hmin(out));
-}
-
 // A piece's cap, for operators whose second derivative along a line is
 // bounded by 2 k (displacement_curvature_of): about the point c of
 // piece_cap_center, with a = grad h(c), h(p) >= h(c) + a.(p - c) - k |p -
@@ -209,28 +192,65 @@ SDF_DEVICE bool piece_cap_clip(Ray ray, const SDF_GLOBAL ShellPiece& piece, cons
   return true;
 }
 
-// Clips [t0, t1] to the piece's half-spaces and [c0, c1] to them moved in by
-// `shrink`; false when the first is empty. The same operations per plane as
-// scalar code: the same t.
+// Where the ray crosses the group's planes moved in by `shrink`.
+SDF_DEVICE lanes_f core_crossings(const SDF_PRIVATE PlaneCrossings& c, float shrink) {
+  const lanes_f big = lanes_splat(SDF_FLT_MAX);
+  return lanes_select(c.parallel, lanes_select(lanes_less(c.dist, lanes_splat(shrink)), -big, big),
+                      c.t - shrink * c.inv);
+}
+
+// Clips [t0, t1] to the piece's half-spaces and, where that leaves some,
+// [c0, c1] to them moved in by `shrink`; false when the first is empty. The
+// same operations per plane as scalar code: the same t. Most calls miss and
+// skip the core; the first four planes (all a face piece has) are crossed
+// once for both.
 SDF_DEVICE bool clip_ray_planes(Ray ray, const SDF_GLOBAL ShellPiece& piece, const SDF_GLOBAL float4* more,
                                 float shrink, SDF_PRIVATE float& t0, SDF_PRIVATE float& t1, SDF_PRIVATE float& c0,
                                 SDF_PRIVATE float& c1) {
+  if (piece.plane_count < 2u) return t0 <= t1;
   const lanes_f big = lanes_splat(SDF_FLT_MAX);
-  lanes_f in = -big, out = big, core_in = in, core_out = out;
-  for (uint32_t i0 = 1; i0 < piece.plane_count; i0 += 4u) {
+  const PlaneCrossings first = piece_plane_crossings(ray, piece, more, 1u);
+  lanes_f in = lanes_select(first.exits, -big, first.t), out = lanes_select(first.exits, first.t, big);
+  for (uint32_t i0 = 5u; i0 < piece.plane_count; i0 += 4u) {
     PlaneCrossings c = piece_plane_crossings(ray, piece, more, i0);
-    lanes_f tc = lanes_select(c.parallel, lanes_select(lanes_less(c.dist, lanes_splat(shrink)), -big, big),
-                              c.t - shrink * c.inv);
     out = lanes_min(out, lanes_select(c.exits, c.t, big));
-    core_out = lanes_min(core_out, lanes_select(c.exits, tc, big));
     in = lanes_max(in, lanes_select(c.exits, -big, c.t));
-    core_in = lanes_max(core_in, lanes_select(c.exits, -big, tc));
   }
   t1 = min_f(t1, lanes_hmin(out));
-  c1 = min_f(c1, lanes_hmin(core_out));
   t0 = max_f(t0, lanes_hmax(in));
+  if (!(t0 <= t1)) return false;
+  lanes_f tc = core_crossings(first, shrink);
+  lanes_f core_in = lanes_select(first.exits, -big, tc), core_out = lanes_select(first.exits, tc, big);
+  for (uint32_t i0 = 5u; i0 < piece.plane_count; i0 += 4u) {
+    PlaneCrossings c = piece_plane_crossings(ray, piece, more, i0);
+    tc = core_crossings(c, shrink);
+    core_out = lanes_min(core_out, lanes_select(c.exits, tc, big));
+    core_in = lanes_max(core_in, lanes_select(c.exits, -big, tc));
+  }
+  c1 = min_f(c1, lanes_hmin(core_out));
   c0 = max_f(c0, lanes_hmax(core_in));
-  return t0 <= t1;
+  return true;
+}
+
+// The ray in a piece within [tmin, tmax]: [t0, t1] inside its slab and
+// half-spaces, [c0, c1] inside them moved in by the core's shrink.
+struct PieceSpan {
+  float t0, t1, c0, c1;
+};
+
+// Whether the ray meets the piece; span: where. Most calls end here (63 % on
+// the bunny sinxyz large), so the march takes the span from here instead of
+// clipping again.
+SDF_DEVICE bool clip_ray_piece(Ray ray, const SDF_GLOBAL ShellPiece& piece, const SDF_GLOBAL float4* more,
+                               const SDF_PRIVATE MarchSettings& ms, SDF_PRIVATE PieceSpan& span) {
+  span.t0 = ray.tmin;
+  span.t1 = ray.tmax;
+  span.c0 = span.t0;
+  span.c1 = span.t1;
+  if (!clip_ray_piece_slab(ray, piece, span.t0, span.t1)) return false;
+  span.c0 = span.t0;
+  span.c1 = span.t1;
+  return clip_ray_planes(ray, piece, more, 2.0f * shell_piece_margin(ms), span.t0, span.t1, span.c0, span.c1);
 }
 
 // The owner's field on this ray, with the piece's feature distance inside
@@ -347,26 +367,22 @@ SDF_DEVICE MarchResult march_piece_side(int de_kind, const SDF_PRIVATE Displacem
   return r;
 }
 
-// intersect_shell_piece past its first test (intersect_item makes that test
-// itself). A two-sided piece's sides are marched in the ray's order, as two
-// pieces would be: the far one only up to a hit on the near one (the sides
-// overlap by the margin at the face).
+// A piece's march on the span clip_ray_piece found. A two-sided piece's
+// sides are marched in the ray's order, as two pieces would be: the far one
+// only up to a hit on the near one (the sides overlap by the margin at the
+// face).
 SDF_DEVICE MarchResult march_shell_piece(int de_kind, const SDF_PRIVATE DisplacementParams& d,
                                          const SDF_GLOBAL OctaveTable* octaves,
                                          const SDF_PRIVATE MarchSettings& ms,
                                          const SDF_GLOBAL PackedPrimitive* prims,
                                          const SDF_GLOBAL ShellPiece& piece, const SDF_GLOBAL float4* more,
-                                         Ray ray, SDF_PRIVATE RayHSample& known) {
+                                         Ray ray, PieceSpan span, SDF_PRIVATE RayHSample& known) {
   MarchResult miss = march_miss(ray.tmax);
-  const bool two_sided = piece_is_two_sided(piece);
-  PieceSide front = piece_side(piece, 0);
-  float t0 = ray.tmin, t1 = ray.tmax;
-  if (!clip_ray_piece_slab(ray, piece, t0, t1)) return miss;
-  float margin = shell_piece_margin(ms);
-  float c0 = t0, c1 = t1;
-  if (!clip_ray_planes(ray, piece, more, 2.0f * margin, t0, t1, c0, c1)) return miss;
+  const float margin = shell_piece_margin(ms);
+  const float t0 = span.t0, t1 = span.t1, c0 = span.c0, c1 = span.c1;
   const SDF_GLOBAL PackedPrimitive& prim = prims[piece.owner];
-  if (!two_sided)
+  PieceSide front = piece_side(piece, 0);
+  if (!piece_is_two_sided(piece))
     return march_piece_side(de_kind, d, octaves, ms, prim, piece, more, front, margin, ray, t0, t1, c0, c1,
                             known);
   // The front first where the ray runs against its normal (towards the face).
@@ -392,8 +408,7 @@ SDF_DEVICE MarchResult march_shell_piece(int de_kind, const SDF_PRIVATE Displace
   return best;
 }
 
-// The piece's first zero on the ray. The rays that miss it (most) are
-// sent back after ray_meets_piece alone, before the march's setup.
+// The piece's first zero on the ray.
 SDF_DEVICE MarchResult intersect_shell_piece(int de_kind, const SDF_PRIVATE DisplacementParams& d,
                                              const SDF_GLOBAL OctaveTable* octaves,
                                              const SDF_PRIVATE MarchSettings& ms,
@@ -401,6 +416,7 @@ SDF_DEVICE MarchResult intersect_shell_piece(int de_kind, const SDF_PRIVATE Disp
                                              const SDF_GLOBAL ShellPiece& piece,
                                              const SDF_GLOBAL float4* more, Ray ray,
                                              SDF_PRIVATE RayHSample& known) {
-  if (!ray_meets_piece(ray, piece, more)) return march_miss(ray.tmax);
-  return march_shell_piece(de_kind, d, octaves, ms, prims, piece, more, ray, known);
+  PieceSpan span;
+  if (!clip_ray_piece(ray, piece, more, ms, span)) return march_miss(ray.tmax);
+  return march_shell_piece(de_kind, d, octaves, ms, prims, piece, more, ray, span, known);
 }
