@@ -238,15 +238,13 @@ struct PieceSpan {
   float t0, t1, c0, c1;
 };
 
-// Whether the ray meets the piece; span: where. Most calls end here (63 % on
-// the bunny sinxyz large), so the march takes the span from here instead of
-// clipping again.
+// Whether the ray meets the piece; span: where (unset when not). Most calls
+// end here (63 % on the bunny sinxyz large); the others' march takes the
+// span from here instead of clipping again.
 SDF_DEVICE bool clip_ray_piece(Ray ray, const SDF_GLOBAL ShellPiece& piece, const SDF_GLOBAL float4* more,
                                const SDF_PRIVATE MarchSettings& ms, SDF_PRIVATE PieceSpan& span) {
   span.t0 = ray.tmin;
   span.t1 = ray.tmax;
-  span.c0 = span.t0;
-  span.c1 = span.t1;
   if (!clip_ray_piece_slab(ray, piece, span.t0, span.t1)) return false;
   span.c0 = span.t0;
   span.c1 = span.t1;
