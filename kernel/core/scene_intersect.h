@@ -51,13 +51,43 @@ SDF_DEVICE uint32_t prim_surface_prism(const SDF_GLOBAL KernelData& kd, uint32_t
   return kd.surface.prim_prisms != 0 && kd.march_displaced != 0u ? kd.surface.prim_prisms[prim] : SDF_SURFACE_NO_PRISM;
 }
 
-// intersect_item past its shell pieces' first test (span: where the ray is
-// in the piece; unused for other items).
+// A march's outcome as intersect_item reports it.
+SDF_DEVICE bool report_item_march(MarchResult r, HitHint found, SDF_PRIVATE float& t,
+                                  SDF_PRIVATE HitHint& hint, SDF_PRIVATE TraceCounts& counts) {
+  counts.calls += 1u;
+  counts.steps += uint32_t(r.steps);
+  if (!r.hit) return false;
+  t = r.t;
+  hint = found;
+  return true;
+}
+
+SDF_DEVICE bool item_is_skipped(const SDF_GLOBAL KernelData& kd, uint32_t item, Ray ray) {
+  return ray.skip_flags != 0u && (kd.prims[bvh_item_prim(kd, item)].flags & ray.skip_flags) != 0u;
+}
+
+// intersect_item for a shell piece past its first test, on the span that
+// test found.
+SDF_DEVICE bool intersect_piece_item(const SDF_GLOBAL KernelData& kd, uint32_t item, Ray ray, bool any_hit,
+                                     PieceSpan span, SDF_PRIVATE RayHSample& known, SDF_PRIVATE float& t,
+                                     SDF_PRIVATE HitHint& hint, SDF_PRIVATE TraceCounts& counts) {
+  if (item_is_skipped(kd, item, ray)) return false;
+  // The core takes its parameters by thread reference: copies out of the
+  // contract (device memory on a GPU).
+  MarchSettings ms = SDF_LOAD(MarchSettings, kd.intersect.march);
+  DisplacementParams d = SDF_LOAD(DisplacementParams, kd.intersect.disp);
+  ms.any_hit = any_hit ? 1 : 0;
+  MarchResult r = march_shell_piece(kd.intersect.de_kind, d, kd.octaves, ms, kd.prims,
+                                    kd.pieces[bvh_item_index(item)], kd.piece_planes, ray, span, known);
+  return report_item_march(r, make_hit_hint(), t, hint, counts);
+}
+
+// intersect_item for every other item: triangles, surface prisms, whole prims.
 SDF_DEVICE bool intersect_item_inside(const SDF_GLOBAL KernelData& kd, uint32_t item, Ray ray, bool any_hit,
-                                      PieceSpan span, SDF_PRIVATE RayHSample& known, SDF_PRIVATE float& t,
-                                      SDF_PRIVATE HitHint& hint, SDF_PRIVATE TraceCounts& counts) {
+                                      SDF_PRIVATE float& t, SDF_PRIVATE HitHint& hint,
+                                      SDF_PRIVATE TraceCounts& counts) {
   uint32_t kind = bvh_item_kind(item), index = bvh_item_index(item);
-  if (ray.skip_flags != 0u && (kd.prims[bvh_item_prim(kd, item)].flags & ray.skip_flags) != 0u) return false;
+  if (item_is_skipped(kd, item, ray)) return false;
   if (kind == SDF_BVH_ITEM_TRIANGLE) {
     const SDF_GLOBAL PackedPrimitive& p = kd.prims[index];
     float th = intersect_triangle(ray, prim_v0(p), prim_v1(p), prim_v2(p));
@@ -66,8 +96,6 @@ SDF_DEVICE bool intersect_item_inside(const SDF_GLOBAL KernelData& kd, uint32_t 
     hint = make_hit_hint();
     return true;
   }
-  // The core takes its parameters by thread reference: copies out of the
-  // contract (device memory on a GPU).
   MarchResult r;
   HitHint found = make_hit_hint();
   if (kind == SDF_BVH_ITEM_SURFACE) {
@@ -75,23 +103,12 @@ SDF_DEVICE bool intersect_item_inside(const SDF_GLOBAL KernelData& kd, uint32_t 
     ms.any_hit = any_hit ? 1 : 0;
     const SDF_GLOBAL SurfacePrism& pr = kd.surface.prisms[index];
     r = intersect_surface_prism(make_surface_shell(kd), pr, kd.prims[pr.prim], ray, ms, found);
-  } else if (kind == SDF_BVH_ITEM_PIECE) {
-    MarchSettings ms = SDF_LOAD(MarchSettings, kd.intersect.march);
-    DisplacementParams d = SDF_LOAD(DisplacementParams, kd.intersect.disp);
-    ms.any_hit = any_hit ? 1 : 0;
-    r = march_shell_piece(kd.intersect.de_kind, d, kd.octaves, ms, kd.prims, kd.pieces[index],
-                          kd.piece_planes, ray, span, known);
   } else {
     IntersectParams ip = SDF_LOAD(IntersectParams, kd.intersect);
     ip.march.any_hit = any_hit ? 1 : 0;
     r = intersect_displaced_primitive(ip, kd.prims[index], ray);
   }
-  counts.calls += 1u;
-  counts.steps += uint32_t(r.steps);
-  if (!r.hit) return false;
-  t = r.t;
-  hint = found;
-  return true;
+  return report_item_march(r, found, t, hint, counts);
 }
 
 // The item's first surface point on the ray within (tmin, tmax) into t,
@@ -101,18 +118,18 @@ SDF_DEVICE bool intersect_item_inside(const SDF_GLOBAL KernelData& kd, uint32_t 
 // make_ray_h_sample() is always correct, only slower. A ray that misses a
 // shell piece's slab and half-spaces (most calls on a piece) goes back
 // before the march's setup, inlined into the caller.
-SDF_DEVICE bool intersect_item(const SDF_GLOBAL KernelData& kd, uint32_t item, Ray ray, bool any_hit,
-                               SDF_PRIVATE RayHSample& known, SDF_PRIVATE float& t, SDF_PRIVATE HitHint& hint,
-                               SDF_PRIVATE TraceCounts& counts) {
-  PieceSpan span = {0.0f, 0.0f, 0.0f, 0.0f};
-  if (bvh_item_kind(item) == SDF_BVH_ITEM_PIECE) {
-    MarchSettings ms = SDF_LOAD(MarchSettings, kd.intersect.march);
-    if (!clip_ray_piece(ray, kd.pieces[bvh_item_index(item)], kd.piece_planes, ms, span)) {
-      counts.calls += 1u;
-      return false;
-    }
+SDF_DEVICE_INLINE bool intersect_item(const SDF_GLOBAL KernelData& kd, uint32_t item, Ray ray, bool any_hit,
+                                      SDF_PRIVATE RayHSample& known, SDF_PRIVATE float& t,
+                                      SDF_PRIVATE HitHint& hint, SDF_PRIVATE TraceCounts& counts) {
+  if (bvh_item_kind(item) != SDF_BVH_ITEM_PIECE)
+    return intersect_item_inside(kd, item, ray, any_hit, t, hint, counts);
+  PieceSpan span;
+  MarchSettings ms = SDF_LOAD(MarchSettings, kd.intersect.march);
+  if (!clip_ray_piece(ray, kd.pieces[bvh_item_index(item)], kd.piece_planes, ms, span)) {
+    counts.calls += 1u;
+    return false;
   }
-  return intersect_item_inside(kd, item, ray, any_hit, span, known, t, hint, counts);
+  return intersect_piece_item(kd, item, ray, any_hit, span, known, t, hint, counts);
 }
 
 // Whether hits on this prim come from the marcher (its field's gradient is
