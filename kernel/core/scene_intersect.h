@@ -67,14 +67,14 @@ SDF_DEVICE bool item_is_skipped(const SDF_GLOBAL KernelData& kd, uint32_t item, 
 }
 
 // intersect_item for a shell piece past its first test, on the span that
-// test found.
+// test found; ms is the settings copy that test read.
 SDF_DEVICE bool intersect_piece_item(const SDF_GLOBAL KernelData& kd, uint32_t item, Ray ray, bool any_hit,
-                                     PieceSpan span, SDF_PRIVATE RayHSample& known, SDF_PRIVATE float& t,
-                                     SDF_PRIVATE HitHint& hint, SDF_PRIVATE TraceCounts& counts) {
+                                     MarchSettings ms, PieceSpan span, SDF_PRIVATE RayHSample& known,
+                                     SDF_PRIVATE float& t, SDF_PRIVATE HitHint& hint,
+                                     SDF_PRIVATE TraceCounts& counts) {
   if (item_is_skipped(kd, item, ray)) return false;
   // The core takes its parameters by thread reference: copies out of the
   // contract (device memory on a GPU).
-  MarchSettings ms = SDF_LOAD(MarchSettings, kd.intersect.march);
   DisplacementParams d = SDF_LOAD(DisplacementParams, kd.intersect.disp);
   ms.any_hit = any_hit ? 1 : 0;
   MarchResult r = march_shell_piece(kd.intersect.de_kind, d, kd.octaves, ms, kd.prims,
@@ -129,7 +129,7 @@ SDF_DEVICE_INLINE bool intersect_item(const SDF_GLOBAL KernelData& kd, uint32_t 
     counts.calls += 1u;
     return false;
   }
-  return intersect_piece_item(kd, item, ray, any_hit, span, known, t, hint, counts);
+  return intersect_piece_item(kd, item, ray, any_hit, ms, span, known, t, hint, counts);
 }
 
 // Whether hits on this prim come from the marcher (its field's gradient is

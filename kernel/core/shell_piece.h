@@ -103,29 +103,26 @@ SDF_DEVICE float4 piece_plane(const SDF_GLOBAL ShellPiece& piece, const SDF_GLOB
 // more than float round-off.
 SDF_DEVICE float shell_piece_margin(const SDF_PRIVATE MarchSettings& ms) { return 4.0f * ms.abs_eps; }
 
-// Where the ray crosses four of the piece's half-spaces, planes i0 .. i0 + 3
-// (spare lanes repeat the last plane), read as rows and transposed: four
-// planes per step (a face piece's three in one), without a branch per plane.
+// Where the ray crosses four planes, rows of (n, w) read and transposed:
+// four planes per step, without a branch per plane.
 struct PlaneCrossings {
-  lanes_f t;         // the crossing; a parallel ray: -+FLT_MAX, inside everywhere or nowhere
-  lanes_f dist;      // >= 0 where the origin is inside
+  lanes_f at;        // dot(n, origin)
+  lanes_f t;         // the crossing of dot(n, p) = w; a parallel ray: -+FLT_MAX, inside everywhere or nowhere
+  lanes_f dist;      // w - at: >= 0 where the origin is inside
   lanes_f inv;       // 1 / dot(n, dir) (1 where parallel)
   lanes_i parallel;  // |dot(n, dir)| < 1e-30
   lanes_i exits;     // the ray leaves the half-space at t (or is parallel)
 };
 
-SDF_DEVICE PlaneCrossings piece_plane_crossings(Ray ray, const SDF_GLOBAL ShellPiece& piece,
-                                                const SDF_GLOBAL float4* more, uint32_t i0) {
-  const uint32_t last = piece.plane_count - 1u;
-  const SDF_GLOBAL float* row[4];
-  for (uint32_t j = 0; j < 4u; ++j)
-    row[j] = (const SDF_GLOBAL float*)piece_plane_at(piece, more, i0 + j < last ? i0 + j : last);
+SDF_DEVICE PlaneCrossings plane_row_crossings(Ray ray, const SDF_GLOBAL float* r0, const SDF_GLOBAL float* r1,
+                                              const SDF_GLOBAL float* r2, const SDF_GLOBAL float* r3) {
   lanes_f nx, ny, nz, w;
-  lanes_transpose(row[0], row[1], row[2], row[3], nx, ny, nz, w);
+  lanes_transpose(r0, r1, r2, r3, nx, ny, nz, w);
   const lanes_f big = lanes_splat(SDF_FLT_MAX), zero = lanes_splat(0.0f);
   PlaneCrossings c;
   lanes_f denom = nx * ray.dir.x + ny * ray.dir.y + nz * ray.dir.z;
-  c.dist = w - (nx * ray.origin.x + ny * ray.origin.y + nz * ray.origin.z);
+  c.at = nx * ray.origin.x + ny * ray.origin.y + nz * ray.origin.z;
+  c.dist = w - c.at;
   c.parallel = lanes_less(lanes_abs(denom), lanes_splat(1e-30f));
   c.inv = 1.0f / lanes_select(c.parallel, lanes_splat(1.0f), denom);
   c.t = lanes_select(c.parallel, lanes_select(lanes_less(c.dist, zero), -big, big), c.dist * c.inv);
@@ -133,13 +130,15 @@ SDF_DEVICE PlaneCrossings piece_plane_crossings(Ray ray, const SDF_GLOBAL ShellP
   return c;
 }
 
-// Clips [t0, t1] to the piece's slab (both sides of a two-sided piece).
-SDF_DEVICE bool clip_ray_piece_slab(Ray ray, const SDF_GLOBAL ShellPiece& piece, SDF_PRIVATE float& t0,
-                                    SDF_PRIVATE float& t1) {
-  PieceSide front = piece_side(piece, 0);
-  // Both sides at once: heights [-back_hi, slab_hi] along the front's normal.
-  float lo = piece_is_two_sided(piece) ? -piece.back_hi : front.lo;
-  return clip_ray_slab(ray, front.n, front.w + lo, front.w + front.hi, t0, t1);
+// Planes i0 .. i0 + 3 of the piece, i0 >= SDF_PIECE_INLINE_PLANES (spare
+// lanes repeat the last plane).
+SDF_DEVICE PlaneCrossings piece_plane_crossings(Ray ray, const SDF_GLOBAL ShellPiece& piece,
+                                                const SDF_GLOBAL float4* more, uint32_t i0) {
+  const uint32_t last = piece.plane_count - 1u;
+  const SDF_GLOBAL float* row[4];
+  for (uint32_t j = 0; j < 4u; ++j)
+    row[j] = (const SDF_GLOBAL float*)piece_plane_at(piece, more, i0 + j < last ? i0 + j : last);
+  return plane_row_crossings(ray, row[0], row[1], row[2], row[3]);
 }
 
 // A piece's cap, for operators whose second derivative along a line is
@@ -199,39 +198,6 @@ SDF_DEVICE lanes_f core_crossings(const SDF_PRIVATE PlaneCrossings& c, float shr
                       c.t - shrink * c.inv);
 }
 
-// Clips [t0, t1] to the piece's half-spaces and, where that leaves some,
-// [c0, c1] to them moved in by `shrink`; false when the first is empty. The
-// same operations per plane as scalar code: the same t. Most calls miss and
-// skip the core; the first four planes (all a face piece has) are crossed
-// once for both.
-SDF_DEVICE bool clip_ray_planes(Ray ray, const SDF_GLOBAL ShellPiece& piece, const SDF_GLOBAL float4* more,
-                                float shrink, SDF_PRIVATE float& t0, SDF_PRIVATE float& t1, SDF_PRIVATE float& c0,
-                                SDF_PRIVATE float& c1) {
-  if (piece.plane_count < 2u) return t0 <= t1;
-  const lanes_f big = lanes_splat(SDF_FLT_MAX);
-  const PlaneCrossings first = piece_plane_crossings(ray, piece, more, 1u);
-  lanes_f in = lanes_select(first.exits, -big, first.t), out = lanes_select(first.exits, first.t, big);
-  for (uint32_t i0 = 5u; i0 < piece.plane_count; i0 += 4u) {
-    PlaneCrossings c = piece_plane_crossings(ray, piece, more, i0);
-    out = lanes_min(out, lanes_select(c.exits, c.t, big));
-    in = lanes_max(in, lanes_select(c.exits, -big, c.t));
-  }
-  t1 = min_f(t1, lanes_hmin(out));
-  t0 = max_f(t0, lanes_hmax(in));
-  if (!(t0 <= t1)) return false;
-  lanes_f tc = core_crossings(first, shrink);
-  lanes_f core_in = lanes_select(first.exits, -big, tc), core_out = lanes_select(first.exits, tc, big);
-  for (uint32_t i0 = 5u; i0 < piece.plane_count; i0 += 4u) {
-    PlaneCrossings c = piece_plane_crossings(ray, piece, more, i0);
-    tc = core_crossings(c, shrink);
-    core_out = lanes_min(core_out, lanes_select(c.exits, tc, big));
-    core_in = lanes_max(core_in, lanes_select(c.exits, -big, tc));
-  }
-  c1 = min_f(c1, lanes_hmin(core_out));
-  c0 = max_f(c0, lanes_hmax(core_in));
-  return true;
-}
-
 // The ray in a piece within [tmin, tmax]: [t0, t1] inside its slab and
 // half-spaces, [c0, c1] inside them moved in by the core's shrink.
 struct PieceSpan {
@@ -240,15 +206,63 @@ struct PieceSpan {
 
 // Whether the ray meets the piece; span: where (unset when not). Most calls
 // end here (63 % on the bunny sinxyz large); the others' march takes the
-// span from here instead of clipping again.
-SDF_DEVICE bool clip_ray_piece(Ray ray, const SDF_GLOBAL ShellPiece& piece, const SDF_GLOBAL float4* more,
-                               const SDF_PRIVATE MarchSettings& ms, SDF_PRIVATE PieceSpan& span) {
-  span.t0 = ray.tmin;
-  span.t1 = ray.tmax;
-  if (!clip_ray_piece_slab(ray, piece, span.t0, span.t1)) return false;
-  span.c0 = span.t0;
-  span.c1 = span.t1;
-  return clip_ray_planes(ray, piece, more, 2.0f * shell_piece_margin(ms), span.t0, span.t1, span.c0, span.c1);
+// span from here instead of clipping again. The inline planes (the slab's
+// in lane 0, and all a face piece has) are crossed in one pass; the core's
+// crossings are formed only where the ray meets the piece. The slab's lane
+// does clip_ray_slab's float operations; a half-space's lane multiplies by
+// 1 / dot(n, dir) where clip_ray_halfspace divides (test_piece_clip.cpp).
+SDF_DEVICE_INLINE bool clip_ray_piece(Ray ray, const SDF_GLOBAL ShellPiece& piece,
+                                      const SDF_GLOBAL float4* more, const SDF_PRIVATE MarchSettings& ms,
+                                      SDF_PRIVATE PieceSpan& span) {
+  const lanes_f big = lanes_splat(SDF_FLT_MAX);
+  const SDF_GLOBAL float* rows = (const SDF_GLOBAL float*)piece.planes;
+  const PlaneCrossings first = plane_row_crossings(ray, rows, rows + 4, rows + 8, rows + 12);
+  // The slab (both sides of a two-sided piece: heights [-back_hi, slab_hi]).
+  const float w0 = piece.planes[0].w, at0 = first.at[0];
+  const float lo = w0 + (piece_is_two_sided(piece) ? -piece.back_hi : piece.slab_lo), hi = w0 + piece.slab_hi;
+  float t0 = ray.tmin, t1 = ray.tmax;
+  if (first.parallel[0] != 0) {
+    if (!(at0 >= lo && at0 <= hi)) return false;
+  } else {
+    const float ta = (lo - at0) * first.inv[0], tb = (hi - at0) * first.inv[0];
+    t0 = max_f(t0, min_f(ta, tb));
+    t1 = min_f(t1, max_f(ta, tb));
+  }
+  const float slab_t0 = t0, slab_t1 = t1;
+  // Lanes that hold no half-space: the slab's, and rows past the last plane.
+  lanes_i none = lanes_less(big, big);
+  none[0] = -1;
+  if (piece.plane_count < 4u) {
+    none[1] = piece.plane_count > 1u ? 0 : -1;
+    none[2] = piece.plane_count > 2u ? 0 : -1;
+    none[3] = -1;
+  }
+  const lanes_i no_entry = first.exits | none;  // lanes that bound only the span's end
+  lanes_f in = lanes_select(no_entry, -big, first.t);
+  lanes_f out = lanes_select(none, big, lanes_select(first.exits, first.t, big));
+  for (uint32_t i0 = SDF_PIECE_INLINE_PLANES; i0 < piece.plane_count; i0 += 4u) {
+    PlaneCrossings c = piece_plane_crossings(ray, piece, more, i0);
+    out = lanes_min(out, lanes_select(c.exits, c.t, big));
+    in = lanes_max(in, lanes_select(c.exits, -big, c.t));
+  }
+  t1 = min_f(t1, lanes_hmin(out));
+  t0 = max_f(t0, lanes_hmax(in));
+  if (!(t0 <= t1)) return false;
+  const float shrink = 2.0f * shell_piece_margin(ms);
+  lanes_f tc = core_crossings(first, shrink);
+  lanes_f core_in = lanes_select(no_entry, -big, tc);
+  lanes_f core_out = lanes_select(none, big, lanes_select(first.exits, tc, big));
+  for (uint32_t i0 = SDF_PIECE_INLINE_PLANES; i0 < piece.plane_count; i0 += 4u) {
+    PlaneCrossings c = piece_plane_crossings(ray, piece, more, i0);
+    tc = core_crossings(c, shrink);
+    core_out = lanes_min(core_out, lanes_select(c.exits, tc, big));
+    core_in = lanes_max(core_in, lanes_select(c.exits, -big, tc));
+  }
+  span.t0 = t0;
+  span.t1 = t1;
+  span.c1 = min_f(slab_t1, lanes_hmin(core_out));
+  span.c0 = max_f(slab_t0, lanes_hmax(core_in));
+  return true;
 }
 
 // The owner's field on this ray, with the piece's feature distance inside
@@ -273,7 +287,7 @@ SDF_DEVICE RayField shell_piece_ray_field(int de_kind, const SDF_PRIVATE Displac
     rf.w = side.w;
     if ((piece.kind & SDF_PIECE_OPEN_EDGE) != 0u) {
       // The face's core stays inside the open edge's own plane too (moved in
-      // as clip_ray_planes moves the others).
+      // as clip_ray_piece moves the others).
       rf.open_edge = int(k);
       rf.open_plane = more[piece.more_planes];
       float3 n = make_f3(rf.open_plane.x, rf.open_plane.y, rf.open_plane.z);

@@ -11,9 +11,13 @@
 namespace sdf {
 namespace {
 
-// The contract item behind an Embree primID of geometry g.
+// The contract's index (of g's item kind) behind an Embree primID of geometry g.
+uint32_t index_of(const EmbreeAccel::GeometryData* g, unsigned prim_id) {
+  return g->prim_index.empty() ? uint32_t(prim_id) : g->prim_index[prim_id];
+}
+
 uint32_t item_of(const EmbreeAccel::GeometryData* g, unsigned prim_id) {
-  return make_bvh_item(g->item_kind, g->prim_index.empty() ? uint32_t(prim_id) : g->prim_index[prim_id]);
+  return make_bvh_item(g->item_kind, index_of(g, prim_id));
 }
 
 // Native triangles: the intersection filter drops hits on skipped prims.
@@ -30,7 +34,9 @@ void visibility_filter(const RTCFilterFunctionNArguments* args) {
 // The callback's ray as the core takes it. Under an instance Embree hands
 // over the object-space ray with the world's distances (its direction not
 // unit): it is made unit-length, and len converts its distances back.
-Ray ray_from_embree(const RTCRay& r, const TraceContext* tc, float& len) {
+// Always inlined: a call would return the Ray through memory on every
+// callback.
+[[gnu::always_inline]] inline Ray ray_from_embree(const RTCRay& r, const TraceContext* tc, float& len) {
   Ray ray = make_ray(make_f3(r.org_x, r.org_y, r.org_z), make_f3(r.dir_x, r.dir_y, r.dir_z), r.tnear, r.tfar);
   ray.cone_width = tc->cone_width;
   ray.cone_spread = tc->cone_spread;
@@ -40,10 +46,11 @@ Ray ray_from_embree(const RTCRay& r, const TraceContext* tc, float& len) {
   return unit_length_ray(ray, len);
 }
 
-}  // namespace
-
 // Embree's hit-reporting rules: only t in (tnear, tfar), then tfar = t and the
 // hit record. The normal is computed once for the closest hit, in intersect().
+// One instantiation per item kind: intersect_item, inlined, keeps only that
+// kind's path, and the callback's frame only what that path needs.
+template <uint32_t Kind>
 void marched_intersect(const RTCIntersectFunctionNArguments* args) {
   if (args->N != 1 || !args->valid[0]) return;  // only rtcIntersect1 is used
   auto* g = static_cast<const EmbreeAccel::GeometryData*>(args->geometryUserPtr);
@@ -53,7 +60,8 @@ void marched_intersect(const RTCIntersectFunctionNArguments* args) {
   float t, len;
   HitHint hint;
   Ray ray = ray_from_embree(rh->ray, tc, len);
-  bool hit = intersect_item(*g->kd, item_of(g, args->primID), ray, false, tc->known, t, hint, counts);
+  bool hit = intersect_item(*g->kd, make_bvh_item(Kind, index_of(g, args->primID)), ray, false, tc->known, t,
+                            hint, counts);
   tc->counters->intersect_calls += counts.calls;
   tc->counters->march_steps += counts.steps;
   if (!hit) return;
@@ -71,6 +79,7 @@ void marched_intersect(const RTCIntersectFunctionNArguments* args) {
 }
 
 // Any hit ends an occlusion query: tfar = -inf.
+template <uint32_t Kind>
 void marched_occluded(const RTCOccludedFunctionNArguments* args) {
   if (args->N != 1 || !args->valid[0]) return;
   auto* g = static_cast<const EmbreeAccel::GeometryData*>(args->geometryUserPtr);
@@ -79,8 +88,8 @@ void marched_occluded(const RTCOccludedFunctionNArguments* args) {
   TraceCounts counts = make_trace_counts();
   float t, len;
   HitHint unused;
-  bool hit = intersect_item(*g->kd, item_of(g, args->primID), ray_from_embree(*rr, tc, len), true, tc->known,
-                            t, unused, counts);
+  bool hit = intersect_item(*g->kd, make_bvh_item(Kind, index_of(g, args->primID)),
+                            ray_from_embree(*rr, tc, len), true, tc->known, t, unused, counts);
   tc->counters->intersect_calls += counts.calls;
   tc->counters->march_steps += counts.steps;
   if (hit) rr->tfar = -std::numeric_limits<float>::infinity();
@@ -93,6 +102,8 @@ void marched_bounds(const RTCBoundsFunctionArguments* args) {
   write_rtc_bounds(g->box(args->primID), args->bounds_o);
 }
 
+}  // namespace
+
 RTCGeometry new_user_geometry(RTCDevice device, unsigned count, void* data, RTCBoundsFunction bounds,
                               RTCIntersectFunctionN intersect, RTCOccludedFunctionN occluded) {
   RTCGeometry geom = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_USER);
@@ -103,6 +114,23 @@ RTCGeometry new_user_geometry(RTCDevice device, unsigned count, void* data, RTCB
   rtcSetGeometryOccludedFunction(geom, occluded);
   rtcCommitGeometry(geom);
   return geom;
+}
+
+RTCGeometry new_marched_geometry(RTCDevice device, unsigned count, EmbreeAccel::GeometryData* data) {
+  switch (data->item_kind) {
+    case SDF_BVH_ITEM_PIECE:
+      return new_user_geometry(device, count, data, marched_bounds, marched_intersect<SDF_BVH_ITEM_PIECE>,
+                               marched_occluded<SDF_BVH_ITEM_PIECE>);
+    case SDF_BVH_ITEM_PRIM:
+      return new_user_geometry(device, count, data, marched_bounds, marched_intersect<SDF_BVH_ITEM_PRIM>,
+                               marched_occluded<SDF_BVH_ITEM_PRIM>);
+    case SDF_BVH_ITEM_SURFACE:
+      return new_user_geometry(device, count, data, marched_bounds, marched_intersect<SDF_BVH_ITEM_SURFACE>,
+                               marched_occluded<SDF_BVH_ITEM_SURFACE>);
+    default:
+      throw std::logic_error("Embree: no marched geometry for BVH item kind " +
+                             std::to_string(data->item_kind));
+  }
 }
 
 RTCError commit_scene(RTCDevice device, RTCScene scene) {
@@ -301,8 +329,7 @@ EmbreeAccel::~EmbreeAccel() {
 void EmbreeAccel::add_user_geometry(RTCScene scene, GeometryData data) {
   unsigned count = unsigned(data.borrowed_boxes ? data.borrowed_count : data.boxes.size() / 6);
   geometries_.push_back(std::move(data));
-  RTCGeometry geom =
-      new_user_geometry(device_, count, &geometries_.back(), marched_bounds, marched_intersect, marched_occluded);
+  RTCGeometry geom = new_marched_geometry(device_, count, &geometries_.back());
   rtcAttachGeometryByID(scene, geom, unsigned(geometries_.size() - 1));
   rtcReleaseGeometry(geom);
 }

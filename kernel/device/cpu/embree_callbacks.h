@@ -9,6 +9,7 @@
 #include <string>
 
 #include "core/shell_piece.h"
+#include "device/cpu/embree_accel.h"
 #include "host/device.h"
 
 namespace sdf {
@@ -27,17 +28,15 @@ struct TraceContext {
   HitHint hint;  // the closest accepted marched hit's (surface_hit.h)
 };
 
-// User geometry whose user data is an EmbreeAccel::GeometryData: the
-// contract's intersect_item on its primID's item, Embree's hit rules.
-void marched_intersect(const RTCIntersectFunctionNArguments* args);
-void marched_occluded(const RTCOccludedFunctionNArguments* args);
-// Its boxes: GeometryData::box, read during the commit.
-void marched_bounds(const RTCBoundsFunctionArguments* args);
-
 // A committed user geometry of `count` primitives over `data` with these
 // callbacks; the caller attaches it and releases its reference.
 RTCGeometry new_user_geometry(RTCDevice device, unsigned count, void* data, RTCBoundsFunction bounds,
                               RTCIntersectFunctionN intersect, RTCOccludedFunctionN occluded);
+// new_user_geometry over data's items (of kind data->item_kind: pieces,
+// whole prims or prisms): the contract's intersect_item on each primID's
+// item with Embree's hit rules, boxes from GeometryData::box (read during
+// the commit).
+RTCGeometry new_marched_geometry(RTCDevice device, unsigned count, EmbreeAccel::GeometryData* data);
 
 // Commits the scene; RTC_ERROR_NONE, or the device's error after it (Embree
 // keeps one per thread and clears it when read).

@@ -65,7 +65,7 @@ RTCScene commit_marched_scene(RTCDevice device, EmbreeAccel::GeometryData& data,
                               RTCGeometry* geometry, RTCBuildQuality quality = RTC_BUILD_QUALITY_MEDIUM) {
   RTCScene scene = rtcNewScene(device);
   rtcSetSceneBuildQuality(scene, quality);
-  RTCGeometry geom = new_user_geometry(device, count, &data, marched_bounds, marched_intersect, marched_occluded);
+  RTCGeometry geom = new_marched_geometry(device, count, &data);
   rtcAttachGeometryByID(scene, geom, 0);
   if (geometry) *geometry = geom;
   else rtcReleaseGeometry(geom);
