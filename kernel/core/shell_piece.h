@@ -230,7 +230,7 @@ SDF_DEVICE_INLINE bool clip_ray_piece(Ray ray, const SDF_GLOBAL ShellPiece& piec
   }
   const float slab_t0 = t0, slab_t1 = t1;
   // Lanes that hold no half-space: the slab's, and rows past the last plane.
-  lanes_i none = lanes_less(big, big);
+  lanes_i none = lanes_less(big, big);  // all false
   none[0] = -1;
   if (piece.plane_count < 4u) {
     none[1] = piece.plane_count > 1u ? 0 : -1;
